@@ -1,0 +1,53 @@
+// lfcvr: light-field-cached volume rendering of microscope z-stacks, command line.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "app/cli/commands.h"
+#include "vtklfc/core/error.h"
+
+namespace lfcvr {
+
+void add_version_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("version", "Print the version and the built components");
+  cmd->callback([] {
+    std::printf("lfcvr 0.1.0 (io:%s vtk:%s cuda:%s)\n",
+#ifdef LFC_HAVE_IO
+                "yes",
+#else
+                "no",
+#endif
+#ifdef LFC_HAVE_VTK
+                "yes",
+#else
+                "no",
+#endif
+#ifdef LFC_HAVE_CUDA
+                "yes"
+#else
+                "no"
+#endif
+    );
+  });
+}
+
+}  // namespace lfcvr
+
+int main(int argc, char** argv) {
+  CLI::App app{"lfcvr: light-field-cached volume rendering of microscope z-stacks"};
+  app.require_subcommand(1);
+  lfcvr::add_version_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const lfc::Cancelled&) {
+    std::fprintf(stderr, "lfcvr: cancelled\n");
+    return 130;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lfcvr: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,7 @@
+add_subdirectory(core)
+if(LFC_WITH_IO)
+  add_subdirectory(io)
+endif()
+if(LFC_WITH_VTK)
+  add_subdirectory(vtk)
+endif()

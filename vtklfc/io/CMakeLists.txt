@@ -1,0 +1,8 @@
+# lfc_io: z-stack reader (libtiff), page store, image/CSV/JSON writers. Depends on lfc_core.
+add_library(lfc_io
+  atomic_file.cpp
+  image_io.cpp
+)
+target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG)
+lfc_target_defaults(lfc_io)
