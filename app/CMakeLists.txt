@@ -2,18 +2,27 @@
 # file under cli/ and registers itself from main.cpp.
 find_package(CLI11 REQUIRED)
 
-set(LFCVR_SOURCES cli/main.cpp)
+# Every cli/cmd_<area>_*.cpp is a subcommand; the area says which library it needs.
+file(GLOB LFCVR_CORE_COMMANDS CONFIGURE_DEPENDS cli/cmd_core_*.cpp)
+file(GLOB LFCVR_IO_COMMANDS CONFIGURE_DEPENDS cli/cmd_io_*.cpp)
+file(GLOB LFCVR_VTK_COMMANDS CONFIGURE_DEPENDS cli/cmd_vtk_*.cpp)
+file(GLOB LFCVR_CUDA_COMMANDS CONFIGURE_DEPENDS cli/cmd_cuda_*.cpp)
+set(LFCVR_SOURCES cli/main.cpp ${LFCVR_CORE_COMMANDS})
 set(LFCVR_LIBS lfc_core CLI11::CLI11)
 set(LFCVR_DEFS "")
 if(LFC_WITH_IO)
   list(APPEND LFCVR_LIBS lfc_io)
+  list(APPEND LFCVR_SOURCES ${LFCVR_IO_COMMANDS})
   list(APPEND LFCVR_DEFS LFC_HAVE_IO=1)
 endif()
 if(LFC_WITH_VTK)
   list(APPEND LFCVR_LIBS vtklfc)
+  list(APPEND LFCVR_SOURCES ${LFCVR_VTK_COMMANDS})
   list(APPEND LFCVR_DEFS LFC_HAVE_VTK=1)
 endif()
 if(LFC_HAVE_CUDA)
+  list(APPEND LFCVR_LIBS lfc_cuda)
+  list(APPEND LFCVR_SOURCES ${LFCVR_CUDA_COMMANDS})
   list(APPEND LFCVR_DEFS LFC_HAVE_CUDA=1)
 endif()
 

@@ -23,8 +23,25 @@ function(lfc_add_test name)
     LFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set(props LABELS "${T_LABELS}")
   if(T_XVFB)
-    # Rendering tests run under the Xvfb that tests/run_xvfb.sh starts for the whole run.
-    list(APPEND props RESOURCE_LOCK xvfb)
+    # Rendering tests start their own Xvfb (tests/support/xvfb_environment.h) unless
+    # DISPLAY is set; the label lets them be run or skipped as a group.
+    set(props LABELS "${T_LABELS};render")
   endif()
   gtest_discover_tests(${name} PROPERTIES ${props} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# lfc_add_tests_in_folder(AREA LIBS lib... [LABELS l...] [XVFB]): one test executable per
+# *_test.cpp in the calling folder, so that adding a module's test needs no CMake edit.
+function(lfc_add_tests_in_folder area)
+  cmake_parse_arguments(T "XVFB" "" "LIBS;LABELS;EXTRA_SOURCES" ${ARGN})
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  foreach(src ${test_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    set(xvfb_flag "")
+    if(T_XVFB)
+      set(xvfb_flag XVFB)
+    endif()
+    lfc_add_test(${area}_${stem} SOURCES ${src} ${T_EXTRA_SOURCES} LIBS ${T_LIBS}
+                 LABELS ${area} ${T_LABELS} ${xvfb_flag})
+  endforeach()
 endfunction()

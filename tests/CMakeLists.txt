@@ -1,6 +1,13 @@
-# One GoogleTest executable per module (`TEST(Module, Behaviour)`), discovered by ctest.
-lfc_add_test(core_volume_test SOURCES core/volume_test.cpp LIBS lfc_core)
-lfc_add_test(core_view_test SOURCES core/view_test.cpp LIBS lfc_core)
+# One GoogleTest executable per module: tests/<area>/<module>_test.cpp becomes the
+# executable <area>_<module>_test, linked against that area's library. Test names follow
+# `TEST(Module, Behaviour)` and every TEST is its own ctest case.
+add_subdirectory(core)
 if(LFC_WITH_IO)
-  lfc_add_test(io_image_io_test SOURCES io/image_io_test.cpp LIBS lfc_io)
+  add_subdirectory(io)
+endif()
+if(LFC_WITH_VTK)
+  add_subdirectory(vtk)
+endif()
+if(LFC_HAVE_CUDA)
+  add_subdirectory(cuda)
 endif()

@@ -1,7 +1,10 @@
-// Subcommands of the `lfcvr` command line. Each add_*_command registers one subcommand
-// (its options and its callback) on the top-level CLI11 app; callbacks throw lfc::Error
-// on failure and main() turns that into a message and a non-zero exit code.
+// Subcommands of the `lfcvr` command line. Each subcommand lives in its own cmd_*.cpp and
+// registers itself with LFCVR_COMMAND, so adding one needs no edit elsewhere. Callbacks
+// throw lfc::Error on failure; main() prints it and exits non-zero.
 #pragma once
+
+#include <functional>
+#include <vector>
 
 namespace CLI {
 class App;
@@ -9,6 +12,17 @@ class App;
 
 namespace lfcvr {
 
-void add_version_command(CLI::App& app);
+using CommandAdder = void (*)(CLI::App& app);
+
+/// All registered subcommand adders, in registration order.
+std::vector<CommandAdder>& command_registry();
+
+struct CommandRegistrar {
+  explicit CommandRegistrar(CommandAdder adder) { command_registry().push_back(adder); }
+};
 
 }  // namespace lfcvr
+
+/// In a cmd_*.cpp: LFCVR_COMMAND(add_info_command) with
+/// `void add_info_command(CLI::App& app)` defined above it.
+#define LFCVR_COMMAND(fn) static ::lfcvr::CommandRegistrar lfcvr_registrar_##fn(&fn)

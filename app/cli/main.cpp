@@ -9,6 +9,12 @@
 
 namespace lfcvr {
 
+std::vector<CommandAdder>& command_registry() {
+  static std::vector<CommandAdder> adders;
+  return adders;
+}
+
+namespace {
 void add_version_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("version", "Print the version and the built components");
   cmd->callback([] {
@@ -31,13 +37,15 @@ void add_version_command(CLI::App& app) {
     );
   });
 }
+}  // namespace
+LFCVR_COMMAND(add_version_command);
 
 }  // namespace lfcvr
 
 int main(int argc, char** argv) {
   CLI::App app{"lfcvr: light-field-cached volume rendering of microscope z-stacks"};
   app.require_subcommand(1);
-  lfcvr::add_version_command(app);
+  for (auto adder : lfcvr::command_registry()) adder(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

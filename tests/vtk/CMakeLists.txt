@@ -1,0 +1,1 @@
+lfc_add_tests_in_folder(vtk LIBS vtklfc lfc_io XVFB)

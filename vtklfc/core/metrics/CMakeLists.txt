@@ -1,0 +1,1 @@
+# Sources of lfc_core/metrics (added to lfc_core with target_sources).
