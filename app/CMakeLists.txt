@@ -1,6 +1,14 @@
 # The lfcvr command line (and, with Qt, the viewer). Each subcommand lives in its own
 # file under cli/ and registers itself from main.cpp.
-find_package(CLI11 REQUIRED)
+set(LFC_CLI11_INCLUDE_DIR "" CACHE PATH "Directory that holds CLI/CLI.hpp (empty: find_package)")
+if(LFC_CLI11_INCLUDE_DIR)
+  add_library(lfc_cli11 INTERFACE)
+  target_include_directories(lfc_cli11 SYSTEM INTERFACE ${LFC_CLI11_INCLUDE_DIR})
+else()
+  find_package(CLI11 REQUIRED)
+  add_library(lfc_cli11 INTERFACE)
+  target_link_libraries(lfc_cli11 INTERFACE CLI11::CLI11)
+endif()
 
 # Every cli/cmd_<area>_*.cpp is a subcommand; the area says which library it needs.
 file(GLOB LFCVR_CORE_COMMANDS CONFIGURE_DEPENDS cli/cmd_core_*.cpp)
@@ -8,7 +16,7 @@ file(GLOB LFCVR_IO_COMMANDS CONFIGURE_DEPENDS cli/cmd_io_*.cpp)
 file(GLOB LFCVR_VTK_COMMANDS CONFIGURE_DEPENDS cli/cmd_vtk_*.cpp)
 file(GLOB LFCVR_CUDA_COMMANDS CONFIGURE_DEPENDS cli/cmd_cuda_*.cpp)
 set(LFCVR_SOURCES cli/main.cpp ${LFCVR_CORE_COMMANDS})
-set(LFCVR_LIBS lfc_core CLI11::CLI11)
+set(LFCVR_LIBS lfc_core lfc_cli11)
 set(LFCVR_DEFS "")
 if(LFC_WITH_IO)
   list(APPEND LFCVR_LIBS lfc_io)

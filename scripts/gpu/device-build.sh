@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Run ON THE GPU MACHINE (device tool, carry .devdeps): configures and builds lfc_core +
+# lfc_cuda + the lfcvr command line without VTK, Qt or libtiff, and the GPU tests.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+deps=$PWD/.devdeps
+cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DLFC_WITH_IO=OFF -DLFC_WITH_VTK=OFF -DLFC_WITH_QT=OFF -DLFC_WITH_CUDA=ON \
+  -DCMAKE_CUDA_ARCHITECTURES=90 \
+  -DLFC_GLM_INCLUDE_DIR=$deps/include -DLFC_JSON_INCLUDE_DIR=$deps/include \
+  -DLFC_CLI11_INCLUDE_DIR=$deps/include -DLFC_GTEST_SOURCE_DIR=$deps/googletest >/dev/null
+cmake --build build-gpu -j "$(nproc)"
