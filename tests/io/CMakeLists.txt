@@ -1,1 +1,1 @@
-lfc_add_tests_in_folder(io LIBS lfc_io LABELS sanitize)
+lfc_add_tests_in_folder(io LIBS lfc_io lfc_json LABELS sanitize)

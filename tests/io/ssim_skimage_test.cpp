@@ -1,0 +1,75 @@
+// SSIM against scikit-image on real image pairs: the PNG pairs and skimage's results in
+// tests/io/fixtures/ssim (made by datasets-scripts/make_ssim_fixtures.py from the shared
+// test stacks). The means and sampled map values must agree within 1e-4 (DESIGN.md §3).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/io/image_io.h"
+
+namespace lfc {
+
+namespace {
+
+const std::string kFixtures = std::string(LFC_SOURCE_DIR) + "/tests/io/fixtures/ssim/";
+
+nlohmann::json load_fixture() {
+  std::ifstream in(kFixtures + "ssim_skimage.json");
+  if (!in) throw std::runtime_error("missing " + kFixtures + "ssim_skimage.json");
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST(SsimSkimage, AgreesWithScikitImageOnRealImagePairs) {
+  const nlohmann::json doc = load_fixture();
+  ASSERT_GE(doc["cases"].size(), 10u);
+  for (bool single : {false, true}) {
+    double worst_mean = 0.0, worst_map = 0.0;
+    for (const auto& c : doc["cases"]) {
+      const std::string name = c["name"];
+      const ImageRGBA8 a = io::read_png(kFixtures + c["a"].get<std::string>());
+      const ImageRGBA8 b = io::read_png(kFixtures + c["b"].get<std::string>());
+      ASSERT_EQ(a.width, c["width"].get<int>()) << name;
+      ASSERT_EQ(a.height, c["height"].get<int>()) << name;
+      const auto& bg = c["background"];
+      SsimOptions options;
+      options.data_range = c["data_range"];
+      options.full_map = true;
+      options.single_precision = single;
+      const SsimResult r = ssim(
+          a, b, glm::vec3(bg[0].get<float>(), bg[1].get<float>(), bg[2].get<float>()), options);
+      const double expected = c["mean"];
+      EXPECT_NEAR(r.mean, expected, 1e-4) << name;
+      worst_mean = std::max(worst_mean, std::abs(r.mean - expected));
+      for (const auto& s : c["map_samples"]) {
+        const int x = s[0], y = s[1];
+        const double v = s[2];
+        EXPECT_NEAR(r.map.at(x, y)[0], v, 1e-4) << name << " at " << x << "," << y;
+        worst_map = std::max(worst_map, std::abs(double(r.map.at(x, y)[0]) - v));
+      }
+    }
+    std::printf("SSIM vs skimage %s (%zu pairs): worst |mean diff| %.3g, worst |map diff| %.3g\n",
+                single ? "single precision" : "double precision", doc["cases"].size(), worst_mean,
+                worst_map);
+    RecordProperty(single ? "worst_mean_diff_single" : "worst_mean_diff_double",
+                   std::to_string(worst_mean));
+  }
+}
+
+TEST(SsimSkimage, FixturePairsAreDistinctAndNonTrivial) {
+  // Guards the fixture itself: every case compares different images, away from 0 and 1.
+  const nlohmann::json doc = load_fixture();
+  for (const auto& c : doc["cases"]) {
+    EXPECT_NE(c["a"], c["b"]);
+    EXPECT_GT(c["mean"].get<double>(), 0.05) << c["name"];
+    EXPECT_LT(c["mean"].get<double>(), 0.999) << c["name"];
+  }
+}
+
+}  // namespace lfc

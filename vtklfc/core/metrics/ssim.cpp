@@ -1,0 +1,259 @@
+#include "vtklfc/core/metrics/ssim.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <vector>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/metrics/ssim_math.h"
+
+namespace lfc {
+
+namespace {
+
+constexpr int R = kSsimRadius;
+constexpr int kChannels = 5;  // E[x], E[y], E[x^2], E[y^2], E[xy] of the shifted images
+
+// GCC and Clang on x86-64 compile the kernel twice, for the baseline ISA and for x86-64-v3
+// (AVX2 + FMA), and pick one at load time; the kernel is always inlined into both clones.
+#if defined(__x86_64__) && defined(__GNUC__) && defined(__linux__) && !defined(LFC_SSIM_NO_CLONES)
+#define LFC_SSIM_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define LFC_SSIM_CLONES
+#endif
+#if defined(__GNUC__)
+#define LFC_SSIM_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define LFC_SSIM_ALWAYS_INLINE inline
+#endif
+
+// Vertical pass first: output row y reads the 11 source rows of its window (reflected at
+// the top and bottom) of both images and accumulates the five weighted moments of the
+// shifted values in one sweep, so every source value is loaded once per output row and
+// the squares and products are formed on the fly. The five vertically filtered rows (in
+// padded buffers, reflected at the left and right) are then filtered horizontally and
+// turned into the SSIM row. The working set is 11 rows of each image plus a few row
+// buffers, which stays in cache for 1280-wide frames; nothing is allocated per pixel.
+// Returns the mean SSIM over the interior; fills map (w * h floats) when not null.
+template <typename T>
+LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w, int h, T shift,
+                                          T c1, T c2, float* map) {
+  T taps[kSsimWindow];
+  ssim_gaussian_taps(kSsimSigma, R, taps);
+  const T t0 = taps[0], t1 = taps[1], t2 = taps[2], t3 = taps[3], t4 = taps[4], t5 = taps[5];
+  const std::size_t padded = std::size_t(w) + 2 * R;
+  // Five vertically filtered moment rows, each padded by R on both sides, then the five
+  // horizontally filtered moments and the SSIM of the current row.
+  std::vector<T> buffer(kChannels * padded + kChannels * std::size_t(w) + std::size_t(w), T(0));
+  T* vert[kChannels];
+  T* mom[kChannels];
+  for (int c = 0; c < kChannels; ++c) {
+    vert[c] = buffer.data() + c * padded;
+    mom[c] = buffer.data() + kChannels * padded + c * std::size_t(w);
+  }
+  T* row_ssim = buffer.data() + kChannels * padded + kChannels * std::size_t(w);
+
+  double interior_sum = 0.0;
+  for (int y = 0; y < h; ++y) {
+    // Vertical window sums of x, y, x^2, y^2, xy of the shifted values.
+    const float* ra[kSsimWindow];
+    const float* rb[kSsimWindow];
+    for (int j = 0; j < kSsimWindow; ++j) {
+      const std::size_t row = std::size_t(ssim_reflect(y + j - R, h)) * std::size_t(w);
+      ra[j] = a + row;
+      rb[j] = b + row;
+    }
+    {
+      T* __restrict sx = vert[0] + R;
+      T* __restrict sy = vert[1] + R;
+      T* __restrict sxx = vert[2] + R;
+      T* __restrict syy = vert[3] + R;
+      T* __restrict sxy = vert[4] + R;
+#pragma GCC ivdep
+      for (int i = 0; i < w; ++i) {
+        T ax = 0, ay = 0, axx = 0, ayy = 0, axy = 0;
+        for (int j = 0; j < kSsimWindow; ++j) {
+          const T t = taps[j];
+          const T x = T(ra[j][i]) - shift;
+          const T v = T(rb[j][i]) - shift;
+          ax += t * x;
+          ay += t * v;
+          axx += t * (x * x);
+          ayy += t * (v * v);
+          axy += t * (x * v);  // x * v, not (t * x) * v: keeps ssim(a, b) == ssim(b, a)
+        }
+        sx[i] = ax;
+        sy[i] = ay;
+        sxx[i] = axx;
+        syy[i] = ayy;
+        sxy[i] = axy;
+      }
+    }
+    // Reflect R values at both ends (index p of a padded row is column p - R), then the
+    // horizontal window sums, using the symmetry of the taps.
+    for (int c = 0; c < kChannels; ++c) {
+      T* v = vert[c];
+      for (int p = 0; p < R; ++p) {
+        v[p] = v[R + ssim_reflect(p - R, w)];
+        v[w + R + p] = v[R + ssim_reflect(w + p, w)];
+      }
+      const T* __restrict in = v;
+      T* __restrict out = mom[c];
+      for (int i = 0; i < w; ++i) {
+        const T* q = in + i;
+        out[i] = t5 * q[5] + t4 * (q[4] + q[6]) + t3 * (q[3] + q[7]) + t2 * (q[2] + q[8]) +
+                 t1 * (q[1] + q[9]) + t0 * (q[0] + q[10]);
+      }
+    }
+    {
+      const T* __restrict mx = mom[0];
+      const T* __restrict my = mom[1];
+      const T* __restrict mxx = mom[2];
+      const T* __restrict myy = mom[3];
+      const T* __restrict mxy = mom[4];
+      T* __restrict out = row_ssim;
+      for (int i = 0; i < w; ++i)
+        out[i] = ssim_from_moments(mx[i], my[i], mxx[i], myy[i], mxy[i], c1, c2, shift);
+    }
+    if (map) {
+      float* out = map + std::size_t(y) * w;
+      for (int i = 0; i < w; ++i) out[i] = float(row_ssim[i]);
+    }
+    if (y >= R && y < h - R) {
+      // Interior columns, in double with four independent partial sums.
+      double s4[4] = {0.0, 0.0, 0.0, 0.0};
+      int i = R;
+      for (; i + 4 <= w - R; i += 4)
+        for (int k = 0; k < 4; ++k) s4[k] += double(row_ssim[i + k]);
+      for (; i < w - R; ++i) s4[0] += double(row_ssim[i]);
+      interior_sum += (s4[0] + s4[1]) + (s4[2] + s4[3]);
+    }
+  }
+  return interior_sum / (double(w - 2 * R) * double(h - 2 * R));
+}
+
+LFC_SSIM_CLONES double ssim_kernel_double(const float* a, const float* b, int w, int h,
+                                          double shift, double c1, double c2, float* map) {
+  return ssim_kernel<double>(a, b, w, h, shift, c1, c2, map);
+}
+
+LFC_SSIM_CLONES double ssim_kernel_float(const float* a, const float* b, int w, int h, float shift,
+                                         float c1, float c2, float* map) {
+  return ssim_kernel<float>(a, b, w, h, shift, c1, c2, map);
+}
+
+// Sum in double with eight independent partial sums (one chain would be latency-bound).
+double sum_pixels(const ImageF& img) {
+  double s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  const float* p = img.pixels.data();
+  const std::size_t n = img.pixels.size();
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int k = 0; k < 8; ++k) s[k] += double(p[i + k]);
+  for (; i < n; ++i) s[0] += double(p[i]);
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+}
+
+std::string size_text(const ImageF& img) {
+  return std::to_string(img.width) + "x" + std::to_string(img.height);
+}
+
+}  // namespace
+
+SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
+  if (a.width != b.width || a.height != b.height)
+    throw Error("SSIM of images of different sizes: " + size_text(a) + " and " + size_text(b));
+  if (a.width < kSsimWindow || a.height < kSsimWindow)
+    throw Error("SSIM needs images of at least " + std::to_string(kSsimWindow) + "x" +
+                std::to_string(kSsimWindow) + " pixels, got " + size_text(a));
+  LFC_CHECK(a.pixels.size() == std::size_t(a.width) * a.height &&
+            b.pixels.size() == a.pixels.size());
+  if (!(options.data_range > 0.0) || !std::isfinite(options.data_range))
+    throw Error("SSIM data range must be positive and finite, got " +
+                std::to_string(options.data_range));
+  if (!(options.k1 > 0.0) || !(options.k2 > 0.0) || !std::isfinite(options.k1) ||
+      !std::isfinite(options.k2))
+    throw Error("SSIM constants K1, K2 must be positive and finite");
+
+  // The common mean of both images: subtracting it keeps the squares small, so that the
+  // float window sums lose little to E[x^2] - E[x]^2. The sum also detects NaN and inf.
+  // Summed separately so that ssim(a, b) and ssim(b, a) use the same shift exactly.
+  const double sum_a = sum_pixels(a), sum_b = sum_pixels(b);
+  if (!std::isfinite(sum_a) || !std::isfinite(sum_b))
+    throw Error("SSIM of images with non-finite pixel values");
+  const double shift = (sum_a + sum_b) / (2.0 * double(a.pixels.size()));
+
+  const SsimConstants c = ssim_constants(options.data_range, options.k1, options.k2);
+  SsimResult result;
+  float* map = nullptr;
+  if (options.full_map) {
+    result.map = ImageF(a.width, a.height);
+    map = result.map.pixels.data();
+  }
+  if (options.single_precision)
+    result.mean = ssim_kernel_float(a.pixels.data(), b.pixels.data(), a.width, a.height,
+                                    float(shift), float(c.c1), float(c.c2), map);
+  else
+    result.mean = ssim_kernel_double(a.pixels.data(), b.pixels.data(), a.width, a.height, shift,
+                                     c.c1, c.c2, map);
+  if (!std::isfinite(result.mean))
+    throw Error("SSIM is not finite (pixel values too large for the data range?)");
+  return result;
+}
+
+ImageF luminance(const ImageRGBA8& premultiplied, const glm::vec3& background) {
+  ImageF out(premultiplied.width, premultiplied.height);
+  const float br = background.r * 255.f, bg = background.g * 255.f, bb = background.b * 255.f;
+  const std::uint8_t* in = premultiplied.pixels.data();
+  const std::size_t n = out.pixels.size();
+  for (std::size_t i = 0; i < n; ++i) out.pixels[i] = composite_luma(in + 4 * i, br, bg, bb);
+  return out;
+}
+
+ImageF luminance(const ImageRGBAF& premultiplied, const glm::vec3& background) {
+  ImageF out(premultiplied.width, premultiplied.height);
+  const float* in = premultiplied.pixels.data();
+  const std::size_t n = out.pixels.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = in + 4 * i;
+    const float t = 1.f - p[3];
+    out.pixels[i] =
+        255.f * (kLumaR * (p[0] + t * background.r) + kLumaG * (p[1] + t * background.g) +
+                 kLumaB * (p[2] + t * background.b));
+  }
+  return out;
+}
+
+SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& background,
+                const SsimOptions& options) {
+  if (a.width != b.width || a.height != b.height)
+    throw Error("SSIM of images of different sizes: " + std::to_string(a.width) + "x" +
+                std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
+                std::to_string(b.height));
+  return ssim(luminance(a, background), luminance(b, background), options);
+}
+
+std::string ssim_variant(const SsimOptions& options, const glm::vec3& background) {
+  std::ostringstream out;
+  out << "SSIM (Wang et al. 2004): " << kSsimWindow << "x" << kSsimWindow
+      << " Gaussian window, sigma " << kSsimSigma << ", K1 " << options.k1 << ", K2 " << options.k2
+      << ", population covariance, reflected edges, mean over the interior (" << R
+      << " px border excluded); Rec. 601 luma of RGB composited over background (" << background.r
+      << ", " << background.g << ", " << background.b << "); data range " << options.data_range
+      << "; as skimage structural_similarity(gaussian_weights=True, sigma=1.5, "
+         "use_sample_covariance=False)";
+  return out.str();
+}
+
+ImageGray8 ssim_map_to_gray(const ImageF& map) {
+  ImageGray8 out(map.width, map.height);
+  for (std::size_t i = 0; i < map.pixels.size(); ++i) {
+    const float v = map.pixels[i];
+    const float c = std::isfinite(v) ? (v < 0.f ? 0.f : (v > 1.f ? 1.f : v)) : 0.f;
+    out.pixels[i] = std::uint8_t(std::lround(c * 255.f));
+  }
+  return out;
+}
+
+}  // namespace lfc
