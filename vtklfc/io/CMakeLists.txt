@@ -2,7 +2,12 @@
 add_library(lfc_io
   atomic_file.cpp
   image_io.cpp
+  zstack_metadata.cpp
+  zstack_reader.cpp
+  zstack_sample.cpp
+  zstack_tiff.cpp
+  zstack_writer.cpp
 )
 target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG)
+target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG Threads::Threads)
 lfc_target_defaults(lfc_io)

@@ -1,0 +1,336 @@
+#include "vtklfc/io/zstack_sample.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include <glm/geometric.hpp>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/io/zstack_writer.h"
+
+namespace lfc::io {
+
+namespace {
+
+// ---- deterministic randomness: a counter-based hash, no library distributions ----
+
+std::uint64_t mix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t hash4(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
+  return mix64(seed ^ mix64(a ^ mix64(b ^ mix64(c))));
+}
+
+double unit_double(std::uint64_t h) {
+  return double(h >> 11) * (1.0 / 9007199254740992.0);
+}
+
+// Sequential generator for the scene (cell placement): splitmix64.
+struct Rng {
+  std::uint64_t state;
+  explicit Rng(std::uint64_t seed) : state(mix64(seed ^ 0x5A17E5A17E5ull)) {}
+  double uniform() {
+    state += 0x9E3779B97F4A7C15ull;
+    return unit_double(mix64(state));
+  }
+  double range(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+};
+
+// Smooth value noise in [0, 1] on a lattice of `cell` micron.
+double value_noise(std::uint64_t seed, const glm::dvec3& p, double cell) {
+  const glm::dvec3 q = p / cell;
+  const glm::dvec3 f = glm::floor(q);
+  glm::dvec3 t = q - f;
+  t = t * t * (3.0 - 2.0 * t);
+  const auto i = std::int64_t(f.x), j = std::int64_t(f.y), k = std::int64_t(f.z);
+  double v = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+    const double w = (dx ? t.x : 1 - t.x) * (dy ? t.y : 1 - t.y) * (dz ? t.z : 1 - t.z);
+    v += w * unit_double(
+                 hash4(seed, std::uint64_t(i + dx), std::uint64_t(j + dy), std::uint64_t(k + dz)));
+  }
+  return v;
+}
+
+// Optics and camera, in micron and photo-electrons.
+constexpr double kPsfXY = 0.14;        // PSF sigma in x/y
+constexpr double kPsfZ = 0.45;         // PSF sigma in z: axial blur about 3x lateral
+constexpr double kMembrane = 0.06;     // membrane half-thickness (sigma)
+constexpr double kNucleusEdge = 0.12;  // intrinsic softness of the nuclear edge
+constexpr double kMargin = 1.6;        // beyond radius + margin a cell contributes nothing
+constexpr double kGain = 1400.0;       // photo-electrons per unit of brightness
+constexpr double kAutofluorescence = 25.0;
+constexpr double kOffset = 100.0;      // camera offset (counts)
+constexpr double kReadNoise = 3.0;     // counts
+constexpr double kAttenuation = 80.0;  // micron: signal falls off with depth
+
+double edge_sigma(double intrinsic, const glm::dvec3& n) {
+  return std::sqrt(intrinsic * intrinsic + kPsfXY * kPsfXY * (n.x * n.x + n.y * n.y) +
+                   kPsfZ * kPsfZ * n.z * n.z);
+}
+
+double smooth_step_erf(double u) {
+  return 0.5 * (1.0 + std::erf(u * 0.7071067811865476));
+}
+
+}  // namespace
+
+SampleStack::~SampleStack() = default;
+
+SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
+  if (opt_.nx <= 0 || opt_.ny <= 0 || opt_.nz <= 0) throw Error("sample: size must be positive");
+  for (int a = 0; a < 3; ++a)
+    if (!(opt_.spacing[a] > 0.0) || !std::isfinite(opt_.spacing[a]))
+      throw Error("sample: spacing must be positive");
+  const glm::dvec3 size =
+      glm::dvec3(double(opt_.nx), double(opt_.ny), double(opt_.nz)) * opt_.spacing;
+  Rng rng(opt_.seed);
+
+  // A colony: cell centres inside an ellipsoid filling most of the field of view and the
+  // middle of the depth, placed by dart throwing with a minimum gap.
+  const double r_min = 3.0, r_max = 4.3;
+  const glm::dvec3 mid = 0.5 * size;
+  const glm::dvec3 colony(std::max(0.5, 0.5 * size.x - r_max), std::max(0.5, 0.5 * size.y - r_max),
+                          std::max(0.3, 0.5 * size.z - r_max - 0.6));
+  // Enough darts to pack the colony (cells included) to about 70 %.
+  const double r_mean = 0.5 * (r_min + r_max);
+  const double outer = 4.18879 * (colony.x + r_mean) * (colony.y + r_mean) * (colony.z + r_mean);
+  const std::int64_t target =
+      std::max<std::int64_t>(1, std::int64_t(outer * 0.7 / (4.18879 * r_mean * r_mean * r_mean)));
+  bucket_ = 2.0 * (r_max + kMargin);
+  gx_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.x / bucket_)));
+  gy_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.y / bucket_)));
+  gz_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.z / bucket_)));
+  if (gx_ * gy_ * gz_ > (std::int64_t(1) << 26))
+    throw Error("sample: stack too large for the cell grid");
+  buckets_.assign(std::size_t(gx_ * gy_ * gz_), {});
+  auto bucket_of = [&](const glm::dvec3& p, std::int64_t& bx, std::int64_t& by, std::int64_t& bz) {
+    bx = std::clamp<std::int64_t>(std::int64_t(p.x / bucket_), 0, gx_ - 1);
+    by = std::clamp<std::int64_t>(std::int64_t(p.y / bucket_), 0, gy_ - 1);
+    bz = std::clamp<std::int64_t>(std::int64_t(p.z / bucket_), 0, gz_ - 1);
+  };
+  const std::int64_t attempts = target * 60;
+  for (std::int64_t a = 0; a < attempts && std::int64_t(cells_.size()) < target; ++a) {
+    glm::dvec3 u(rng.range(-1, 1), rng.range(-1, 1), rng.range(-1, 1));
+    const double radius = rng.range(r_min, r_max);
+    if (glm::dot(u, u) > 1.0) continue;
+    const glm::dvec3 c = mid + u * colony;
+    std::int64_t bx, by, bz;
+    bucket_of(c, bx, by, bz);
+    bool ok = true;
+    for (std::int64_t k = std::max<std::int64_t>(0, bz - 1); ok && k <= std::min(gz_ - 1, bz + 1);
+         ++k)
+      for (std::int64_t j = std::max<std::int64_t>(0, by - 1); ok && j <= std::min(gy_ - 1, by + 1);
+           ++j)
+        for (std::int64_t i = std::max<std::int64_t>(0, bx - 1);
+             ok && i <= std::min(gx_ - 1, bx + 1); ++i)
+          for (std::int32_t idx : buckets_[std::size_t((k * gy_ + j) * gx_ + i)]) {
+            const Cell& o = cells_[std::size_t(idx)];
+            if (glm::length(o.center - c) < 0.78 * (o.radius + radius)) {
+              ok = false;
+              break;
+            }
+          }
+    if (!ok) continue;
+    Cell cell;
+    cell.center = c;
+    cell.radius = radius;
+    const glm::dvec3 off(rng.range(-1, 1), rng.range(-1, 1), rng.range(-0.5, 0.5));
+    cell.nucleus_center = c + 0.12 * radius * off;
+    const double nr = rng.range(0.40, 0.50) * radius;
+    cell.nucleus_radii =
+        nr * glm::dvec3(rng.range(0.85, 1.15), rng.range(0.85, 1.15), rng.range(0.75, 0.95));
+    cell.membrane = rng.range(0.45, 0.75);
+    cell.cytoplasm = rng.range(0.06, 0.12);
+    cell.nucleus = rng.range(0.45, 0.80);
+    const int nspots = 5 + int(rng.uniform() * 8.0);
+    for (int s = 0; s < nspots; ++s) {
+      // Vesicles in the cytoplasm, between the nucleus and the membrane.
+      glm::dvec3 d(rng.range(-1, 1), rng.range(-1, 1), rng.range(-1, 1));
+      const double len = glm::length(d);
+      if (len < 1e-6) continue;
+      d /= len;
+      const double rr = rng.range(0.62, 0.85) * radius;
+      cell.spots.push_back({c + d * rr, rng.range(0.10, 0.18), rng.range(1.2, 2.4)});
+    }
+    const int nucleoli = 1 + int(rng.uniform() * 2.0);
+    for (int s = 0; s < nucleoli; ++s) {
+      const glm::dvec3 d(rng.range(-0.4, 0.4), rng.range(-0.4, 0.4), rng.range(-0.3, 0.3));
+      cell.spots.push_back({cell.nucleus_center + d * cell.nucleus_radii, rng.range(0.35, 0.5),
+                            rng.range(0.35, 0.6)});
+    }
+    buckets_[std::size_t((bz * gy_ + by) * gx_ + bx)].push_back(std::int32_t(cells_.size()));
+    cells_.push_back(std::move(cell));
+  }
+}
+
+double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& near) const {
+  // Power-diagram cells (Voronoi weighted by radius) clipped by each cell's sphere: the
+  // nearest and second-nearest cells decide which boundary is closest.
+  const Cell* c1 = nullptr;
+  const Cell* c2 = nullptr;
+  double p1 = 1e300, p2 = 1e300;
+  double spots = 0.0;
+  for (const Cell* c : near) {
+    const glm::dvec3 d = p - c->center;
+    const double d2 = glm::dot(d, d);
+    const double reach = c->radius + kMargin;
+    if (d2 > reach * reach) continue;
+    const double pw = d2 - c->radius * c->radius;
+    if (pw < p1) {
+      p2 = p1;
+      c2 = c1;
+      p1 = pw;
+      c1 = c;
+    } else if (pw < p2) {
+      p2 = pw;
+      c2 = c;
+    }
+    for (const Spot& s : c->spots) {
+      const glm::dvec3 e = p - s.pos;
+      const double vxy = s.sigma * s.sigma + kPsfXY * kPsfXY,
+                   vz = s.sigma * s.sigma + kPsfZ * kPsfZ;
+      const double q = (e.x * e.x + e.y * e.y) / vxy + e.z * e.z / vz;
+      if (q > 25.0) continue;
+      // Peak of a Gaussian blob convolved with the PSF: the blur spreads the same light.
+      const double peak =
+          s.amplitude * (s.sigma * s.sigma / vxy) * std::sqrt(s.sigma * s.sigma / vz);
+      spots += peak * std::exp(-0.5 * q);
+    }
+  }
+  if (!c1) return spots;
+  const glm::dvec3 r = p - c1->center;
+  const double d1 = std::sqrt(glm::dot(r, r));
+  // Signed distance to the cell boundary (positive inside) and that boundary's normal.
+  double s = c1->radius - d1;
+  glm::dvec3 n = d1 > 1e-9 ? r / d1 : glm::dvec3(0, 0, 1);
+  if (c2) {
+    const glm::dvec3 a = c2->center - c1->center;
+    const double la = std::sqrt(glm::dot(a, a));
+    if (la > 1e-9) {
+      const double dv = (p2 - p1) / (2.0 * la);
+      if (dv < s) {
+        s = dv;
+        n = a / la;
+      }
+    }
+  }
+  const double w = edge_sigma(kMembrane, n);
+  double v = c1->membrane * (kMembrane / w) * std::exp(-0.5 * s * s / (w * w)) * 2.2;
+  v += c1->cytoplasm * smooth_step_erf(s / w);
+  // Nucleus: a soft ellipsoid with chromatin texture.
+  const glm::dvec3 q = (p - c1->nucleus_center) / c1->nucleus_radii;
+  const double t = std::sqrt(glm::dot(q, q));
+  if (t < 2.0) {
+    const glm::dvec3 pq = p - c1->nucleus_center;
+    const double dist = std::sqrt(glm::dot(pq, pq));
+    const double sd =
+        t > 1e-9 ? (1.0 - t) * dist / t : glm::dot(c1->nucleus_radii, glm::dvec3(1.0 / 3.0));
+    glm::dvec3 g = q / c1->nucleus_radii;
+    const double lg = std::sqrt(glm::dot(g, g));
+    g = lg > 1e-12 ? g / lg : glm::dvec3(0, 0, 1);
+    const double wn = edge_sigma(kNucleusEdge, g);
+    const double texture = 0.7 + 0.45 * value_noise(opt_.seed ^ 0xC0FFEEull, p, 0.45);
+    v += c1->nucleus * texture * smooth_step_erf(sd / wn);
+  }
+  return v + spots;
+}
+
+void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
+                              std::uint16_t* dst) const {
+  const glm::dvec3 sp = opt_.spacing;
+  const double pz = double(z) * sp.z;
+  const double atten = std::exp(-pz / kAttenuation);
+  constexpr std::int64_t kTile = 32;
+  std::vector<const Cell*> near;
+  for (std::int64_t ty = y0; ty < y1; ty += kTile) {
+    const std::int64_t ty1 = std::min(y1, ty + kTile);
+    for (std::int64_t tx = 0; tx < opt_.nx; tx += kTile) {
+      const std::int64_t tx1 = std::min(opt_.nx, tx + kTile);
+      // Cells whose reach (radius + margin) can touch this tile at depth z.
+      const glm::dvec3 lo(double(tx) * sp.x, double(ty) * sp.y, pz);
+      const glm::dvec3 hi(double(tx1 - 1) * sp.x, double(ty1 - 1) * sp.y, pz);
+      near.clear();
+      const double reach_max = 4.3 + kMargin;
+      auto clampb = [](double v, double b, std::int64_t n) {
+        return std::clamp<std::int64_t>(std::int64_t(std::floor(v / b)), 0, n - 1);
+      };
+      const std::int64_t bx0 = clampb(lo.x - reach_max, bucket_, gx_),
+                         bx1 = clampb(hi.x + reach_max, bucket_, gx_);
+      const std::int64_t by0 = clampb(lo.y - reach_max, bucket_, gy_),
+                         by1 = clampb(hi.y + reach_max, bucket_, gy_);
+      const std::int64_t bz0 = clampb(pz - reach_max, bucket_, gz_),
+                         bz1 = clampb(pz + reach_max, bucket_, gz_);
+      for (std::int64_t k = bz0; k <= bz1; ++k)
+        for (std::int64_t j = by0; j <= by1; ++j)
+          for (std::int64_t i = bx0; i <= bx1; ++i)
+            for (std::int32_t idx : buckets_[std::size_t((k * gy_ + j) * gx_ + i)]) {
+              const Cell& c = cells_[std::size_t(idx)];
+              const glm::dvec3 nearest = glm::clamp(c.center, lo, hi);
+              const double reach = c.radius + kMargin;
+              const glm::dvec3 d = nearest - c.center;
+              if (glm::dot(d, d) <= reach * reach) near.push_back(&c);
+            }
+      // The cells are visited in index order whatever the tile, so sums do not depend on
+      // the tiling or the threads.
+      std::sort(near.begin(), near.end());
+      for (std::int64_t y = ty; y < ty1; ++y) {
+        for (std::int64_t x = tx; x < tx1; ++x) {
+          const glm::dvec3 p(double(x) * sp.x, double(y) * sp.y, pz);
+          const double v = near.empty() ? 0.0 : signal(p, near);
+          const double lambda = kAutofluorescence + kGain * atten * v;
+          const std::uint64_t h =
+              hash4(opt_.seed, std::uint64_t(x), std::uint64_t(y), std::uint64_t(z));
+          const double u1 = std::max(unit_double(h), 1e-300), u2 = unit_double(mix64(h));
+          const double rad = std::sqrt(-2.0 * std::log(u1));
+          const double g1 = rad * std::cos(6.283185307179586 * u2),
+                       g2 = rad * std::sin(6.283185307179586 * u2);
+          const double counts = kOffset + lambda + std::sqrt(lambda) * g1 + kReadNoise * g2;
+          dst[y * opt_.nx + x] = std::uint16_t(std::clamp(std::lround(counts), 0L, 65535L));
+        }
+      }
+    }
+  }
+}
+
+void SampleStack::slice(std::int64_t z, std::uint16_t* dst) const {
+  LFC_CHECK(z >= 0 && z < opt_.nz);
+  unsigned n = opt_.threads ? opt_.threads : std::max(1u, std::thread::hardware_concurrency());
+  n = unsigned(std::min<std::int64_t>(n, (opt_.ny + 31) / 32));
+  if (n <= 1) {
+    render_rows(z, 0, opt_.ny, dst);
+    return;
+  }
+  // Bands of whole 32-row tiles per thread.
+  const std::int64_t tiles = (opt_.ny + 31) / 32;
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < n; ++t) {
+    const std::int64_t a = tiles * t / n * 32, b = std::min(opt_.ny, tiles * (t + 1) / n * 32);
+    if (a < b) pool.emplace_back([=] { render_rows(z, a, b, dst); });
+  }
+  for (auto& th : pool) th.join();
+}
+
+void write_sample_stack(const std::string& path, const SampleOptions& options,
+                        const ProgressFn& progress) {
+  SampleStack stack(options);
+  WriteOptions w;
+  w.spacing = options.spacing;
+  w.unit = "micron";
+  ZStackWriter writer(path, options.nx, options.ny, options.nz, VoxelType::UInt16, w);
+  std::vector<std::uint16_t> slice(std::size_t(options.nx) * std::size_t(options.ny));
+  for (std::int64_t z = 0; z < options.nz; ++z) {
+    stack.slice(z, slice.data());
+    writer.write_slice(slice.data());
+    if (progress && !progress(z + 1, options.nz)) throw Cancelled();
+  }
+  writer.commit();
+}
+
+}  // namespace lfc::io

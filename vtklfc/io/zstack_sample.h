@@ -1,0 +1,68 @@
+// A synthetic, microscope-like z-stack for demos and tests: a colony of cells with soft
+// membranes, brighter textured nuclei with soft edges and sub-cellular spots, imaged with
+// a point-spread function that is wider in z than in x/y, over a camera background with
+// Poisson-like shot noise and Gaussian read noise. Every voxel is a pure function of the
+// seed and its position (noise included), so a stack is identical for a seed whatever the
+// thread count or slice order, and slices are generated one at a time: a 4096 x 4096 x 61
+// stack needs no more memory than one slice.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "vtklfc/io/zstack_reader.h"
+
+namespace lfc::io {
+
+struct SampleOptions {
+  std::int64_t nx = 256, ny = 256, nz = 48;
+  std::uint64_t seed = 1;
+  glm::dvec3 spacing{0.1, 0.1, 0.4};  ///< micron per voxel
+  unsigned threads = 0;               ///< 0: all hardware threads
+};
+
+/// The cell colony of one seed; slice(z) renders one uint16 slice of it.
+class SampleStack {
+ public:
+  explicit SampleStack(const SampleOptions& options);
+  ~SampleStack();
+
+  const SampleOptions& options() const { return opt_; }
+  std::int64_t cell_count() const { return std::int64_t(cells_.size()); }
+  /// Renders slice z (nx * ny voxels, x fastest) into dst.
+  void slice(std::int64_t z, std::uint16_t* dst) const;
+
+  struct Spot {
+    glm::dvec3 pos;
+    double sigma, amplitude;
+  };
+  struct Cell {
+    glm::dvec3 center;
+    double radius;
+    glm::dvec3 nucleus_center, nucleus_radii;
+    double membrane, cytoplasm, nucleus;  // brightness
+    std::vector<Spot> spots;
+  };
+
+ private:
+  void render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1, std::uint16_t* dst) const;
+  double signal(const glm::dvec3& p, const std::vector<const Cell*>& near) const;
+
+  SampleOptions opt_;
+  std::vector<Cell> cells_;
+  // Uniform grid over the cells, for finding the few that can touch a tile.
+  double bucket_ = 1.0;
+  std::int64_t gx_ = 1, gy_ = 1, gz_ = 1;
+  std::vector<std::vector<std::int32_t>> buckets_;
+};
+
+/// Generates the stack slice by slice and writes it with ZStackWriter (ImageJ metadata,
+/// micron spacing). `progress` is called after each slice; returning false cancels
+/// (lfc::Cancelled, the target is left untouched).
+void write_sample_stack(const std::string& path, const SampleOptions& options,
+                        const ProgressFn& progress = {});
+
+}  // namespace lfc::io
