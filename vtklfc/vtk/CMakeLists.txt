@@ -1,9 +1,14 @@
 # vtklfc: VTK adapter (volume scene, full-resolution and preview rendering, page
-# rendering, idle-time filler). Depends on lfc_core and VTK; no Qt.
+# rendering, idle-time filler). Depends on lfc_core and VTK; no Qt. VTK is a public
+# dependency: the scene hands out vtkImageData and vtkVolumeProperty (the viewer uses them).
+find_package(X11 REQUIRED)
 add_library(vtklfc
-  placeholder.cpp
+  offscreen_renderer.cpp
+  transfer_function.cpp
+  volume_scene.cpp
+  x_display.cpp
 )
 target_include_directories(vtklfc PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vtklfc PUBLIC lfc_core PRIVATE ${VTK_LIBRARIES})
+target_link_libraries(vtklfc PUBLIC lfc_core ${VTK_LIBRARIES} PRIVATE X11::X11)
 lfc_target_defaults(vtklfc)
 vtk_module_autoinit(TARGETS vtklfc MODULES ${VTK_LIBRARIES})

@@ -1,0 +1,224 @@
+#include "vtklfc/vtk/offscreen_renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include <vtkCamera.h>
+#include <vtkFixedPointVolumeRayCastMapper.h>
+#include <vtkGPUVolumeRayCastMapper.h>
+#include <vtkNew.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVolume.h>
+#include <vtkVolumeMapper.h>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/vtk/x_display.h"
+
+namespace lfc::scene {
+
+const char* to_string(MapperKind kind) {
+  return kind == MapperKind::Gpu ? "gpu" : "cpu";
+}
+
+MapperKind parse_mapper(const std::string& name) {
+  if (name == "gpu") return MapperKind::Gpu;
+  if (name == "cpu") return MapperKind::Cpu;
+  throw Error("unknown mapper '" + name + "' (valid: gpu, cpu)");
+}
+
+struct OffscreenRenderer::Vtk {
+  vtkSmartPointer<vtkRenderWindow> window;
+  vtkSmartPointer<vtkRenderer> renderer;
+  vtkSmartPointer<vtkVolume> volume;
+  /// One mapper per input (full volume, each downsampled copy), so that switching between
+  /// full and preview quality does not re-upload the volume to the GPU mapper's texture.
+  std::map<vtkImageData*, vtkSmartPointer<vtkVolumeMapper>> mappers;
+  vtkNew<vtkUnsignedCharArray> pixels;
+};
+
+OffscreenRenderer::OffscreenRenderer(std::shared_ptr<VolumeScene> scene, MapperKind mapper)
+    : scene_(std::move(scene)), mapper_(mapper), vtk_(std::make_unique<Vtk>()) {
+  LFC_CHECK_MSG(scene_ != nullptr, "OffscreenRenderer: no scene");
+  require_x_display();
+  Vtk& v = *vtk_;
+  v.window = vtkSmartPointer<vtkRenderWindow>::New();
+  v.window->SetOffScreenRendering(1);
+  v.window->SetAlphaBitPlanes(1);  // real alpha: pages are composited later
+  v.window->SetMultiSamples(0);    // multisampling would blend edge alpha with the clear colour
+  v.window->SetSize(64, 64);
+  v.renderer = vtkSmartPointer<vtkRenderer>::New();
+  v.renderer->SetBackground(0.0, 0.0, 0.0);
+  v.renderer->SetBackgroundAlpha(0.0);
+  v.renderer->SetUseFXAA(false);
+  v.window->AddRenderer(v.renderer);
+  v.volume = vtkSmartPointer<vtkVolume>::New();
+  v.volume->SetProperty(scene_->property());
+  v.renderer->AddVolume(v.volume);
+}
+
+OffscreenRenderer::~OffscreenRenderer() = default;
+
+ImageRGBA8 OffscreenRenderer::render(const PinholeCamera& camera, const RenderQuality& quality) {
+  TexelRect rect;
+  const ProjectiveCamera pc = from_pinhole(camera, &rect);
+  return render(pc, rect, quality);
+}
+
+namespace {
+
+bool near(double a, double b, double tol = 1e-6) {
+  return std::abs(a - b) <= tol;
+}
+
+double finest_spacing(const VolumeGrid& g) {
+  return std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+}
+
+}  // namespace
+
+ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera_in, const TexelRect& rect,
+                                     const RenderQuality& quality) {
+  const int w = rect.width(), h = rect.height();
+  LFC_CHECK_MSG(w > 0 && h > 0 && w <= kMaxRenderSize && h <= kMaxRenderSize,
+                "render size " << w << " x " << h << " (1 to " << kMaxRenderSize << " per side)");
+  LFC_CHECK_MSG(camera_in.texel > 0.0 && std::isfinite(camera_in.texel),
+                "camera texel size " << camera_in.texel);
+  LFC_CHECK_MSG(quality.image_sample_distance >= 1.0 && quality.image_sample_distance <= 16.0,
+                "image sample distance " << quality.image_sample_distance << " (1 to 16)");
+  LFC_CHECK_MSG(quality.sample_distance > 0.0 && quality.sample_distance <= 64.0,
+                "sample distance " << quality.sample_distance << " voxels (0 to 64)");
+  LFC_CHECK_MSG(quality.volume_downsample >= 1 && quality.volume_downsample <= 16,
+                "volume downsample " << quality.volume_downsample << " (1 to 16)");
+
+  // The camera basis must be orthonormal with the image plane facing the eye; VTK cameras
+  // are right-handed (e_x x e_y = normal), a mirrored one is rendered mirrored and flipped.
+  ProjectiveCamera cam = camera_in;
+  const glm::dvec3 ex = cam.e_x, ey = cam.e_y, n = cam.normal;
+  LFC_CHECK_MSG(near(glm::length(ex), 1.0) && near(glm::length(ey), 1.0) &&
+                    near(glm::length(n), 1.0) && near(glm::dot(ex, ey), 0.0) &&
+                    near(glm::dot(ex, n), 0.0) && near(glm::dot(ey, n), 0.0),
+                "projective camera axes are not orthonormal");
+  const bool mirrored = glm::dot(glm::cross(ex, ey), n) < 0.0;
+  double x0 = rect.x0, x1 = rect.x1, y0 = rect.y0, y1 = rect.y1;
+  if (mirrored) {
+    cam.e_x = -cam.e_x;
+    x0 = -rect.x1;
+    x1 = -rect.x0;
+  }
+  // The fixed-point mapper casts no rays for the last column and the top row of the
+  // viewport when the volume extends past them (seen as seams between tiled pages), so
+  // it renders one texel more on those sides, which is cropped again below.
+  const int pad = mapper_ == MapperKind::Cpu ? 1 : 0;
+  x1 += pad;
+  y0 -= pad;
+  const int rw = w + pad, rh = h + pad;
+  const glm::dvec3 to_origin = cam.origin - cam.eye;
+  const double f = glm::dot(to_origin, cam.normal);
+  LFC_CHECK_MSG(f > 0.0, "image plane is not in front of the camera eye");
+  const double ox = glm::dot(to_origin, cam.e_x), oy = glm::dot(to_origin, cam.e_y);
+  const double t = cam.texel;
+
+  // The window of the rectangle on the plane at unit depth, in VTK view coordinates
+  // (x along e_x, y up = -e_y), as window centre + vertical view angle: exact for a
+  // plane perpendicular to the view direction and square texels.
+  const double left = (ox + x0 * t) / f, right = (ox + x1 * t) / f;
+  const double top = -(oy + y0 * t) / f, bottom = -(oy + y1 * t) / f;
+  const double half_h = 0.5 * (top - bottom);
+  const double view_angle = 2.0 * std::atan(half_h) * 180.0 / M_PI;
+  LFC_CHECK_MSG(view_angle > 1e-6 && view_angle < 179.0,
+                "page window spans " << view_angle << " degrees (VTK allows up to 179)");
+
+  Vtk& v = *vtk_;
+  // Mapper for the requested level of detail.
+  vtkImageData* input = scene_->downsampled(quality.volume_downsample);
+  auto it = v.mappers.find(input);
+  if (it == v.mappers.end()) {
+    vtkSmartPointer<vtkVolumeMapper> m;
+    if (mapper_ == MapperKind::Gpu) {
+      auto gpu = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
+      gpu->AutoAdjustSampleDistancesOff();
+      gpu->LockSampleDistanceToInputSpacingOff();
+      m = gpu;
+    } else {
+      auto cpu = vtkSmartPointer<vtkFixedPointVolumeRayCastMapper>::New();
+      cpu->AutoAdjustSampleDistancesOff();
+      cpu->LockSampleDistanceToInputSpacingOff();
+      cpu->IntermixIntersectingGeometryOff();  // no geometry: skip reading the z-buffer
+      m = cpu;
+    }
+    m->SetInputData(input);
+    m->SetBlendModeToComposite();
+    it = v.mappers.emplace(input, m).first;
+  }
+  const double step = quality.sample_distance * finest_spacing(scene_->volume().grid());
+  if (auto* gpu = vtkGPUVolumeRayCastMapper::SafeDownCast(it->second)) {
+    gpu->SetSampleDistance(float(step));
+    gpu->SetImageSampleDistance(float(quality.image_sample_distance));
+  } else if (auto* cpu = vtkFixedPointVolumeRayCastMapper::SafeDownCast(it->second)) {
+    cpu->SetSampleDistance(float(step));
+    cpu->SetInteractiveSampleDistance(float(step));
+    cpu->SetImageSampleDistance(float(quality.image_sample_distance));
+  }
+  if (v.volume->GetMapper() != it->second) v.volume->SetMapper(it->second);
+
+  v.window->SetSize(rw, rh);
+  vtkCamera* vc = v.renderer->GetActiveCamera();
+  vc->SetParallelProjection(false);
+  vc->SetUseHorizontalViewAngle(false);
+  vc->SetPosition(cam.eye.x, cam.eye.y, cam.eye.z);
+  const glm::dvec3 focal = cam.eye + f * cam.normal;
+  vc->SetFocalPoint(focal.x, focal.y, focal.z);
+  vc->SetViewUp(-cam.e_y.x, -cam.e_y.y, -cam.e_y.z);
+  vc->SetViewAngle(view_angle);
+  // The aspect is given, not computed from the viewport: the fixed-point mapper reads the
+  // renderer's aspect through vtkViewport::ComputeAspect, which valgrind shows depending on
+  // an uninitialised value on the first frame of a new window; some mapper instances then
+  // cast rays for a too-narrow image and cut a slab off the volume (seen here, at random).
+  vc->SetUseExplicitAspectRatio(true);
+  vc->SetExplicitAspectRatio(double(rw) / double(rh));
+  vc->SetWindowCenter((left + right) / (right - left), (top + bottom) / (top - bottom));
+  v.renderer->ResetCameraClippingRange();
+
+  const auto start = std::chrono::steady_clock::now();
+  v.window->Render();
+  v.pixels->Reset();
+  v.window->GetRGBACharPixelData(0, 0, rw - 1, rh - 1, /*front=*/0, v.pixels);
+  last_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  LFC_CHECK_MSG(v.pixels->GetNumberOfValues() == vtkIdType(rw) * rh * 4,
+                "render window returned " << v.pixels->GetNumberOfValues() << " values for " << rw
+                                          << " x " << rh << " RGBA");
+
+  // VTK reads bottom-up; images are top-down (the padding row is GL row rh - 1, the top).
+  // A mirrored camera was rendered mirrored.
+  ImageRGBA8 out(w, h);
+  const unsigned char* src = v.pixels->GetPointer(0);
+  for (int y = 0; y < h; ++y) {
+    const unsigned char* row = src + std::size_t(h - 1 - y) * std::size_t(rw) * 4;
+    for (int x = 0; x < w; ++x) {
+      const int sx = mirrored ? w - 1 - x : x;
+      std::copy_n(row + std::size_t(sx) * 4, 4, out.at(x, y));
+    }
+  }
+  return out;
+}
+
+ImageRGBA8 over_background(const ImageRGBA8& image, double r, double g, double b) {
+  ImageRGBA8 out(image.width, image.height);
+  const double bg[3] = {r, g, b};
+  for (std::size_t i = 0; i < image.pixels.size(); i += 4) {
+    const double a = image.pixels[i + 3] / 255.0;
+    for (int c = 0; c < 3; ++c) {
+      const double v = image.pixels[i + c] + (1.0 - a) * 255.0 * std::clamp(bg[c], 0.0, 1.0);
+      out.pixels[i + c] = std::uint8_t(std::clamp(std::lround(v), 0l, 255l));
+    }
+    out.pixels[i + 3] = 255;
+  }
+  return out;
+}
+
+}  // namespace lfc::scene

@@ -1,0 +1,159 @@
+#include "vtklfc/vtk/volume_scene.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <vtkColorTransferFunction.h>
+#include <vtkCommand.h>
+#include <vtkDataArray.h>
+#include <vtkImageShrink3D.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkType.h>
+
+#include "vtklfc/core/error.h"
+
+namespace lfc::scene {
+
+namespace {
+
+int vtk_type_of(VoxelType type) {
+  switch (type) {
+    case VoxelType::UInt8:
+      return VTK_UNSIGNED_CHAR;
+    case VoxelType::Int8:
+      return VTK_SIGNED_CHAR;
+    case VoxelType::UInt16:
+      return VTK_UNSIGNED_SHORT;
+    case VoxelType::Int16:
+      return VTK_SHORT;
+    case VoxelType::UInt32:
+      return VTK_UNSIGNED_INT;
+    case VoxelType::Int32:
+      return VTK_INT;
+    case VoxelType::Float32:
+      return VTK_FLOAT;
+  }
+  throw Error("volume has an unknown voxel type");
+}
+
+/// Observer whose only job is to own a reference to the volume: it lives in the
+/// array's observer list and is released when the array is destroyed, after the array
+/// has stopped using the (borrowed, save = 1) buffer.
+class VolumeKeepAlive : public vtkCommand {
+ public:
+  static VolumeKeepAlive* New() { return new VolumeKeepAlive; }
+  void Execute(vtkObject*, unsigned long, void*) override {}
+  VolumePtr volume;
+};
+
+}  // namespace
+
+vtkSmartPointer<vtkImageData> wrap_volume(const VolumePtr& volume) {
+  LFC_CHECK_MSG(volume != nullptr, "wrap_volume: no volume");
+  const VolumeGrid& g = volume->grid();
+  LFC_CHECK_MSG(g.spacing.x > 0 && g.spacing.y > 0 && g.spacing.z > 0,
+                "voxel spacing must be positive, got " << g.spacing.x << " x " << g.spacing.y
+                                                       << " x " << g.spacing.z);
+  LFC_CHECK_MSG(g.nx <= VTK_INT_MAX && g.ny <= VTK_INT_MAX && g.nz <= VTK_INT_MAX,
+                "volume dimension too large for VTK");
+
+  vtkSmartPointer<vtkDataArray> array = vtkSmartPointer<vtkDataArray>::Take(
+      vtkDataArray::CreateDataArray(vtk_type_of(volume->type())));
+  array->SetNumberOfComponents(1);
+  array->SetName("voxels");
+  // save = 1: VTK never frees or reallocates the buffer; the volume owns it.
+  array->SetVoidArray(volume->data(), vtkIdType(g.voxel_count()), 1);
+  vtkNew<VolumeKeepAlive> keep;
+  keep->volume = volume;
+  array->AddObserver(vtkCommand::DeleteEvent, keep);
+
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(int(g.nx), int(g.ny), int(g.nz));
+  image->SetSpacing(g.spacing.x, g.spacing.y, g.spacing.z);
+  image->SetOrigin(0.0, 0.0, 0.0);
+  image->GetPointData()->SetScalars(array);
+  return image;
+}
+
+glm::ivec3 downsample_factors(const VolumeGrid& grid, int factor) {
+  LFC_CHECK_MSG(factor >= 1, "downsample factor " << factor);
+  const double finest = std::min({grid.spacing.x, grid.spacing.y, grid.spacing.z});
+  const double target = finest * double(factor);
+  const double spacing[3] = {grid.spacing.x, grid.spacing.y, grid.spacing.z};
+  const std::int64_t n[3] = {grid.nx, grid.ny, grid.nz};
+  glm::ivec3 f(1);
+  for (int a = 0; a < 3; ++a) {
+    int fa = int(std::floor(target / spacing[a] + 1e-6));
+    fa = std::clamp(fa, 1, factor);
+    while (fa > 1 && n[a] / fa < 2) --fa;
+    f[a] = fa;
+  }
+  return f;
+}
+
+VolumeScene::VolumeScene(VolumePtr volume)
+    : VolumeScene(volume, volume ? default_transfer_function(*volume) : TransferFunction{}) {}
+
+VolumeScene::VolumeScene(VolumePtr volume, const TransferFunction& tf)
+    : volume_(std::move(volume)), property_(vtkSmartPointer<vtkVolumeProperty>::New()) {
+  LFC_CHECK_MSG(volume_ != nullptr, "VolumeScene: no volume");
+  image_ = wrap_volume(volume_);
+  property_->SetInterpolationTypeToLinear();
+  property_->ShadeOff();
+  property_->IndependentComponentsOn();
+  set_transfer_function(tf);
+}
+
+void VolumeScene::set_transfer_function(const TransferFunction& tf) {
+  LFC_CHECK_MSG(tf.window.hi > tf.window.lo,
+                "transfer function window [" << tf.window.lo << ", " << tf.window.hi << "]");
+  LFC_CHECK_MSG(tf.opacity_start >= 0.0 && tf.opacity_start < 1.0 && tf.opacity_max >= 0.0 &&
+                    tf.opacity_gamma > 0.0,
+                "transfer function opacity parameters");
+  tf_ = tf;
+  const double lo = tf.window.lo, span = tf.window.hi - tf.window.lo;
+  const bool invert = tf.preset == Preset::Em;
+  // Window position t -> voxel value; the Em preset reads the window backwards.
+  auto value_at = [&](double t) { return invert ? lo + (1.0 - t) * span : lo + t * span; };
+
+  auto color = vtkSmartPointer<vtkColorTransferFunction>::New();
+  for (const ColorPoint& p : preset_colors(tf.preset))
+    color->AddRGBPoint(value_at(p.t), p.r, p.g, p.b);
+  color->ClampingOn();
+
+  // The opacity curve is sampled densely enough that its gamma shape survives VTK's
+  // piecewise-linear interpolation.
+  auto opacity = vtkSmartPointer<vtkPiecewiseFunction>::New();
+  constexpr int kSamples = 33;
+  for (int i = 0; i < kSamples; ++i) {
+    const double t = double(i) / double(kSamples - 1);
+    opacity->AddPoint(value_at(t), tf.opacity_at(t));
+  }
+  opacity->ClampingOn();
+
+  property_->SetColor(color);
+  property_->SetScalarOpacity(opacity);
+  double unit = tf.opacity_unit_distance;
+  if (!(unit > 0.0)) unit = std::max(2.0 * bounds().radius() / 100.0, 1e-12);
+  property_->SetScalarOpacityUnitDistance(unit);
+}
+
+vtkImageData* VolumeScene::downsampled(int factor) {
+  LFC_CHECK_MSG(factor >= 1, "downsample factor " << factor);
+  const glm::ivec3 f = downsample_factors(volume_->grid(), factor);
+  if (f == glm::ivec3(1)) return image_;
+  const int key = (f.x << 16) | (f.y << 8) | f.z;
+  auto it = downsampled_.find(key);
+  if (it != downsampled_.end()) return it->second;
+  vtkNew<vtkImageShrink3D> shrink;
+  shrink->SetInputData(image_);
+  shrink->SetShrinkFactors(f.x, f.y, f.z);
+  shrink->AveragingOn();
+  shrink->Update();
+  vtkSmartPointer<vtkImageData> out = shrink->GetOutput();  // keeps it past the filter
+  downsampled_[key] = out;
+  return out;
+}
+
+}  // namespace lfc::scene

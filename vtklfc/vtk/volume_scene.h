@@ -1,0 +1,61 @@
+// The volume as VTK sees it: a vtkImageData that wraps the lfc::Volume's voxels without
+// copying them (a multi-GB stack must not exist twice), its world placement and spacing,
+// the volume property built from a TransferFunction (composite ray casting, linear
+// interpolation, no shading) and the downsampled copies the fast preview reads, made once
+// and cached. One scene can feed several renderers.
+#pragma once
+
+#include <map>
+#include <memory>
+
+#include <vtkImageData.h>
+#include <vtkSmartPointer.h>
+#include <vtkVolumeProperty.h>
+
+#include "vtklfc/core/volume.h"
+#include "vtklfc/vtk/transfer_function.h"
+
+namespace lfc::scene {
+
+/// A vtkImageData over the voxels of `volume` (no copy): origin 0, the volume's spacing,
+/// one scalar component of the matching VTK type. The array holds a reference to the
+/// volume, so the voxels stay alive for as long as VTK uses them, even after the caller
+/// drops its VolumePtr. VTK must not write to the array.
+vtkSmartPointer<vtkImageData> wrap_volume(const VolumePtr& volume);
+
+/// Per-axis shrink factors for a downsample `factor`: each axis is shrunk towards
+/// `factor x` the finest spacing but never coarser, and keeps at least 2 samples.
+glm::ivec3 downsample_factors(const VolumeGrid& grid, int factor);
+
+class VolumeScene {
+ public:
+  /// Wraps `volume` with `tf` (default: default_transfer_function(*volume)).
+  explicit VolumeScene(VolumePtr volume);
+  VolumeScene(VolumePtr volume, const TransferFunction& tf);
+
+  const Volume& volume() const { return *volume_; }
+  const VolumePtr& volume_ptr() const { return volume_; }
+  /// World box of the voxel centres (as lfc::VolumeGrid::bounds and VTK place them).
+  Box bounds() const { return volume_->grid().bounds(); }
+
+  /// The full-resolution image data (wraps the volume's voxels).
+  vtkImageData* image_data() const { return image_; }
+  /// The volume shrunk by `factor` (see downsample_factors), averaged; `factor` 1 is
+  /// image_data(). Built on first use and cached.
+  vtkImageData* downsampled(int factor);
+
+  const TransferFunction& transfer_function() const { return tf_; }
+  /// Rebuilds the colour and opacity functions; renderers pick the change up next frame.
+  void set_transfer_function(const TransferFunction& tf);
+  /// Shared by every renderer of this scene.
+  vtkVolumeProperty* property() const { return property_; }
+
+ private:
+  VolumePtr volume_;
+  vtkSmartPointer<vtkImageData> image_;
+  std::map<int, vtkSmartPointer<vtkImageData>> downsampled_;
+  TransferFunction tf_;
+  vtkSmartPointer<vtkVolumeProperty> property_;
+};
+
+}  // namespace lfc::scene
