@@ -11,3 +11,5 @@ add_library(lfc_io
 target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG Threads::Threads)
 lfc_target_defaults(lfc_io)
+# Report writers: PNG charts (own bitmap font, no VTK or X) and CSV tables.
+target_sources(lfc_io PRIVATE chart.cpp chart_font.cpp csv.cpp)
