@@ -1,0 +1,100 @@
+#!/usr/bin/python3
+"""Cross-checks `lfcvr ssim` against scikit-image on full-size slices of the shared test
+stacks (and a 1280x720 frame made from them): blurred, noisy, next-slice and premultiplied
+RGBA pairs, over black and over a grey-blue background, both accumulation precisions.
+
+    /usr/bin/python3 datasets-scripts/ssim_crosscheck.py --lfcvr build/app/lfcvr \
+        [--data /work/shared/data] [--tolerance 1e-4]
+
+Prints one line per pair and the largest difference; exits 1 when any difference exceeds
+the tolerance. Images go to a temporary folder that is removed afterwards. The luminance
+and the skimage call are those of make_ssim_fixtures.py.
+"""
+import argparse
+import glob
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import scipy.ndimage as ndi
+import tifffile
+from PIL import Image
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from make_ssim_fixtures import luminance, premultiply, to_u8  # noqa: E402
+from skimage.metrics import structural_similarity  # noqa: E402
+
+
+def slices(stacks):
+    """(name, uint8 slice, uint8 next slice) from every stack."""
+    em = sorted(glob.glob(os.path.join(stacks, "c_elegans_em_slices", "*.tif")))
+    yield "c_elegans_em", tifffile.imread(em[10]), tifffile.imread(em[11])
+    for name, z in [("xyz_calibrated_16bit__golgi_bfa.tif", 12), ("xyz_16bit__spots.tif", 8),
+                    ("xyz_nuclear_envelope_drosophila.tif", 7)]:
+        st = tifffile.imread(os.path.join(stacks, name))
+        yield name.split(".")[0], to_u8(st[z]), to_u8(st[z + 1])
+    bf = tifffile.imread(os.path.join(stacks, "TC_BF_cells.ome.tif"))
+    yield "TC_BF_cells", to_u8(bf[0, 3]), to_u8(bf[0, 4])
+
+
+def lfcvr_ssim(lfcvr, a, b, background, single):
+    cmd = [lfcvr, "ssim", a, b, "--background",
+           ",".join(repr(255.0 * c) for c in background)]
+    if single:
+        cmd.append("--single")
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return float(out.split("\n")[0].split()[1])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--lfcvr", required=True)
+    ap.add_argument("--data", default="/work/shared/data")
+    ap.add_argument("--tolerance", type=float, default=1e-4)
+    args = ap.parse_args()
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        pairs = []
+        for name, a, nxt in slices(os.path.join(args.data, "stacks")):
+            blur = np.clip(np.round(ndi.gaussian_filter(a.astype(float), 1.5)), 0, 255).astype(np.uint8)
+            noise = np.clip(np.round(a + rng.normal(0, 10, a.shape)), 0, 255).astype(np.uint8)
+            for kind, b in [("blur", blur), ("noise", noise), ("next", nxt)]:
+                pairs.append((f"{name}/{kind}", a, b))
+            alpha_a = a
+            alpha_b = nxt
+            rgb_a = np.stack([a, blur, noise], axis=-1)
+            rgb_b = np.stack([nxt, blur, a], axis=-1)
+            pairs.append((f"{name}/rgba", premultiply(rgb_a, alpha_a), premultiply(rgb_b, alpha_b)))
+        # A 1280x720 frame: the EM slice tiled, against its blurred copy.
+        em = pairs[0][1]
+        big = np.tile(em, (720 // em.shape[0] + 1, 1280 // em.shape[1] + 1))[:720, :1280]
+        big_blur = np.clip(np.round(ndi.gaussian_filter(big.astype(float), 1.0)), 0, 255).astype(np.uint8)
+        pairs.append(("1280x720/blur", big, big_blur))
+
+        for i, (name, a, b) in enumerate(pairs):
+            pa, pb = os.path.join(tmp, f"{i}_a.png"), os.path.join(tmp, f"{i}_b.png")
+            Image.fromarray(a).save(pa)
+            Image.fromarray(b).save(pb)
+            ra = np.asarray(Image.open(pa).convert("RGBA"))
+            rb = np.asarray(Image.open(pb).convert("RGBA"))
+            for bg in [(0.0, 0.0, 0.0), (0.1, 0.2, 0.3)]:
+                la, lb = luminance(ra, bg), luminance(rb, bg)
+                ref = structural_similarity(la, lb, gaussian_weights=True, sigma=1.5,
+                                            use_sample_covariance=False, data_range=255.0)
+                for single in (False, True):
+                    got = lfcvr_ssim(args.lfcvr, pa, pb, bg, single)
+                    diff = abs(got - ref)
+                    worst = max(worst, diff)
+                    flag = "" if diff <= args.tolerance else "  <-- exceeds tolerance"
+                    print(f"{name:42s} {a.shape[1]:4d}x{a.shape[0]:<4d} bg={bg} "
+                          f"{'float ' if single else 'double'} skimage {ref:.9f} "
+                          f"lfcvr {got:.9f} diff {diff:.2e}{flag}")
+    print(f"largest |lfcvr - skimage| = {worst:.3e} over {len(pairs) * 4} comparisons")
+    return 0 if worst <= args.tolerance else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
