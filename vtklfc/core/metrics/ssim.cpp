@@ -15,12 +15,20 @@ namespace {
 constexpr int R = kSsimRadius;
 constexpr int kChannels = 5;  // E[x], E[y], E[x^2], E[y^2], E[xy] of the shifted images
 
-// GCC and Clang on x86-64 compile the kernel twice, for the baseline ISA and for x86-64-v3
-// (AVX2 + FMA), and pick one at load time; the kernel is always inlined into both clones.
-#if defined(__x86_64__) && defined(__GNUC__) && defined(__linux__) && !defined(LFC_SSIM_NO_CLONES)
+// With GCC on x86-64 Linux the kernel is compiled twice, for the baseline ISA and for
+// x86-64-v3 (AVX2 + FMA), and one is picked at load time (about 2x faster on AVX2
+// machines); the kernel is always inlined into both clones. LFC_IVDEP tells GCC that the
+// row pointers of a loop do not alias, which it cannot prove.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
+    !defined(LFC_SSIM_NO_CLONES)
 #define LFC_SSIM_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define LFC_SSIM_CLONES
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#define LFC_IVDEP _Pragma("GCC ivdep")
+#else
+#define LFC_IVDEP
 #endif
 #if defined(__GNUC__)
 #define LFC_SSIM_ALWAYS_INLINE inline __attribute__((always_inline))
@@ -70,7 +78,7 @@ LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w,
       T* __restrict sxx = vert[2] + R;
       T* __restrict syy = vert[3] + R;
       T* __restrict sxy = vert[4] + R;
-#pragma GCC ivdep
+      LFC_IVDEP
       for (int i = 0; i < w; ++i) {
         T ax = 0, ay = 0, axx = 0, ayy = 0, axy = 0;
         for (int j = 0; j < kSsimWindow; ++j) {
