@@ -1,0 +1,82 @@
+#include "vtklfc/core/cache/dead_reckoning.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace lfc {
+
+void ViewHistory::push(double time_s, const ViewParams& view) {
+  if (frames_.size() == capacity_) frames_.erase(frames_.begin());
+  frames_.push_back({time_s, view});
+}
+
+double wrap_degrees(double deg) {
+  if (!std::isfinite(deg)) return deg;
+  double w = std::fmod(deg, 360.0);  // (-360, 360)
+  if (w > 180.0) w -= 360.0;
+  if (w <= -180.0) w += 360.0;
+  return w;
+}
+
+void clamp_view(ViewParams& v) {
+  v.azimuth_deg = wrap_degrees(v.azimuth_deg);
+  v.elevation_deg = std::clamp(v.elevation_deg, -90.0, 90.0);
+  v.distance = std::max(v.distance, 0.01);
+  v.fov_deg = std::clamp(v.fov_deg, 0.5, 170.0);
+  v.aperture = std::max(v.aperture, 0.0);
+}
+
+ViewParams offset_param(const ViewParams& view, int i, double delta) {
+  ViewParams v = view;
+  v.set(i, v.get(i) + delta);
+  clamp_view(v);
+  return v;
+}
+
+void estimate_motion(const ViewHistory& history, ParamMotion out[ViewParams::kCount]) {
+  for (int i = 0; i < ViewParams::kCount; ++i) out[i] = {};
+  if (history.empty()) return;
+  const TraceFrame& f0 = history.back(0);
+  // Usable frames: strictly decreasing times going back.
+  int frames = 1;
+  double t[3] = {f0.time_s, 0.0, 0.0};
+  if (history.size() >= 2 && history.back(1).time_s < t[0]) {
+    t[1] = history.back(1).time_s;
+    frames = 2;
+    if (history.size() >= 3 && history.back(2).time_s < t[1]) {
+      t[2] = history.back(2).time_s;
+      frames = 3;
+    }
+  }
+  for (int i = 0; i < ViewParams::kCount; ++i) {
+    double a[3] = {f0.view.get(i), 0.0, 0.0};
+    for (int k = 1; k < frames; ++k) {
+      const double raw = history.back(std::size_t(k)).view.get(i);
+      // Unwrap around the newer neighbour so a path through +-180 stays continuous.
+      a[k] = is_periodic_param(i) ? a[k - 1] + wrap_degrees(raw - a[k - 1]) : raw;
+    }
+    ParamMotion& m = out[i];
+    m.value = a[0];
+    if (frames == 2) {
+      m.velocity = (a[0] - a[1]) / (t[0] - t[1]);
+    } else if (frames == 3) {
+      // Lagrange quadratic through the three samples, differentiated at s = t - t0 = 0 with
+      // nodes 0, -d1, -d2 (0 < d1 < d2).
+      const double d1 = t[0] - t[1], d2 = t[0] - t[2], d21 = d2 - d1;
+      m.velocity = a[0] * (1.0 / d1 + 1.0 / d2) - a[1] * d2 / (d1 * d21) + a[2] * d1 / (d2 * d21);
+      m.acceleration = 2.0 * (a[0] / (d1 * d2) - a[1] / (d1 * d21) + a[2] / (d2 * d21));
+    }
+  }
+}
+
+ViewParams extrapolate(const ParamMotion motion[ViewParams::kCount], double t_s) {
+  ViewParams v;
+  for (int i = 0; i < ViewParams::kCount; ++i) {
+    const ParamMotion& m = motion[i];
+    v.set(i, m.value + m.velocity * t_s + 0.5 * m.acceleration * t_s * t_s);
+  }
+  clamp_view(v);
+  return v;
+}
+
+}  // namespace lfc

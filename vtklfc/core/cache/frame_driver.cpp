@@ -1,0 +1,154 @@
+#include "vtklfc/core/cache/frame_driver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "vtklfc/core/error.h"
+
+namespace lfc {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+// Pages copied between two clock checks under a wall-clock budget: small enough to stop
+// close to the deadline, large enough that reading the clock costs nothing.
+constexpr std::size_t kClockBatch = 8;
+}  // namespace
+
+CacheFrameDriver::CacheFrameDriver(PageCache& cache, const ViewPageQuery& query,
+                                   CacheStrategy& strategy, const Budget& budget, double frame_rate,
+                                   SlotUploader* uploader)
+    : cache_(cache),
+      query_(query),
+      strategy_(strategy),
+      budget_(budget),
+      frame_rate_(frame_rate),
+      uploader_(uploader),
+      history_(4) {
+  if (query.layout().page_count() != cache.page_count() ||
+      query.layout().page_size() != cache.page_size())
+    throw Error("cache frame driver: the page query's layout does not match the cache");
+  if (!(frame_rate > 0.0) || !std::isfinite(frame_rate))
+    throw Error("cache frame driver: frame rate must be positive");
+  if (!(budget.amount >= 0.0) || !std::isfinite(budget.amount))
+    throw Error("cache frame driver: budget must be a non-negative number");
+}
+
+std::size_t CacheFrameDriver::max_loads_hint() const {
+  const std::size_t slots = std::size_t(cache_.slot_count());
+  if (budget_.deterministic()) return std::min(budget_.page_limit(cache_.page_bytes()), slots);
+  // Wall clock: plan a margin beyond what the measured copy rate lets the frame upload.
+  if (ms_per_page_ <= 0.0) return slots;
+  const double est = budget_.amount / ms_per_page_ * 1.5 + 64.0;
+  return est >= double(slots) ? slots : std::size_t(est);
+}
+
+const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view) {
+  const Clock::time_point start = Clock::now();
+  if (!history_.empty() && !(time_s > history_.back().time_s))
+    throw Error("cache frame driver: frame times must increase");
+  ++frame_;
+  report_ = FrameReport{};
+  report_.frame = frame_;
+  cache_.begin_frame(frame_);
+  history_.push(time_s, view);
+
+  // 1. Which pages the current view reads (shared with the renderer).
+  query_.pages_for_view(view, current_);
+  const Clock::time_point tested = Clock::now();
+  report_.page_test_ms = ms_between(start, tested);
+  report_.page_tests = 1;
+  report_.required = std::uint32_t(current_.size());
+  for (const PageIndex p : current_) {
+    const PageState s = cache_.state(p);
+    if (s == PageState::Empty)
+      ++report_.required_empty;
+    else if (s == PageState::Resident)
+      ++report_.hits;
+  }
+
+  // 2. The strategy's plan (pure: reads the cache, changes nothing).
+  StrategyInput in;
+  in.history = &history_;
+  in.query = &query_;
+  in.cache = &cache_;
+  in.current_pages = &current_;
+  in.max_loads = max_loads_hint();
+  in.frame_rate = frame_rate_;
+  strategy_.plan(in, plan_);
+  const Clock::time_point planned = Clock::now();
+  report_.page_tests += plan_.page_tests;
+  report_.page_test_ms += plan_.page_test_ms;
+  report_.select_ms = std::max(0.0, ms_between(tested, planned) - plan_.page_test_ms);
+  report_.planned = std::uint32_t(plan_.loads.size());
+
+  // 3. Evictions and loads under the budget.
+  if (plan_.evict_all) cache_.evict_all();
+  for (std::size_t i = 0; i < plan_.loads.size(); ++i) cache_.enqueue(plan_.loads[i]);
+  const std::size_t limit = budget_.page_limit(cache_.page_bytes());
+  const bool clocked = !budget_.deterministic();
+  const Clock::time_point deadline =
+      start + std::chrono::duration_cast<Clock::duration>(
+                  std::chrono::duration<double, std::milli>(clocked ? budget_.amount : 0.0));
+  std::size_t next_victim = 0, started = 0, load_index = 0;
+  bool stop = false;
+  while (!stop) {
+    if (clocked && Clock::now() >= deadline) break;
+    batch_.clear();
+    const std::size_t batch_cap = clocked ? kClockBatch : std::numeric_limits<std::size_t>::max();
+    while (batch_.size() < batch_cap && started < limit) {
+      const PageIndex p = cache_.pop_queued();
+      if (p == kNoPage) {
+        stop = true;
+        break;
+      }
+      // Priority of p: loads were enqueued in plan order, so walk the plan alongside.
+      float priority = 0.f;
+      while (load_index < plan_.loads.size() && plan_.loads[load_index] != p) ++load_index;
+      if (load_index < plan_.loads.size() && load_index < plan_.load_priority.size())
+        priority = plan_.load_priority[load_index];
+      std::int32_t slot = cache_.start_load(p, priority);
+      while (slot < 0 && next_victim < plan_.evictions.size()) {
+        const PageIndex v = plan_.evictions[next_victim++];
+        if (cache_.state(v) != PageState::Resident) continue;
+        cache_.evict(v);
+        slot = cache_.start_load(p, priority);
+      }
+      if (slot < 0) {  // no room the plan allows: the rest stays missing this frame
+        stop = true;
+        break;
+      }
+      batch_.push_back({p, slot});
+      ++started;
+    }
+    if (started >= limit) stop = true;
+    if (uploader_ && !batch_.empty()) uploader_->upload(batch_.data(), batch_.size());
+    for (const SlotAssignment& a : batch_) cache_.commit_load(a.page);
+  }
+  cache_.cancel_queued();
+  report_.loaded = std::uint32_t(started);
+  report_.evicted = std::uint32_t(cache_.transfers().evictions.size());
+
+  const Clock::time_point done = Clock::now();
+  report_.upload_ms = ms_between(planned, done);
+
+  // 4. What the renderer reads this frame: LRU stamps and the missing pages.
+  for (const PageIndex p : current_) {
+    const PageState s = cache_.state(p);
+    if (s == PageState::Resident)
+      cache_.touch(p);
+    else if (s != PageState::Empty)
+      ++report_.missing;
+  }
+  if (started > 0) {
+    const double per_page = report_.upload_ms / double(started);
+    ms_per_page_ = ms_per_page_ > 0.0 ? 0.8 * ms_per_page_ + 0.2 * per_page : per_page;
+  }
+  return report_;
+}
+
+}  // namespace lfc

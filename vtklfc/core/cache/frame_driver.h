@@ -1,0 +1,77 @@
+// One frame of cache work, in the fixed order of README.md: page test of the current view,
+// strategy plan, evictions and loads under the frame's budget (texel copies through a
+// SlotUploader), commit, LRU stamps of what the frame reads. The single writer of the
+// PageCache; the benchmark, the CPU renderer and (later) the CUDA device cache drive the
+// cache through it, so they all see the same bookkeeping.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vtklfc/core/cache/budget.h"
+#include "vtklfc/core/cache/cpu_slot_pool.h"
+#include "vtklfc/core/cache/strategy.h"
+
+namespace lfc {
+
+/// What one frame did; counts are pages.
+struct FrameReport {
+  std::uint64_t frame = 0;
+  std::uint32_t required = 0;        ///< pages_for_view(current view)
+  std::uint32_t required_empty = 0;  ///< of those, EMPTY (always available, never loaded)
+  std::uint32_t hits = 0;            ///< required non-empty pages resident before the loads
+  std::uint32_t missing = 0;         ///< required non-empty pages not resident after the loads
+  std::uint32_t loaded = 0;
+  std::uint32_t evicted = 0;
+  std::uint32_t planned = 0;     ///< loads the strategy asked for
+  std::uint32_t page_tests = 0;  ///< pages_for_view calls: 1 (current) + the strategy's
+  double page_test_ms = 0.0;     ///< time in those calls
+  double select_ms = 0.0;        ///< strategy time outside page testing (integration, selection)
+  double upload_ms = 0.0;        ///< evictions, texel copies and commits
+
+  std::uint32_t required_nonempty() const { return required - required_empty; }
+  /// Fraction of required non-empty pages resident at the start of the frame (1 if none).
+  double hit_rate() const { return required_nonempty() ? double(hits) / required_nonempty() : 1.0; }
+  /// Fraction of required non-empty pages missing after the loads (0 if none).
+  double missing_fraction() const {
+    return required_nonempty() ? double(missing) / required_nonempty() : 0.0;
+  }
+  double strategy_ms() const { return page_test_ms + select_ms; }
+};
+
+class CacheFrameDriver {
+ public:
+  /// `uploader` may be null (bookkeeping only: loads commit at once, no texels move).
+  CacheFrameDriver(PageCache& cache, const ViewPageQuery& query, CacheStrategy& strategy,
+                   const Budget& budget, double frame_rate, SlotUploader* uploader = nullptr);
+
+  /// Runs one frame for the view shown at time_s (strictly increasing).
+  const FrameReport& step(double time_s, const ViewParams& view);
+
+  const FrameReport& last_report() const { return report_; }
+  const CachePlan& last_plan() const { return plan_; }
+  /// The frame's explicit (page, slot) evictions and uploads, for a device mirror.
+  const FrameTransfers& last_transfers() const { return cache_.transfers(); }
+  /// pages_for_view of the last frame's view.
+  const std::vector<PageIndex>& current_pages() const { return current_; }
+  const ViewHistory& history() const { return history_; }
+
+ private:
+  std::size_t max_loads_hint() const;
+
+  PageCache& cache_;
+  const ViewPageQuery& query_;
+  CacheStrategy& strategy_;
+  Budget budget_;
+  double frame_rate_;
+  SlotUploader* uploader_;
+  ViewHistory history_;
+  std::vector<PageIndex> current_;
+  CachePlan plan_;
+  FrameReport report_;
+  std::uint64_t frame_ = 0;
+  double ms_per_page_ = 0.0;  // running estimate for wall-clock budgets
+  std::vector<SlotAssignment> batch_;
+};
+
+}  // namespace lfc

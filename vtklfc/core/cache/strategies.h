@@ -1,0 +1,95 @@
+// The four caching strategies of DESIGN.md §3 as concrete types (normally created by name
+// through make_strategy in strategy.h; tests construct them directly to look inside).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vtklfc/core/cache/strategy.h"
+
+namespace lfc {
+
+/// on-demand: every required page is uploaded again every frame, nothing is reused; what
+/// does not fit the budget is missing.
+class OnDemandStrategy : public CacheStrategy {
+ public:
+  const char* name() const override { return "on-demand"; }
+  void plan(const StrategyInput& in, CachePlan& plan) override;
+};
+
+/// lru (sec. 3.2.1): load the missing required pages; evict the least recently used
+/// resident pages that the current frame does not read.
+class LruStrategy : public CacheStrategy {
+ public:
+  const char* name() const override { return "lru"; }
+  void plan(const StrategyInput& in, CachePlan& plan) override;
+
+ private:
+  struct Victim {
+    std::uint64_t last_use;
+    PageIndex page;
+  };
+  std::vector<std::uint32_t> stamp_;  // per page: epoch when in the current frame's set
+  std::uint32_t epoch_ = 0;
+  std::vector<PageIndex> missing_;
+  std::vector<Victim> victims_;
+};
+
+/// probability (sec. 3.2.2) and, with Unit::Camera and no neighbourhood, perspective dead
+/// reckoning ([BEA*08]): page (or camera) probabilities from dead-reckoned future parameter
+/// sets and parameter neighbourhoods, summed and normalized; the current frame's pages (or
+/// cameras) form the top tier. Loads the most probable non-resident pages, evicting the
+/// least probable resident ones (LRU among equals) while that trades up.
+class ProbabilityStrategy : public CacheStrategy {
+ public:
+  enum class Unit { Page, Camera };
+  explicit ProbabilityStrategy(const ProbabilitySettings& settings, Unit unit = Unit::Page,
+                               const char* name = "probability");
+  const char* name() const override { return name_; }
+  void plan(const StrategyInput& in, CachePlan& plan) override;
+
+  const ProbabilitySettings& settings() const { return settings_; }
+  // Introspection of the last plan (tests; cheap).
+  /// Pages that received probability in the last plan, in no particular order.
+  const std::vector<PageIndex>& scored_pages() const { return scored_; }
+  /// Normalized probability of `page` in the last plan (0 when not scored). In camera
+  /// mode every page of a camera carries the camera's probability (normalized over cameras).
+  float probability(PageIndex page) const;
+  /// True when `page` (camera mode: its camera) is read by the current frame.
+  bool in_current_tier(PageIndex page) const;
+
+ private:
+  struct Ranked {
+    std::uint64_t key;  // tier | probability bits | tie-break: larger ranks higher
+    std::uint32_t id;   // page (candidates) or slot (victims)
+  };
+  void begin(const StrategyInput& in);
+  void add_pages(const std::vector<PageIndex>& pages, float weight, bool current);
+  void add_cameras(const PageLayout& layout, const std::vector<PageIndex>& pages, float weight,
+                   bool current);
+  void test_and_add(const StrategyInput& in, const ViewParams& view, float weight, CachePlan& plan);
+  void normalize_and_expand(const PageLayout& layout);
+  void select(const StrategyInput& in, CachePlan& plan);
+  std::uint32_t rank_bits(PageIndex page) const;  // tier << 31 | probability bits (31)
+
+  ProbabilitySettings settings_;
+  Unit unit_;
+  const char* name_;
+  std::uint32_t epoch_ = 0;
+  std::vector<float> prob_;           // per page, valid where (stamp_ >> 1) == epoch_
+  std::vector<std::uint32_t> stamp_;  // per page: epoch << 1 | current tier
+  std::vector<PageIndex> scored_;
+  std::vector<float> cam_prob_;  // camera mode
+  std::vector<std::uint32_t> cam_stamp_;
+  std::vector<std::uint32_t> cams_;
+  std::vector<PageIndex> pages_;  // page-test output buffer
+  ViewParams last_tested_{};
+  bool have_last_tested_ = false;
+  std::vector<PageIndex> last_pages_;  // output of the last page test (reused for repeats)
+  std::vector<Ranked> cand_;
+  std::vector<Ranked> victims_;
+  std::vector<std::uint32_t> slot_rank_;   // per slot: rank bits of its page this frame
+  std::vector<std::uint32_t> slot_stamp_;  // per slot: epoch_ when slot_rank_ is valid
+};
+
+}  // namespace lfc

@@ -1,0 +1,208 @@
+#include "vtklfc/core/cache/strategy_bench.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "vtklfc/core/cache/cpu_slot_pool.h"
+#include "vtklfc/core/error.h"
+
+namespace lfc {
+
+namespace {
+
+std::string fmt(double v, const char* f = "%.9g") {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+}  // namespace
+
+BenchSummary summarize(const std::vector<BenchFrame>& frames) {
+  BenchSummary s;
+  if (frames.empty()) return s;
+  std::vector<double> deg;
+  deg.reserve(frames.size());
+  for (const BenchFrame& f : frames) {
+    deg.push_back(f.degradation);
+    s.mean_degradation += f.degradation;
+    s.worst_degradation = std::max(s.worst_degradation, f.degradation);
+    s.mean_hit_rate += f.report.hit_rate();
+    s.pages_loaded += f.report.loaded;
+    s.mean_strategy_ms += f.report.strategy_ms();
+    s.max_strategy_ms = std::max(s.max_strategy_ms, f.report.strategy_ms());
+    s.mean_page_test_ms += f.report.page_test_ms;
+    s.mean_select_ms += f.report.select_ms;
+    s.mean_upload_ms += f.report.upload_ms;
+    s.mean_page_tests += f.report.page_tests;
+  }
+  const double n = double(frames.size());
+  s.mean_degradation /= n;
+  s.mean_hit_rate /= n;
+  s.mean_strategy_ms /= n;
+  s.mean_page_test_ms /= n;
+  s.mean_select_ms /= n;
+  s.mean_upload_ms /= n;
+  s.mean_page_tests /= n;
+  std::sort(deg.begin(), deg.end());
+  const std::size_t rank = std::size_t(std::ceil(0.95 * n));
+  s.p95_degradation = deg[std::min(deg.size(), std::max<std::size_t>(rank, 1)) - 1];
+  return s;
+}
+
+StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSource* source,
+                                       const Trace& trace, const StrategyBenchConfig& config,
+                                       DegradationMeter* meter,
+                                       const std::string& light_field_name) {
+  if (trace.frames.empty())
+    throw Error("strategy benchmark: trace '" + trace.name + "' has no frames");
+  for (std::size_t i = 1; i < trace.frames.size(); ++i)
+    if (!(trace.frames[i].time_s > trace.frames[i - 1].time_s))
+      throw Error("strategy benchmark: trace '" + trace.name + "' frame " + std::to_string(i) +
+                  ": times must increase");
+  const double rate = config.frame_rate > 0.0 ? config.frame_rate : trace.frame_rate;
+  if (!(rate > 0.0) || !std::isfinite(rate))
+    throw Error("strategy benchmark: frame rate must be positive");
+  if (source && (source->layout().page_count() != query.layout().page_count() ||
+                 source->layout().page_size() != query.layout().page_size()))
+    throw Error("strategy benchmark: page source and page query disagree on the layout");
+
+  MissingPageFraction default_meter;
+  DegradationMeter& m = meter ? *meter : default_meter;
+  const std::vector<std::string> names =
+      config.strategies.empty() ? strategy_names() : config.strategies;
+
+  StrategyBenchResult result;
+  result.metric = m.metric_name();
+  result.trace_name = trace.name;
+  result.light_field = light_field_name;
+  result.budget = config.budget;
+  result.frame_rate = rate;
+  result.cache_bytes = config.cache_bytes;
+  result.page_count = query.layout().page_count();
+
+  for (const std::string& name : names) {
+    std::unique_ptr<CacheStrategy> strategy = make_strategy(name, config.settings);
+    PageCache cache(query.layout().page_count(), query.layout().page_size(), config.cache_bytes);
+    result.slots = cache.slot_count();
+    result.page_bytes = cache.page_bytes();
+    std::unique_ptr<CpuSlotPool> pool;
+    if (source) {
+      if (config.copy_texels) {
+        pool = std::make_unique<CpuSlotPool>(cache, *source);  // also marks EMPTY pages
+      } else {
+        for (PageIndex p = 0; p < cache.page_count(); ++p)
+          if (source->page_is_empty(p)) cache.mark_empty(p);
+      }
+    }
+    CacheFrameDriver driver(cache, query, *strategy, config.budget, rate, pool.get());
+    StrategyBenchRun run;
+    run.strategy = name;
+    run.frames.reserve(trace.frames.size());
+    for (std::size_t i = 0; i < trace.frames.size(); ++i) {
+      const TraceFrame& tf = trace.frames[i];
+      BenchFrame bf;
+      bf.index = i;
+      bf.time_s = tf.time_s;
+      bf.report = driver.step(tf.time_s, tf.view);
+      bf.degradation = m.measure(tf.view, cache, driver);
+      run.frames.push_back(bf);
+    }
+    run.summary = summarize(run.frames);
+    result.runs.push_back(std::move(run));
+  }
+  return result;
+}
+
+std::string bench_frames_csv(const StrategyBenchResult& r) {
+  std::ostringstream s;
+  s << "strategy,frame,time_s," << r.metric
+    << ",required,required_empty,hits,hit_rate,missing,loaded,evicted\n";
+  for (const StrategyBenchRun& run : r.runs)
+    for (const BenchFrame& f : run.frames)
+      s << run.strategy << ',' << f.index << ',' << fmt(f.time_s) << ',' << fmt(f.degradation)
+        << ',' << f.report.required << ',' << f.report.required_empty << ',' << f.report.hits << ','
+        << fmt(f.report.hit_rate()) << ',' << f.report.missing << ',' << f.report.loaded << ','
+        << f.report.evicted << '\n';
+  return s.str();
+}
+
+std::string bench_timings_csv(const StrategyBenchResult& r) {
+  std::ostringstream s;
+  s << "strategy,frame,page_tests,page_test_ms,select_ms,strategy_ms,upload_ms\n";
+  for (const StrategyBenchRun& run : r.runs)
+    for (const BenchFrame& f : run.frames)
+      s << run.strategy << ',' << f.index << ',' << f.report.page_tests << ','
+        << fmt(f.report.page_test_ms, "%.4f") << ',' << fmt(f.report.select_ms, "%.4f") << ','
+        << fmt(f.report.strategy_ms(), "%.4f") << ',' << fmt(f.report.upload_ms, "%.4f") << '\n';
+  return s.str();
+}
+
+std::string bench_summary_markdown(const StrategyBenchResult& r) {
+  std::ostringstream s;
+  s << "# Strategy benchmark: " << (r.trace_name.empty() ? "trace" : r.trace_name) << "\n\n"
+    << "- light field: " << (r.light_field.empty() ? "(unnamed)" : r.light_field) << ", "
+    << r.page_count << " pages of " << r.page_bytes << " bytes\n"
+    << "- cache: " << r.cache_bytes << " bytes = " << r.slots << " slots\n"
+    << "- budget: " << r.budget.to_string() << " per frame ("
+    << (r.budget.deterministic() ? "deterministic" : "wall clock") << "), " << fmt(r.frame_rate)
+    << " frames/s\n"
+    << "- degradation: " << r.metric
+    << (r.metric == "missing_page_fraction"
+            ? " (fraction of the frame's required non-empty pages not resident; not yet "
+              "weighted by ray contributions)"
+            : "")
+    << "\n\n"
+    << "| strategy | mean degradation | worst | p95 | mean hit rate | pages loaded | mean "
+       "strategy ms | max strategy ms | page tests/frame |\n"
+    << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const StrategyBenchRun& run : r.runs) {
+    const BenchSummary& m = run.summary;
+    s << "| " << run.strategy << " | " << fmt(100.0 * m.mean_degradation, "%.2f") << " % | "
+      << fmt(100.0 * m.worst_degradation, "%.2f") << " % | "
+      << fmt(100.0 * m.p95_degradation, "%.2f") << " % | " << fmt(100.0 * m.mean_hit_rate, "%.1f")
+      << " % | " << m.pages_loaded << " | " << fmt(m.mean_strategy_ms, "%.3f") << " | "
+      << fmt(m.max_strategy_ms, "%.3f") << " | " << fmt(m.mean_page_tests, "%.1f") << " |\n";
+  }
+  return s.str();
+}
+
+std::string bench_summary_json(const StrategyBenchResult& r) {
+  nlohmann::json j;
+  j["trace"] = r.trace_name;
+  j["light_field"] = r.light_field;
+  j["metric"] = r.metric;
+  j["budget"] = r.budget.to_string();
+  j["deterministic"] = r.budget.deterministic();
+  j["frame_rate"] = r.frame_rate;
+  j["cache_bytes"] = r.cache_bytes;
+  j["slots"] = r.slots;
+  j["page_count"] = r.page_count;
+  j["page_bytes"] = r.page_bytes;
+  nlohmann::json runs = nlohmann::json::array();
+  for (const StrategyBenchRun& run : r.runs) {
+    const BenchSummary& m = run.summary;
+    runs.push_back({{"strategy", run.strategy},
+                    {"frames", run.frames.size()},
+                    {"mean_degradation", m.mean_degradation},
+                    {"worst_degradation", m.worst_degradation},
+                    {"p95_degradation", m.p95_degradation},
+                    {"mean_hit_rate", m.mean_hit_rate},
+                    {"pages_loaded", m.pages_loaded},
+                    {"mean_strategy_ms", m.mean_strategy_ms},
+                    {"max_strategy_ms", m.max_strategy_ms},
+                    {"mean_page_test_ms", m.mean_page_test_ms},
+                    {"mean_select_ms", m.mean_select_ms},
+                    {"mean_upload_ms", m.mean_upload_ms},
+                    {"mean_page_tests", m.mean_page_tests}});
+  }
+  j["strategies"] = runs;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace lfc

@@ -1,0 +1,106 @@
+// The strategy benchmark (paper sec. 6, fig. 9): replays one navigation trace at a constant
+// frame rate through each caching strategy under the same budget and cache size, and
+// records per frame the degradation, pages loaded, hit rate and strategy time. The
+// text outputs (CSV, markdown, JSON) are built here; the CLI writes them atomically.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vtklfc/core/cache/budget.h"
+#include "vtklfc/core/cache/frame_driver.h"
+#include "vtklfc/core/cache/page_source.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/trace/trace.h"
+
+namespace lfc {
+
+/// How much of a frame is not rendered at full resolution (0 complete .. 1 nothing).
+class DegradationMeter {
+ public:
+  virtual ~DegradationMeter() = default;
+  /// Column name in the outputs, e.g. "missing_page_fraction".
+  virtual const char* metric_name() const = 0;
+  /// Degradation of the frame the driver just ran for `view`.
+  virtual double measure(const ViewParams& view, const PageCache& cache,
+                         const CacheFrameDriver& driver) = 0;
+};
+
+/// Stand-in until ray sampling provides the missing ray contribution: the fraction of the
+/// frame's required non-empty pages that are not resident (unweighted by rays).
+class MissingPageFraction : public DegradationMeter {
+ public:
+  const char* metric_name() const override { return "missing_page_fraction"; }
+  double measure(const ViewParams&, const PageCache&, const CacheFrameDriver& driver) override {
+    return driver.last_report().missing_fraction();
+  }
+};
+
+struct StrategyBenchConfig {
+  std::vector<std::string> strategies;  ///< empty: every registered strategy
+  Budget budget = Budget::pages(64);
+  std::uint64_t cache_bytes = 256ull << 20;
+  StrategySettings settings;
+  double frame_rate = 0.0;  ///< 0: the trace's frame rate
+  /// Copy texels from the page source into a CPU slot pool (realistic upload cost);
+  /// false: bookkeeping only. Ignored when there is no page source.
+  bool copy_texels = true;
+};
+
+struct BenchFrame {
+  std::size_t index = 0;
+  double time_s = 0.0;
+  double degradation = 0.0;
+  FrameReport report;
+};
+
+struct BenchSummary {
+  double mean_degradation = 0.0;
+  double worst_degradation = 0.0;
+  double p95_degradation = 0.0;  ///< nearest rank
+  double mean_hit_rate = 0.0;
+  std::uint64_t pages_loaded = 0;
+  double mean_strategy_ms = 0.0, max_strategy_ms = 0.0;
+  double mean_page_test_ms = 0.0, mean_select_ms = 0.0, mean_upload_ms = 0.0;
+  double mean_page_tests = 0.0;
+};
+
+struct StrategyBenchRun {
+  std::string strategy;
+  std::vector<BenchFrame> frames;
+  BenchSummary summary;
+};
+
+struct StrategyBenchResult {
+  std::string metric;  ///< the DegradationMeter's name
+  std::string trace_name;
+  std::string light_field;  ///< description of the light field
+  Budget budget;
+  double frame_rate = 0.0;
+  std::uint64_t cache_bytes = 0;
+  std::int32_t slots = 0;
+  PageIndex page_count = 0;
+  std::uint64_t page_bytes = 0;
+  std::vector<StrategyBenchRun> runs;
+};
+
+/// Runs every configured strategy over `trace` with a fresh cache each. `source` may be
+/// null (bookkeeping only); `meter` null means MissingPageFraction.
+StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSource* source,
+                                       const Trace& trace, const StrategyBenchConfig& config,
+                                       DegradationMeter* meter = nullptr,
+                                       const std::string& light_field_name = "");
+
+BenchSummary summarize(const std::vector<BenchFrame>& frames);
+
+/// Per frame and strategy, only values that a deterministic budget reproduces exactly:
+/// strategy,frame,time_s,<metric>,required,required_empty,hits,hit_rate,missing,loaded,evicted.
+std::string bench_frames_csv(const StrategyBenchResult& result);
+/// Per frame and strategy timings (vary run to run): page tests, page-test, select, upload ms.
+std::string bench_timings_csv(const StrategyBenchResult& result);
+/// Summary table (mean, worst, p95 degradation, hit rate, loads, strategy time) as markdown.
+std::string bench_summary_markdown(const StrategyBenchResult& result);
+std::string bench_summary_json(const StrategyBenchResult& result);
+
+}  // namespace lfc

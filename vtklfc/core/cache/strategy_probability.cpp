@@ -1,0 +1,283 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "vtklfc/core/cache/strategies.h"
+#include "vtklfc/core/error.h"
+
+namespace lfc {
+
+namespace {
+
+bool same_view(const ViewParams& a, const ViewParams& b) {
+  for (int i = 0; i < ViewParams::kCount; ++i)
+    if (a.get(i) != b.get(i)) return false;
+  return true;
+}
+
+void check_settings(const ProbabilitySettings& s) {
+  LFC_CHECK_MSG(s.future_frames >= 0 && s.future_frames <= 60,
+                "probability strategy: future frames n = " << s.future_frames << " (0..60)");
+  LFC_CHECK_MSG(s.neighbour_steps >= 0 && s.neighbour_steps <= 60,
+                "probability strategy: neighbour steps m = " << s.neighbour_steps << " (0..60)");
+  LFC_CHECK_MSG(std::isfinite(s.dead_reckoning_weight) && s.dead_reckoning_weight > 0.0,
+                "probability strategy: dead-reckoning weight " << s.dead_reckoning_weight);
+  for (int i = 0; i < ViewParams::kCount; ++i) {
+    LFC_CHECK_MSG(std::isfinite(s.step[i]) && s.step[i] >= 0.0,
+                  "probability strategy: step of " << ViewParams::name(i) << " = " << s.step[i]);
+    LFC_CHECK_MSG(std::isfinite(s.neighbour_weight[i]) && s.neighbour_weight[i] >= 0.0,
+                  "probability strategy: weight of " << ViewParams::name(i) << " = "
+                                                     << s.neighbour_weight[i]);
+  }
+}
+
+/// Camera holding `page`, starting from a guess (pages arrive sorted, so the guess is
+/// almost always right or the next camera).
+std::uint32_t camera_of(const PageLayout& layout, PageIndex page, std::uint32_t guess) {
+  const auto& cams = layout.cameras();
+  if (guess < cams.size()) {
+    const CameraPages& c = cams[guess];
+    if (page >= c.first_page && page < c.first_page + c.page_count()) return guess;
+  }
+  const auto it =
+      std::upper_bound(cams.begin(), cams.end(), page,
+                       [](PageIndex p, const CameraPages& c) { return p < c.first_page; });
+  return std::uint32_t(std::distance(cams.begin(), it) - 1);
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+ProbabilityStrategy::ProbabilityStrategy(const ProbabilitySettings& settings, Unit unit,
+                                         const char* name)
+    : settings_(settings), unit_(unit), name_(name) {
+  check_settings(settings_);
+}
+
+float ProbabilityStrategy::probability(PageIndex page) const {
+  if (page >= stamp_.size() || (stamp_[page] >> 1) != epoch_) return 0.f;
+  return prob_[page];
+}
+
+bool ProbabilityStrategy::in_current_tier(PageIndex page) const {
+  return page < stamp_.size() && (stamp_[page] >> 1) == epoch_ && (stamp_[page] & 1u);
+}
+
+std::uint32_t ProbabilityStrategy::rank_bits(PageIndex page) const {
+  const std::uint32_t s = stamp_[page];
+  if ((s >> 1) != epoch_) return 0;
+  std::uint32_t bits;
+  std::memcpy(&bits, &prob_[page], sizeof bits);  // non-negative floats order as integers
+  return ((s & 1u) << 31) | (bits & 0x7fffffffu);
+}
+
+void ProbabilityStrategy::begin(const StrategyInput& in) {
+  const PageIndex pages = in.cache->page_count();
+  const std::size_t cams = in.query->layout().camera_count();
+  // Epochs live in 31 bits (stamp = epoch << 1 | tier); on wrap, or a new light field,
+  // every stamp is reset so none can alias the new epoch.
+  if (stamp_.size() != pages || cam_stamp_.size() != cams || epoch_ >= 0x7fffffffu) {
+    prob_.assign(pages, 0.f);
+    stamp_.assign(pages, 0u);
+    cam_prob_.assign(cams, 0.f);
+    cam_stamp_.assign(cams, 0u);
+    slot_stamp_.assign(slot_stamp_.size(), 0u);
+    epoch_ = 0;
+  }
+  if (slot_stamp_.size() != std::size_t(in.cache->slot_count())) {
+    slot_stamp_.assign(std::size_t(in.cache->slot_count()), 0u);
+    slot_rank_.assign(std::size_t(in.cache->slot_count()), 0u);
+  }
+  ++epoch_;
+  scored_.clear();
+  cams_.clear();
+  have_last_tested_ = false;
+}
+
+void ProbabilityStrategy::add_pages(const std::vector<PageIndex>& pages, float weight,
+                                    bool current) {
+  const std::uint32_t fresh = (epoch_ << 1) | (current ? 1u : 0u);
+  for (const PageIndex p : pages) {
+    const std::uint32_t s = stamp_[p];
+    if ((s >> 1) != epoch_) {
+      stamp_[p] = fresh;
+      prob_[p] = weight;
+      scored_.push_back(p);
+    } else {
+      prob_[p] += weight;
+      if (current) stamp_[p] = s | 1u;
+    }
+  }
+}
+
+void ProbabilityStrategy::add_cameras(const PageLayout& layout, const std::vector<PageIndex>& pages,
+                                      float weight, bool current) {
+  std::uint32_t cam = std::numeric_limits<std::uint32_t>::max(), last = cam;
+  for (const PageIndex p : pages) {
+    cam = camera_of(layout, p, cam);
+    if (cam == last) continue;  // each camera counts once per parameter set
+    last = cam;
+    const std::uint32_t s = cam_stamp_[cam];
+    if ((s >> 1) != epoch_) {
+      cam_stamp_[cam] = (epoch_ << 1) | (current ? 1u : 0u);
+      cam_prob_[cam] = weight;
+      cams_.push_back(cam);
+    } else {
+      cam_prob_[cam] += weight;
+      if (current) cam_stamp_[cam] = s | 1u;
+    }
+  }
+}
+
+void ProbabilityStrategy::test_and_add(const StrategyInput& in, const ViewParams& view,
+                                       float weight, CachePlan& plan) {
+  const std::vector<PageIndex>* pages = &last_pages_;
+  if (same_view(view, in.history->back().view)) {
+    pages = in.current_pages;  // e.g. a prediction while the camera rests
+  } else if (!have_last_tested_ || !same_view(view, last_tested_)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    in.query->pages_for_view(view, last_pages_);
+    plan.page_test_ms += ms_since(t0);
+    ++plan.page_tests;
+    last_tested_ = view;
+    have_last_tested_ = true;
+  }
+  if (unit_ == Unit::Page)
+    add_pages(*pages, weight, false);
+  else
+    add_cameras(in.query->layout(), *pages, weight, false);
+}
+
+void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
+  if (unit_ == Unit::Page) {
+    double total = 0.0;
+    for (const PageIndex p : scored_) total += prob_[p];
+    if (total > 0.0) {
+      const float inv = float(1.0 / total);
+      for (const PageIndex p : scored_) prob_[p] *= inv;
+    }
+    return;
+  }
+  double total = 0.0;
+  for (const std::uint32_t c : cams_) total += cam_prob_[c];
+  const float inv = total > 0.0 ? float(1.0 / total) : 1.f;
+  // Whole camera images are the unit: every page of a scored camera carries its camera's
+  // probability and tier.
+  for (const std::uint32_t c : cams_) {
+    cam_prob_[c] *= inv;
+    const CameraPages& cp = layout.camera(c);
+    const std::uint32_t stamp = (epoch_ << 1) | (cam_stamp_[c] & 1u);
+    for (PageIndex p = cp.first_page; p < cp.first_page + cp.page_count(); ++p) {
+      stamp_[p] = stamp;
+      prob_[p] = cam_prob_[c];
+      scored_.push_back(p);
+    }
+  }
+}
+
+void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
+  const PageCache& cache = *in.cache;
+  cand_.clear();
+  for (const PageIndex p : scored_)
+    if (cache.state(p) == PageState::NotResident)
+      cand_.push_back({(std::uint64_t(rank_bits(p)) << 32) | (0xffffffffu - p), p});
+  std::size_t loads = std::min({cand_.size(), in.max_loads, std::size_t(cache.slot_count())});
+  if (loads == 0) return;
+  const auto higher = [](const Ranked& a, const Ranked& b) { return a.key > b.key; };
+  if (loads < cand_.size())
+    std::nth_element(cand_.begin(), cand_.begin() + std::ptrdiff_t(loads), cand_.end(), higher);
+  std::sort(cand_.begin(), cand_.begin() + std::ptrdiff_t(loads), higher);
+
+  const std::size_t free = std::size_t(cache.free_slot_count());
+  std::size_t need = loads > free ? loads - free : 0;
+  victims_.clear();
+  if (need > 0) {
+    // Rank of every resident slot: its page's (tier, probability) this frame, 0 when
+    // unscored; equal ranks fall back to LRU order, then slot order.
+    for (const PageIndex p : scored_) {
+      const std::int32_t s = cache.table_entry(p);
+      if (s >= 0) {
+        slot_rank_[std::size_t(s)] = rank_bits(p);
+        slot_stamp_[std::size_t(s)] = epoch_;
+      }
+    }
+    for (std::int32_t s = 0; s < cache.slot_count(); ++s) {
+      if (!cache.slot_resident(s)) continue;
+      const std::uint64_t r =
+          slot_stamp_[std::size_t(s)] == epoch_ ? slot_rank_[std::size_t(s)] : 0;
+      const std::uint64_t use = std::min<std::uint64_t>(cache.slot_last_use(s), 0xffffffffu);
+      victims_.push_back({(r << 32) | use, std::uint32_t(s)});
+    }
+    const auto lower = [](const Ranked& a, const Ranked& b) {
+      return a.key < b.key || (a.key == b.key && a.id < b.id);
+    };
+    need = std::min(need, victims_.size());
+    if (need < victims_.size())
+      std::nth_element(victims_.begin(), victims_.begin() + std::ptrdiff_t(need), victims_.end(),
+                       lower);
+    std::sort(victims_.begin(), victims_.begin() + std::ptrdiff_t(need), lower);
+  }
+  // Free slots first; beyond them each load must displace a strictly less probable page.
+  // Both lists are sorted, so the first pair that does not trade up ends the plan.
+  std::size_t accepted = std::min(loads, free), evicted = 0;
+  while (accepted < loads && evicted < need &&
+         (cand_[accepted].key >> 32) > (victims_[evicted].key >> 32)) {
+    ++accepted;
+    ++evicted;
+  }
+  plan.loads.reserve(accepted);
+  for (std::size_t i = 0; i < accepted; ++i) {
+    plan.loads.push_back(cand_[i].id);
+    plan.load_priority.push_back(prob_[cand_[i].id]);
+  }
+  for (std::size_t i = 0; i < evicted; ++i)
+    plan.evictions.push_back(cache.slot_page(std::int32_t(victims_[i].id)));
+}
+
+void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
+  plan.clear();
+  begin(in);
+  const PageLayout& layout = in.query->layout();
+  const ViewParams& current = in.history->back().view;
+  const float wdr = float(settings_.dead_reckoning_weight);
+
+  // f = 0: the current parameter set, p = 1; its pages (cameras) form the top tier.
+  if (unit_ == Unit::Page)
+    add_pages(*in.current_pages, wdr, true);
+  else
+    add_cameras(layout, *in.current_pages, wdr, true);
+
+  // f = 1..n: dead-reckoned parameter sets, p(f) = 1/2^f, t_f = f / frame rate.
+  const int n = settings_.future_frames;
+  if (n > 0) {
+    ParamMotion motion[ViewParams::kCount];
+    estimate_motion(*in.history, motion);
+    for (int f = 1; f <= n; ++f) {
+      const ViewParams v = extrapolate(motion, double(f) / in.frame_rate);
+      test_and_add(in, v, wdr * std::ldexp(1.f, -f), plan);
+    }
+  }
+  // Parameter neighbourhood of the current set: +-k steps, p = 1/2^|k| (page mode only).
+  if (unit_ == Unit::Page) {
+    for (int i = 0; i < ViewParams::kCount; ++i) {
+      const double w = settings_.neighbour_weight[i], step = settings_.step[i];
+      if (w <= 0.0 || step <= 0.0) continue;
+      for (int k = 1; k <= settings_.neighbour_steps; ++k) {
+        for (const int sign : {-1, 1}) {
+          const ViewParams v = offset_param(current, i, sign * k * step);
+          if (v.get(i) == current.get(i)) continue;  // clamped onto the current value
+          test_and_add(in, v, float(w) * std::ldexp(1.f, -k), plan);
+        }
+      }
+    }
+  }
+  normalize_and_expand(layout);
+  select(in, plan);
+}
+
+}  // namespace lfc

@@ -1,0 +1,67 @@
+// The strategy registry: names, one-line descriptions and factories, in the order the
+// benchmark and the help text list them.
+#include <sstream>
+
+#include "vtklfc/core/cache/strategies.h"
+#include "vtklfc/core/error.h"
+
+namespace lfc {
+
+namespace {
+
+struct Entry {
+  const char* name;
+  const char* description;
+  std::unique_ptr<CacheStrategy> (*make)(const StrategySettings&);
+};
+
+const Entry kEntries[] = {
+    {"on-demand", "re-upload every required page every frame, no reuse",
+     [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
+       return std::make_unique<OnDemandStrategy>();
+     }},
+    {"lru", "load missing required pages, evict the least recently used",
+     [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
+       return std::make_unique<LruStrategy>();
+     }},
+    {"perspective-dr", "dead reckoning only, whole camera images ranked by probability ([BEA*08])",
+     [](const StrategySettings& s) -> std::unique_ptr<CacheStrategy> {
+       ProbabilitySettings p = s.probability;
+       p.future_frames = s.perspective_future_frames;
+       p.neighbour_steps = 0;
+       return std::make_unique<ProbabilityStrategy>(p, ProbabilityStrategy::Unit::Camera,
+                                                    "perspective-dr");
+     }},
+    {"probability", "dead reckoning + parameter neighbourhoods, page probabilities (sec. 3.2.2)",
+     [](const StrategySettings& s) -> std::unique_ptr<CacheStrategy> {
+       return std::make_unique<ProbabilityStrategy>(s.probability);
+     }},
+};
+
+}  // namespace
+
+const std::vector<std::string>& strategy_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const Entry& e : kEntries) n.emplace_back(e.name);
+    return n;
+  }();
+  return names;
+}
+
+std::string strategy_help() {
+  std::ostringstream s;
+  for (const Entry& e : kEntries) s << e.name << ": " << e.description << "\n";
+  return s.str();
+}
+
+std::unique_ptr<CacheStrategy> make_strategy(const std::string& name,
+                                             const StrategySettings& settings) {
+  for (const Entry& e : kEntries)
+    if (name == e.name) return e.make(settings);
+  std::string known;
+  for (const Entry& e : kEntries) known += std::string(known.empty() ? "" : ", ") + e.name;
+  throw Error("unknown caching strategy '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace lfc
