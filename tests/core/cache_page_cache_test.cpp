@@ -20,15 +20,15 @@ namespace {
 /// Obviously-correct model: a state per page, the set of pages that own a slot, and the
 /// queue as a list in enqueue order.
 struct Model {
-  std::map<PageIndex, PageState> state;
+  std::map<PageIndex, CacheState> state;
   std::map<PageIndex, std::int32_t> slot;  // LOADING and RESIDENT pages
   std::deque<PageIndex> queue;             // may hold stale entries (skipped on pop)
   std::set<PageIndex> popped;              // QUEUED pages already popped
   std::int32_t capacity = 0;
 
-  PageState get(PageIndex p) const {
+  CacheState get(PageIndex p) const {
     auto it = state.find(p);
-    return it == state.end() ? PageState::NotResident : it->second;
+    return it == state.end() ? CacheState::NotResident : it->second;
   }
   std::int32_t used() const { return std::int32_t(slot.size()); }
 };
@@ -38,19 +38,19 @@ void expect_same(const PageCache& c, const Model& m, PageIndex pages) {
   ASSERT_LE(c.used_slot_count(), c.slot_count());
   ASSERT_EQ(c.used_slot_count(), m.used());
   for (PageIndex p = 0; p < pages; ++p) {
-    const PageState s = m.get(p);
+    const CacheState s = m.get(p);
     ASSERT_EQ(c.state(p), s) << "page " << p;
     switch (s) {
-      case PageState::Resident:
+      case CacheState::Resident:
         ASSERT_EQ(c.table_entry(p), m.slot.at(p));
         break;
-      case PageState::Empty:
+      case CacheState::Empty:
         ASSERT_EQ(c.table_entry(p), kEmptyPage);
         break;
       default:
         ASSERT_EQ(c.table_entry(p), kNotResident);
     }
-    if (s == PageState::Loading || s == PageState::Resident)
+    if (s == CacheState::Loading || s == CacheState::Resident)
       ASSERT_EQ(c.assigned_slot(p), m.slot.at(p));
     else
       ASSERT_EQ(c.assigned_slot(p), -1);
@@ -78,7 +78,7 @@ TEST(CachePageCache, LoadCycleAndTransferLog) {
   EXPECT_EQ(c.pop_queued(), 3u);
   const std::int32_t s = c.start_load(3, 0.5f);
   ASSERT_GE(s, 0);
-  EXPECT_EQ(c.state(3), PageState::Loading);
+  EXPECT_EQ(c.state(3), CacheState::Loading);
   EXPECT_EQ(c.table_entry(3), kNotResident);  // not committed: the renderer cannot see it
   c.commit_load(3);
   EXPECT_EQ(c.table_entry(3), s);
@@ -111,7 +111,7 @@ TEST(CachePageCache, IllegalTransitionsThrowAndChangeNothing) {
   EXPECT_THROW(c.begin_frame(0), Error);  // frames are monotonic
   EXPECT_THROW(c.enqueue(99), Error);     // out of range
   c.check_invariants();
-  EXPECT_EQ(c.state(1), PageState::Resident);
+  EXPECT_EQ(c.state(1), CacheState::Resident);
 }
 
 TEST(CachePageCache, FullCacheRefusesLoadsUntilEviction) {
@@ -120,12 +120,12 @@ TEST(CachePageCache, FullCacheRefusesLoadsUntilEviction) {
   ASSERT_GE(c.start_load(0), 0);
   ASSERT_GE(c.start_load(1), 0);
   EXPECT_EQ(c.start_load(2), -1);
-  EXPECT_EQ(c.state(2), PageState::NotResident);
+  EXPECT_EQ(c.state(2), CacheState::NotResident);
   c.commit_load(0);
   c.evict(0);
   EXPECT_GE(c.start_load(2), 0);
   c.abort_load(1, /*page_is_empty=*/true);  // the copy found only alpha 0
-  EXPECT_EQ(c.state(1), PageState::Empty);
+  EXPECT_EQ(c.state(1), CacheState::Empty);
   EXPECT_EQ(c.free_slot_count(), 1);
   c.check_invariants();
 }
@@ -143,12 +143,12 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
     auto page = [&] { return PageIndex(rng() % pages); };
     for (int step = 0; step < 3000; ++step) {
       const PageIndex p = page();
-      const PageState s = m.get(p);
+      const CacheState s = m.get(p);
       switch (rng() % 12) {
         case 0:  // mark_empty
-          if (s == PageState::NotResident) {
+          if (s == CacheState::NotResident) {
             c.mark_empty(p);
-            m.state[p] = PageState::Empty;
+            m.state[p] = CacheState::Empty;
           } else {
             EXPECT_THROW(c.mark_empty(p), Error);
           }
@@ -156,18 +156,18 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
         case 1:
         case 2: {  // enqueue
           const bool ok = c.enqueue(p);
-          ASSERT_EQ(ok, s == PageState::NotResident);
+          ASSERT_EQ(ok, s == CacheState::NotResident);
           if (ok) {
-            m.state[p] = PageState::Queued;
+            m.state[p] = CacheState::Queued;
             m.queue.push_back(p);
             m.popped.erase(p);
           }
           break;
         }
         case 3:  // dequeue
-          if (s == PageState::Queued) {
+          if (s == CacheState::Queued) {
             c.dequeue(p);
-            m.state[p] = PageState::NotResident;
+            m.state[p] = CacheState::NotResident;
           } else {
             EXPECT_THROW(c.dequeue(p), Error);
           }
@@ -179,7 +179,7 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
             m.queue.pop_front();
             // Live: QUEUED, not popped, and this is its latest entry.
             const bool later = std::find(m.queue.begin(), m.queue.end(), q) != m.queue.end();
-            if (m.get(q) == PageState::Queued && !m.popped.count(q) && !later) {
+            if (m.get(q) == CacheState::Queued && !m.popped.count(q) && !later) {
               expect = q;
               m.popped.insert(q);
               break;
@@ -190,7 +190,7 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
         }
         case 5:
         case 6: {  // start_load
-          if (s == PageState::Queued || s == PageState::NotResident) {
+          if (s == CacheState::Queued || s == CacheState::NotResident) {
             const std::int32_t slot = c.start_load(p);
             if (m.used() == m.capacity) {
               ASSERT_EQ(slot, -1);
@@ -199,7 +199,7 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
               ASSERT_LT(slot, slots);
               for (const auto& kv : m.slot) ASSERT_NE(kv.second, slot) << "slot given twice";
               m.slot[p] = slot;
-              m.state[p] = PageState::Loading;
+              m.state[p] = CacheState::Loading;
               m.popped.erase(p);
             }
           } else {
@@ -209,29 +209,29 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
         }
         case 7:
         case 8:  // commit_load
-          if (s == PageState::Loading) {
+          if (s == CacheState::Loading) {
             c.commit_load(p);
-            m.state[p] = PageState::Resident;
+            m.state[p] = CacheState::Resident;
           } else {
             EXPECT_THROW(c.commit_load(p), Error);
           }
           break;
         case 9:  // abort_load
-          if (s == PageState::Loading) {
+          if (s == CacheState::Loading) {
             const bool empty = rng() % 2;
             c.abort_load(p, empty);
             m.slot.erase(p);
-            m.state[p] = empty ? PageState::Empty : PageState::NotResident;
+            m.state[p] = empty ? CacheState::Empty : CacheState::NotResident;
           } else {
             EXPECT_THROW(c.abort_load(p), Error);
           }
           break;
         case 10:  // evict / touch
-          if (s == PageState::Resident) {
+          if (s == CacheState::Resident) {
             if (rng() % 3) {
               c.evict(p);
               m.slot.erase(p);
-              m.state[p] = PageState::NotResident;
+              m.state[p] = CacheState::NotResident;
             } else {
               c.touch(p);
               ASSERT_EQ(c.slot_last_use(m.slot.at(p)), frame);
@@ -244,8 +244,8 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
           if (rng() % 4 == 0) {
             c.evict_all();
             for (auto it = m.slot.begin(); it != m.slot.end();) {
-              if (m.get(it->first) == PageState::Resident) {
-                m.state[it->first] = PageState::NotResident;
+              if (m.get(it->first) == CacheState::Resident) {
+                m.state[it->first] = CacheState::NotResident;
                 it = m.slot.erase(it);
               } else {
                 ++it;
@@ -254,7 +254,7 @@ TEST(CachePageCache, RandomOperationsMatchModel) {
           } else {
             c.begin_frame(++frame);
             for (auto& kv : m.state)
-              if (kv.second == PageState::Queued) kv.second = PageState::NotResident;
+              if (kv.second == CacheState::Queued) kv.second = CacheState::NotResident;
             m.queue.clear();
             m.popped.clear();
             ASSERT_TRUE(c.transfers().uploads.empty() && c.transfers().evictions.empty());
@@ -298,16 +298,16 @@ TEST(CacheCpuSlotPool, CommittedSlotsHoldTheirPagesTexels) {
   CpuSlotPool pool(c, lf);
   CheckingUploader up(c, pool);
   for (PageIndex p = 0; p < c.page_count(); ++p)
-    EXPECT_EQ(c.state(p) == PageState::Empty, lf.page_is_empty(p));
+    EXPECT_EQ(c.state(p) == CacheState::Empty, lf.page_is_empty(p));
   std::mt19937 rng(5);
   std::vector<std::uint8_t> expect(c.page_bytes());
   for (std::uint64_t frame = 1; frame <= 60; ++frame) {
     c.begin_frame(frame);
     for (int i = 0; i < 8; ++i) {
       const PageIndex p = PageIndex(rng() % c.page_count());
-      if (c.state(p) == PageState::Resident && rng() % 2)
+      if (c.state(p) == CacheState::Resident && rng() % 2)
         c.evict(p);
-      else if (c.state(p) == PageState::NotResident)
+      else if (c.state(p) == CacheState::NotResident)
         c.enqueue(p);
     }
     std::vector<SlotAssignment> batch;

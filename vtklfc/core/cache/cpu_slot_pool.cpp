@@ -21,14 +21,14 @@ CpuSlotPool::CpuSlotPool(PageCache& cache, const PageSource& source)
                 " slots of " + std::to_string(page_bytes_) + " bytes");
   }
   for (PageIndex p = 0; p < cache.page_count(); ++p)
-    if (source.page_is_empty(p) && cache.state(p) == PageState::NotResident) cache.mark_empty(p);
+    if (source.page_is_empty(p) && cache.state(p) == CacheState::NotResident) cache.mark_empty(p);
 }
 
 void CpuSlotPool::upload(const SlotAssignment* uploads, std::size_t count) {
   for (std::size_t i = 0; i < count; ++i) {
     const SlotAssignment& u = uploads[i];
     LFC_CHECK_MSG(
-        cache_.state(u.page) == PageState::Loading && cache_.assigned_slot(u.page) == u.slot,
+        cache_.state(u.page) == CacheState::Loading && cache_.assigned_slot(u.page) == u.slot,
         "upload of page " << u.page << " into slot " << u.slot << " that it does not own");
     source_.read_page(u.page, texels_.data() + std::size_t(u.slot) * page_bytes_);
   }

@@ -63,13 +63,6 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
   report_.page_test_ms = ms_between(start, tested);
   report_.page_tests = 1;
   report_.required = std::uint32_t(current_.size());
-  for (const PageIndex p : current_) {
-    const PageState s = cache_.state(p);
-    if (s == PageState::Empty)
-      ++report_.required_empty;
-    else if (s == PageState::Resident)
-      ++report_.hits;
-  }
 
   // 2. The strategy's plan (pure: reads the cache, changes nothing).
   StrategyInput in;
@@ -83,7 +76,9 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
   const Clock::time_point planned = Clock::now();
   report_.page_tests += plan_.page_tests;
   report_.page_test_ms += plan_.page_test_ms;
-  report_.select_ms = std::max(0.0, ms_between(tested, planned) - plan_.page_test_ms);
+  report_.integrate_ms = plan_.integrate_ms;
+  report_.select_ms =
+      std::max(0.0, ms_between(tested, planned) - plan_.page_test_ms - plan_.integrate_ms);
   report_.planned = std::uint32_t(plan_.loads.size());
 
   // 3. Evictions and loads under the budget.
@@ -114,7 +109,7 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
       std::int32_t slot = cache_.start_load(p, priority);
       while (slot < 0 && next_victim < plan_.evictions.size()) {
         const PageIndex v = plan_.evictions[next_victim++];
-        if (cache_.state(v) != PageState::Resident) continue;
+        if (cache_.state(v) != CacheState::Resident) continue;
         cache_.evict(v);
         slot = cache_.start_load(p, priority);
       }
@@ -136,13 +131,19 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
   const Clock::time_point done = Clock::now();
   report_.upload_ms = ms_between(planned, done);
 
-  // 4. What the renderer reads this frame: LRU stamps and the missing pages.
+  // 4. What the renderer reads this frame: hits (resident and not uploaded this frame:
+  // uploads stamp the slot with this frame, reads are stamped only here), missing pages,
+  // LRU stamps.
   for (const PageIndex p : current_) {
-    const PageState s = cache_.state(p);
-    if (s == PageState::Resident)
+    const CacheState s = cache_.state(p);
+    if (s == CacheState::Resident) {
+      if (cache_.slot_last_use(cache_.table_entry(p)) != frame_) ++report_.hits;
       cache_.touch(p);
-    else if (s != PageState::Empty)
+    } else if (s == CacheState::Empty) {
+      ++report_.required_empty;
+    } else {
       ++report_.missing;
+    }
   }
   if (started > 0) {
     const double per_page = report_.upload_ms / double(started);

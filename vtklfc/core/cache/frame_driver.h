@@ -19,24 +19,26 @@ struct FrameReport {
   std::uint64_t frame = 0;
   std::uint32_t required = 0;        ///< pages_for_view(current view)
   std::uint32_t required_empty = 0;  ///< of those, EMPTY (always available, never loaded)
-  std::uint32_t hits = 0;            ///< required non-empty pages resident before the loads
-  std::uint32_t missing = 0;         ///< required non-empty pages not resident after the loads
+  std::uint32_t hits = 0;     ///< required non-empty pages served by the cache, not uploaded now
+  std::uint32_t missing = 0;  ///< required non-empty pages not resident after the loads
   std::uint32_t loaded = 0;
   std::uint32_t evicted = 0;
   std::uint32_t planned = 0;     ///< loads the strategy asked for
   std::uint32_t page_tests = 0;  ///< pages_for_view calls: 1 (current) + the strategy's
   double page_test_ms = 0.0;     ///< time in those calls
-  double select_ms = 0.0;        ///< strategy time outside page testing (integration, selection)
+  double integrate_ms = 0.0;     ///< strategy: probability integration (summing, normalizing)
+  double select_ms = 0.0;        ///< strategy: everything else (ranking, partial selection, plan)
   double upload_ms = 0.0;        ///< evictions, texel copies and commits
 
   std::uint32_t required_nonempty() const { return required - required_empty; }
-  /// Fraction of required non-empty pages resident at the start of the frame (1 if none).
+  /// Fraction of required non-empty pages served by the cache without an upload this frame
+  /// (1 if none).
   double hit_rate() const { return required_nonempty() ? double(hits) / required_nonempty() : 1.0; }
   /// Fraction of required non-empty pages missing after the loads (0 if none).
   double missing_fraction() const {
     return required_nonempty() ? double(missing) / required_nonempty() : 0.0;
   }
-  double strategy_ms() const { return page_test_ms + select_ms; }
+  double strategy_ms() const { return page_test_ms + integrate_ms + select_ms; }
 };
 
 class CacheFrameDriver {

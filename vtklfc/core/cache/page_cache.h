@@ -15,14 +15,14 @@
 namespace lfc {
 
 /// Per-page state; see README.md for the transitions.
-enum class PageState : std::uint8_t {
+enum class CacheState : std::uint8_t {
   NotResident = 0,  ///< not in the cache; the renderer reads the fallback
   Queued,           ///< requested this frame, no slot yet
   Loading,          ///< owns a slot whose texels are being copied; table still says kNotResident
   Resident,         ///< committed: the table shows its slot
   Empty,            ///< all alpha 0: never takes a slot; the table says kEmptyPage
 };
-const char* to_string(PageState state);
+const char* to_string(CacheState state);
 
 /// One entry of the explicit transfer list: `page` gets (upload) or leaves (eviction) `slot`.
 struct SlotAssignment {
@@ -65,7 +65,7 @@ class PageCache {
   std::int32_t used_slot_count() const { return slot_count() - free_slot_count(); }
   std::uint64_t frame() const { return frame_; }
 
-  PageState state(PageIndex page) const { return PageState(state_[page]); }
+  CacheState state(PageIndex page) const { return CacheState(state_[page]); }
   /// Committed index-table entry: slot >= 0 only for RESIDENT pages.
   std::int32_t table_entry(PageIndex page) const { return table_[page]; }
   /// The whole committed index table (what a device mirror copies).
@@ -83,9 +83,7 @@ class PageCache {
   PageIndex slot_page(std::int32_t s) const { return slot_page_[s]; }
   std::uint64_t slot_last_use(std::int32_t s) const { return slot_last_use_[s]; }
   /// True when slot s holds a RESIDENT page (not free, not loading).
-  bool slot_resident(std::int32_t s) const {
-    return slot_page_[s] != kNoPage && table_[slot_page_[s]] == s;
-  }
+  bool slot_resident(std::int32_t s) const { return slot_committed_[std::size_t(s)] != 0; }
 
   /// Starts frame `frame` (monotonic): clears the transfer log and drops what is still QUEUED.
   void begin_frame(std::uint64_t frame);
@@ -130,15 +128,16 @@ class PageCache {
 
   std::uint32_t page_size_ = 0;
   std::uint64_t frame_ = 0;
-  std::vector<std::uint8_t> state_;     // PageState per page
+  std::vector<std::uint8_t> state_;     // CacheState per page
   std::vector<std::int32_t> table_;     // committed index table
   std::vector<std::int32_t> assigned_;  // slot of LOADING/RESIDENT pages, else -1
   std::vector<PageIndex> slot_page_;
   std::vector<std::uint64_t> slot_last_use_;
   std::vector<float> slot_priority_;
-  std::vector<std::int32_t> free_slots_;  // stack; top is reused first
-  std::vector<PageIndex> queue_;          // entries go stale when their page leaves QUEUED
-  std::vector<std::uint32_t> queue_pos_;  // live queue_ index of a QUEUED page
+  std::vector<std::uint8_t> slot_committed_;  // 1: holds a RESIDENT page (sequential scans)
+  std::vector<std::int32_t> free_slots_;      // stack; top is reused first
+  std::vector<PageIndex> queue_;              // entries go stale when their page leaves QUEUED
+  std::vector<std::uint32_t> queue_pos_;      // live queue_ index of a QUEUED page
   std::size_t queue_head_ = 0;
   std::size_t queued_count_ = 0;
   FrameTransfers transfers_;

@@ -29,7 +29,7 @@ class LruStrategy : public CacheStrategy {
     std::uint64_t last_use;
     PageIndex page;
   };
-  std::vector<std::uint32_t> stamp_;  // per page: epoch when in the current frame's set
+  std::vector<std::uint32_t> slot_mark_;  // per slot: epoch when the current frame reads it
   std::uint32_t epoch_ = 0;
   std::vector<PageIndex> missing_;
   std::vector<Victim> victims_;
@@ -63,6 +63,10 @@ class ProbabilityStrategy : public CacheStrategy {
     std::uint64_t key;  // tier | probability bits | tie-break: larger ranks higher
     std::uint32_t id;   // page (candidates) or slot (victims)
   };
+  struct Score {
+    float prob;           // valid where (stamp >> 1) == epoch_
+    std::uint32_t stamp;  // epoch << 1 | current tier
+  };
   void begin(const StrategyInput& in);
   void add_pages(const std::vector<PageIndex>& pages, float weight, bool current);
   void add_cameras(const PageLayout& layout, const std::vector<PageIndex>& pages, float weight,
@@ -76,13 +80,11 @@ class ProbabilityStrategy : public CacheStrategy {
   Unit unit_;
   const char* name_;
   std::uint32_t epoch_ = 0;
-  std::vector<float> prob_;           // per page, valid where (stamp_ >> 1) == epoch_
-  std::vector<std::uint32_t> stamp_;  // per page: epoch << 1 | current tier
+  std::vector<Score> score_;  // per page (one cache line per access, not two arrays)
   std::vector<PageIndex> scored_;
   std::vector<float> cam_prob_;  // camera mode
   std::vector<std::uint32_t> cam_stamp_;
   std::vector<std::uint32_t> cams_;
-  std::vector<PageIndex> pages_;  // page-test output buffer
   ViewParams last_tested_{};
   bool have_last_tested_ = false;
   std::vector<PageIndex> last_pages_;  // output of the last page test (reused for repeats)

@@ -44,6 +44,7 @@ struct CachePlan {
   // Statistics of the plan step (for the benchmark's timing table).
   std::uint32_t page_tests = 0;  ///< pages_for_view calls the strategy made itself
   double page_test_ms = 0.0;     ///< time spent in those calls
+  double integrate_ms = 0.0;     ///< probability integration (summing, normalizing), if any
 
   void clear() {
     loads.clear();
@@ -52,6 +53,7 @@ struct CachePlan {
     evict_all = false;
     page_tests = 0;
     page_test_ms = 0.0;
+    integrate_ms = 0.0;
   }
 };
 

@@ -37,6 +37,7 @@ BenchSummary summarize(const std::vector<BenchFrame>& frames) {
     s.mean_strategy_ms += f.report.strategy_ms();
     s.max_strategy_ms = std::max(s.max_strategy_ms, f.report.strategy_ms());
     s.mean_page_test_ms += f.report.page_test_ms;
+    s.mean_integrate_ms += f.report.integrate_ms;
     s.mean_select_ms += f.report.select_ms;
     s.mean_upload_ms += f.report.upload_ms;
     s.mean_page_tests += f.report.page_tests;
@@ -46,6 +47,7 @@ BenchSummary summarize(const std::vector<BenchFrame>& frames) {
   s.mean_hit_rate /= n;
   s.mean_strategy_ms /= n;
   s.mean_page_test_ms /= n;
+  s.mean_integrate_ms /= n;
   s.mean_select_ms /= n;
   s.mean_upload_ms /= n;
   s.mean_page_tests /= n;
@@ -134,12 +136,13 @@ std::string bench_frames_csv(const StrategyBenchResult& r) {
 
 std::string bench_timings_csv(const StrategyBenchResult& r) {
   std::ostringstream s;
-  s << "strategy,frame,page_tests,page_test_ms,select_ms,strategy_ms,upload_ms\n";
+  s << "strategy,frame,page_tests,page_test_ms,integrate_ms,select_ms,strategy_ms,upload_ms\n";
   for (const StrategyBenchRun& run : r.runs)
     for (const BenchFrame& f : run.frames)
       s << run.strategy << ',' << f.index << ',' << f.report.page_tests << ','
-        << fmt(f.report.page_test_ms, "%.4f") << ',' << fmt(f.report.select_ms, "%.4f") << ','
-        << fmt(f.report.strategy_ms(), "%.4f") << ',' << fmt(f.report.upload_ms, "%.4f") << '\n';
+        << fmt(f.report.page_test_ms, "%.4f") << ',' << fmt(f.report.integrate_ms, "%.4f") << ','
+        << fmt(f.report.select_ms, "%.4f") << ',' << fmt(f.report.strategy_ms(), "%.4f") << ','
+        << fmt(f.report.upload_ms, "%.4f") << '\n';
   return s.str();
 }
 
@@ -197,6 +200,7 @@ std::string bench_summary_json(const StrategyBenchResult& r) {
                     {"mean_strategy_ms", m.mean_strategy_ms},
                     {"max_strategy_ms", m.max_strategy_ms},
                     {"mean_page_test_ms", m.mean_page_test_ms},
+                    {"mean_integrate_ms", m.mean_integrate_ms},
                     {"mean_select_ms", m.mean_select_ms},
                     {"mean_upload_ms", m.mean_upload_ms},
                     {"mean_page_tests", m.mean_page_tests}});

@@ -13,8 +13,8 @@ void OnDemandStrategy::plan(const StrategyInput& in, CachePlan& plan) {
   const std::size_t limit = std::min<std::size_t>(in.max_loads, std::size_t(cache.slot_count()));
   for (const PageIndex p : *in.current_pages) {
     if (plan.loads.size() >= limit) break;
-    const PageState s = cache.state(p);
-    if (s == PageState::NotResident || s == PageState::Resident) plan.loads.push_back(p);
+    const CacheState s = cache.state(p);
+    if (s == CacheState::NotResident || s == CacheState::Resident) plan.loads.push_back(p);
   }
   plan.load_priority.assign(plan.loads.size(), 1.f);
 }

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 
+#include "vtklfc/core/cache/selection.h"
 #include "vtklfc/core/cache/strategies.h"
 #include "vtklfc/core/error.h"
 
@@ -60,20 +61,20 @@ ProbabilityStrategy::ProbabilityStrategy(const ProbabilitySettings& settings, Un
 }
 
 float ProbabilityStrategy::probability(PageIndex page) const {
-  if (page >= stamp_.size() || (stamp_[page] >> 1) != epoch_) return 0.f;
-  return prob_[page];
+  if (page >= score_.size() || (score_[page].stamp >> 1) != epoch_) return 0.f;
+  return score_[page].prob;
 }
 
 bool ProbabilityStrategy::in_current_tier(PageIndex page) const {
-  return page < stamp_.size() && (stamp_[page] >> 1) == epoch_ && (stamp_[page] & 1u);
+  return page < score_.size() && (score_[page].stamp >> 1) == epoch_ && (score_[page].stamp & 1u);
 }
 
 std::uint32_t ProbabilityStrategy::rank_bits(PageIndex page) const {
-  const std::uint32_t s = stamp_[page];
-  if ((s >> 1) != epoch_) return 0;
+  const Score& sc = score_[page];
+  if ((sc.stamp >> 1) != epoch_) return 0;
   std::uint32_t bits;
-  std::memcpy(&bits, &prob_[page], sizeof bits);  // non-negative floats order as integers
-  return ((s & 1u) << 31) | (bits & 0x7fffffffu);
+  std::memcpy(&bits, &sc.prob, sizeof bits);  // non-negative floats order as integers
+  return ((sc.stamp & 1u) << 31) | (bits & 0x7fffffffu);
 }
 
 void ProbabilityStrategy::begin(const StrategyInput& in) {
@@ -81,9 +82,8 @@ void ProbabilityStrategy::begin(const StrategyInput& in) {
   const std::size_t cams = in.query->layout().camera_count();
   // Epochs live in 31 bits (stamp = epoch << 1 | tier); on wrap, or a new light field,
   // every stamp is reset so none can alias the new epoch.
-  if (stamp_.size() != pages || cam_stamp_.size() != cams || epoch_ >= 0x7fffffffu) {
-    prob_.assign(pages, 0.f);
-    stamp_.assign(pages, 0u);
+  if (score_.size() != pages || cam_stamp_.size() != cams || epoch_ >= 0x7fffffffu) {
+    score_.assign(pages, Score{0.f, 0u});
     cam_prob_.assign(cams, 0.f);
     cam_stamp_.assign(cams, 0u);
     slot_stamp_.assign(slot_stamp_.size(), 0u);
@@ -102,15 +102,16 @@ void ProbabilityStrategy::begin(const StrategyInput& in) {
 void ProbabilityStrategy::add_pages(const std::vector<PageIndex>& pages, float weight,
                                     bool current) {
   const std::uint32_t fresh = (epoch_ << 1) | (current ? 1u : 0u);
+  Score* const score = score_.data();
   for (const PageIndex p : pages) {
-    const std::uint32_t s = stamp_[p];
-    if ((s >> 1) != epoch_) {
-      stamp_[p] = fresh;
-      prob_[p] = weight;
+    Score& sc = score[p];
+    if ((sc.stamp >> 1) != epoch_) {
+      sc.stamp = fresh;
+      sc.prob = weight;
       scored_.push_back(p);
     } else {
-      prob_[p] += weight;
-      if (current) stamp_[p] = s | 1u;
+      sc.prob += weight;
+      sc.stamp |= fresh & 1u;
     }
   }
 }
@@ -156,10 +157,10 @@ void ProbabilityStrategy::test_and_add(const StrategyInput& in, const ViewParams
 void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
   if (unit_ == Unit::Page) {
     double total = 0.0;
-    for (const PageIndex p : scored_) total += prob_[p];
+    for (const PageIndex p : scored_) total += score_[p].prob;
     if (total > 0.0) {
       const float inv = float(1.0 / total);
-      for (const PageIndex p : scored_) prob_[p] *= inv;
+      for (const PageIndex p : scored_) score_[p].prob *= inv;
     }
     return;
   }
@@ -173,8 +174,7 @@ void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
     const CameraPages& cp = layout.camera(c);
     const std::uint32_t stamp = (epoch_ << 1) | (cam_stamp_[c] & 1u);
     for (PageIndex p = cp.first_page; p < cp.first_page + cp.page_count(); ++p) {
-      stamp_[p] = stamp;
-      prob_[p] = cam_prob_[c];
+      score_[p] = Score{cam_prob_[c], stamp};
       scored_.push_back(p);
     }
   }
@@ -182,17 +182,17 @@ void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
 
 void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
   const PageCache& cache = *in.cache;
-  cand_.clear();
-  for (const PageIndex p : scored_)
-    if (cache.state(p) == PageState::NotResident)
-      cand_.push_back({(std::uint64_t(rank_bits(p)) << 32) | (0xffffffffu - p), p});
-  std::size_t loads = std::min({cand_.size(), in.max_loads, std::size_t(cache.slot_count())});
-  if (loads == 0) return;
+  const std::size_t limit =
+      std::min({scored_.size(), in.max_loads, std::size_t(cache.slot_count())});
+  if (limit == 0) return;
+  // Candidates: the `limit` best non-resident scored pages, best first (partial selection).
   const auto higher = [](const Ranked& a, const Ranked& b) { return a.key > b.key; };
-  if (loads < cand_.size())
-    std::nth_element(cand_.begin(), cand_.begin() + std::ptrdiff_t(loads), cand_.end(), higher);
-  std::sort(cand_.begin(), cand_.begin() + std::ptrdiff_t(loads), higher);
-
+  auto best = first_k(cand_, limit, scored_.size(), higher);
+  for (const PageIndex p : scored_)
+    if (cache.state(p) == CacheState::NotResident)
+      best.offer({(std::uint64_t(rank_bits(p)) << 32) | (0xffffffffu - p), p});
+  best.finish();
+  const std::size_t loads = cand_.size();
   const std::size_t free = std::size_t(cache.free_slot_count());
   std::size_t need = loads > free ? loads - free : 0;
   victims_.clear();
@@ -206,21 +206,19 @@ void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
         slot_stamp_[std::size_t(s)] = epoch_;
       }
     }
+    const auto lower = [](const Ranked& a, const Ranked& b) {
+      return a.key < b.key || (a.key == b.key && a.id < b.id);
+    };
+    auto worst = first_k(victims_, need, std::size_t(cache.used_slot_count()), lower);
     for (std::int32_t s = 0; s < cache.slot_count(); ++s) {
       if (!cache.slot_resident(s)) continue;
       const std::uint64_t r =
           slot_stamp_[std::size_t(s)] == epoch_ ? slot_rank_[std::size_t(s)] : 0;
       const std::uint64_t use = std::min<std::uint64_t>(cache.slot_last_use(s), 0xffffffffu);
-      victims_.push_back({(r << 32) | use, std::uint32_t(s)});
+      worst.offer({(r << 32) | use, std::uint32_t(s)});
     }
-    const auto lower = [](const Ranked& a, const Ranked& b) {
-      return a.key < b.key || (a.key == b.key && a.id < b.id);
-    };
-    need = std::min(need, victims_.size());
-    if (need < victims_.size())
-      std::nth_element(victims_.begin(), victims_.begin() + std::ptrdiff_t(need), victims_.end(),
-                       lower);
-    std::sort(victims_.begin(), victims_.begin() + std::ptrdiff_t(need), lower);
+    worst.finish();
+    need = victims_.size();
   }
   // Free slots first; beyond them each load must displace a strictly less probable page.
   // Both lists are sorted, so the first pair that does not trade up ends the plan.
@@ -233,7 +231,7 @@ void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
   plan.loads.reserve(accepted);
   for (std::size_t i = 0; i < accepted; ++i) {
     plan.loads.push_back(cand_[i].id);
-    plan.load_priority.push_back(prob_[cand_[i].id]);
+    plan.load_priority.push_back(score_[cand_[i].id].prob);
   }
   for (std::size_t i = 0; i < evicted; ++i)
     plan.evictions.push_back(cache.slot_page(std::int32_t(victims_[i].id)));
@@ -241,6 +239,7 @@ void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
 
 void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
   plan.clear();
+  const auto t0 = std::chrono::steady_clock::now();
   begin(in);
   const PageLayout& layout = in.query->layout();
   const ViewParams& current = in.history->back().view;
@@ -277,6 +276,7 @@ void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
     }
   }
   normalize_and_expand(layout);
+  plan.integrate_ms = std::max(0.0, ms_since(t0) - plan.page_test_ms);
   select(in, plan);
 }
 
