@@ -1,2 +1,13 @@
 # Sources of lfc_core/lightfield (added to lfc_core with target_sources).
-target_sources(lfc_core PRIVATE page_layout.cpp)
+target_sources(lfc_core PRIVATE
+  camera_index.cpp
+  camera_layout.cpp
+  light_field.cpp
+  light_field_page_query.cpp
+  page_layout.cpp
+  page_store.cpp
+  page_testing.cpp
+  ray_sampling_cpu.cpp
+  render_params.cpp
+  tile_candidates.cpp
+)

@@ -1,0 +1,138 @@
+// Analytic scenes and small light fields for the light-field tests: camera images are
+// ray-cast on the CPU from procedural scenes, so every expected value is known exactly.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "vtklfc/core/image.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/page_store.h"
+
+namespace lfc::testing {
+
+/// A scene answers the premultiplied RGBA seen along a ray (origin, unit direction).
+struct Scene {
+  virtual ~Scene() = default;
+  virtual glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const = 0;
+};
+
+/// A textured disc in the plane z = centre.z (through the volume centre): smooth colour
+/// pattern of period `period`, alpha 1 inside the disc, 0 outside.
+struct DiscScene : Scene {
+  glm::dvec3 centre{0.0};
+  double radius = 1.0;
+  double period = 1.0;
+  glm::dvec4 colour_at(const glm::dvec3& x) const {
+    const double k = 2.0 * 3.14159265358979 / period;
+    const double r = 0.5 + 0.4 * std::sin(k * (x.x - centre.x));
+    const double g = 0.5 + 0.4 * std::cos(k * (x.y - centre.y));
+    const double b = 0.5 + 0.3 * std::sin(k * 0.7 * (x.x + x.y));
+    return {r, g, b, 1.0};
+  }
+  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
+    if (std::abs(d.z) < 1e-12) return glm::dvec4(0.0);
+    const double t = (centre.z - o.z) / d.z;
+    if (t <= 0.0) return glm::dvec4(0.0);
+    const glm::dvec3 x = o + t * d;
+    const double rr = glm::length(glm::dvec3(x.x - centre.x, x.y - centre.y, 0.0));
+    if (rr > radius) return glm::dvec4(0.0);
+    return colour_at(x);
+  }
+};
+
+/// A few opaque spheres, Lambert-shaded by a fixed light, nearest hit wins.
+struct SpheresScene : Scene {
+  struct Ball {
+    glm::dvec3 c;
+    double r;
+    glm::dvec3 colour;
+  };
+  std::vector<Ball> balls;
+  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
+    double best = 1e300;
+    glm::dvec4 out(0.0);
+    for (const Ball& b : balls) {
+      const glm::dvec3 m = b.c - o;
+      const double bb = glm::dot(m, d), disc = bb * bb - (glm::dot(m, m) - b.r * b.r);
+      if (disc < 0.0) continue;
+      const double t = bb - std::sqrt(disc);
+      if (t <= 0.0 || t >= best) continue;
+      best = t;
+      const glm::dvec3 n = glm::normalize(o + t * d - b.c);
+      const double shade =
+          0.35 + 0.65 * std::max(0.0, glm::dot(n, glm::normalize(glm::dvec3(0.3, -0.5, 0.8))));
+      out = glm::dvec4(b.colour * shade, 1.0);
+    }
+    return out;
+  }
+};
+
+inline std::uint8_t to_u8(double v) {
+  return std::uint8_t(std::lround(std::min(1.0, std::max(0.0, v)) * 255.0));
+}
+
+/// Camera image of `cam` ray-cast from `scene` (one ray through each texel centre).
+inline ImageRGBA8 render_camera(const LFCamera& cam, const Scene& scene) {
+  ImageRGBA8 img(int(cam.width), int(cam.height));
+  const glm::dvec3 u(cam.centre);
+  for (std::uint32_t y = 0; y < cam.height; ++y)
+    for (std::uint32_t x = 0; x < cam.width; ++x) {
+      const glm::dvec3 s(cam.unproject(float(x) + 0.5f, float(y) + 0.5f));
+      const glm::dvec4 c = scene.trace(u, glm::normalize(s - u));
+      std::uint8_t* p = img.at(int(x), int(y));
+      for (int i = 0; i < 4; ++i) p[i] = to_u8(c[i]);
+    }
+  return img;
+}
+
+/// A light field with every page rendered and a complete fallback.
+struct RenderedLightField {
+  LightField lf;
+  PageStore store;
+  FallbackLightField fallback;
+  std::vector<ImageRGBA8> images;  ///< full-resolution camera images
+};
+
+inline void render_all(RenderedLightField& r, const Scene& scene) {
+  r.store = PageStore(r.lf.layout());
+  r.fallback = FallbackLightField(r.lf);
+  r.images.clear();
+  for (std::uint32_t k = 0; k < r.lf.camera_count(); ++k) {
+    r.images.push_back(render_camera(r.lf.camera(k), scene));
+    r.store.put_camera_image(k, r.images.back());
+    r.fallback.set_image(k, render_camera(r.lf.fallback_camera(k), scene));
+  }
+}
+
+/// A cube volume grid of n^3 unit voxels.
+inline VolumeGrid cube_grid(std::int64_t n) {
+  VolumeGrid g;
+  g.nx = g.ny = g.nz = n;
+  return g;
+}
+
+/// Random view parameters: eye inside and outside U (distance 0.4 .. 7 bounding radii),
+/// every orbit direction, apertures 0 .. full, focus offsets, fov 10 .. 90 degrees.
+inline ViewParams random_view(std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  ViewParams v;
+  v.azimuth_deg = 360.0 * uni(rng);
+  v.elevation_deg = -89.0 + 178.0 * uni(rng);
+  const double pick = uni(rng);
+  v.distance = pick < 0.15 ? 2.9 + 0.2 * uni(rng)  // near U (R_U = 3)
+                           : 0.4 + 6.6 * uni(rng);
+  v.fov_deg = 10.0 + 80.0 * uni(rng);
+  v.focus = (uni(rng) - 0.3) * 1.5 * v.distance;
+  const double a = uni(rng);
+  v.aperture = a < 0.2 ? 0.0 : (a < 0.3 ? kFullAperture : kFullAperture * uni(rng));
+  return v;
+}
+
+}  // namespace lfc::testing

@@ -1,0 +1,255 @@
+#include "vtklfc/core/lightfield/page_testing.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "lf_test_scene.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/light_field_page_query.h"
+#include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+
+namespace lfc {
+namespace {
+
+LightField make_lf(Parameterization kind, std::uint32_t n, double texel, std::uint32_t page) {
+  LightFieldSpec spec;
+  spec.parameterization = kind;
+  spec.camera_count = n;
+  spec.texel_size = texel;
+  spec.page_size = page;
+  spec.surface_distance = 3.0;
+  VolumeGrid g = testing::cube_grid(33);
+  if (kind == Parameterization::TwoPlane) g.nz = 9;
+  return build_light_field(g, spec);
+}
+
+struct Tightness {
+  double ratio_sum = 0.0, ratio_max = 0.0, tested = 0.0, read = 0.0;
+  int views = 0, nonempty = 0;
+  void add(std::size_t t, std::size_t r) {
+    ++views;
+    if (r == 0) return;
+    ++nonempty;
+    const double q = double(t) / double(r);
+    ratio_sum += q;
+    ratio_max = std::max(ratio_max, q);
+    tested += double(t);
+    read += double(r);
+  }
+  double mean() const { return nonempty ? ratio_sum / nonempty : 0.0; }
+  void print(const char* what, std::uint32_t tile) const {
+    std::printf(
+        "%s T=%u: %d views (%d reading pages): tested/read mean %.3f, max %.1f, pooled %.3f\n",
+        what, tile, views, nonempty, mean(), ratio_max, tested / read);
+  }
+};
+
+enum class Views {
+  Any,        ///< everything: tiny viewports at wide fields of view included
+  Realistic,  ///< pixel footprint at C within [0.5, 2] texels, as the resolution rule makes it
+};
+
+/// Every page ray sampling reads is among the tested pages; collects the tightness.
+void check_conservative(const LightField& lf, std::uint32_t tile, int views, std::uint32_t seed,
+                        Views kind, bool top_down, Tightness& stats) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  PageTester tester;
+  std::vector<PageIndex> tested, read;
+  for (int i = 0; i < views; ++i) {
+    ViewParams v = testing::random_view(rng);
+    if (top_down) v.elevation_deg = 60.0 + 30.0 * uni(rng);
+    int w = 0, h = 0;
+    if (kind == Views::Any) {
+      w = 8 + int(88 * uni(rng));
+      h = 8 + int(88 * uni(rng));
+    } else {
+      h = 32 + int(64 * uni(rng));
+      w = int(h * (1.0 + uni(rng)));
+      const double s = 0.5 * std::pow(4.0, uni(rng));
+      const double tan_half = s * lf.texel_size() * h / (2.0 * v.distance * lf.bounding_radius());
+      v.fov_deg = std::clamp(2.0 * std::atan(tan_half) * 180.0 / 3.14159265358979, 10.0, 90.0);
+    }
+    const RenderParams p = make_render_params(v, lf, w, h);
+    // Ray sampling always runs on T = 16 lists; page testing may use another T.
+    TileCandidates render_tiles;
+    build_tile_candidates(lf, p, 16, render_tiles);
+    pages_read_exact(lf, p, render_tiles, read);
+    tester.run(lf, p, tile, tested);
+    ASSERT_TRUE(std::is_sorted(tested.begin(), tested.end()));
+    ASSERT_TRUE(std::adjacent_find(tested.begin(), tested.end()) == tested.end());
+    std::vector<PageIndex> lost;
+    std::set_difference(read.begin(), read.end(), tested.begin(), tested.end(),
+                        std::back_inserter(lost));
+    ASSERT_TRUE(lost.empty()) << lost.size() << " pages read but not tested; view " << i << ": az "
+                              << v.azimuth_deg << " el " << v.elevation_deg << " dist "
+                              << v.distance << " fov " << v.fov_deg << " focus " << v.focus
+                              << " aperture " << v.aperture << " viewport " << w << "x" << h
+                              << " first lost page " << lost[0];
+    stats.add(tested.size(), read.size());
+  }
+}
+
+// Tightness: tested/read is about 1 where pixels sample the light field about once per
+// texel (the resolution rule); it grows where pixels skip pages (tiny viewports at wide
+// fields of view, or a focal plane through the cameras, where one pixel step jumps many
+// texels): page testing bounds the continuous footprint of a tile, sampling reads the
+// discrete pixel centres. The bound below is for the realistic regime.
+TEST(PageTesting, IsConservativeOnRandomSphericalViews) {
+  const LightField lf = make_lf(Parameterization::Spherical, 60, 0.9, 8);
+  for (const std::uint32_t tile : {16u, 5u, 64u}) {
+    Tightness any, real;
+    check_conservative(lf, tile, tile == 16 ? 800 : 250, 100 + tile, Views::Any, false, any);
+    check_conservative(lf, tile, tile == 16 ? 400 : 150, 300 + tile, Views::Realistic, false, real);
+    any.print("spherical, any view", tile);
+    real.print("spherical, realistic", tile);
+    EXPECT_GT(any.nonempty, any.views / 2);
+    EXPECT_GT(real.nonempty, real.views / 2);
+    EXPECT_LT(real.mean(), 2.0);
+    EXPECT_LT(real.tested / real.read, 1.3);
+  }
+}
+
+TEST(PageTesting, IsConservativeOnRandomTwoPlaneViews) {
+  const LightField lf = make_lf(Parameterization::TwoPlane, 25, 0.7, 8);
+  for (const std::uint32_t tile : {16u, 64u}) {
+    Tightness any, real;
+    check_conservative(lf, tile, tile == 16 ? 600 : 200, 200 + tile, Views::Any, false, any);
+    check_conservative(lf, tile, tile == 16 ? 400 : 150, 400 + tile, Views::Realistic, true, real);
+    any.print("two-plane, any view", tile);
+    real.print("two-plane, top-down (elevation 60-90) realistic", tile);
+    EXPECT_GT(any.nonempty, any.views / 4);
+    EXPECT_GT(real.nonempty, real.views / 2);
+    // T = 64 keeps a few views with the focal plane near U, where single pixel steps
+    // cross many pages, far above 2: only the pooled ratio is bounded there.
+    if (tile == 16) {
+      EXPECT_LT(real.mean(), 2.0);
+    }
+    EXPECT_LT(real.tested / real.read, 1.4);
+  }
+}
+
+TEST(PageTesting, ViewPageQueryAnswersPageTesting) {
+  const LightField lf = make_lf(Parameterization::Spherical, 40, 0.8, 16);
+  const LightFieldPageQuery query(lf, 64, 48, 32);
+  EXPECT_EQ(&query.layout(), &lf.layout());
+  const ViewPageQuery& q = query;
+  std::mt19937 rng(3);
+  std::vector<PageIndex> a, b;
+  for (int i = 0; i < 50; ++i) {
+    const ViewParams v = testing::random_view(rng);
+    q.pages_for_view(v, a);
+    test_pages(lf, make_render_params(v, lf, 64, 48), 32, b);
+    EXPECT_EQ(a, b);
+  }
+  // Concurrent callers get the same answers (per-thread scratch).
+  ViewParams v;
+  v.aperture = 2.0;
+  q.pages_for_view(v, a);
+  std::vector<PageIndex> c, d;
+  std::thread t1([&] { q.pages_for_view(v, c); });
+  std::thread t2([&] { q.pages_for_view(v, d); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(a, c);
+  EXPECT_EQ(a, d);
+  EXPECT_FALSE(a.empty());
+}
+
+TEST(PageTesting, CandidateListsHoldTheNearestCameraOfEveryPixel) {
+  const LightField lf = make_lf(Parameterization::Spherical, 80, 1.0, 16);
+  std::mt19937 rng(17);
+  int checked = 0;
+  double mean_len = 0.0;
+  int tiles = 0;
+  for (int i = 0; i < 200; ++i) {
+    const ViewParams v = testing::random_view(rng);
+    const RenderParams p = make_render_params(v, lf, 48, 40);
+    TileCandidates tc;
+    build_tile_candidates(lf, p, 16, tc);
+    for (std::uint32_t t = 0; t + 1 < tc.offsets.size(); ++t) {
+      mean_len += tc.count(t);
+      ++tiles;
+    }
+    for (int y = 0; y < 40; y += 3)
+      for (int x = 0; x < 48; x += 3) {
+        const glm::vec3 d = glm::normalize(p.camera.pixel_direction(x, y));
+        float t = 0.f;
+        if (!lf.surface().intersect(p.camera.eye, d, t)) continue;
+        const glm::dvec3 pi(p.camera.eye + t * d);
+        const std::uint32_t tile = tc.view().tile_of(x, y);
+        const auto begin = tc.cameras.begin() + tc.offsets[tile];
+        const auto end = tc.cameras.begin() + tc.offsets[tile + 1];
+        ASSERT_TRUE(std::is_sorted(begin, end));
+        std::vector<std::uint32_t> need;
+        lf.index().within(pi, std::max(double(p.aperture_radius), 0.0) * 0.999, need);
+        need.push_back(lf.index().nearest(pi));
+        for (const std::uint32_t k : need) {
+          EXPECT_TRUE(std::binary_search(begin, end, k))
+              << "camera " << k << " missing from tile " << tile;
+          ++checked;
+        }
+      }
+  }
+  std::printf("%d needed cameras checked; mean candidate list %.2f cameras\n", checked,
+              mean_len / tiles);
+  EXPECT_GT(checked, 5000);
+}
+
+TEST(PageTesting, FootprintOfATileAtTheCameraIsItsImageRegion) {
+  // The rendering camera at light-field camera k, focal plane = S_k: a tile's footprint
+  // is the tile's own image region (plus the bilinear reach).
+  const LightField lf = make_lf(Parameterization::Spherical, 12, 0.5, 16);
+  const LFCamera& cam = lf.camera(4);
+  PinholeCamera pc;
+  pc.eye = cam.centre;
+  pc.forward = cam.normal;
+  pc.right = cam.ex;
+  pc.up = -cam.ey;
+  pc.width = int(cam.width);
+  pc.height = int(cam.height);
+  pc.tan_half_fov_y = 0.5f * float(cam.height) * cam.texel / cam.plane_distance();
+  // The rendering image is centred on the principal point, the window on the box.
+  const glm::vec2 pp = cam.principal_point();
+  const TileRays rays = tile_rays(pc, 16, 32, 32, 48);
+  const TileFocalQuad quad = tile_focal_quad(rays, cam.plane_distance());
+  TexelRect r;
+  ASSERT_TRUE(tile_footprint(cam, quad, r));
+  const double dx = pp.x - 0.5 * cam.width, dy = pp.y - 0.5 * cam.height;
+  EXPECT_NEAR(r.x0, 16 + dx - 1, 1.01);
+  EXPECT_NEAR(r.x1, 31 + dx + 1, 1.01);
+  EXPECT_NEAR(r.y0, 32 + dy - 1, 1.01);
+  EXPECT_NEAR(r.y1, 47 + dy + 1, 1.01);
+  // A focal plane behind the camera projects nowhere.
+  const TileFocalQuad behind = tile_focal_quad(rays, -1.0);
+  EXPECT_FALSE(tile_footprint(cam, behind, r));
+}
+
+TEST(PageTesting, LogsTimePerView) {
+  const LightField lf = make_lf(Parameterization::Spherical, 400, 0.5, 16);
+  std::printf("light field: %u cameras, %u pages\n", lf.camera_count(), lf.layout().page_count());
+  PageTester tester;
+  std::vector<PageIndex> out;
+  for (const double a : {0.0, 1.5, kFullAperture}) {
+    ViewParams v;
+    v.aperture = a;
+    v.distance = 2.5;
+    const RenderParams p = make_render_params(v, lf, 320, 180);
+    const auto t0 = std::chrono::steady_clock::now();
+    const int reps = 5;
+    for (int i = 0; i < reps; ++i) tester.run(lf, p, 16, out);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+        reps;
+    std::printf("aperture %.1f: %zu pages, %.3f ms per view at 320x180, T=16\n", a, out.size(), ms);
+    EXPECT_FALSE(out.empty());
+  }
+}
+
+}  // namespace
+}  // namespace lfc
