@@ -16,6 +16,14 @@
 namespace lfc {
 namespace {
 
+// Under AddressSanitizer (6x slower) a quarter of the random views: memory safety is
+// what that run checks; the full counts run in the normal build.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kViewDivisor = 4;
+#else
+constexpr int kViewDivisor = 1;
+#endif
+
 LightField make_lf(Parameterization kind, std::uint32_t n, double texel, std::uint32_t page) {
   LightFieldSpec spec;
   spec.parameterization = kind;
@@ -61,6 +69,7 @@ void check_conservative(const LightField& lf, std::uint32_t tile, int views, std
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   PageTester tester;
   std::vector<PageIndex> tested, read;
+  views /= kViewDivisor;
   for (int i = 0; i < views; ++i) {
     ViewParams v = testing::random_view(rng);
     if (top_down) v.elevation_deg = 60.0 + 30.0 * uni(rng);
