@@ -18,8 +18,8 @@ std::string device_summary() {
   cudaDeviceProp p{};
   LFC_CUDA_CHECK(cudaGetDeviceProperties(&p, 0));
   std::ostringstream out;
-  out << p.name << " (sm_" << p.major << p.minor << ", " << (p.totalGlobalMem >> 20)
-      << " MiB, " << p.multiProcessorCount << " SMs, L2 " << (p.l2CacheSize >> 20) << " MiB)";
+  out << p.name << " (sm_" << p.major << p.minor << ", " << (p.totalGlobalMem >> 20) << " MiB, "
+      << p.multiProcessorCount << " SMs, L2 " << (p.l2CacheSize >> 20) << " MiB)";
   return out.str();
 }
 

@@ -20,10 +20,10 @@ std::string device_summary();
 
 }  // namespace lfc::cuda
 
-#define LFC_CUDA_CHECK(expr)                                                  \
-  do {                                                                        \
-    cudaError_t lfc_cuda_err_ = (expr);                                       \
-    if (lfc_cuda_err_ != cudaSuccess)                                         \
+#define LFC_CUDA_CHECK(expr)                                                   \
+  do {                                                                         \
+    cudaError_t lfc_cuda_err_ = (expr);                                        \
+    if (lfc_cuda_err_ != cudaSuccess)                                          \
       ::lfc::cuda::throw_cuda_error(lfc_cuda_err_, #expr, __FILE__, __LINE__); \
   } while (0)
 

@@ -13,3 +13,4 @@ add_subdirectory(lightfield)  # parameterizations, pages, ray sampling, page tes
 add_subdirectory(cache)       # cache state machine, strategies, budgets
 add_subdirectory(metrics)     # SSIM, missing-contribution statistics
 add_subdirectory(trace)       # navigation traces
+add_subdirectory(compositor)  # per-pixel LOD compositor, source-colour view
