@@ -51,6 +51,18 @@ BenchSummary summarize(const std::vector<BenchFrame>& frames) {
   s.mean_select_ms /= n;
   s.mean_upload_ms /= n;
   s.mean_page_tests /= n;
+  const auto median = [&](double (*get)(const FrameReport&)) {
+    std::vector<double> v;
+    v.reserve(frames.size());
+    for (const BenchFrame& f : frames) v.push_back(get(f.report));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  s.median_strategy_ms = median([](const FrameReport& r) { return r.strategy_ms(); });
+  s.median_page_test_ms = median([](const FrameReport& r) { return r.page_test_ms; });
+  s.median_integrate_ms = median([](const FrameReport& r) { return r.integrate_ms; });
+  s.median_select_ms = median([](const FrameReport& r) { return r.select_ms; });
+  s.median_upload_ms = median([](const FrameReport& r) { return r.upload_ms; });
   std::sort(deg.begin(), deg.end());
   const std::size_t rank = std::size_t(std::ceil(0.95 * n));
   s.p95_degradation = deg[std::min(deg.size(), std::max<std::size_t>(rank, 1)) - 1];
@@ -161,16 +173,26 @@ std::string bench_summary_markdown(const StrategyBenchResult& r) {
               "weighted by ray contributions)"
             : "")
     << "\n\n"
-    << "| strategy | mean degradation | worst | p95 | mean hit rate | pages loaded | mean "
-       "strategy ms | max strategy ms | page tests/frame |\n"
-    << "|---|---|---|---|---|---|---|---|---|\n";
+    << "| strategy | mean degradation | worst | p95 | mean hit rate | pages loaded |\n"
+    << "|---|---|---|---|---|---|\n";
   for (const StrategyBenchRun& run : r.runs) {
     const BenchSummary& m = run.summary;
     s << "| " << run.strategy << " | " << fmt(100.0 * m.mean_degradation, "%.2f") << " % | "
       << fmt(100.0 * m.worst_degradation, "%.2f") << " % | "
       << fmt(100.0 * m.p95_degradation, "%.2f") << " % | " << fmt(100.0 * m.mean_hit_rate, "%.1f")
-      << " % | " << m.pages_loaded << " | " << fmt(m.mean_strategy_ms, "%.3f") << " | "
-      << fmt(m.max_strategy_ms, "%.3f") << " | " << fmt(m.mean_page_tests, "%.1f") << " |\n";
+      << " % | " << m.pages_loaded << " |\n";
+  }
+  s << "\nStrategy time per frame, ms (medians over the frames; max of the total; this "
+       "machine, wall clock):\n\n"
+    << "| strategy | page tests | page testing | integration | selection | strategy total | "
+       "max total | upload |\n"
+    << "|---|---|---|---|---|---|---|---|\n";
+  for (const StrategyBenchRun& run : r.runs) {
+    const BenchSummary& m = run.summary;
+    s << "| " << run.strategy << " | " << fmt(m.mean_page_tests, "%.1f") << " | "
+      << fmt(m.median_page_test_ms, "%.3f") << " | " << fmt(m.median_integrate_ms, "%.3f") << " | "
+      << fmt(m.median_select_ms, "%.3f") << " | " << fmt(m.median_strategy_ms, "%.3f") << " | "
+      << fmt(m.max_strategy_ms, "%.3f") << " | " << fmt(m.median_upload_ms, "%.3f") << " |\n";
   }
   return s.str();
 }
@@ -199,6 +221,11 @@ std::string bench_summary_json(const StrategyBenchResult& r) {
                     {"pages_loaded", m.pages_loaded},
                     {"mean_strategy_ms", m.mean_strategy_ms},
                     {"max_strategy_ms", m.max_strategy_ms},
+                    {"median_strategy_ms", m.median_strategy_ms},
+                    {"median_page_test_ms", m.median_page_test_ms},
+                    {"median_integrate_ms", m.median_integrate_ms},
+                    {"median_select_ms", m.median_select_ms},
+                    {"median_upload_ms", m.median_upload_ms},
                     {"mean_page_test_ms", m.mean_page_test_ms},
                     {"mean_integrate_ms", m.mean_integrate_ms},
                     {"mean_select_ms", m.mean_select_ms},

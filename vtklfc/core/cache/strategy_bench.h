@@ -62,6 +62,9 @@ struct BenchSummary {
   double mean_hit_rate = 0.0;
   std::uint64_t pages_loaded = 0;
   double mean_strategy_ms = 0.0, max_strategy_ms = 0.0;
+  /// Medians over the frames (robust to the odd preempted frame on a busy machine).
+  double median_strategy_ms = 0.0, median_page_test_ms = 0.0, median_integrate_ms = 0.0;
+  double median_select_ms = 0.0, median_upload_ms = 0.0;
   double mean_page_test_ms = 0.0, mean_integrate_ms = 0.0, mean_select_ms = 0.0;
   double mean_upload_ms = 0.0;
   double mean_page_tests = 0.0;

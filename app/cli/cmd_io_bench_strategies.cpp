@@ -1,0 +1,160 @@
+// `lfcvr bench strategies`: replays a navigation trace through every caching strategy at
+// the same per-frame budget and cache size (paper sec. 6, fig. 9) and writes, per frame
+// and strategy, the degradation, pages loaded, hit rate and strategy time (frames.csv,
+// timings.csv), a chart of degradation per frame with one line per strategy
+// (degradation.png) and a summary table (summary.md, summary.json; also printed).
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "app/cli/commands.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/cache/strategy_bench.h"
+#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/trace/trace_json.h"
+#include "vtklfc/io/atomic_file.h"
+#include "vtklfc/io/chart.h"
+
+namespace lfcvr {
+
+namespace {
+
+struct Args {
+  std::string lf_dir;
+  std::string synthetic;
+  std::string trace;
+  std::vector<std::string> strategies;
+  std::string budget = "64pages";
+  std::string cache_size = "256MB";
+  std::string out;
+  double frame_rate = 0.0;
+  int future = -1;
+  int neighbours = -1;
+  bool no_texels = false;
+};
+
+/// The `bench` group, shared with other benchmark subcommands (created by whichever
+/// registers first).
+CLI::App* bench_group(CLI::App& app) {
+  for (CLI::App* s : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
+    return s;
+  CLI::App* b = app.add_subcommand("bench", "Benchmarks");
+  b->require_subcommand(1);
+  return b;
+}
+
+lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
+  lfc::io::Chart c;
+  c.title = "Degradation per frame: " + r.trace_name + ", budget " + r.budget.to_string();
+  c.x_label = "frame";
+  c.y_label = r.metric == "missing_page_fraction" ? "missing pages, % (not ray-weighted)"
+                                                  : "missing ray contribution, %";
+  c.width = 1000;
+  c.height = 560;
+  c.y_range = std::make_pair(0.0, 100.0);
+  for (const lfc::StrategyBenchRun& run : r.runs) {
+    lfc::io::ChartSeries s;
+    s.name = run.strategy;
+    for (const lfc::BenchFrame& f : run.frames) {
+      s.x.push_back(double(f.index));
+      s.y.push_back(100.0 * f.degradation);
+    }
+    c.series.push_back(std::move(s));
+  }
+  return c;
+}
+
+void run(const Args& a) {
+  if (a.lf_dir.empty() == a.synthetic.empty())
+    throw lfc::Error("bench strategies: give exactly one of --lf DIR and --synthetic SPEC");
+  if (!a.lf_dir.empty())
+    throw lfc::Error(
+        "bench strategies: --lf needs the light-field page store and page testing "
+        "of core/lightfield, which this build does not have yet; use --synthetic");
+  lfc::StrategyBenchConfig cfg;
+  cfg.budget = lfc::Budget::parse(a.budget);
+  cfg.cache_bytes = lfc::parse_byte_size(a.cache_size);
+  cfg.frame_rate = a.frame_rate;
+  cfg.copy_texels = !a.no_texels;
+  for (const std::string& name : a.strategies) {
+    (void)lfc::make_strategy(name);  // unknown names fail before any work
+    cfg.strategies.push_back(name);
+  }
+  if (a.future >= 0) {
+    cfg.settings.probability.future_frames = a.future;
+    cfg.settings.perspective_future_frames = a.future;
+  }
+  if (a.neighbours >= 0) cfg.settings.probability.neighbour_steps = a.neighbours;
+
+  const lfc::Trace trace = lfc::read_trace(a.trace);
+  const lfc::SyntheticSphereSpec spec = lfc::SyntheticSphereSpec::parse(a.synthetic);
+  std::printf("synthetic light field %s: %llu pages, building...\n", spec.to_string().c_str(),
+              static_cast<unsigned long long>(spec.page_count()));
+  const lfc::SyntheticSphereLightField lf(spec);
+  const lfc::StrategyBenchResult r =
+      lfc::run_strategy_bench(lf, &lf, trace, cfg, nullptr, "synthetic " + spec.to_string());
+
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) throw lfc::Error("bench strategies: cannot create " + a.out + ": " + ec.message());
+  const std::filesystem::path out(a.out);
+  const std::string md = lfc::bench_summary_markdown(r);
+  lfc::io::write_text_file((out / "frames.csv").string(), lfc::bench_frames_csv(r));
+  lfc::io::write_text_file((out / "timings.csv").string(), lfc::bench_timings_csv(r));
+  lfc::io::write_text_file((out / "summary.md").string(), md);
+  lfc::io::write_text_file((out / "summary.json").string(), lfc::bench_summary_json(r));
+  lfc::io::write_chart_png((out / "degradation.png").string(), degradation_chart(r));
+  std::printf(
+      "%s\nwrote frames.csv, timings.csv, summary.md, summary.json, degradation.png to %s\n",
+      md.c_str(), a.out.c_str());
+}
+
+void add_bench_strategies_command(CLI::App& app) {
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = bench_group(app)->add_subcommand(
+      "strategies",
+      "Compare caching strategies on one trace at one budget (degradation per frame)");
+  cmd->footer("Strategies:\n" + lfc::strategy_help() +
+              "Degradation is the fraction of required pages not resident (not yet weighted by "
+              "ray contributions).");
+  auto* lf = cmd->add_option("--lf", args->lf_dir, "Light-field store folder")
+                 ->check(CLI::ExistingDirectory);
+  auto* syn = cmd->add_option("--synthetic", args->synthetic,
+                              "Synthetic spherical light field, e.g. "
+                              "spherical:cameras=1000,width=2048,page=64");
+  lf->excludes(syn);
+  cmd->add_option("--trace", args->trace, "Navigation trace (JSON, lfcvr trace generate)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--strategies", args->strategies, "Comma-separated subset (default: all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember(lfc::strategy_names()));
+  cmd->add_option("--budget", args->budget,
+                  "Per-frame budget: N[pages], N KB/MB (deterministic) or N ms (wall clock)")
+      ->capture_default_str();
+  cmd->add_option("--cache-size", args->cache_size, "Cache capacity (e.g. 256MB, 2GB)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "Output folder")->required();
+  cmd->add_option("--frame-rate", args->frame_rate, "Constant frame rate (default: the trace's)")
+      ->check(CLI::Range(1e-3, 1e4));
+  cmd->add_option("--future", args->future, "Dead reckoning: predicted frames n (default 8)")
+      ->check(CLI::Range(0, 60));
+  cmd->add_option("--neighbours", args->neighbours,
+                  "probability: neighbourhood steps m per direction (default 2)")
+      ->check(CLI::Range(0, 60));
+  cmd->add_flag("--no-texels", args->no_texels,
+                "Bookkeeping only: do not copy page texels into a slot pool");
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace
+
+LFCVR_COMMAND(add_bench_strategies_command);
+
+}  // namespace lfcvr
