@@ -192,7 +192,8 @@ std::int64_t TiffFile::count_pages(std::int64_t max_pages, std::string& stop_rea
     if (TIFFLastDirectory(tif_)) break;
     if (!TIFFReadDirectory(tif_)) {
       stop_reason = first_error();
-      if (stop_reason.empty()) stop_reason = "unreadable directory";
+      if (stop_reason.empty())
+        stop_reason = "the next IFD repeats an earlier one (a loop) or is damaged";
       break;
     }
     offsets_.push_back(TIFFCurrentDirOffset(tif_));
@@ -757,7 +758,8 @@ void decode_rgba(const TiffFile& file, const PageFormat& fmt, const SampleSelect
   std::vector<std::uint32_t> raster(std::size_t(n), 0u);
   if (!TIFFReadRGBAImageOriented(file.tif(), std::uint32_t(fmt.width), std::uint32_t(fmt.height),
                                  raster.data(), ORIENTATION_TOPLEFT, 1))
-    file.fail("cannot decode page " + std::to_string(file.current_page()));
+    file.fail("cannot decode page " + std::to_string(file.current_page()) + " (" +
+              compression_name(fmt.compression) + ", " + photometric_name(fmt.photometric) + ")");
   for (std::uint64_t i = 0; i < n; ++i) {
     const std::uint32_t p = raster[std::size_t(i)];
     const std::uint8_t rgba[4] = {std::uint8_t(TIFFGetR(p)), std::uint8_t(TIFFGetG(p)),
