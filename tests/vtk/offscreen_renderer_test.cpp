@@ -12,6 +12,7 @@
 #include "tests/support/image_stats.h"
 #include "tests/support/synthetic_volumes.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/io/image_io.h"
 
 namespace lfc::scene {
@@ -115,12 +116,13 @@ TEST_P(OffscreenRendererTest, PreviewIsCloseToFullButNotIdentical) {
   keep(full, tag("full"));
   keep(preview, tag("preview"));
   const double e = lfc::testing::rmse(full, preview);
-  const double c = lfc::testing::luminance_correlation(full, preview);
-  std::printf("[ render   ] %s 192x192 full %.4f s, preview %.4f s (%.1fx); rmse %.2f, corr %.4f\n",
-              to_string(GetParam()), t_full, t_preview, t_full / t_preview, e, c);
+  const double s = ssim(full, preview, glm::vec3(0.0f)).mean;
+  std::printf("[ render   ] %s 192x192 full %.4f s, preview %.4f s (%.1fx); SSIM %.4f, rmse %.2f\n",
+              to_string(GetParam()), t_full, t_preview, t_full / t_preview, s, e);
   EXPECT_GT(e, 0.5) << "the preview must differ from full resolution";
-  EXPECT_LT(e, 20.0);
-  EXPECT_GT(c, 0.95);
+  EXPECT_LT(s, 0.9999);
+  EXPECT_GT(s, 0.95) << "but show the same structures";
+  EXPECT_GT(lfc::testing::luminance_correlation(full, preview), 0.98);
 }
 
 TEST_P(OffscreenRendererTest, RejectsBadArguments) {

@@ -19,13 +19,15 @@ struct RenderQuality {
 
   /// Full resolution: every pixel, half-voxel steps, the volume itself.
   static RenderQuality full() { return {}; }
-  /// Fast preview at level of detail `lod` >= 1 (1 is full resolution). Rays every `lod`
-  /// pixels, steps `lod` times longer; from lod 2 on the volume is read at half
-  /// resolution. lod 2 is about 10x faster than full on Mesa (see docs).
+  /// Fast preview at level of detail `lod` >= 1: a ray every `lod` pixels, steps of `lod`
+  /// finest voxels (2 lod times the full step), and from lod 2 on the volume averaged down
+  /// by 2, so that each step reads one voxel of it. At lod 2 that is about 10x faster than
+  /// full resolution with either mapper on Mesa (SSIM ~0.99 against it on the demo stack;
+  /// see the vtk README). A downsample past 2 costs more quality than it saves time.
   static RenderQuality preview(double lod = 2.0) {
     RenderQuality q;
     q.image_sample_distance = lod;
-    q.sample_distance = 0.5 * lod;
+    q.sample_distance = lod;
     q.volume_downsample = lod >= 2.0 ? 2 : 1;
     return q;
   }
