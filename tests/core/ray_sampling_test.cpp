@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "lf_test_scene.h"
+#include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_store.h"
+#include "vtklfc/core/lightfield/page_store_source.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 
 namespace lfc {
@@ -546,9 +549,21 @@ TEST(RaySampling, EmptyPagesArePresentWithZeroColour) {
   EXPECT_EQ(st.state(some), PageState::Stored);
   EXPECT_EQ(st.stored_count(), stored);
   EXPECT_EQ(st.texels(some)[3], 1);
+  // The cache's view of the store.
+  const PageStoreSource source(st);
+  std::vector<std::uint8_t> got(st.page_bytes(), 7);
+  source.read_page(some, got.data());
+  EXPECT_EQ(std::memcmp(got.data(), st.texels(some), st.page_bytes()), 0);
+  PageIndex empty = 0;
+  while (st.state(empty) != PageState::Empty) ++empty;
+  EXPECT_TRUE(source.page_is_empty(empty));
+  source.read_page(empty, got.data());
+  EXPECT_TRUE(is_empty_page(got.data(), st.page_size()));
   st.erase(some);
   EXPECT_EQ(st.state(some), PageState::Missing);
   EXPECT_EQ(st.missing_count(), 1u);
+  EXPECT_FALSE(source.page_is_empty(some));
+  EXPECT_THROW(source.read_page(some, got.data()), Error);
 }
 
 TEST(RaySampling, CpuLauncherOutputDoesNotDependOnThreads) {
