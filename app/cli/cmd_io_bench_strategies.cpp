@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "vtklfc/core/cache/bench_light_field.h"
 #include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
@@ -37,6 +38,7 @@ struct Args {
   int future = -1;
   int neighbours = -1;
   bool no_texels = false;
+  std::string meter = "rays";
 };
 
 /// The `bench` group, shared with other benchmark subcommands (created by whichever
@@ -75,8 +77,11 @@ void run(const Args& a) {
     throw lfc::Error("bench strategies: give exactly one of --lf DIR and --synthetic SPEC");
   if (!a.lf_dir.empty())
     throw lfc::Error(
-        "bench strategies: --lf needs the light-field page store and page testing "
-        "of core/lightfield, which this build does not have yet; use --synthetic");
+        "bench strategies: --lf needs an on-disk light-field page store, which core/lightfield "
+        "does not define yet; use --synthetic spherical:... (the same geometry, page testing "
+        "and ray sampling, without rendered texels)");
+  if (a.meter != "rays" && a.meter != "pages")
+    throw lfc::Error("bench strategies: --meter must be 'rays' or 'pages', got '" + a.meter + "'");
   lfc::StrategyBenchConfig cfg;
   cfg.budget = lfc::Budget::parse(a.budget);
   cfg.cache_bytes = lfc::parse_byte_size(a.cache_size);
@@ -91,14 +96,30 @@ void run(const Args& a) {
     cfg.settings.perspective_future_frames = a.future;
   }
   if (a.neighbours >= 0) cfg.settings.probability.neighbour_steps = a.neighbours;
-
   const lfc::Trace trace = lfc::read_trace(a.trace);
-  const lfc::SyntheticSphereSpec spec = lfc::SyntheticSphereSpec::parse(a.synthetic);
-  std::printf("synthetic light field %s: %llu pages, building...\n", spec.to_string().c_str(),
-              static_cast<unsigned long long>(spec.page_count()));
-  const lfc::SyntheticSphereLightField lf(spec);
-  const lfc::StrategyBenchResult r =
-      lfc::run_strategy_bench(lf, &lf, trace, cfg, nullptr, "synthetic " + spec.to_string());
+
+  lfc::StrategyBenchResult r;
+  if (a.synthetic.rfind("model", 0) == 0) {
+    // Closed-form model (core/cache/synthetic_light_field.h): no ray sampling, page counts only.
+    if (a.meter == "rays")
+      std::printf(
+          "note: the closed-form model has no ray sampling; degradation is the "
+          "fraction of required pages missing\n");
+    const lfc::SyntheticSphereSpec spec = lfc::SyntheticSphereSpec::parse(a.synthetic);
+    std::printf("model light field %s: %llu pages\n", spec.to_string().c_str(),
+                static_cast<unsigned long long>(spec.page_count()));
+    const lfc::SyntheticSphereLightField lf(spec);
+    r = lfc::run_strategy_bench(lf, &lf, trace, cfg, nullptr, spec.to_string());
+  } else {
+    const lfc::BenchLightFieldSpec spec = lfc::BenchLightFieldSpec::parse(a.synthetic);
+    const std::unique_ptr<lfc::BenchLightField> lf = lfc::make_bench_light_field(spec);
+    std::printf("light field %s: %u cameras, %u pages of %ux%u texels\n", spec.to_string().c_str(),
+                lf->light_field.camera_count(), lf->light_field.layout().page_count(),
+                spec.page_size, spec.page_size);
+    lfc::RayContributionMeter rays(lf->light_field, spec.viewport_width, spec.viewport_height);
+    r = lfc::run_strategy_bench(*lf->query, lf->source.get(), trace, cfg,
+                                a.meter == "rays" ? &rays : nullptr, spec.to_string());
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(a.out, ec);
@@ -120,14 +141,14 @@ void add_bench_strategies_command(CLI::App& app) {
   CLI::App* cmd = bench_group(app)->add_subcommand(
       "strategies",
       "Compare caching strategies on one trace at one budget (degradation per frame)");
-  cmd->footer("Strategies:\n" + lfc::strategy_help() +
-              "Degradation is the fraction of required pages not resident (not yet weighted by "
-              "ray contributions).");
+  cmd->footer("Strategies:\n" + lfc::strategy_help());
   auto* lf = cmd->add_option("--lf", args->lf_dir, "Light-field store folder")
                  ->check(CLI::ExistingDirectory);
-  auto* syn = cmd->add_option("--synthetic", args->synthetic,
-                              "Synthetic spherical light field, e.g. "
-                              "spherical:cameras=1000,width=2048,page=64");
+  auto* syn = cmd->add_option(
+      "--synthetic", args->synthetic,
+      "Light field without pixels: spherical:cameras=N,width=W,page=P[,viewport=WxH][,tile=T] "
+      "or two-plane:... (product geometry, page testing, ray sampling), or "
+      "model:cameras=N,width=W,page=P (closed-form model, fastest)");
   lf->excludes(syn);
   cmd->add_option("--trace", args->trace, "Navigation trace (JSON, lfcvr trace generate)")
       ->required()
@@ -148,6 +169,11 @@ void add_bench_strategies_command(CLI::App& app) {
   cmd->add_option("--neighbours", args->neighbours,
                   "probability: neighbourhood steps m per direction (default 2)")
       ->check(CLI::Range(0, 60));
+  cmd->add_option("--meter", args->meter,
+                  "Degradation: rays (missing ray contribution, by ray sampling) or pages "
+                  "(fraction of required pages missing)")
+      ->check(CLI::IsMember({"rays", "pages"}))
+      ->capture_default_str();
   cmd->add_flag("--no-texels", args->no_texels,
                 "Bookkeeping only: do not copy page texels into a slot pool");
   cmd->callback([args] { run(*args); });

@@ -150,15 +150,14 @@ TEST(CacheBench, RejectsBadInput) {
 }
 
 TEST(CacheSyntheticLightField, SpecParsingAndModel) {
-  const SyntheticSphereSpec s =
-      SyntheticSphereSpec::parse("spherical:cameras=1000,width=2048,page=64");
+  const SyntheticSphereSpec s = SyntheticSphereSpec::parse("model:cameras=1000,width=2048,page=64");
   EXPECT_EQ(s.page_count(), 1000u * 32 * 32);
-  EXPECT_EQ(SyntheticSphereSpec::parse("spherical,N=10,W=64,P=16").page_count(), 160u);
+  EXPECT_EQ(SyntheticSphereSpec::parse("model,N=10,W=64,P=16").page_count(), 160u);
   EXPECT_EQ(SyntheticSphereSpec::parse(s.to_string()).to_string(), s.to_string());
   for (const char* bad :
-       {"", "planar:cameras=3", "spherical:cameras=0", "spherical:page=0",
-        "spherical:width=10,page=64", "spherical:cameras=x", "spherical:colour=red",
-        "spherical:radius=0.5", "spherical:cameras=100000,width=65536,page=1"})
+       {"", "planar:cameras=3", "model:cameras=0", "model:page=0", "model:width=10,page=64",
+        "model:cameras=x", "model:colour=red", "model:radius=0.5",
+        "model:cameras=100000,width=65536,page=1", "spherical:cameras=10"})
     EXPECT_THROW(SyntheticSphereSpec::parse(bad), Error) << bad;
 
   const SyntheticSphereLightField lf = small_sphere();

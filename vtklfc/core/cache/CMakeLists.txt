@@ -5,6 +5,7 @@ target_sources(lfc_core PRIVATE
   dead_reckoning.cpp
   frame_driver.cpp
   page_cache.cpp
+  bench_light_field.cpp
   strategy_bench.cpp
   strategy_lru.cpp
   strategy_on_demand.cpp

@@ -171,6 +171,9 @@ std::string bench_summary_markdown(const StrategyBenchResult& r) {
     << (r.metric == "missing_page_fraction"
             ? " (fraction of the frame's required non-empty pages not resident; not yet "
               "weighted by ray contributions)"
+        : r.metric == "missing_ray_contribution"
+            ? " (weights of rays whose full-resolution page is not resident over all "
+              "required ray weights, by ray sampling; DESIGN.md section 3)"
             : "")
     << "\n\n"
     << "| strategy | mean degradation | worst | p95 | mean hit rate | pages loaded |\n"

@@ -40,10 +40,9 @@ double parse_double(const std::string& key, const std::string& value, const std:
 SyntheticSphereSpec SyntheticSphereSpec::parse(const std::string& text) {
   SyntheticSphereSpec s;
   std::string rest = text;
-  const std::string prefix = "spherical";
+  const std::string prefix = "model";
   if (rest.compare(0, prefix.size(), prefix) != 0)
-    throw Error("synthetic light field '" + text +
-                "': expected spherical:cameras=N,width=W,page=P");
+    throw Error("synthetic light field '" + text + "': expected model:cameras=N,width=W,page=P");
   rest = rest.substr(prefix.size());
   if (!rest.empty() && (rest[0] == ':' || rest[0] == ',')) rest = rest.substr(1);
   std::istringstream in(rest);
@@ -84,7 +83,7 @@ SyntheticSphereSpec SyntheticSphereSpec::parse(const std::string& text) {
 
 std::string SyntheticSphereSpec::to_string() const {
   std::ostringstream s;
-  s << "spherical:cameras=" << cameras << ",width=" << width << ",page=" << page_size
+  s << "model:cameras=" << cameras << ",width=" << width << ",page=" << page_size
     << ",radius=" << sphere_radius << ",empty=" << empty_margin;
   return s.str();
 }

@@ -30,7 +30,7 @@ struct SyntheticSphereSpec {
   double sphere_radius = 3.0;    ///< R_U in bounding radii (the default orbit distance)
   double empty_margin = 1.0;     ///< EMPTY outside the disc of radius margin * W/2; 0: none
 
-  /// "spherical:cameras=1000,width=1024,page=64[,radius=3][,empty=1]" (also N=, W=, P=).
+  /// "model:cameras=1000,width=1024,page=64[,radius=3][,empty=1]" (also N=, W=, P=).
   /// Throws lfc::Error naming the bad part.
   static SyntheticSphereSpec parse(const std::string& text);
   std::string to_string() const;

@@ -1,0 +1,112 @@
+// The benchmark on the product's own light-field geometry, page testing and ray sampling:
+// the missing ray contribution agrees with page testing (no missing page: nothing missing;
+// nothing resident: everything missing), and the strategy comparison holds with it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "tests/core/cache_test_support.h"
+#include "vtklfc/core/cache/bench_light_field.h"
+#include "vtklfc/core/cache/strategies.h"
+#include "vtklfc/core/error.h"
+
+namespace lfc {
+namespace {
+
+std::unique_ptr<BenchLightField> tiny() {
+  return make_bench_light_field(
+      BenchLightFieldSpec::parse("spherical:cameras=60,width=96,page=16,viewport=64x36"));
+}
+
+TEST(CacheBenchLightField, SpecParsing) {
+  const BenchLightFieldSpec s =
+      BenchLightFieldSpec::parse("two-plane:cameras=64,width=512,page=32,viewport=640x360,tile=32");
+  EXPECT_EQ(s.parameterization, Parameterization::TwoPlane);
+  EXPECT_EQ(s.cameras, 64u);
+  EXPECT_EQ(s.viewport_height, 360);
+  EXPECT_EQ(s.tile_size, 32u);
+  EXPECT_EQ(BenchLightFieldSpec::parse(s.to_string()).to_string(), s.to_string());
+  EXPECT_EQ(BenchLightFieldSpec::parse("spherical").cameras, 1000u);
+  for (const char* bad :
+       {"", "model:cameras=3", "sphericalx", "spherical:cameras=0", "spherical:width=8,page=16",
+        "spherical:viewport=640", "spherical:viewport=0x5", "spherical:tile=0", "spherical:hue=1"})
+    EXPECT_THROW(BenchLightFieldSpec::parse(bad), Error) << bad;
+}
+
+TEST(CacheBenchLightField, GeometryMatchesTheSpec) {
+  const auto lf = tiny();
+  EXPECT_EQ(lf->light_field.camera_count(), 60u);
+  EXPECT_EQ(lf->light_field.page_size(), 16u);
+  std::vector<std::uint32_t> sides;  // the median image side is W
+  for (const LFCamera& c : lf->light_field.cameras()) sides.push_back(std::max(c.width, c.height));
+  std::sort(sides.begin(), sides.end());
+  EXPECT_NEAR(double(sides[sides.size() / 2]), 96.0, 2.0);
+  std::vector<PageIndex> pages;
+  lf->query->pages_for_view(ViewParams{}, pages);
+  EXPECT_FALSE(pages.empty());
+  EXPECT_TRUE(std::is_sorted(pages.begin(), pages.end()));
+}
+
+TEST(CacheBenchLightField, RayMeterAgreesWithPageTesting) {
+  const auto lf = tiny();
+  const BenchLightFieldSpec& spec = lf->spec;
+  RayContributionMeter meter(lf->light_field, spec.viewport_width, spec.viewport_height, 1);
+  PageCache cache(lf->light_field.layout().page_count(), spec.page_size, 1ull << 24);
+  LruStrategy lru;
+  ViewParams v;
+  v.aperture = 1.5;
+  {  // Nothing may load: every required ray is missing.
+    CacheFrameDriver d(cache, *lf->query, lru, Budget::pages(0), 25.0);
+    d.step(0.0, v);
+    EXPECT_DOUBLE_EQ(meter.measure(v, cache, d), 1.0);
+  }
+  {  // Everything page testing asks for is resident: no ray is missing (page testing is
+     // conservative).
+    CacheFrameDriver d(cache, *lf->query, lru, Budget::pages(1e6), 25.0);
+    d.step(0.0, v);
+    ASSERT_EQ(d.last_report().missing, 0u);
+    EXPECT_DOUBLE_EQ(meter.measure(v, cache, d), 0.0);
+  }
+  {  // Part of it: strictly in between.
+    PageCache small(lf->light_field.layout().page_count(), spec.page_size, 1ull << 24);
+    CacheFrameDriver d(small, *lf->query, lru, Budget::pages(10), 25.0);
+    d.step(0.0, v);
+    const double m = meter.measure(v, small, d);
+    EXPECT_GT(m, 0.0);
+    EXPECT_LT(m, 1.0);
+  }
+}
+
+TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
+  const auto lf = tiny();
+  RayContributionMeter meter(lf->light_field, lf->spec.viewport_width, lf->spec.viewport_height);
+  Trace trace = test::orbit_trace(60, 4.0);
+  for (TraceFrame& f : trace.frames) f.view.aperture = 1.5;
+  StrategyBenchConfig cfg;
+  cfg.budget = Budget::pages(12);
+  cfg.cache_bytes = 400 * 16 * 16 * 4;
+  const StrategyBenchResult r =
+      run_strategy_bench(*lf->query, lf->source.get(), trace, cfg, &meter, "tiny");
+  EXPECT_EQ(r.metric, "missing_ray_contribution");
+  double on_demand = 0.0;
+  for (const StrategyBenchRun& run : r.runs) {
+    for (const BenchFrame& f : run.frames) {
+      if (f.report.missing == 0) {
+        EXPECT_EQ(f.degradation, 0.0) << run.strategy << " " << f.index;
+      }
+      if (f.degradation > 0.0) {
+        EXPECT_GT(f.report.missing, 0u) << run.strategy << " " << f.index;
+      }
+    }
+    if (run.strategy == "on-demand") on_demand = run.summary.mean_degradation;
+  }
+  for (const StrategyBenchRun& run : r.runs)
+    if (run.strategy != "on-demand") {
+      EXPECT_LT(run.summary.mean_degradation, on_demand) << run.strategy;
+    }
+  EXPECT_EQ(bench_frames_csv(r), bench_frames_csv(run_strategy_bench(*lf->query, lf->source.get(),
+                                                                     trace, cfg, &meter, "tiny")));
+}
+
+}  // namespace
+}  // namespace lfc
