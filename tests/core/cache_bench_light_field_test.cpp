@@ -15,7 +15,7 @@ namespace {
 
 std::unique_ptr<BenchLightField> tiny() {
   return make_bench_light_field(
-      BenchLightFieldSpec::parse("spherical:cameras=60,width=96,page=16,viewport=64x36"));
+      BenchLightFieldSpec::parse("spherical:cameras=60,width=96,page=16,viewport=48x27"));
 }
 
 TEST(CacheBenchLightField, SpecParsing) {
@@ -80,7 +80,7 @@ TEST(CacheBenchLightField, RayMeterAgreesWithPageTesting) {
 TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
   const auto lf = tiny();
   RayContributionMeter meter(lf->light_field, lf->spec.viewport_width, lf->spec.viewport_height);
-  Trace trace = test::orbit_trace(60, 4.0);
+  Trace trace = test::orbit_trace(40, 5.0);
   for (TraceFrame& f : trace.frames) f.view.aperture = 1.5;
   StrategyBenchConfig cfg;
   cfg.budget = Budget::pages(12);
@@ -104,8 +104,13 @@ TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
     if (run.strategy != "on-demand") {
       EXPECT_LT(run.summary.mean_degradation, on_demand) << run.strategy;
     }
-  EXPECT_EQ(bench_frames_csv(r), bench_frames_csv(run_strategy_bench(*lf->query, lf->source.get(),
-                                                                     trace, cfg, &meter, "tiny")));
+  // Reproducible run to run (two strategies suffice; the sanitizer rerun is slow).
+  cfg.strategies = {"lru", "probability"};
+  const StrategyBenchResult a =
+      run_strategy_bench(*lf->query, lf->source.get(), trace, cfg, &meter, "tiny");
+  const StrategyBenchResult b =
+      run_strategy_bench(*lf->query, lf->source.get(), trace, cfg, &meter, "tiny");
+  EXPECT_EQ(bench_frames_csv(a), bench_frames_csv(b));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/trace/trace_generate.h"
 
 namespace lfc {
 namespace {
@@ -25,15 +26,16 @@ SyntheticSphereLightField small_sphere() {
   return SyntheticSphereLightField(spec);
 }
 
-/// The orbit of the strategy comparisons: 3 degrees per frame at 25 frames/s, a little
-/// elevation, aperture 1.5 camera spacings.
+/// The standard orbit of the trace generators (core/trace) at aperture 1.5 camera
+/// spacings, a little elevation, 2.4 degrees per frame.
 Trace standard_orbit(int frames = 200) {
-  Trace t = test::orbit_trace(frames, 3.0);
-  for (TraceFrame& f : t.frames) {
-    f.view.elevation_deg = 20.0;
-    f.view.aperture = 1.5;
-  }
-  return t;
+  TraceSpec spec;
+  spec.kind = "orbit";
+  spec.frames = frames;
+  spec.speed = 60.0;
+  spec.start.elevation_deg = 20.0;
+  spec.start.aperture = 1.5;
+  return generate_trace(spec);
 }
 
 const StrategyBenchRun& run_of(const StrategyBenchResult& r, const std::string& name) {

@@ -12,6 +12,7 @@
 #include "vtklfc/core/cache/strategies.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/trace/trace_generate.h"
 
 namespace lfc {
 namespace {
@@ -49,9 +50,18 @@ TEST_P(CacheStrategies, InvariantsHoldUnderEveryBudget) {
   spec.width = 128;
   spec.page_size = 16;  // 64 pages per camera, corners EMPTY
   SyntheticSphereLightField lf(spec);
-  const Trace trace = mixed_trace();
-  for (const Budget& budget :
-       {Budget::pages(7), Budget::pages(200), Budget::bytes(20 * 1024), Budget::milliseconds(2)}) {
+  TraceSpec session;
+  session.kind = "session";
+  session.frames = 80;
+  session.start.aperture = 1.0;
+  const std::vector<std::pair<Trace, Budget>> runs = {
+      {mixed_trace(), Budget::pages(7)},
+      {mixed_trace(), Budget::pages(200)},
+      {mixed_trace(), Budget::bytes(20 * 1024)},
+      {mixed_trace(), Budget::milliseconds(2)},
+      {generate_trace(session), Budget::pages(5)},
+      {generate_trace(session), Budget::milliseconds(1)}};
+  for (const auto& [trace, budget] : runs) {
     auto strategy = make_strategy(GetParam());
     PageCache cache(lf.layout().page_count(), 16, 300ull * 16 * 16 * 4);
     CpuSlotPool pool(cache, lf);

@@ -122,12 +122,18 @@ std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpe
   ls.viewport_width = spec.viewport_width;
   ls.viewport_height = spec.viewport_height;
   ls.page_size = spec.page_size;
-  // The image side scales inversely with the texel size: measure it once, then rescale.
-  const LightField probe = build_light_field(grid, ls);
-  ls.texel_size = probe.texel_size() * double(median_width(probe)) / double(spec.width);
+  // The image side scales about inversely with the texel size (plus rounding and margins):
+  // measure, rescale, and repeat a few times until the median side is W within 1 %.
+  LightField lf = build_light_field(grid, ls);
+  for (int i = 0; i < 4; ++i) {
+    const double side = double(median_width(lf));
+    if (std::abs(side - spec.width) <= 0.01 * spec.width) break;
+    ls.texel_size = lf.texel_size() * side / double(spec.width);
+    lf = build_light_field(grid, ls);
+  }
   auto out = std::make_unique<BenchLightField>();
   out->spec = spec;
-  out->light_field = build_light_field(grid, ls);
+  out->light_field = std::move(lf);
   if (out->light_field.layout().page_count() == 0)
     throw Error("benchmark light field " + spec.to_string() + " has no pages");
   out->query = std::make_unique<LightFieldPageQuery>(out->light_field, spec.viewport_width,
