@@ -1,1 +1,2 @@
-lfc_add_tests_in_folder(io LIBS lfc_io lfc_json LABELS sanitize)
+# libtiff is linked for tests that write layouts and codecs with it (zstack_codec_test).
+lfc_add_tests_in_folder(io LIBS lfc_io lfc_json TIFF::TIFF LABELS sanitize)
