@@ -75,6 +75,17 @@ double edge_sigma(double intrinsic, const glm::dvec3& n) {
                    kPsfZ * kPsfZ * n.z * n.z);
 }
 
+SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitude) {
+  SampleStack::Spot s;
+  s.pos = pos;
+  s.sigma = sigma;
+  s.amplitude = amplitude;
+  s.vxy = sigma * sigma + kPsfXY * kPsfXY;
+  s.vz = sigma * sigma + kPsfZ * kPsfZ;
+  s.peak = amplitude * (sigma * sigma / s.vxy) * std::sqrt(sigma * sigma / s.vz);
+  return s;
+}
+
 double smooth_step_erf(double u) {
   return 0.5 * (1.0 + std::erf(u * 0.7071067811865476));
 }
@@ -157,31 +168,35 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
       if (len < 1e-6) continue;
       d /= len;
       const double rr = rng.range(0.62, 0.85) * radius;
-      cell.spots.push_back({c + d * rr, rng.range(0.10, 0.18), rng.range(1.2, 2.4)});
+      cell.spots.push_back(make_spot(c + d * rr, rng.range(0.10, 0.18), rng.range(1.2, 2.4)));
     }
     const int nucleoli = 1 + int(rng.uniform() * 2.0);
     for (int s = 0; s < nucleoli; ++s) {
       const glm::dvec3 d(rng.range(-0.4, 0.4), rng.range(-0.4, 0.4), rng.range(-0.3, 0.3));
-      cell.spots.push_back({cell.nucleus_center + d * cell.nucleus_radii, rng.range(0.35, 0.5),
-                            rng.range(0.35, 0.6)});
+      cell.spots.push_back(make_spot(cell.nucleus_center + d * cell.nucleus_radii,
+                                     rng.range(0.35, 0.5), rng.range(0.35, 0.6)));
     }
     buckets_[std::size_t((bz * gy_ + by) * gx_ + bx)].push_back(std::int32_t(cells_.size()));
     cells_.push_back(std::move(cell));
   }
 }
 
-double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& near) const {
+double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& near,
+                           const std::vector<NearSpot>& spots_near,
+                           std::vector<char>& in_reach) const {
   // Power-diagram cells (Voronoi weighted by radius) clipped by each cell's sphere: the
   // nearest and second-nearest cells decide which boundary is closest.
   const Cell* c1 = nullptr;
   const Cell* c2 = nullptr;
   double p1 = 1e300, p2 = 1e300;
-  double spots = 0.0;
-  for (const Cell* c : near) {
+  in_reach.assign(near.size(), 0);
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    const Cell* c = near[k];
     const glm::dvec3 d = p - c->center;
     const double d2 = glm::dot(d, d);
     const double reach = c->radius + kMargin;
     if (d2 > reach * reach) continue;
+    in_reach[k] = 1;
     const double pw = d2 - c->radius * c->radius;
     if (pw < p1) {
       p2 = p1;
@@ -192,17 +207,17 @@ double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& 
       p2 = pw;
       c2 = c;
     }
-    for (const Spot& s : c->spots) {
-      const glm::dvec3 e = p - s.pos;
-      const double vxy = s.sigma * s.sigma + kPsfXY * kPsfXY,
-                   vz = s.sigma * s.sigma + kPsfZ * kPsfZ;
-      const double q = (e.x * e.x + e.y * e.y) / vxy + e.z * e.z / vz;
-      if (q > 25.0) continue;
-      // Peak of a Gaussian blob convolved with the PSF: the blur spreads the same light.
-      const double peak =
-          s.amplitude * (s.sigma * s.sigma / vxy) * std::sqrt(s.sigma * s.sigma / vz);
-      spots += peak * std::exp(-0.5 * q);
-    }
+  }
+  // Spots of the cells in reach (a spot lies inside its cell): Gaussian blobs convolved with
+  // the PSF, whose peak drops as the blur spreads the same light.
+  double spots = 0.0;
+  for (const NearSpot& ns : spots_near) {
+    if (!in_reach[std::size_t(ns.slot)]) continue;
+    const Spot& sp = *ns.spot;
+    const glm::dvec3 e = p - sp.pos;
+    const double q = (e.x * e.x + e.y * e.y) / sp.vxy + e.z * e.z / sp.vz;
+    if (q > 25.0) continue;
+    spots += sp.peak * std::exp(-0.5 * q);
   }
   if (!c1) return spots;
   const glm::dvec3 r = p - c1->center;
@@ -249,6 +264,8 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
   const double atten = std::exp(-pz / kAttenuation);
   constexpr std::int64_t kTile = 32;
   std::vector<const Cell*> near;
+  std::vector<NearSpot> spots_near;
+  std::vector<char> in_reach;
   for (std::int64_t ty = y0; ty < y1; ty += kTile) {
     const std::int64_t ty1 = std::min(y1, ty + kTile);
     for (std::int64_t tx = 0; tx < opt_.nx; tx += kTile) {
@@ -280,10 +297,20 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
       // The cells are visited in index order whatever the tile, so sums do not depend on
       // the tiling or the threads.
       std::sort(near.begin(), near.end());
+      // Spots whose support (q <= 25) can touch this tile, in cell then spot order.
+      spots_near.clear();
+      for (std::size_t k = 0; k < near.size(); ++k)
+        for (const Spot& spot : near[k]->spots) {
+          const double rxy = 5.0 * std::sqrt(spot.vxy), rz = 5.0 * std::sqrt(spot.vz);
+          const double dx = std::max({lo.x - spot.pos.x, 0.0, spot.pos.x - hi.x});
+          const double dy = std::max({lo.y - spot.pos.y, 0.0, spot.pos.y - hi.y});
+          if (dx <= rxy && dy <= rxy && std::abs(pz - spot.pos.z) <= rz)
+            spots_near.push_back({&spot, int(k)});
+        }
       for (std::int64_t y = ty; y < ty1; ++y) {
         for (std::int64_t x = tx; x < tx1; ++x) {
           const glm::dvec3 p(double(x) * sp.x, double(y) * sp.y, pz);
-          const double v = near.empty() ? 0.0 : signal(p, near);
+          const double v = near.empty() ? 0.0 : signal(p, near, spots_near, in_reach);
           const double lambda = kAutofluorescence + kGain * atten * v;
           const std::uint64_t h =
               hash4(opt_.seed, std::uint64_t(x), std::uint64_t(y), std::uint64_t(z));

@@ -38,6 +38,7 @@ class SampleStack {
   struct Spot {
     glm::dvec3 pos;
     double sigma, amplitude;
+    double vxy, vz, peak;  // variances after the PSF, and the blurred peak
   };
   struct Cell {
     glm::dvec3 center;
@@ -49,7 +50,12 @@ class SampleStack {
 
  private:
   void render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1, std::uint16_t* dst) const;
-  double signal(const glm::dvec3& p, const std::vector<const Cell*>& near) const;
+  struct NearSpot {
+    const Spot* spot;
+    int slot;  // index of its cell in the tile's cell list
+  };
+  double signal(const glm::dvec3& p, const std::vector<const Cell*>& near,
+                const std::vector<NearSpot>& spots_near, std::vector<char>& in_reach) const;
 
   SampleOptions opt_;
   std::vector<Cell> cells_;
