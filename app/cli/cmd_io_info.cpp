@@ -107,6 +107,7 @@ void run_info(const InfoArgs& a) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   const std::size_t n = std::size_t(in.grid.nx) * std::size_t(in.grid.ny);
   const bool show_progress = in.grid.nz >= 64;
+  double last_print = -1.0;
   for (std::int64_t z = 0; z < in.grid.nz; ++z) {
     reader.read_slice(z, slice.data());
     switch (in.type) {
@@ -132,8 +133,11 @@ void run_info(const InfoArgs& a) {
         range_of<float>(slice.data(), n, lo, hi);
         break;
     }
-    if (show_progress)
+    const double now = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (show_progress && (now - last_print > 0.25 || z + 1 == in.grid.nz)) {
+      last_print = now;
       std::fprintf(stderr, "\rinfo: reading slice %" PRId64 "/%" PRId64, z + 1, in.grid.nz);
+    }
   }
   if (show_progress) std::fprintf(stderr, "\n");
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -151,8 +155,9 @@ void add_info_command(CLI::App& app) {
   cmd->add_option("STACK", args->path, "multi-page TIFF, or a folder of single-slice TIFFs")
       ->required();
   cmd->add_option("--channel,-c", args->channel, "channel whose value range is shown")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--time,-t", args->time, "time point (frame)")->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(std::int64_t(0), std::int64_t(1) << 40));
+  cmd->add_option("--time,-t", args->time, "time point (frame)")
+      ->check(CLI::Range(std::int64_t(0), std::int64_t(1) << 40));
   cmd->add_option("--sample", args->sample,
                   "sample of multi-sample (RGB) pixels: an index or 'luminance'")
       ->check(CLI::Validator(

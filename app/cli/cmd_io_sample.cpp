@@ -75,9 +75,11 @@ void run_sample(const SampleArgs& a) {
                  "sample: %" PRId64 " x %" PRId64 " x %" PRId64 " uint16 (%.2f GiB), seed %" PRIu64
                  ", spacing %g x %g x %g micron\n",
                  opt.nx, opt.ny, opt.nz, gib, opt.seed, sp[0], sp[1], sp[2]);
+  double last_print = -1.0;
   lfc::io::write_sample_stack(a.out, opt, [&](std::int64_t done, std::int64_t total) {
-    if (!a.quiet) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!a.quiet && (s - last_print > 0.25 || done == total)) {
+      last_print = s;
       std::fprintf(stderr, "\rsample: slice %" PRId64 "/%" PRId64 " (%.1f s)", done, total, s);
       if (done == total) std::fprintf(stderr, "\n");
     }

@@ -475,7 +475,10 @@ void StackReader::Impl::finish_probe() {
   if (f.bits != 8 && f.bits != 16 && f.bits != 32)
     info.notes.push_back(std::to_string(f.bits) + "-bit samples expanded to " +
                          to_string(f.out_type));
-  if (f.rgba_path) info.notes.push_back("decoded to 8-bit RGB through libtiff's RGBA interface");
+  if (f.rgba_path) {
+    info.notes.push_back("decoded to 8-bit RGB through libtiff's RGBA interface");
+    info.photometric += " (read as RGB)";
+  }
 
   // Selection and reduced grid.
   std::string sample;

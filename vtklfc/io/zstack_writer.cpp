@@ -128,11 +128,12 @@ ZStackWriter::ZStackWriter(const std::string& path, std::int64_t nx, std::int64_
   if (m.big) mode += "8";
   mode += options.big_endian ? "b" : "l";
   void* opts = detail::make_open_options(&m.messages, std::uint64_t(1) << 31);
+  errno = 0;
   m.tif = TIFFOpenExt(m.temp.c_str(), mode.c_str(), static_cast<TIFFOpenOptions*>(opts));
   detail::free_open_options(opts);
   if (!m.tif) {
-    std::string why = std::strerror(errno);
-    if (!m.messages.first_error.empty()) why = m.messages.first_error;
+    const int saved = errno;
+    std::string why = saved ? std::strerror(saved) : m.messages.first_error;
     std::remove(m.temp.c_str());
     m.temp.clear();
     throw Error(path + ": cannot create file: " + why);
