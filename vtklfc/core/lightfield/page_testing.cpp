@@ -66,6 +66,7 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
   // the same test as the candidate lists (README "Page testing"; tile_candidates.h).
   scratch_.clear();
   std::vector<Job>& jobs = jobs_;  // depth-first, so scratch_ only grows within a tile
+  const bool have_regions = tiles.regions.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y;
   for (std::uint32_t ty = 0; ty < tiles.tiles_y; ++ty)
     for (std::uint32_t tx = 0; tx < tiles.tiles_x; ++tx) {
       const std::uint32_t t = ty * tiles.tiles_x + tx;
@@ -77,13 +78,17 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
       scratch_.assign(tiles.cameras.begin() + begin, tiles.cameras.begin() + end);
       jobs.clear();
       jobs.push_back({x0, y0, x1, y1, 0, end - begin});
+      bool top = true;
       while (!jobs.empty()) {
         const Job j = jobs.back();
         jobs.pop_back();
         const TileRays rays = tile_rays(cam, j.x0, j.y0, j.x1, j.y1);
         std::uint32_t first = j.first, count = j.count;
         bool split = false;
-        const TileRegion reg = tile_region(lf.surface(), rays);
+        // The tile's own region was found with its list; sub-rectangles compute theirs.
+        const TileRegion reg =
+            top && have_regions ? tiles.regions[t] : tile_region(lf.surface(), rays);
+        top = false;
         if (!reg.rays) continue;
         if (reg.bounded && count > 1) {
           const double eps = 1e-5 * reg.scale;

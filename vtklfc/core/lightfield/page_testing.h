@@ -110,29 +110,41 @@ LFC_HOST_DEVICE inline bool tile_footprint(const LFCamera& cam, const TileFocalQ
     out = {0u, 0u, cam.width - 1u, cam.height - 1u};
     return true;
   }
-  detail::clip_poly(p, 0.0, 0.0, 1.0, -z_clip, q);
-  if (q.n == 0) return false;
+  // Usually every corner is in front and projects into the window: no clipping then.
+  bool all_front = true;
+  for (int j = 0; j < 4; ++j) all_front = all_front && p.z[j] >= z_clip;
+  if (!all_front) {
+    detail::clip_poly(p, 0.0, 0.0, 1.0, -z_clip, q);
+    if (q.n == 0) return false;
+  }
+  const detail::Poly& front = all_front ? p : q;
   // Project; bound the projection error of float ray sampling.
   detail::Poly img;
-  img.n = q.n;
+  img.n = front.n;
   double zmin = 1e300, lmax = 0.0;
-  for (int i = 0; i < q.n; ++i) {
-    const double s = h / q.z[i];
-    img.x[i] = (pa + s * q.x[i]) / tau;
-    img.y[i] = (pb + s * q.y[i]) / tau;
+  for (int i = 0; i < front.n; ++i) {
+    const double s = h / front.z[i];
+    img.x[i] = (pa + s * front.x[i]) / tau;
+    img.y[i] = (pb + s * front.y[i]) / tau;
     img.z[i] = 0.0;
-    zmin = fmin(zmin, q.z[i]);
-    lmax = fmax(lmax, fmax(fabs(q.x[i]), fabs(q.y[i])));
+    zmin = fmin(zmin, front.z[i]);
+    lmax = fmax(lmax, fmax(fabs(front.x[i]), fabs(front.y[i])));
   }
   const double s_max = h / zmin;
   const double err =
       (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(pa) + fabs(pb) + s_max * lmax)) / tau + 1e-3;
   // Samples outside [0, W] x [0, H] are transparent and read nothing.
-  detail::clip_poly(img, 1.0, 0.0, 0.0, err, q);
-  detail::clip_poly(q, -1.0, 0.0, 0.0, w + err, img);
-  detail::clip_poly(img, 0.0, 1.0, 0.0, err, q);
-  detail::clip_poly(q, 0.0, -1.0, 0.0, h_img + err, img);
-  if (img.n == 0) return false;
+  bool inside = true;
+  for (int i = 0; i < img.n; ++i)
+    inside = inside && img.x[i] >= -err && img.x[i] <= w + err && img.y[i] >= -err &&
+             img.y[i] <= h_img + err;
+  if (!inside) {
+    detail::clip_poly(img, 1.0, 0.0, 0.0, err, q);
+    detail::clip_poly(q, -1.0, 0.0, 0.0, w + err, img);
+    detail::clip_poly(img, 0.0, 1.0, 0.0, err, q);
+    detail::clip_poly(q, 0.0, -1.0, 0.0, h_img + err, img);
+    if (img.n == 0) return false;
+  }
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (int i = 0; i < img.n; ++i) {
     xmin = fmin(xmin, img.x[i]);

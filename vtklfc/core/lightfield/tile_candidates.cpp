@@ -18,35 +18,84 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
   out.tiles_y = (std::uint32_t(cam.height) + tile_size - 1) / tile_size;
   const std::uint32_t tiles = out.tiles_x * out.tiles_y;
   out.offsets.assign(tiles + 1, 0);
+  out.regions.assign(tiles, TileRegion{});
   out.cameras.clear();
   const CameraIndex& index = lf.index();
   const double r = double(params.aperture_radius);
-  std::vector<std::uint32_t> found;
-  for (std::uint32_t ty = 0; ty < out.tiles_y; ++ty)
-    for (std::uint32_t tx = 0; tx < out.tiles_x; ++tx) {
-      const std::uint32_t t = ty * out.tiles_x + tx;
-      const int x0 = int(tx * tile_size), y0 = int(ty * tile_size);
-      const int x1 = std::min(cam.width, x0 + int(tile_size));
-      const int y1 = std::min(cam.height, y0 + int(tile_size));
-      const TileRegion reg = tile_region(lf.surface(), tile_rays(cam, x0, y0, x1, y1));
-      if (reg.rays) {
-        if (!reg.bounded) {
-          const std::size_t at = out.cameras.size();
-          out.cameras.resize(at + lf.camera_count());
-          std::iota(out.cameras.begin() + std::ptrdiff_t(at), out.cameras.end(), 0u);
-        } else {
-          // Float distance tests of ray sampling: a margin well above their error.
-          const double eps = 1e-5 * reg.scale;
-          double dmin = 0.0;
-          index.nearest(reg.q, &dmin);
-          const double reach = std::max(r + eps, dmin + reg.radius + eps) + reg.radius;
-          index.within(reg.q, reach, found);
-          out.cameras.insert(out.cameras.end(), found.begin(), found.end());
-        }
+  // Small tiles are grouped into blocks of about 64 pixels: the block's list comes from
+  // the k-d tree, each tile's from filtering it with the same test (the block's list
+  // holds every camera any of its pixels needs, so the smallest distance to it bounds
+  // dmin, as README "Page testing" explains).
+  const std::uint32_t group = tile_size < 32 ? std::max(1u, 64u / tile_size) : 1u;
+  std::vector<std::uint32_t> block, all, lists;
+  std::vector<std::uint64_t> span(tiles, 0);  // (begin << 32 | count) into lists
+  auto query = [&](const TileRegion& reg, std::vector<std::uint32_t>& found) {
+    if (!reg.bounded) {
+      if (all.size() != lf.camera_count()) {
+        all.resize(lf.camera_count());
+        std::iota(all.begin(), all.end(), 0u);
       }
-      LFC_CHECK_MSG(out.cameras.size() < 0xffffffffu, "tile candidate lists overflow");
-      out.offsets[t + 1] = std::uint32_t(out.cameras.size());
+      found = all;
+      return;
     }
+    // Float distance tests of ray sampling: a margin well above their error.
+    const double eps = 1e-5 * reg.scale;
+    double dmin = 0.0;
+    index.nearest(reg.q, &dmin);
+    const double reach = std::max(r + eps, dmin + reg.radius + eps) + reg.radius;
+    index.within(reg.q, reach, found);
+  };
+  for (std::uint32_t by = 0; by < out.tiles_y; by += group)
+    for (std::uint32_t bx = 0; bx < out.tiles_x; bx += group) {
+      const std::uint32_t ex = std::min(out.tiles_x, bx + group),
+                          ey = std::min(out.tiles_y, by + group);
+      bool block_rays = true;
+      if (group > 1) {
+        const int x0 = int(bx * tile_size), y0 = int(by * tile_size);
+        const int x1 = std::min(cam.width, int(ex * tile_size));
+        const int y1 = std::min(cam.height, int(ey * tile_size));
+        const TileRegion breg = tile_region(lf.surface(), tile_rays(cam, x0, y0, x1, y1));
+        block_rays = breg.rays;
+        if (block_rays) query(breg, block);
+      }
+      for (std::uint32_t ty = by; ty < ey; ++ty)
+        for (std::uint32_t tx = bx; tx < ex; ++tx) {
+          const std::uint32_t t = ty * out.tiles_x + tx;
+          if (!block_rays) continue;  // regions stay "no rays"
+          const int x0 = int(tx * tile_size), y0 = int(ty * tile_size);
+          const int x1 = std::min(cam.width, x0 + int(tile_size));
+          const int y1 = std::min(cam.height, y0 + int(tile_size));
+          const TileRegion reg = tile_region(lf.surface(), tile_rays(cam, x0, y0, x1, y1));
+          out.regions[t] = reg;
+          if (!reg.rays) continue;
+          const std::size_t begin = lists.size();
+          if (group == 1) {
+            query(reg, block);
+            lists.insert(lists.end(), block.begin(), block.end());
+          } else if (!reg.bounded) {
+            lists.insert(lists.end(), block.begin(), block.end());
+          } else {
+            const double eps = 1e-5 * reg.scale;
+            double dub = 1e300;
+            for (const std::uint32_t k : block)
+              dub = std::min(dub, glm::length(index.point(k) - reg.q));
+            const double reach = std::max(r + eps, dub + reg.radius + eps) + reg.radius;
+            for (const std::uint32_t k : block)
+              if (glm::length(index.point(k) - reg.q) < reach) lists.push_back(k);
+          }
+          LFC_CHECK_MSG(lists.size() < 0xffffffffu, "tile candidate lists overflow");
+          span[t] = (std::uint64_t(begin) << 32) | std::uint64_t(lists.size() - begin);
+        }
+    }
+  // Blocks visit tiles out of row order: lay the lists out in tile order.
+  out.cameras.resize(lists.size());
+  std::uint32_t at = 0;
+  for (std::uint32_t t = 0; t < tiles; ++t) {
+    const std::uint32_t begin = std::uint32_t(span[t] >> 32), n = std::uint32_t(span[t]);
+    std::copy(lists.begin() + begin, lists.begin() + begin + n, out.cameras.begin() + at);
+    at += n;
+    out.offsets[t + 1] = at;
+  }
 }
 
 }  // namespace lfc

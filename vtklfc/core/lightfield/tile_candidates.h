@@ -210,6 +210,8 @@ struct TileCandidates {
   std::uint32_t tiles_x = 0, tiles_y = 0;
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> cameras;
+  /// Each tile's region (host only; page testing starts from it).
+  std::vector<TileRegion> regions;
 
   TileCandidatesView view() const {
     return {offsets.data(), cameras.data(), tiles_x, tiles_y, tile_size};
