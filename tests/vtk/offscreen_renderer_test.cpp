@@ -144,6 +144,27 @@ TEST_P(OffscreenRendererTest, RejectsBadArguments) {
   EXPECT_GT(lfc::testing::count_alpha_above(r.render(cam, TexelRect{0, 0, 32, 32}), 8), 0);
 }
 
+TEST(OffscreenRenderer, VolumeLargerThanAGlTextureIsRendered) {
+  // 2100 voxels along x exceeds Mesa's 3D texture limit (2048): the GPU mapper must split
+  // the volume into blocks and show what the CPU mapper shows, not an empty picture.
+  auto scene = std::make_shared<VolumeScene>(lfc::testing::make_volume(
+      2100, 6, 6, {1, 40, 40}, [](int x, int, int) { return (x / 150) % 2 ? 1000.0 : 100.0; }));
+  ViewParams view;
+  view.azimuth_deg = 90.0;
+  view.elevation_deg = 10.0;
+  view.distance = 1.3;
+  view.fov_deg = 45.0;
+  const PinholeCamera cam = make_pinhole(view, scene->bounds(), 256, 64);
+  OffscreenRenderer gpu(scene, MapperKind::Gpu), cpu(scene, MapperKind::Cpu);
+  const ImageRGBA8 a = gpu.render(cam), b = cpu.render(cam);
+  keep(a, "large_gpu");
+  keep(b, "large_cpu");
+  const int covered = lfc::testing::count_alpha_above(a, 16);
+  EXPECT_GT(covered, 256 * 4);
+  EXPECT_NEAR(covered, lfc::testing::count_alpha_above(b, 16), covered / 5);
+  EXPECT_GT(lfc::testing::luminance_correlation(a, b), 0.95);
+}
+
 INSTANTIATE_TEST_SUITE_P(Mappers, OffscreenRendererTest,
                          ::testing::Values(MapperKind::Gpu, MapperKind::Cpu),
                          [](const auto& param_info) {

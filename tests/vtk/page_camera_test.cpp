@@ -13,6 +13,7 @@
 
 #include "tests/support/image_stats.h"
 #include "tests/support/synthetic_volumes.h"
+#include "vtklfc/core/lightfield/camera_layout.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 
@@ -187,6 +188,41 @@ TEST_P(PageCameraTest, FromPinholeReproducesThePinholeView) {
   for (int y = 0; y < 32; ++y)
     for (int x = 0; x < 48; ++x) std::copy_n(full.at(32 + x, 16 + y), 4, crop.at(x, y));
   EXPECT_LT(lfc::testing::rmse(crop, part), tolerance());
+}
+
+TEST_P(PageCameraTest, LightFieldCamerasPutTheBlobWhereTheyProjectIt) {
+  BlobScene b;
+  OffscreenRenderer r(b.scene, GetParam());
+  const Box box = b.scene->bounds();
+  const double texel = box.radius() / 60.0;
+  std::vector<LFCamera> cameras =
+      spherical_cameras(box, box.center(), 3.0 * box.radius(), fibonacci_directions(6), texel);
+  TwoPlaneGrid grid;
+  grid.distance = 3.0 * box.radius();
+  grid.extent = 1.5 * box.radius();
+  grid.grid = 2;  // four sheared (off-axis) frusta over one image plane
+  for (const LFCamera& c : two_plane_cameras(box, grid, texel)) cameras.push_back(c);
+  constexpr std::uint32_t kPage = 32;
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    const ProjectiveCamera cam = from_lf_camera(cameras[k]);
+    glm::vec2 expected;
+    ASSERT_TRUE(cameras[k].project(glm::vec3(b.world()), expected)) << k;
+    // The page holding the blob's projection, widened by one page on each side so that
+    // the whole blob is inside the rendered rectangle.
+    const std::uint32_t tx = std::uint32_t(expected.x) / kPage,
+                        ty = std::uint32_t(expected.y) / kPage;
+    TexelRect rect = page_rect(tx, ty, kPage);
+    rect.x0 -= int(kPage);
+    rect.y0 -= int(kPage);
+    rect.x1 += int(kPage);
+    rect.y1 += int(kPage);
+    const glm::dvec2 got = blob_texel(r, cam, rect, "lf" + std::to_string(k));
+    EXPECT_NEAR(got.x, expected.x, 0.5) << "camera " << k;
+    EXPECT_NEAR(got.y, expected.y, 0.5) << "camera " << k;
+    // A page well outside the camera's window over the volume box is empty.
+    const ImageRGBA8 empty = r.render(cam, page_rect(cameras[k].width / kPage + 2, 0, kPage));
+    EXPECT_EQ(lfc::testing::max_alpha(empty), 0) << "camera " << k;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Mappers, PageCameraTest,

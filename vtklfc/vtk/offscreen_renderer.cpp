@@ -1,14 +1,21 @@
 #include "vtklfc/vtk/offscreen_renderer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <string>
 
 #include <vtkCamera.h>
 #include <vtkFixedPointVolumeRayCastMapper.h>
 #include <vtkGPUVolumeRayCastMapper.h>
 #include <vtkNew.h>
+#include <vtkOpenGLGPUVolumeRayCastMapper.h>
+#include <vtkOpenGLRenderWindow.h>
+#include <vtkOpenGLState.h>
+#include <vtkOutputWindow.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
@@ -31,6 +38,80 @@ MapperKind parse_mapper(const std::string& name) {
   throw Error("unknown mapper '" + name + "' (valid: gpu, cpu)");
 }
 
+namespace {
+
+/// VTK reports failures inside rendering (a volume texture too large for the GL, a shader
+/// that does not compile) only as text on its output window and then draws nothing. This
+/// output window keeps the last error so that render() can throw instead of returning a
+/// silently empty picture, and passes all text on to the window it replaces.
+class ErrorCapture : public vtkOutputWindow {
+ public:
+  static ErrorCapture* New() { return new ErrorCapture; }
+  vtkTypeMacro(ErrorCapture, vtkOutputWindow)
+
+      /// Installs the capture once per process.
+      static ErrorCapture* install() {
+    static ErrorCapture* instance = [] {
+      ErrorCapture* c = ErrorCapture::New();
+      c->previous_ = vtkOutputWindow::GetInstance();
+      if (c->previous_) c->previous_->Register(nullptr);
+      vtkOutputWindow::SetInstance(c);
+      return c;
+    }();
+    return instance;
+  }
+
+  void DisplayErrorText(const char* text) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      last_error_ = text ? text : "";
+      ++errors_;
+    }
+    if (previous_) previous_->DisplayErrorText(text);
+  }
+  void DisplayText(const char* text) override {
+    if (previous_) previous_->DisplayText(text);
+  }
+  void DisplayWarningText(const char* text) override {
+    if (previous_) previous_->DisplayWarningText(text);
+  }
+  void DisplayGenericWarningText(const char* text) override {
+    if (previous_) previous_->DisplayGenericWarningText(text);
+  }
+  void DisplayDebugText(const char* text) override {
+    if (previous_) previous_->DisplayDebugText(text);
+  }
+
+  unsigned long errors() const { return errors_.load(); }
+  std::string last_error() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_error_;
+  }
+
+ private:
+  ErrorCapture() = default;
+  ~ErrorCapture() override {
+    if (previous_) previous_->UnRegister(nullptr);
+  }
+  vtkOutputWindow* previous_ = nullptr;
+  std::atomic<unsigned long> errors_{0};
+  std::mutex mutex_;
+  std::string last_error_;
+};
+
+/// VTK's error text is several lines (source location, object address); keep the message.
+std::string vtk_message(const std::string& text) {
+  std::string m = text;
+  const auto colon = m.find("): ");
+  if (colon != std::string::npos) m = m.substr(colon + 3);
+  while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
+  for (char& c : m)
+    if (c == '\n') c = ' ';
+  return m;
+}
+
+}  // namespace
+
 struct OffscreenRenderer::Vtk {
   vtkSmartPointer<vtkRenderWindow> window;
   vtkSmartPointer<vtkRenderer> renderer;
@@ -39,12 +120,14 @@ struct OffscreenRenderer::Vtk {
   /// full and preview quality does not re-upload the volume to the GPU mapper's texture.
   std::map<vtkImageData*, vtkSmartPointer<vtkVolumeMapper>> mappers;
   vtkNew<vtkUnsignedCharArray> pixels;
+  int max_3d_texture = 0;  ///< GL_MAX_3D_TEXTURE_SIZE, queried when the GPU mapper is made
 };
 
 OffscreenRenderer::OffscreenRenderer(std::shared_ptr<VolumeScene> scene, MapperKind mapper)
     : scene_(std::move(scene)), mapper_(mapper), vtk_(std::make_unique<Vtk>()) {
   LFC_CHECK_MSG(scene_ != nullptr, "OffscreenRenderer: no scene");
   require_x_display();
+  ErrorCapture::install();
   Vtk& v = *vtk_;
   v.window = vtkSmartPointer<vtkRenderWindow>::New();
   v.window->SetOffScreenRendering(1);
@@ -143,6 +226,29 @@ ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera_in, const Te
       auto gpu = vtkSmartPointer<vtkGPUVolumeRayCastMapper>::New();
       gpu->AutoAdjustSampleDistancesOff();
       gpu->LockSampleDistanceToInputSpacingOff();
+      // A volume larger than the GL's 3D textures (2048 per side on Mesa) is uploaded in
+      // blocks; without them VTK draws nothing.
+      if (v.max_3d_texture == 0) {
+        if (auto* gl = vtkOpenGLRenderWindow::SafeDownCast(v.window)) {
+          gl->Initialize();
+          gl->MakeCurrent();
+          constexpr unsigned kMax3dTextureSize = 0x8073;  // GL_MAX_3D_TEXTURE_SIZE
+          gl->GetState()->vtkglGetIntegerv(kMax3dTextureSize, &v.max_3d_texture);
+        }
+      }
+      int dims[3];
+      input->GetDimensions(dims);
+      if (v.max_3d_texture > 16) {
+        unsigned short parts[3];
+        bool split = false;
+        for (int a = 0; a < 3; ++a) {
+          const int usable = v.max_3d_texture - 2;  // blocks share a voxel layer
+          parts[a] = (unsigned short)(std::min(255, (dims[a] + usable - 1) / usable));
+          split |= parts[a] > 1;
+        }
+        auto* ogl = vtkOpenGLGPUVolumeRayCastMapper::SafeDownCast(gpu);
+        if (split && ogl) ogl->SetPartitions(parts[0], parts[1], parts[2]);
+      }
       m = gpu;
     } else {
       auto cpu = vtkSmartPointer<vtkFixedPointVolumeRayCastMapper>::New();
@@ -184,11 +290,16 @@ ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera_in, const Te
   vc->SetWindowCenter((left + right) / (right - left), (top + bottom) / (top - bottom));
   v.renderer->ResetCameraClippingRange();
 
+  ErrorCapture* errors = ErrorCapture::install();
+  const unsigned long errors_before = errors->errors();
   const auto start = std::chrono::steady_clock::now();
   v.window->Render();
   v.pixels->Reset();
   v.window->GetRGBACharPixelData(0, 0, rw - 1, rh - 1, /*front=*/0, v.pixels);
   last_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (errors->errors() != errors_before)
+    throw Error(std::string("volume rendering failed (") + to_string(mapper_) +
+                " mapper): VTK: " + vtk_message(errors->last_error()));
   LFC_CHECK_MSG(v.pixels->GetNumberOfValues() == vtkIdType(rw) * rh * 4,
                 "render window returned " << v.pixels->GetNumberOfValues() << " values for " << rw
                                           << " x " << rh << " RGBA");

@@ -4,11 +4,14 @@
 // convention used here); the rendering camera is the special case `from_pinhole`.
 #pragma once
 
+#include <cstdint>
+
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "vtklfc/core/host_device.h"
+#include "vtklfc/core/lightfield/lf_camera.h"
 #include "vtklfc/core/view.h"
 
 namespace lfc::scene {
@@ -59,6 +62,28 @@ inline ProjectiveCamera from_pinhole(const PinholeCamera& pinhole, TexelRect* re
   c.texel = 2.0 * half_h / double(pinhole.height);
   if (rect) *rect = TexelRect{0, 0, pinhole.width, pinhole.height};
   return c;
+}
+
+/// Light-field camera k as a projective camera (same frame, in double precision,
+/// re-orthonormalized: LFCamera stores floats). Its whole image is the texel rectangle
+/// [0, width) x [0, height); a page (tx, ty) of size P is
+/// [tx P, (tx + 1) P) x [ty P, (ty + 1) P), texels past the image included.
+inline ProjectiveCamera from_lf_camera(const LFCamera& k) {
+  ProjectiveCamera c;
+  c.eye = glm::dvec3(k.centre);
+  c.origin = glm::dvec3(k.origin);
+  c.normal = glm::normalize(glm::dvec3(k.normal));
+  c.e_x = glm::normalize(glm::dvec3(k.ex) - glm::dot(glm::dvec3(k.ex), c.normal) * c.normal);
+  c.e_y = glm::cross(c.normal, c.e_x);
+  if (glm::dot(c.e_y, glm::dvec3(k.ey)) < 0.0) c.e_y = -c.e_y;  // keep a mirrored frame mirrored
+  c.texel = double(k.texel);
+  return c;
+}
+
+/// The texel rectangle of page (tile_x, tile_y) with `page_size` texels per side.
+inline TexelRect page_rect(std::uint32_t tile_x, std::uint32_t tile_y, std::uint32_t page_size) {
+  const int p = int(page_size);
+  return TexelRect{int(tile_x) * p, int(tile_y) * p, int(tile_x + 1) * p, int(tile_y + 1) * p};
 }
 
 }  // namespace lfc::scene
