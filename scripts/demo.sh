@@ -48,7 +48,7 @@ for mapper in gpu cpu; do
       # Three frames: the first also uploads the volume and compiles shaders; the warm
       # time is the mean of the other two.
       log=$("$lfcvr" render --stack "$stack" --out "out/demo/$name" --size "$size" \
-        --azimuth "$az" --elevation 25 --distance 2.2 --quality "$quality" --mapper "$mapper" --repeat 3 --quiet)
+        --azimuth "$az" --elevation 25 --distance 2.6 --quality "$quality" --mapper "$mapper" --repeat 3 --quiet)
       first=$(sed -n 's/.*first frame \([0-9.]*\) s.*/\1/p' <<<"$log")
       warm=$(sed -n 's/.*then \([0-9.]*\) s mean.*/\1/p' <<<"$log")
       rows+=("$name|$mapper|$quality|$az|$first|$warm")
@@ -58,7 +58,7 @@ for mapper in gpu cpu; do
 done
 
 echo
-echo "Renders of $stack ($size, elevation 25, distance 2.2 R; Mesa llvmpipe unless a GPU is present):"
+echo "Renders of $stack ($size, elevation 25, distance 2.6 R; Mesa llvmpipe unless a GPU is present):"
 printf "  %-26s %-6s %-8s %8s %12s %10s %9s\n" file mapper quality azimuth "first [s]" "warm [s]" speedup
 declare -A full_warm
 for r in "${rows[@]}"; do
