@@ -134,7 +134,9 @@ TiffFile::TiffFile(const std::string& path, std::uint64_t max_single_alloc)
     throw Error(path + ": not a TIFF file (no TIFF signature)");
   }
   auto* opts = static_cast<TIFFOpenOptions*>(make_open_options(messages_.get(), max_single_alloc));
-  tif_ = TIFFFdOpenExt(fd, path.c_str(), "r", opts);
+  // "m": no memory mapping, so reading a stack costs the volume, not the volume plus a
+  // resident mapping of the whole file.
+  tif_ = TIFFFdOpenExt(fd, path.c_str(), "rm", opts);
   free_open_options(opts);
   if (!tif_) {
     ::close(fd);  // TIFFFdOpenExt leaves the descriptor open when it fails
