@@ -2,7 +2,8 @@
 // datasets-scripts/make_zstack_fixture.py) of every stack and format file in the shared
 // data, plus layouts the test builds itself: ImageJ hyperstacks and ImageJ's contiguous
 // ">4 GB" layout, OME plane maps, reduced loads, selection, progress and cancellation,
-// truncated files and the memory limit.
+// truncated files and the memory limit. The fixture is regenerated with
+// `/usr/bin/python3 datasets-scripts/make_zstack_fixture.py` (datasets-scripts/README.md).
 #include "vtklfc/io/zstack_reader.h"
 
 #include <unistd.h>
@@ -246,6 +247,27 @@ TEST(ZStackReader, ImageJHyperstackOrderIsChannelThenSliceThenFrame) {
   }
 }
 
+TEST(ZStackReader, ImageJCountsThatDisagreeFallBackToPages) {
+  TiffBuilder b;
+  std::vector<BuilderPage> pages(2);
+  for (int i = 0; i < 2; ++i) {
+    pages[std::size_t(i)].width = 3;
+    pages[std::size_t(i)].height = 2;
+    pages[std::size_t(i)].data.assign(6, std::uint8_t(10 * i));
+  }
+  // Products of these counts overflow 64 bits.
+  pages[0].description = "ImageJ=1.53f\nimages=2\nchannels=1099511627776\nframes=1099511627776\n";
+  const fs::path path = temp_dir() / "absurd_counts.tif";
+  TiffBuilder::save(path.string(), b.build(pages));
+  const StackInfo info = probe_stack(path.string());
+  EXPECT_EQ(info.nz, 2);
+  EXPECT_EQ(info.channels, 1);
+  EXPECT_EQ(info.frames, 1);
+  ASSERT_FALSE(info.notes.empty());
+  EXPECT_NE(info.notes[0].find("differ from images=2"), std::string::npos) << info.notes[0];
+  EXPECT_EQ(read_stack(path.string())->value(0, 0, 1), 10.0);
+}
+
 TEST(ZStackReader, ImageJContiguousPlanesAfterOneIfd) {
   // ImageJ's layout for files over 4 GB, in miniature: images=6 but one IFD.
   for (bool be : {false, true}) {
@@ -472,6 +494,67 @@ TEST(ZStackReader, MemoryLimitRefusesTheVolumeBeforeAllocating) {
   o.step_z = 4;  // a reduced load fits
   EXPECT_EQ(read_stack(path.string(), o)->grid().nz, 4);
   EXPECT_GT(default_memory_limit(), std::uint64_t(64) << 20);
+}
+
+TEST(ZStackReader, PackedAndUnusualSampleWidthsExpand) {
+  TiffBuilder b;
+  // 4-bit: rows padded to whole bytes, most significant nibble first.
+  BuilderPage p4;
+  p4.width = 5;
+  p4.height = 2;
+  p4.bits = 4;
+  p4.data = {0x12, 0x34, 0x50, 0xFE, 0xDC, 0xB0};
+  // float16 and float64 become float32.
+  BuilderPage h;
+  h.width = 3;
+  h.height = 1;
+  h.bits = 16;
+  h.sample_format = 3;
+  const std::uint16_t halves[3] = {0x3C00, 0xC000, 0x3555};  // 1, -2, 0.333251953125
+  h.data.resize(6);
+  std::memcpy(h.data.data(), halves, 6);
+  BuilderPage d;
+  d.width = 2;
+  d.height = 1;
+  d.bits = 64;
+  d.sample_format = 3;
+  const double doubles[2] = {-1.5e10, 0.1};
+  d.data.resize(16);
+  std::memcpy(d.data.data(), doubles, 16);
+  const fs::path f4 = temp_dir() / "nibbles.tif", fh = temp_dir() / "half.tif",
+                 fd = temp_dir() / "double.tif";
+  TiffBuilder::save(f4.string(), b.build({p4}));
+  TiffBuilder::save(fh.string(), b.build({h}));
+  TiffBuilder::save(fd.string(), b.build({d}));
+  const VolumePtr v4 = read_stack(f4.string());
+  ASSERT_EQ(v4->type(), VoxelType::UInt8);
+  const double want4[2][5] = {{1, 2, 3, 4, 5}, {15, 14, 13, 12, 11}};
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 5; ++x) EXPECT_EQ(v4->value(x, y, 0), want4[y][x]) << x << "," << y;
+  const VolumePtr vh = read_stack(fh.string());
+  ASSERT_EQ(vh->type(), VoxelType::Float32);
+  EXPECT_EQ(vh->value(0, 0, 0), 1.0);
+  EXPECT_EQ(vh->value(1, 0, 0), -2.0);
+  EXPECT_EQ(vh->value(2, 0, 0), 0.333251953125);
+  const VolumePtr vd = read_stack(fd.string());
+  ASSERT_EQ(vd->type(), VoxelType::Float32);
+  EXPECT_EQ(vd->value(0, 0, 0), double(float(-1.5e10)));
+  EXPECT_EQ(vd->value(1, 0, 0), double(0.1f));
+  // Signed samples of an odd width are refused with the page and the type.
+  BuilderPage s12 = p4;
+  s12.bits = 12;
+  s12.sample_format = 2;
+  s12.data.assign(8, 0);
+  const fs::path fs12 = temp_dir() / "s12.tif";
+  TiffBuilder::save(fs12.string(), b.build({s12}));
+  try {
+    probe_stack(fs12.string());
+    ADD_FAILURE() << "12-bit signed accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unsupported sample type: 12-bit signed"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ZStackReader, MissingNonTiffAndEmptyInputsAreErrors) {

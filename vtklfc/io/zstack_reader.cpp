@@ -267,8 +267,12 @@ void StackReader::Impl::select_imagej(TiffFile& f, const detail::ImageJMeta& ij)
   const std::int64_t images = ij.images > 0 ? ij.images : info.pages;
   std::int64_t c = std::max<std::int64_t>(1, ij.channels), z = std::max<std::int64_t>(1, ij.slices),
                t = std::max<std::int64_t>(1, ij.frames);
-  if (ij.slices == 0 && images % (c * t) == 0) z = images / (c * t);
-  if (std::uint64_t(c) * std::uint64_t(z) * std::uint64_t(t) != std::uint64_t(images)) {
+  // Counts come from text: every product is checked (each count is below 2^40).
+  std::uint64_t ct = 0, czt = 0;
+  const bool ct_ok = !__builtin_mul_overflow(std::uint64_t(c), std::uint64_t(t), &ct);
+  if (ij.slices == 0 && ct_ok && std::uint64_t(images) % ct == 0) z = images / std::int64_t(ct);
+  if (!ct_ok || __builtin_mul_overflow(ct, std::uint64_t(z), &czt) ||
+      czt != std::uint64_t(images)) {
     info.notes.push_back("ImageJ channels x slices x frames (" + std::to_string(c) + " x " +
                          std::to_string(z) + " x " + std::to_string(t) +
                          ") differ from images=" + std::to_string(images) + ": read as " +
@@ -515,8 +519,9 @@ void StackReader::Impl::finish_probe() {
         std::string(", reduced ") +
         (opt.reduction == Reduction::Average ? "by block average" : "by subsampling") + " (step " +
         std::to_string(opt.step_xy) + " in x/y, " + std::to_string(opt.step_z) + " in z)";
-  if (f.plane_bytes() > limit)
-    throw Error(info.path + ": one slice needs " + detail::human_bytes(f.plane_bytes()) +
+  const std::uint64_t slice_need = std::max(f.plane_bytes(), detail::stored_plane_bytes(f));
+  if (slice_need > limit)
+    throw Error(info.path + ": one slice needs " + detail::human_bytes(slice_need) +
                 ", over the memory limit of " + detail::human_bytes(limit));
 }
 
