@@ -42,6 +42,9 @@ class OffscreenRenderer {
                     const RenderQuality& quality = RenderQuality::full());
   /// Renders texels `rect` of `camera` at one pixel per texel: pixel (i, j) is texel
   /// (rect.x0 + i, rect.y0 + j). The camera's axes must be orthonormal (either handedness).
+  /// With the GPU mapper a page is bit-identical to the same texels of a larger render;
+  /// the fixed-point CPU mapper quantizes rays per window (RMSE up to ~2.5 levels).
+  /// Throws lfc::Error for bad arguments and when VTK reports a rendering error.
   ImageRGBA8 render(const ProjectiveCamera& camera, const TexelRect& rect,
                     const RenderQuality& quality = RenderQuality::full());
 
