@@ -25,8 +25,8 @@ const char* to_string(Parameterization p);
 Parameterization parse_parameterization(const std::string& name);
 
 /// The largest aperture the product offers, in mean camera spacings (ViewParams::aperture).
-/// At this aperture about 3.6 * a^2 ~ 33 cameras contribute to each pixel (tent weights
-/// over a disc of radius a spacings on a near-hexagonal layout), against 1 at aperture 0;
+/// At this aperture about pi a^2 s^2 / (area per camera) ~ 30 cameras contribute to each
+/// pixel (tent weights over a disc of radius a spacings), against 1 at aperture 0;
 /// render and page-testing cost grow accordingly (the paper reports 5 fps at full aperture
 /// against 40 fps at the smallest).
 constexpr double kFullAperture = 3.0;
