@@ -160,7 +160,7 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
     cell.membrane = rng.range(0.45, 0.75);
     cell.cytoplasm = rng.range(0.06, 0.12);
     cell.nucleus = rng.range(0.45, 0.80);
-    const int nspots = 5 + int(rng.uniform() * 8.0);
+    const int nspots = 8 + int(rng.uniform() * 12.0);
     for (int s = 0; s < nspots; ++s) {
       // Vesicles in the cytoplasm, between the nucleus and the membrane.
       glm::dvec3 d(rng.range(-1, 1), rng.range(-1, 1), rng.range(-1, 1));
@@ -168,7 +168,7 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
       if (len < 1e-6) continue;
       d /= len;
       const double rr = rng.range(0.62, 0.85) * radius;
-      cell.spots.push_back(make_spot(c + d * rr, rng.range(0.10, 0.18), rng.range(1.2, 2.4)));
+      cell.spots.push_back(make_spot(c + d * rr, rng.range(0.10, 0.18), rng.range(4.0, 8.0)));
     }
     const int nucleoli = 1 + int(rng.uniform() * 2.0);
     for (int s = 0; s < nucleoli; ++s) {
