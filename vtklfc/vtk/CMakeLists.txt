@@ -12,3 +12,5 @@ target_include_directories(vtklfc PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vtklfc PUBLIC lfc_core ${VTK_LIBRARIES} PRIVATE X11::X11)
 lfc_target_defaults(vtklfc)
 vtk_module_autoinit(TARGETS vtklfc MODULES ${VTK_LIBRARIES})
+# Light-field pages through the VTK scene, complete builds, the SSIM-vs-cameras curve.
+target_sources(vtklfc PRIVATE page_renderer.cpp lightfield_build.cpp lightfield_views.cpp)

@@ -1,0 +1,904 @@
+// `lfcvr lightfield build|info|render|curve|bench`: light fields of a z-stack.
+//   build   renders every page and the fallback light field through VTK and writes a
+//           light-field store (vtklfc/io/lightfield_store.h) atomically;
+//   info    prints a store's shape;
+//   render  renders a view from a store on the CPU (ray sampling), with an optional
+//           partial residency, the source-colour map and the missing-contribution map;
+//   curve   SSIM of a view between cameras against the full-resolution VTK rendering,
+//           for several camera counts (docs/lightfield.md);
+//   bench   build, light-field render and VTK render times side by side in one run.
+// build, curve and bench need an X display (VTK renders through X here); render and info
+// do not.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include "app/cli/commands.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+#include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/view.h"
+#include "vtklfc/io/chart.h"
+#include "vtklfc/io/csv.h"
+#include "vtklfc/io/image_io.h"
+#include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/io/zstack_reader.h"
+#include "vtklfc/vtk/lightfield_build.h"
+#include "vtklfc/vtk/lightfield_views.h"
+#include "vtklfc/vtk/offscreen_renderer.h"
+#include "vtklfc/vtk/page_renderer.h"
+#include "vtklfc/vtk/x_display.h"
+
+namespace lfcvr {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// ------------------------------------------------------------------ argument parsing
+
+// "WxH" with both sides in 1..max; "" when fine, else the message.
+std::string parse_size(const std::string& s, int& w, int& h, int max = lfc::scene::kMaxRenderSize) {
+  int a = 0, b = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+    return "expected a size WxH such as 1280x720, got '" + s + "'";
+  if (a < 1 || b < 1 || a > max || b > max)
+    return "width and height must be 1 to " + std::to_string(max) + ", got '" + s + "'";
+  w = a;
+  h = b;
+  return {};
+}
+
+CLI::Validator size_validator(int min_side = 1) {
+  return CLI::Validator(
+      [min_side](std::string& s) {
+        int w = 0, h = 0;
+        std::string e = parse_size(s, w, h);
+        if (e.empty() && (w < min_side || h < min_side))
+          e = "width and height must be at least " + std::to_string(min_side) + ", got '" + s + "'";
+        return e;
+      },
+      "WxH");
+}
+
+// "R,G,B" in 0..1 (or 0..255 when any is above 1).
+std::string parse_rgb(const std::string& s, glm::vec3& out) {
+  double v[3];
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &extra) != 3)
+    return "expected a colour R,G,B such as 0,0,0 or 255,255,255, got '" + s + "'";
+  const bool bytes = v[0] > 1.0 || v[1] > 1.0 || v[2] > 1.0;
+  for (double& c : v) {
+    if (!(c >= 0.0) || c > (bytes ? 255.0 : 1.0))
+      return "colour components must be in 0..1 (or 0..255), got '" + s + "'";
+    if (bytes) c /= 255.0;
+  }
+  out = glm::vec3(float(v[0]), float(v[1]), float(v[2]));
+  return {};
+}
+
+// "all", "none" or a fraction in [0, 1].
+std::string parse_resident(const std::string& s, double& f) {
+  if (s == "all") return f = 1.0, std::string();
+  if (s == "none") return f = 0.0, std::string();
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%lf%c", &f, &extra) != 1 || !(f >= 0.0 && f <= 1.0))
+    return "expected all, none or a fraction 0..1 of the stored pages, got '" + s + "'";
+  return {};
+}
+
+// A PNG path in an existing folder.
+std::string check_png(const std::string& s) {
+  const std::filesystem::path p(s);
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".png") return "expected a .png file name, got '" + s + "'";
+  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    return "the folder '" + dir.string() + "' does not exist";
+  return {};
+}
+CLI::Validator png_validator() {
+  return CLI::Validator([](std::string& s) { return check_png(s); }, "FILE.png");
+}
+
+// A file in an existing folder.
+CLI::Validator out_file_validator(const char* what) {
+  return CLI::Validator(
+      [](std::string& s) {
+        const std::filesystem::path p(s);
+        const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
+        std::error_code ec;
+        if (!std::filesystem::is_directory(dir, ec))
+          return "the folder '" + dir.string() + "' does not exist";
+        return std::string();
+      },
+      what);
+}
+
+void add_view_options(CLI::App* cmd, lfc::ViewParams& v) {
+  cmd->add_option("--azimuth", v.azimuth_deg, "view: degrees around the stack (z) axis")
+      ->check(CLI::Range(-3600.0, 3600.0))
+      ->capture_default_str();
+  cmd->add_option("--elevation", v.elevation_deg, "view: degrees above the xy plane")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--fov", v.fov_deg, "view: vertical field of view, degrees")
+      ->check(CLI::Range(0.1, 170.0))
+      ->capture_default_str();
+}
+
+// ------------------------------------------------------------------ stack and scene
+
+struct StackArgs {
+  std::string stack;
+  std::int64_t channel = 0, time = 0;
+  std::string preset = "green";
+  bool quiet = false;
+};
+
+void add_stack_options(CLI::App* cmd, StackArgs& a) {
+  cmd->add_option("--stack,-s", a.stack, "multi-page TIFF, or a folder of single-slice TIFFs")
+      ->required()
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--preset", a.preset, "transfer function: green, grey, fire, em")
+      ->check(CLI::IsMember(lfc::scene::preset_names()))
+      ->capture_default_str();
+  cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
+}
+
+std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
+  lfc::scene::require_x_display();  // before a possibly long load
+  lfc::io::ReadOptions opt;
+  opt.channel = a.channel;
+  opt.time = a.time;
+  const auto t0 = Clock::now();
+  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
+  const lfc::VolumeGrid& g = volume->grid();
+  const auto tf =
+      lfc::scene::default_transfer_function(*volume, lfc::scene::parse_preset(a.preset));
+  auto scene = std::make_shared<lfc::scene::VolumeScene>(volume, tf);
+  if (!a.quiet)
+    std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
+                " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",
+                a.stack.c_str(), g.nx, g.ny, g.nz, lfc::to_string(volume->type()), g.spacing.x,
+                g.spacing.y, g.spacing.z, g.unit.c_str(), since(t0),
+                lfc::scene::describe(tf).c_str());
+  return scene;
+}
+
+// ------------------------------------------------------------------ progress, Ctrl-C
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_sigint(int) {
+  g_interrupted = true;
+}
+
+// Installs a SIGINT handler for its lifetime: Ctrl-C cancels the build cleanly (nothing is
+// written) instead of killing it.
+struct InterruptGuard {
+  void (*old)(int) = nullptr;
+  InterruptGuard() {
+    g_interrupted = false;
+    old = std::signal(SIGINT, on_sigint);
+  }
+  ~InterruptGuard() { std::signal(SIGINT, old); }
+};
+
+// Progress lines at most every half second, in place on a terminal.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(fileno(stderr))) {}
+  bool operator()(const char* what, const lfc::scene::PageRenderProgress& p) {
+    if (g_interrupted) return false;
+    const bool last = p.pages_done == p.pages_total;
+    if (quiet_ || (!last && since(last_) < 0.5)) return true;
+    last_ = Clock::now();
+    std::fprintf(stderr, "%s%s: %" PRIu64 "/%" PRIu64 " (%.0f/s, %.1f s, ETA %.1f s)%s",
+                 tty_ ? "\r" : "", what, p.pages_done, p.pages_total, p.pages_per_second(),
+                 p.seconds, p.eta_seconds(), tty_ && !last ? "   " : "\n");
+    std::fflush(stderr);
+    return true;
+  }
+
+ private:
+  bool quiet_, tty_;
+  Clock::time_point last_ = Clock::now() - std::chrono::seconds(1);
+};
+
+// ------------------------------------------------------------------ shape printing
+
+std::string mib(double bytes) {
+  char buf[64];
+  if (bytes < 1024.0 * 1024.0)
+    std::snprintf(buf, sizeof buf, "%.1f KiB", bytes / 1024.0);
+  else
+    std::snprintf(buf, sizeof buf, "%.1f MiB", bytes / (1024.0 * 1024.0));
+  return buf;
+}
+
+void print_shape(const lfc::LightField& lf, std::uint64_t stored, std::uint64_t empty,
+                 std::uint64_t missing, std::uint64_t fallback_bytes, const std::string& unit) {
+  std::uint32_t wmin = ~0u, wmax = 0, hmin = ~0u, hmax = 0;
+  std::vector<std::uint32_t> ws, hs;
+  for (const lfc::LFCamera& c : lf.cameras()) {
+    wmin = std::min(wmin, c.width);
+    wmax = std::max(wmax, c.width);
+    hmin = std::min(hmin, c.height);
+    hmax = std::max(hmax, c.height);
+    ws.push_back(c.width);
+    hs.push_back(c.height);
+  }
+  std::nth_element(ws.begin(), ws.begin() + ws.size() / 2, ws.end());
+  std::nth_element(hs.begin(), hs.begin() + hs.size() / 2, hs.end());
+  const double R = lf.bounding_radius();
+  std::printf("light field: %s, %u cameras, texel %.4g %s", lfc::to_string(lf.parameterization()),
+              lf.camera_count(), lf.texel_size(), unit.c_str());
+  if (lf.parameterization() == lfc::Parameterization::Spherical)
+    std::printf(", sphere U radius %.4g (%.3g bounding radii)\n", double(lf.surface().radius),
+                double(lf.surface().radius) / R);
+  else
+    std::printf(", camera plane %.4g from the centre\n",
+                glm::dot(glm::dvec3(lf.surface().centre) - lf.bounds().center(),
+                         -glm::dvec3(lf.surface().normal)));
+  std::printf("camera images: %u x %u texels typical (%u..%u x %u..%u), pages %u x %u\n",
+              ws[ws.size() / 2], hs[hs.size() / 2], wmin, wmax, hmin, hmax, lf.page_size(),
+              lf.page_size());
+  const double pb = double(lf.page_size()) * lf.page_size() * 4.0;
+  std::printf("pages: %u, non-empty %" PRIu64 ", empty %" PRIu64 ", missing %" PRIu64
+              "; %s of texels (%.1f %% of all pages)\n",
+              lf.layout().page_count(), stored, empty, missing, mib(double(stored) * pb).c_str(),
+              100.0 * double(stored) / std::max(1.0, double(lf.layout().page_count())));
+  std::printf("fallback: factor %u, %s\n", lf.fallback_factor(),
+              mib(double(fallback_bytes)).c_str());
+  const lfc::LayoutStats& st = lf.stats();
+  std::printf("layout: mean camera spacing %.4g %s", st.mean_spacing, unit.c_str());
+  if (lf.parameterization() == lfc::Parameterization::Spherical)
+    std::printf(" (%.3g deg)",
+                2.0 * std::asin(std::min(1.0, st.mean_spacing / (2.0 * lf.surface().radius))) *
+                    180.0 / M_PI);
+  std::printf(
+      ", uniformity %.3f (largest / smallest nearest-neighbour spacing), "
+      "covering radius <= %.4g (%.2f spacings)\n",
+      st.uniformity(), lf.covering_radius_bound(),
+      st.mean_spacing > 0 ? lf.covering_radius_bound() / st.mean_spacing : 0.0);
+}
+
+// ------------------------------------------------------------------ build
+
+struct BuildArgs {
+  StackArgs stack;
+  std::uint32_t cameras = 256;
+  std::string parameterization = "spherical";
+  std::uint32_t page = 0;
+  std::string size = "1280x720";
+  std::string mapper = "gpu";
+  std::uint32_t fallback_factor = 8;
+  double distance = 3.0;
+  double fov = 30.0;
+  int max_render = 2048;
+  std::string out;
+  bool force = false;
+};
+
+void run_build(const BuildArgs& a) {
+  int w = 0, h = 0;
+  parse_size(a.size, w, h);
+  const auto mapper = lfc::scene::parse_mapper(a.mapper);
+  lfc::LightFieldSpec spec;
+  spec.parameterization = lfc::parse_parameterization(a.parameterization);
+  spec.camera_count = a.cameras;
+  spec.viewport_width = w;
+  spec.viewport_height = h;
+  spec.default_view.distance = a.distance;
+  spec.default_view.fov_deg = a.fov;
+  spec.page_size = a.page;
+  spec.fallback_factor = a.fallback_factor;
+  // Refuse an unusable target before the (long) build.
+  std::error_code ec;
+  if (std::filesystem::exists(a.out, ec) && !a.force)
+    throw lfc::Error(a.out + ": already exists (use --force to replace a light-field store)");
+  const std::filesystem::path out_path(a.out);
+  const std::filesystem::path parent =
+      out_path.has_parent_path() ? out_path.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(parent, ec))
+    throw lfc::Error(a.out + ": the folder '" + parent.string() + "' does not exist");
+
+  auto scene = load_scene(a.stack);
+  lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
+  if (!a.stack.quiet)
+    std::printf("building %u cameras, %u pages of %u x %u with the %s mapper\n", lf.camera_count(),
+                lf.layout().page_count(), lf.page_size(), lf.page_size(), a.mapper.c_str());
+  lfc::scene::PageRenderOptions opt;
+  opt.max_render_side = a.max_render;
+  ProgressPrinter printer(a.stack.quiet);
+  InterruptGuard interrupt;
+  const auto t0 = Clock::now();
+  lfc::scene::RenderedLightField built = lfc::scene::render_light_field(
+      scene, std::move(lf), mapper, opt,
+      [&](lfc::scene::BuildStage s, const lfc::scene::PageRenderProgress& p) {
+        return printer(s == lfc::scene::BuildStage::Fallback ? "fallback images" : "pages", p);
+      });
+  const double build_s = since(t0);
+  if (!built.complete()) throw lfc::Cancelled();
+
+  lfc::io::LightFieldMetadata meta;
+  meta.transfer_function_id = lfc::scene::describe(scene->transfer_function());
+  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
+  const auto t_write = Clock::now();
+  lfc::io::write_light_field_store(a.out, built.lf, built.pages, built.fallback, meta, a.force);
+  const double write_s = since(t_write);
+
+  print_shape(built.lf, built.pages.stored_count(), built.pages.empty_count(),
+              built.pages.missing_count(), built.fallback.bytes(), scene->volume().grid().unit);
+  const auto& pr = built.page_result;
+  const auto& fr = built.fallback_result;
+  std::printf("build: %.2f s: fallback %.2f s (%" PRIu64 " renders), pages %.2f s (%" PRIu64
+              " renders; %.4f s per camera image, %.2f ms per page, %.0f pages/s; VTK %.0f %%)\n",
+              build_s, fr.seconds, fr.renders, pr.seconds, pr.renders,
+              pr.seconds / std::max(1u, built.lf.camera_count()),
+              1e3 * pr.seconds / std::max<double>(1.0, double(pr.pages)),
+              double(pr.pages) / std::max(1e-9, pr.seconds),
+              100.0 * (pr.render_seconds + fr.render_seconds) / std::max(1e-9, build_s));
+  std::printf("wrote %s in %.2f s\n", a.out.c_str(), write_s);
+}
+
+void add_build(CLI::App& lf_cmd) {
+  auto a = std::make_shared<BuildArgs>();
+  auto* cmd = lf_cmd.add_subcommand(
+      "build", "Render a light field of a z-stack through VTK and write a light-field store");
+  add_stack_options(cmd, a->stack);
+  cmd->add_option("--cameras,-n", a->cameras,
+                  "number of cameras (two-plane: rounded to a square grid)")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
+  cmd->add_option("--parameterization", a->parameterization, "spherical or two-plane")
+      ->check(CLI::IsMember({"spherical", "two-plane"}))
+      ->capture_default_str();
+  cmd->add_option("--page", a->page, "page size P in texels (default: from the image size)")
+      ->check(CLI::Range(1u, 4096u));
+  cmd->add_option("--size", a->size,
+                  "viewport WxH the resolution is chosen for (the light field samples the "
+                  "default view's pixel footprint, never finer than the voxels)")
+      ->check(size_validator())
+      ->capture_default_str();
+  cmd->add_option("--mapper", a->mapper, "VTK ray caster: gpu or cpu (fixed point)")
+      ->check(CLI::IsMember({"gpu", "cpu"}))
+      ->capture_default_str();
+  cmd->add_option("--fallback-factor", a->fallback_factor,
+                  "fallback texel = texel x factor (1 to 256)")
+      ->check(CLI::Range(1u, 256u))
+      ->capture_default_str();
+  cmd->add_option("--distance", a->distance,
+                  "default view distance in bounding radii: the sphere U's radius or the "
+                  "camera plane's distance (at least 1.05)")
+      ->check(CLI::Range(1.05, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--fov", a->fov, "default view field of view, degrees (sets the resolution)")
+      ->check(CLI::Range(0.1, 170.0))
+      ->capture_default_str();
+  cmd->add_option("--max-render", a->max_render,
+                  "largest side of one VTK render, texels (larger images are tiled)")
+      ->check(CLI::Range(1, lfc::scene::kMaxRenderSize))
+      ->capture_default_str();
+  cmd->add_option("--out,-o", a->out, "output folder (the light-field store)")->required();
+  cmd->add_flag("--force", a->force, "replace an existing light-field store at --out");
+  cmd->callback([a] { run_build(*a); });
+}
+
+// ------------------------------------------------------------------ info
+
+struct InfoArgs {
+  std::string lf;
+};
+
+std::uint64_t file_bytes(const std::string& dir, const char* name) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(std::filesystem::path(dir) / name, ec);
+  return ec ? 0 : std::uint64_t(n);
+}
+
+void run_info(const InfoArgs& a) {
+  const auto t0 = Clock::now();
+  const lfc::io::StoredLightField d = lfc::io::read_light_field_store(a.lf);
+  std::printf("store %s: format version %d, read and verified in %.2f s\n", a.lf.c_str(),
+              lfc::io::kLightFieldStoreVersion, since(t0));
+  const lfc::Box& b = d.light_field.bounds();
+  std::printf("volume bounds (%g, %g, %g) - (%g, %g, %g)\n", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y,
+              b.hi.z);
+  print_shape(d.light_field, d.pages.stored_count(), d.pages.empty_count(), d.pages.missing_count(),
+              d.fallback.bytes(), "units");
+  std::printf("files: pages.bin %s, fallback.bin %s, manifest.json %s; fallback %s\n",
+              mib(double(file_bytes(a.lf, "pages.bin"))).c_str(),
+              mib(double(file_bytes(a.lf, "fallback.bin"))).c_str(),
+              mib(double(file_bytes(a.lf, "manifest.json"))).c_str(),
+              d.fallback.complete() ? "complete" : "INCOMPLETE");
+  std::printf("transfer function: %s (hash %s)\n", d.metadata.transfer_function_id.c_str(),
+              d.metadata.transfer_function_hash.c_str());
+}
+
+void add_info(CLI::App& lf_cmd) {
+  auto a = std::make_shared<InfoArgs>();
+  auto* cmd =
+      lf_cmd.add_subcommand("info", "Print the shape of a light-field store (read and verified)");
+  cmd->add_option("--lf", a->lf, "light-field store folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->callback([a] { run_info(*a); });
+}
+
+// ------------------------------------------------------------------ render
+
+struct RenderArgs {
+  std::string lf;
+  lfc::ViewParams view;
+  std::string size = "1280x720";
+  std::string resident = "all";
+  std::uint32_t seed = 1;
+  std::string background = "0,0,0";
+  std::string out, sources_map, missing_map;
+  int threads = 0;
+  int repeat = 1;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+void run_render(const RenderArgs& a) {
+  int w = 0, h = 0;
+  parse_size(a.size, w, h);
+  double fraction = 1.0;
+  parse_resident(a.resident, fraction);
+  glm::vec3 bg;
+  parse_rgb(a.background, bg);
+  const auto t_read = Clock::now();
+  const lfc::io::StoredLightField d = lfc::io::read_light_field_store(a.lf);
+  const double read_s = since(t_read);
+  const lfc::LightField& lf = d.light_field;
+  if (!d.fallback.complete())
+    std::fprintf(stderr, "lfcvr: warning: %s: the fallback light field is incomplete\n",
+                 a.lf.c_str());
+  const std::vector<std::int32_t> table = lfc::scene::resident_subset(d.pages, fraction, a.seed);
+  const lfc::PageTableView view{table.data(), d.pages.slot_data().data(), lf.page_size()};
+  lfc::CpuRenderOptions cpu;
+  cpu.threads = a.threads;
+  lfc::LightFieldFrame frame;
+  std::vector<double> times;
+  for (int i = 0; i < a.repeat; ++i) {
+    const auto t0 = Clock::now();
+    lfc::render_view_cpu(lf, a.view, w, h, view, d.fallback.view(), frame, 16, cpu);
+    times.push_back(since(t0));
+  }
+  lfc::io::write_png(a.out, lfc::scene::over_background(frame.colour, bg.x, bg.y, bg.z));
+  if (!a.sources_map.empty()) lfc::io::write_png(a.sources_map, lfc::scene::sources_map(frame));
+  if (!a.missing_map.empty()) lfc::io::write_png(a.missing_map, lfc::scene::missing_map(frame));
+
+  std::uint64_t resident = 0;
+  for (std::int32_t e : table) resident += e >= 0;
+  std::printf("store %s read in %.2f s: %u cameras, %" PRIu64
+              " of %u stored pages resident (%s, seed %u)\n",
+              a.lf.c_str(), read_s, lf.camera_count(), resident, d.pages.stored_count(),
+              a.resident.c_str(), a.seed);
+  std::printf(
+      "view: azimuth %g, elevation %g, distance %g, fov %g, focus %g, aperture %g spacings "
+      "(r = %.4g)\n",
+      a.view.azimuth_deg, a.view.elevation_deg, a.view.distance, a.view.fov_deg, a.view.focus,
+      a.view.aperture, lf.aperture_radius(a.view.aperture));
+  std::printf("rendered %d x %d on the CPU in %.3f s", w, h, times[0]);
+  if (times.size() > 1) std::printf(" (median of %zu: %.3f s)", times.size(), median(times));
+  std::printf("; missing ray contribution %.2f %%\n", 100.0 * frame.missing_fraction());
+  std::printf("wrote %s", a.out.c_str());
+  if (!a.sources_map.empty())
+    std::printf(", %s (grey full light field, blue fallback)", a.sources_map.c_str());
+  if (!a.missing_map.empty()) std::printf(", %s (white = all rays missing)", a.missing_map.c_str());
+  std::printf("\n");
+}
+
+void add_render(CLI::App& lf_cmd) {
+  auto a = std::make_shared<RenderArgs>();
+  auto* cmd = lf_cmd.add_subcommand(
+      "render", "Render a view from a light-field store on the CPU (no display needed)");
+  cmd->add_option("--lf", a->lf, "light-field store folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  add_view_options(cmd, a->view);
+  cmd->add_option("--distance", a->view.distance, "view: eye to centre, bounding radii")
+      ->check(CLI::Range(0.01, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--aperture", a->view.aperture,
+                  "aperture radius in mean camera spacings (0: nearest camera; full is 3)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--focus", a->view.focus,
+                  "focal plane offset from the centre towards the eye, bounding radii")
+      ->check(CLI::Range(-1000.0, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--size", a->size, "image size WxH")
+      ->check(size_validator())
+      ->capture_default_str();
+  cmd->add_option("--resident", a->resident,
+                  "full-resolution pages resident: all, none or a random FRACTION of them")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            double f;
+            return parse_resident(s, f);
+          },
+          "all|none|FRACTION"))
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "seed of the random residency")->capture_default_str();
+  cmd->add_option("--background", a->background, "background R,G,B (0..1 or 0..255)")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            glm::vec3 c;
+            return parse_rgb(s, c);
+          },
+          "R,G,B"))
+      ->capture_default_str();
+  cmd->add_option("--out,-o", a->out, "output PNG")->required()->check(png_validator());
+  cmd->add_option("--sources-map", a->sources_map,
+                  "PNG of where each pixel came from: grey full light field, blue fallback")
+      ->check(png_validator());
+  cmd->add_option("--missing-map", a->missing_map,
+                  "PNG of the per-pixel missing ray contribution (white = 100 %)")
+      ->check(png_validator());
+  cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--repeat", a->repeat, "render N times, report the median")
+      ->check(CLI::Range(1, 1000));
+  cmd->callback([a] { run_render(*a); });
+}
+
+// ------------------------------------------------------------------ curve
+
+struct CurveArgs {
+  StackArgs stack;
+  std::vector<std::uint32_t> cameras{12, 48, 192, 768};
+  std::string parameterization = "spherical";
+  std::string size = "320x320";
+  lfc::ViewParams view;
+  std::vector<double> apertures{0.0, 1.0, 3.0};
+  std::string mapper = "cpu";
+  std::string csv, chart, images;
+  int threads = 0;
+};
+
+void run_curve(CurveArgs& a) {
+  lfc::scene::CurveOptions o;
+  o.parameterization = lfc::parse_parameterization(a.parameterization);
+  o.camera_counts = a.cameras;
+  parse_size(a.size, o.width, o.height);
+  o.view = a.view;
+  o.view.distance = 3.0;
+  o.apertures = a.apertures;
+  o.mapper = lfc::scene::parse_mapper(a.mapper);
+  o.threads = a.threads;
+  o.keep_images = !a.images.empty();
+  if (!a.images.empty() && !std::filesystem::is_directory(a.images))
+    throw lfc::Error(a.images + ": no such folder");
+  auto scene = load_scene(a.stack);
+  std::printf("%-8s %-11s %-6s %-9s %-10s %-8s", "cameras", "image", "pages", "stored", "spacing",
+              "eye/sp");
+  for (double ap : a.apertures) std::printf(" ssim@a=%-4g", ap);
+  std::printf(" build_s\n");
+  InterruptGuard interrupt;
+  const auto points = lfc::scene::ssim_curve(scene, o, [&](const lfc::scene::CurvePoint& p) {
+    char spacing[32];
+    std::snprintf(spacing, sizeof spacing, "%.2f%s",
+                  p.mean_spacing_deg > 0 ? p.mean_spacing_deg : p.mean_spacing,
+                  p.mean_spacing_deg > 0 ? "deg" : "");
+    char image[32];
+    std::snprintf(image, sizeof image, "%ux%u", p.typical_width, p.typical_height);
+    std::printf("%-8u %-11s %-6" PRIu64 " %-9" PRIu64 " %-10s %-8.3f", p.cameras, image, p.pages,
+                p.stored_pages, spacing, p.eye_to_nearest);
+    for (double s : p.ssim) std::printf(" %-11.4f", s);
+    std::printf(" %.1f\n", p.build_seconds);
+    std::fflush(stdout);
+    if (g_interrupted) throw lfc::Cancelled();
+  });
+  const char* par = a.parameterization.c_str();
+  if (!a.images.empty()) {
+    const std::string dir = a.images + "/";
+    lfc::io::write_png(dir + "reference_" + par + ".png",
+                       lfc::scene::over_background(points.front().reference, 0, 0, 0));
+    for (const auto& p : points)
+      for (std::size_t i = 0; i < p.frames.size(); ++i) {
+        char name[128];
+        std::snprintf(name, sizeof name, "lf_%s_n%u_a%g.png", par, p.cameras, a.apertures[i]);
+        lfc::io::write_png(dir + name, lfc::scene::over_background(p.frames[i], 0, 0, 0));
+      }
+  }
+  if (!a.csv.empty()) {
+    lfc::io::CsvTable t({"parameterization", "cameras", "aperture", "ssim", "image_w", "image_h",
+                         "page_size", "pages", "stored_pages", "mean_spacing", "mean_spacing_deg",
+                         "eye_to_nearest_spacings", "azimuth", "elevation", "distance",
+                         "build_seconds", "render_seconds"});
+    for (const auto& p : points)
+      for (std::size_t i = 0; i < p.ssim.size(); ++i)
+        t.row()
+            .add(a.parameterization)
+            .add(std::uint64_t(p.cameras))
+            .add(a.apertures[i])
+            .add(p.ssim[i])
+            .add(std::uint64_t(p.typical_width))
+            .add(std::uint64_t(p.typical_height))
+            .add(std::uint64_t(p.page_size))
+            .add(p.pages)
+            .add(p.stored_pages)
+            .add(p.mean_spacing)
+            .add(p.mean_spacing_deg)
+            .add(p.eye_to_nearest)
+            .add(p.view.azimuth_deg)
+            .add(p.view.elevation_deg)
+            .add(p.view.distance)
+            .add(p.build_seconds)
+            .add(p.render_seconds[i]);
+    t.write(a.csv);
+    std::printf("wrote %s\n", a.csv.c_str());
+  }
+  if (!a.chart.empty()) {
+    lfc::io::Chart c;
+    c.title = std::string("SSIM vs camera count (") + par + ", " + a.size + ")";
+    c.x_label = "cameras (log2)";
+    c.y_label = "SSIM vs VTK full resolution";
+    for (std::size_t i = 0; i < a.apertures.size(); ++i) {
+      lfc::io::ChartSeries s;
+      char name[64];
+      std::snprintf(name, sizeof name, "aperture %g", a.apertures[i]);
+      s.name = name;
+      s.style = lfc::io::SeriesStyle::LineAndPoints;
+      for (const auto& p : points) {
+        s.x.push_back(std::log2(double(p.cameras)));
+        s.y.push_back(p.ssim[i]);
+      }
+      c.series.push_back(std::move(s));
+    }
+    lfc::io::write_chart_png(a.chart, c);
+    std::printf("wrote %s\n", a.chart.c_str());
+  }
+}
+
+void add_curve(CLI::App& lf_cmd) {
+  auto a = std::make_shared<CurveArgs>();
+  a->view.azimuth_deg = 35.0;
+  a->view.elevation_deg = 40.0;
+  auto* cmd = lf_cmd.add_subcommand(
+      "curve",
+      "SSIM of a view between cameras against the VTK rendering, for several camera counts");
+  add_stack_options(cmd, a->stack);
+  cmd->add_option("--cameras,-n", a->cameras, "camera counts, e.g. 12,48,192,768")
+      ->delimiter(',')
+      ->check(CLI::Range(3u, 1000000u))
+      ->capture_default_str();
+  cmd->add_option("--parameterization", a->parameterization, "spherical or two-plane")
+      ->check(CLI::IsMember({"spherical", "two-plane"}))
+      ->capture_default_str();
+  cmd->add_option("--size", a->size, "viewport WxH")
+      ->check(size_validator(11))
+      ->capture_default_str();
+  add_view_options(cmd, a->view);
+  cmd->add_option("--apertures", a->apertures, "apertures in mean camera spacings, e.g. 0,1,3")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--mapper", a->mapper, "VTK ray caster for pages and reference: gpu or cpu")
+      ->check(CLI::IsMember({"gpu", "cpu"}))
+      ->capture_default_str();
+  cmd->add_option("--threads", a->threads, "CPU light-field renderer threads (0: all)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--csv", a->csv, "CSV of every point")->check(out_file_validator("FILE.csv"));
+  cmd->add_option("--chart", a->chart, "PNG chart of the curve")->check(png_validator());
+  cmd->add_option("--images", a->images, "folder for the reference and light-field PNGs");
+  cmd->callback([a] { run_curve(*a); });
+}
+
+// ------------------------------------------------------------------ bench
+
+struct BenchArgs {
+  StackArgs stack;
+  std::uint32_t cameras = 256;
+  std::string parameterization = "spherical";
+  std::string size = "1280x720";
+  std::vector<std::string> build_mappers{"gpu", "cpu"};
+  lfc::ViewParams view;
+  std::vector<double> apertures{0.0, 1.5, 3.0};
+  int repeat = 3;
+  int single_pages = 64;
+  int threads = 0;
+  std::string images;
+};
+
+void run_bench(BenchArgs& a) {
+  int w = 0, h = 0;
+  parse_size(a.size, w, h);
+  auto scene = load_scene(a.stack);
+  lfc::LightFieldSpec spec;
+  spec.parameterization = lfc::parse_parameterization(a.parameterization);
+  spec.camera_count = a.cameras;
+  spec.viewport_width = w;
+  spec.viewport_height = h;
+  const lfc::LightField geometry = lfc::build_light_field(scene->volume().grid(), spec);
+  std::printf("light field: %u cameras, %u pages of %u x %u, texel %.4g (viewport %s)\n",
+              geometry.camera_count(), geometry.layout().page_count(), geometry.page_size(),
+              geometry.page_size(), geometry.texel_size(), a.size.c_str());
+  InterruptGuard interrupt;
+  auto cancel = [](lfc::scene::BuildStage, const lfc::scene::PageRenderProgress&) {
+    return !g_interrupted;
+  };
+
+  // 1. Builds, one per mapper; the last one's texels are used below.
+  lfc::scene::RenderedLightField built;
+  for (const std::string& m : a.build_mappers) {
+    const auto mapper = lfc::scene::parse_mapper(m);
+    const auto t0 = Clock::now();
+    built = lfc::scene::render_light_field(scene, geometry, mapper, {}, cancel);
+    const double total = since(t0);
+    if (!built.complete()) throw lfc::Cancelled();
+    const auto& pr = built.page_result;
+    const auto& fr = built.fallback_result;
+    std::printf(
+        "build (%s mapper): total %.2f s = fallback %.2f s (%u images, %.2f ms each) + "
+        "pages %.2f s (%" PRIu64
+        " renders, %.4f s per camera image, %.3f ms per page of "
+        "%" PRIu64 ", %" PRIu64 " non-empty)\n",
+        m.c_str(), total, fr.seconds, geometry.camera_count(),
+        1e3 * fr.seconds / geometry.camera_count(), pr.seconds, pr.renders,
+        pr.seconds / geometry.camera_count(), 1e3 * pr.seconds / double(pr.pages), pr.pages,
+        pr.stored);
+    // Pages one at a time (the idle-time filler's worst case): random non-empty pages of
+    // different cameras, each rendered alone.
+    if (a.single_pages > 0) {
+      std::vector<lfc::PageIndex> stored;
+      for (lfc::PageIndex p = 0; p < geometry.layout().page_count(); ++p)
+        if (built.pages.state(p) == lfc::PageState::Stored) stored.push_back(p);
+      std::mt19937 rng(7);
+      std::shuffle(stored.begin(), stored.end(), rng);
+      std::vector<lfc::PageIndex> pick;
+      for (lfc::PageIndex p : stored) {
+        if (int(pick.size()) >= a.single_pages) break;
+        const std::uint32_t k = geometry.layout().camera_of(p);
+        if (!pick.empty() && geometry.layout().camera_of(pick.back()) == k) continue;
+        pick.push_back(p);
+      }
+      lfc::PageStore scratch(geometry.layout());
+      lfc::scene::PageRenderer pr1(scene, geometry, mapper);
+      if (!pick.empty()) pr1.render_pages({pick.front()}, scratch);  // warm-up: window, upload
+      const auto r = pr1.render_pages(pick, scratch);
+      std::printf("  single pages (%s mapper): %" PRIu64
+                  " pages rendered alone, %.2f ms per page "
+                  "(%.0f pages/s)\n",
+                  m.c_str(), r.pages, 1e3 * r.seconds / std::max<double>(1.0, double(r.pages)),
+                  double(r.pages) / std::max(1e-9, r.seconds));
+    }
+  }
+  if (a.build_mappers.empty())
+    built = lfc::scene::render_light_field(scene, geometry, lfc::scene::MapperKind::Gpu);
+
+  // 2. Light-field frames on the CPU at each aperture, and 3. VTK frames of the same view.
+  std::printf("frame %d x %d, view azimuth %g, elevation %g, distance %g, fov %g\n", w, h,
+              a.view.azimuth_deg, a.view.elevation_deg, a.view.distance, a.view.fov_deg);
+  const lfc::PinholeCamera pin = lfc::make_pinhole(a.view, scene->bounds(), w, h);
+  std::vector<std::pair<std::string, lfc::ImageRGBA8>> vtk_frames;
+  for (const char* m : {"gpu", "cpu"}) {
+    lfc::scene::OffscreenRenderer r(scene, lfc::scene::parse_mapper(m));
+    r.render(pin);  // warm-up: volume upload, shader compilation
+    std::vector<double> t;
+    lfc::ImageRGBA8 img;
+    for (int i = 0; i < a.repeat; ++i) {
+      img = r.render(pin);
+      t.push_back(r.last_render_seconds());
+    }
+    std::printf("  VTK full resolution (%s mapper): %.3f s (median of %d warm frames)\n", m,
+                median(t), a.repeat);
+    vtk_frames.emplace_back(m, std::move(img));
+  }
+  lfc::CpuRenderOptions cpu;
+  cpu.threads = a.threads;
+  for (double ap : a.apertures) {
+    lfc::ViewParams v = a.view;
+    v.aperture = ap;
+    lfc::LightFieldFrame frame;
+    std::vector<double> t;
+    for (int i = 0; i < a.repeat; ++i) {
+      const auto t0 = Clock::now();
+      lfc::render_view_cpu(built.lf, v, w, h, built.pages.table_view(), built.fallback.view(),
+                           frame, 16, cpu);
+      t.push_back(since(t0));
+    }
+    std::printf("  light field on the CPU, aperture %g: %.3f s (median of %d)", ap, median(t),
+                a.repeat);
+    for (const auto& [m, img] : vtk_frames)
+      std::printf("; SSIM vs %s %.4f", m.c_str(),
+                  lfc::ssim(frame.colour, img, glm::vec3(0.f)).mean);
+    std::printf("\n");
+    if (!a.images.empty()) {
+      char name[128];
+      std::snprintf(name, sizeof name, "/bench_lf_a%g.png", ap);
+      lfc::io::write_png(a.images + name, lfc::scene::over_background(frame.colour, 0, 0, 0));
+    }
+  }
+  if (!a.images.empty())
+    for (const auto& [m, img] : vtk_frames)
+      lfc::io::write_png(a.images + "/bench_vtk_" + m + ".png",
+                         lfc::scene::over_background(img, 0, 0, 0));
+  std::printf("CPU threads: %u hardware\n", std::thread::hardware_concurrency());
+}
+
+void add_bench(CLI::App& lf_cmd) {
+  auto a = std::make_shared<BenchArgs>();
+  auto* cmd = lf_cmd.add_subcommand(
+      "bench",
+      "Time a light-field build and CPU light-field frames against VTK frames, in one run");
+  add_stack_options(cmd, a->stack);
+  cmd->add_option("--cameras,-n", a->cameras, "number of cameras")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
+  cmd->add_option("--parameterization", a->parameterization, "spherical or two-plane")
+      ->check(CLI::IsMember({"spherical", "two-plane"}))
+      ->capture_default_str();
+  cmd->add_option("--size", a->size, "viewport WxH (resolution choice and frames)")
+      ->check(size_validator(11))
+      ->capture_default_str();
+  cmd->add_option("--build-mappers", a->build_mappers, "mappers to build with, e.g. gpu,cpu")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"gpu", "cpu"}))
+      ->capture_default_str();
+  add_view_options(cmd, a->view);
+  cmd->add_option("--distance", a->view.distance, "view: eye to centre, bounding radii")
+      ->check(CLI::Range(0.01, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--apertures", a->apertures, "apertures in mean camera spacings")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--repeat", a->repeat, "timed frames per measurement")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd->add_option("--single-pages", a->single_pages, "pages rendered one at a time (0: skip)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  cmd->add_option("--threads", a->threads, "CPU light-field renderer threads (0: all)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--images", a->images, "folder for the frames as PNGs")
+      ->check(CLI::ExistingDirectory);
+  cmd->callback([a] { run_bench(*a); });
+}
+
+}  // namespace
+
+void add_lightfield_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "lightfield", "Light fields: build (through VTK), info, render (CPU), curve, bench");
+  cmd->require_subcommand(1);
+  add_build(*cmd);
+  add_info(*cmd);
+  add_render(*cmd);
+  add_curve(*cmd);
+  add_bench(*cmd);
+}
+LFCVR_COMMAND(add_lightfield_command);
+
+}  // namespace lfcvr

@@ -1,0 +1,169 @@
+#include "vtklfc/vtk/lightfield_build.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/camera_layout.h"
+#include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+#include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/vtk/lightfield_views.h"
+
+namespace lfc::scene {
+
+RenderedLightField render_light_field(std::shared_ptr<VolumeScene> scene, LightField lf,
+                                      MapperKind mapper, const PageRenderOptions& options,
+                                      const BuildProgressFn& progress) {
+  RenderedLightField out;
+  out.lf = std::move(lf);
+  out.pages = PageStore(out.lf.layout());
+  out.fallback = FallbackLightField(out.lf);
+  PageRenderer renderer(std::move(scene), out.lf, mapper, options);
+  auto stage = [&](BuildStage s) -> PageProgressFn {
+    if (!progress) return {};
+    return [&progress, s](const PageRenderProgress& p) { return progress(s, p); };
+  };
+  out.fallback_result = renderer.render_fallback(out.fallback, stage(BuildStage::Fallback));
+  if (!out.fallback_result.cancelled)
+    out.page_result = renderer.render_all_pages(out.pages, stage(BuildStage::Pages));
+  return out;
+}
+
+LightField rotated_spherical_light_field(const VolumeGrid& grid, const LightFieldSpec& spec_in,
+                                         const glm::dvec3& direction) {
+  LightFieldSpec spec = spec_in;
+  spec.parameterization = Parameterization::Spherical;
+  const LightField base = build_light_field(grid, spec);
+  LFC_CHECK_MSG(glm::length(direction) > 0.0, "rotated light field: zero direction");
+  const glm::dvec3 b = glm::normalize(direction);
+  const glm::dvec3 c(base.surface().centre);
+  const double ru = double(base.surface().radius);
+  const glm::dvec3 v = point_between_cameras(base, c + ru * b);
+  const glm::dvec3 a = glm::normalize(v - c);
+  // Rodrigues rotation taking a to b.
+  const glm::dvec3 axis = glm::cross(a, b);
+  const double s = glm::length(axis), cs = glm::dot(a, b);
+  auto rotate = [&](const glm::dvec3& x) {
+    if (s < 1e-15) return cs > 0.0 ? x : -x;  // a == b, or antipodal (point reflection)
+    const glm::dvec3 k = axis / s;
+    return x * cs + glm::cross(k, x) * s + k * glm::dot(k, x) * (1.0 - cs);
+  };
+  std::vector<glm::dvec3> dirs = fibonacci_directions(spec.camera_count);
+  for (glm::dvec3& d : dirs) d = glm::normalize(rotate(d));
+  std::vector<LFCamera> cams = spherical_cameras(base.bounds(), c, ru, dirs, base.texel_size());
+  return LightField(Parameterization::Spherical, base.surface(), base.bounds(), std::move(cams),
+                    base.texel_size(), base.page_size(), base.fallback_factor());
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::uint32_t median(std::vector<std::uint32_t> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+bool same_view(const ViewParams& a, const ViewParams& b) {
+  return std::abs(a.azimuth_deg - b.azimuth_deg) < 1e-9 &&
+         std::abs(a.elevation_deg - b.elevation_deg) < 1e-9 &&
+         std::abs(a.distance - b.distance) < 1e-9 && a.fov_deg == b.fov_deg;
+}
+
+}  // namespace
+
+std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const CurveOptions& o,
+                                   const std::function<void(const CurvePoint&)>& log) {
+  LFC_CHECK_MSG(!o.camera_counts.empty(), "SSIM curve: no camera counts");
+  LFC_CHECK_MSG(!o.apertures.empty(), "SSIM curve: no apertures");
+  LFC_CHECK_MSG(o.width >= 11 && o.height >= 11,
+                "SSIM curve: viewport " << o.width << " x " << o.height << " (SSIM needs 11 x 11)");
+  const VolumeGrid& grid = scene->volume().grid();
+  OffscreenRenderer reference_renderer(scene, o.mapper);
+  ImageRGBA8 reference;
+  ViewParams reference_view;
+  bool have_reference = false;
+
+  std::vector<CurvePoint> out;
+  for (std::uint32_t n : o.camera_counts) {
+    LightFieldSpec spec;
+    spec.parameterization = o.parameterization;
+    spec.camera_count = n;
+    spec.viewport_width = o.width;
+    spec.viewport_height = o.height;
+    spec.default_view = o.view;
+    spec.fallback_factor = o.fallback_factor;
+    const glm::dvec3 dir = orbit_direction(o.view.azimuth_deg, o.view.elevation_deg);
+    LightField lf;
+    glm::dvec3 eye;
+    if (o.parameterization == Parameterization::Spherical) {
+      lf = rotated_spherical_light_field(grid, spec, dir);
+      eye = glm::dvec3(lf.surface().centre) + double(lf.surface().radius) * dir;
+    } else {
+      lf = build_light_field(grid, spec);
+      const glm::dvec3 c = lf.bounds().center();
+      eye = point_between_cameras(lf, c + o.view.distance * lf.bounding_radius() * dir);
+    }
+    CurvePoint pt;
+    pt.cameras = lf.camera_count();
+    std::vector<std::uint32_t> ws, hs;
+    for (const LFCamera& cam : lf.cameras()) {
+      ws.push_back(cam.width);
+      hs.push_back(cam.height);
+    }
+    pt.typical_width = median(ws);
+    pt.typical_height = median(hs);
+    pt.page_size = lf.page_size();
+    pt.pages = lf.layout().page_count();
+    pt.mean_spacing = lf.mean_spacing();
+    if (lf.parameterization() == Parameterization::Spherical)
+      pt.mean_spacing_deg =
+          2.0 * std::asin(std::min(1.0, lf.mean_spacing() / (2.0 * lf.surface().radius))) * 180.0 /
+          M_PI;
+    double nearest = 0.0;
+    lf.index().nearest(eye, &nearest);
+    pt.eye_to_nearest = lf.mean_spacing() > 0.0 ? nearest / lf.mean_spacing() : 0.0;
+    pt.view = view_from_eye(lf, eye, o.view);
+
+    const auto t_build = Clock::now();
+    RenderedLightField built = render_light_field(scene, std::move(lf), o.mapper, o.render);
+    pt.build_seconds = since(t_build);
+    pt.stored_pages = built.pages.stored_count();
+
+    if (!have_reference || !same_view(reference_view, pt.view)) {
+      ViewParams v = pt.view;
+      v.aperture = 0.0;
+      const PinholeCamera pin = make_pinhole(v, built.lf.bounds(), o.width, o.height);
+      const auto t_ref = Clock::now();
+      reference = reference_renderer.render(pin, o.render.quality);
+      pt.reference_seconds = since(t_ref);
+      reference_view = pt.view;
+      have_reference = true;
+    }
+    if (o.keep_images) pt.reference = reference;
+    CpuRenderOptions cpu;
+    cpu.threads = o.threads;
+    for (double a : o.apertures) {
+      ViewParams v = pt.view;
+      v.aperture = a;
+      LightFieldFrame frame;
+      const auto t_lf = Clock::now();
+      render_view_cpu(built.lf, v, o.width, o.height, built.pages.table_view(),
+                      built.fallback.view(), frame, 16, cpu);
+      pt.render_seconds.push_back(since(t_lf));
+      pt.ssim.push_back(ssim(frame.colour, reference, o.background).mean);
+      if (o.keep_images) pt.frames.push_back(std::move(frame.colour));
+    }
+    if (log) log(pt);
+    out.push_back(std::move(pt));
+  }
+  return out;
+}
+
+}  // namespace lfc::scene
