@@ -319,8 +319,12 @@ void run_build(const BuildArgs& a) {
   spec.fallback_factor = a.fallback_factor;
   // Refuse an unusable target before the (long) build.
   std::error_code ec;
-  if (std::filesystem::exists(a.out, ec) && !a.force)
-    throw lfc::Error(a.out + ": already exists (use --force to replace a light-field store)");
+  if (std::filesystem::exists(a.out, ec)) {
+    if (!a.force)
+      throw lfc::Error(a.out + ": already exists (use --force to replace a light-field store)");
+    if (!std::filesystem::exists(std::filesystem::path(a.out) / "manifest.json", ec))
+      throw lfc::Error(a.out + ": exists and is not a light-field store; refusing to replace it");
+  }
   const std::filesystem::path out_path(a.out);
   const std::filesystem::path parent =
       out_path.has_parent_path() ? out_path.parent_path() : std::filesystem::path(".");
@@ -542,7 +546,8 @@ void add_render(CLI::App& lf_cmd) {
       ->check(size_validator())
       ->capture_default_str();
   cmd->add_option("--resident", a->resident,
-                  "full-resolution pages resident: all, none or a random FRACTION of them")
+                  "non-empty full-resolution pages resident: all, none or a random FRACTION of "
+                  "them (EMPTY pages need no slot and always count as resident)")
       ->check(CLI::Validator(
           [](std::string& s) {
             double f;

@@ -1,0 +1,75 @@
+// The SSIM-vs-camera-count curve on a real stack (docs/lightfield.md): light fields of the
+// golgi stack with 12, 48 and 192 cameras, rendered on the CPU from a view that sits
+// between cameras (a Voronoi vertex of every layout, so no camera sees exactly this
+// view), compared by SSIM with the full-resolution VTK rendering of the same view. More
+// cameras must give a clearly higher SSIM, at the nearest-camera aperture and at one
+// spacing. Small viewport and the fixed-point mapper keep it to seconds on Mesa.
+#include <cinttypes>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "vtklfc/io/image_io.h"
+#include "vtklfc/io/zstack_reader.h"
+#include "vtklfc/vtk/lightfield_build.h"
+
+namespace lfc::scene {
+namespace {
+
+const std::string kGolgi =
+    std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_calibrated_16bit__golgi_bfa.tif";
+
+void keep(const ImageRGBA8& img, const std::string& name) {
+  const char* dir = std::getenv("LFC_RENDER_TEST_DIR");
+  if (dir && *dir)
+    io::write_png(std::string(dir) + "/" + name + ".png", over_background(img, 0, 0, 0));
+}
+
+TEST(LightFieldCurve, SsimRisesWithTheNumberOfCameras) {
+  if (!std::filesystem::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  auto scene = std::make_shared<VolumeScene>(io::read_stack(kGolgi));
+  CurveOptions o;
+  o.camera_counts = {12, 48, 192};
+  o.width = o.height = 160;
+  o.view.azimuth_deg = 35.0;
+  o.view.elevation_deg = 40.0;
+  o.apertures = {0.0, 1.0};
+  o.mapper = MapperKind::Cpu;
+  o.keep_images = true;
+  const std::vector<CurvePoint> pts = ssim_curve(scene, o, [](const CurvePoint& p) {
+    std::printf(
+        "[ curve    ] %4u cameras (spacing %5.2f deg, eye %.2f spacings from the nearest): "
+        "SSIM %.4f at aperture 0, %.4f at aperture 1; build %.1f s, %" PRIu64 " of %" PRIu64
+        " pages stored\n",
+        p.cameras, p.mean_spacing_deg, p.eye_to_nearest, p.ssim[0], p.ssim[1], p.build_seconds,
+        p.stored_pages, p.pages);
+  });
+  ASSERT_EQ(pts.size(), 3u);
+  keep(pts[0].reference, "curve_reference");
+  for (const CurvePoint& p : pts) {
+    keep(p.frames[0], "curve_n" + std::to_string(p.cameras) + "_a0");
+    // Between cameras: at a Voronoi vertex the nearest camera is about 0.55 - 0.8 mean
+    // spacings away (0.58 on a perfect hexagonal lattice).
+    EXPECT_GT(p.eye_to_nearest, 0.45) << p.cameras << " cameras";
+    // The same view for every camera count (the layout is rotated, not the view).
+    EXPECT_NEAR(p.view.azimuth_deg, 35.0, 1e-6);
+    EXPECT_NEAR(p.view.elevation_deg, 40.0, 1e-6);
+    EXPECT_GT(p.stored_pages, 0u);
+  }
+  // Measured here (Mesa, fixed-point mapper): aperture 0: 0.945, 0.965, 0.978; aperture 1:
+  // 0.933, 0.970, 0.987. Each quadrupling of the cameras must raise SSIM by at least 0.005
+  // (a third of the smallest step seen), and 12 -> 192 by at least 0.02.
+  for (std::size_t a = 0; a < o.apertures.size(); ++a) {
+    EXPECT_GT(pts[1].ssim[a], pts[0].ssim[a] + 0.005) << "aperture " << o.apertures[a];
+    EXPECT_GT(pts[2].ssim[a], pts[1].ssim[a] + 0.005) << "aperture " << o.apertures[a];
+    EXPECT_GT(pts[2].ssim[a], pts[0].ssim[a] + 0.02) << "aperture " << o.apertures[a];
+  }
+  // With 192 cameras the light-field picture is the VTK picture, up to resampling.
+  EXPECT_GT(pts[2].ssim[1], 0.97);
+}
+
+}  // namespace
+}  // namespace lfc::scene
