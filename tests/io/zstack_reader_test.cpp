@@ -6,6 +6,7 @@
 // `/usr/bin/python3 datasets-scripts/make_zstack_fixture.py` (datasets-scripts/README.md).
 #include "vtklfc/io/zstack_reader.h"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -563,8 +564,13 @@ TEST(ZStackReader, MissingNonTiffAndEmptyInputsAreErrors) {
   std::ofstream(dir / "notes.txt") << "not a tiff";
   const fs::path text = temp_dir() / "text.tif";
   std::ofstream(text) << "this is not a TIFF file at all";
+  const fs::path fifo = temp_dir() / "fifo.tif";
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);  // opening must not block waiting for a writer
   const std::pair<std::string, std::string> cases[] = {
       {(temp_dir() / "missing.tif").string(), "No such file"},
+      {fifo.string(), "not a regular file"},
+      {"/dev/zero", "not a regular file"},
       {text.string(), "not a TIFF file"},
       {dir.string(), "no TIFF files"},
   };

@@ -112,7 +112,8 @@ std::string human_bytes(std::uint64_t bytes) {
 TiffFile::TiffFile(const std::string& path, std::uint64_t max_single_alloc)
     : path_(path), messages_(std::make_unique<Messages>()) {
   silence_global_handlers();
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO (or device) must not wait for a writer; it is refused below.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw Error(path + ": cannot open: " + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
