@@ -179,6 +179,38 @@ TEST(CacheFrameDriver, RejectsMismatchAndBadTimes) {
   EXPECT_THROW(d.step(1.0, ViewParams{}), Error);
 }
 
+/// A page source whose reads fail for some pages (a damaged page store).
+class FailingSource : public test::RingLightField {
+ public:
+  using RingLightField::RingLightField;
+  void read_page(PageIndex p, std::uint8_t* dst) const override {
+    if (p % 5 == 2) throw Error("page " + std::to_string(p) + " unreadable");
+    RingLightField::read_page(p, dst);
+  }
+};
+
+TEST(CacheFrameDriver, FailedCopiesLeaveTheCacheConsistent) {
+  FailingSource lf(20, 3);
+  PageCache cache(lf.layout().page_count(), 4, 30 * 64);
+  CpuSlotPool pool(cache, lf);
+  LruStrategy lru;
+  CacheFrameDriver d(cache, lf, lru, Budget::pages(100), 25.0, &pool);
+  int failures = 0;
+  for (int f = 0; f < 20; ++f) {
+    ViewParams v;
+    v.azimuth_deg = lf.camera_azimuth(std::uint32_t(f));
+    try {
+      d.step(f / 25.0, v);
+    } catch (const Error&) {
+      ++failures;
+    }
+    cache.check_invariants();  // no slot stays LOADING, none leaks
+    for (PageIndex p = 0; p < cache.page_count(); ++p)
+      ASSERT_NE(cache.state(p), CacheState::Loading);
+  }
+  EXPECT_GT(failures, 0);
+}
+
 TEST(CacheBudget, ParsesUnitsAndRejectsNonsense) {
   EXPECT_EQ(Budget::parse("64").unit, Budget::Unit::Pages);
   EXPECT_EQ(Budget::parse("64pages").amount, 64.0);

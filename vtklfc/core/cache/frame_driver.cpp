@@ -121,7 +121,17 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
       ++started;
     }
     if (started >= limit) stop = true;
-    if (uploader_ && !batch_.empty()) uploader_->upload(batch_.data(), batch_.size());
+    if (uploader_ && !batch_.empty()) {
+      try {
+        uploader_->upload(batch_.data(), batch_.size());
+      } catch (...) {
+        // A failed copy must not leave slots LOADING forever: give them back, drop the
+        // queue, and let the error through (the cache stays consistent).
+        for (const SlotAssignment& a : batch_) cache_.abort_load(a.page);
+        cache_.cancel_queued();
+        throw;
+      }
+    }
     for (const SlotAssignment& a : batch_) cache_.commit_load(a.page);
   }
   cache_.cancel_queued();
