@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -118,26 +117,6 @@ class PageRendererTest : public ::testing::TestWithParam<MapperKind> {
   /// page_camera_test).
   double tolerance() const { return GetParam() == MapperKind::Gpu ? 0.5 : 2.5; }
 };
-
-TEST_P(PageRendererTest, ProjectiveCameraProjectsLikeTheLightFieldCamera) {
-  Fixture f;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> uni(0.0, 31.0);
-  for (std::uint32_t k = 0; k < f.lf.camera_count(); ++k) {
-    const LFCamera& c = f.lf.camera(k);
-    const ProjectiveCamera p = projective_camera(c);
-    EXPECT_NEAR(glm::dot(glm::cross(p.e_x, p.e_y), p.normal), 1.0, 1e-12);
-    for (int i = 0; i < 20; ++i) {
-      const glm::dvec3 x(uni(rng), uni(rng), uni(rng));
-      glm::vec2 a;
-      glm::dvec2 b;
-      ASSERT_TRUE(c.project(glm::vec3(x), a));
-      ASSERT_TRUE(p.project(x, b));
-      EXPECT_NEAR(a.x, b.x, 2e-3) << "camera " << k;
-      EXPECT_NEAR(a.y, b.y, 2e-3) << "camera " << k;
-    }
-  }
-}
 
 TEST_P(PageRendererTest, PageRenderedAloneEqualsTheSameTexelsOfTheWholeImage) {
   Fixture f;

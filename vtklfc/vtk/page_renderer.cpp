@@ -7,8 +7,6 @@
 #include <cstring>
 #include <unordered_set>
 
-#include <glm/geometric.hpp>
-
 #include "vtklfc/core/error.h"
 
 namespace lfc::scene {
@@ -55,22 +53,6 @@ PageRenderResult& PageRenderResult::operator+=(const PageRenderResult& o) {
   return *this;
 }
 
-ProjectiveCamera projective_camera(const LFCamera& c) {
-  ProjectiveCamera p;
-  p.eye = glm::dvec3(c.centre);
-  p.origin = glm::dvec3(c.origin);
-  // The float frame is orthonormal to ~1e-7; VTK's camera wants it exact. Keep the
-  // normal and e_x's direction in the plane, rebuild e_y = normal x e_x (right-handed).
-  const glm::dvec3 n = glm::normalize(glm::dvec3(c.normal));
-  glm::dvec3 ex = glm::dvec3(c.ex);
-  ex = glm::normalize(ex - glm::dot(ex, n) * n);
-  p.normal = n;
-  p.e_x = ex;
-  p.e_y = glm::cross(n, ex);
-  p.texel = double(c.texel);
-  return p;
-}
-
 PageRenderer::PageRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
                            MapperKind mapper, const PageRenderOptions& options)
     : lf_(lf), options_(options), renderer_(std::move(scene), mapper) {
@@ -92,7 +74,7 @@ ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std:
   LFC_CHECK_MSG(x0 < x1 && y0 < y1, "page renderer: empty texel rectangle ["
                                         << x0 << ", " << x1 << ") x [" << y0 << ", " << y1 << ")");
   const TexelRect rect{int(x0), int(y0), int(x1), int(y1)};
-  ImageRGBA8 img = renderer_.render(projective_camera(cam), rect, options_.quality);
+  ImageRGBA8 img = renderer_.render(from_lf_camera(cam), rect, options_.quality);
   stats.renders += 1;
   stats.texels += std::uint64_t(rect.width()) * std::uint64_t(rect.height());
   stats.render_seconds += renderer_.last_render_seconds();

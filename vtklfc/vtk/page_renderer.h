@@ -62,10 +62,6 @@ struct PageRenderOptions {
   double min_fill = 0.5;
 };
 
-/// The projective camera (VTK adapter convention) of a light-field camera, with its frame
-/// re-orthonormalized in double precision.
-ProjectiveCamera projective_camera(const LFCamera& camera);
-
 /// Renders pages and fallback images of one light field through one offscreen renderer.
 /// The light field must outlive the page renderer.
 class PageRenderer {
