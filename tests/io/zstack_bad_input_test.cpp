@@ -211,7 +211,10 @@ TEST(ZStackBadInput, DataShorterThanDeclaredIsAnError) {
   const fs::path path = temp_file("short_strip.tif");
   TiffBuilder::save(path.string(), b.build({p}));
   const std::string msg = error_of(path.string(), ReadOptions{});
+  // libtiff replaces an implausible single-strip byte count by the computed one, so the
+  // failure is the short read at the end of the file.
   EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << msg;
+  EXPECT_NE(msg.find("strip 0 of page 0"), std::string::npos) << msg;
 }
 
 }  // namespace

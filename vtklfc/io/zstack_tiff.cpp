@@ -690,6 +690,15 @@ void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSele
       const std::uint64_t strip =
           s + (fmt.planar_separate ? std::uint64_t(plane_sample(sel, i)) * strips_per_plane : 0);
       std::uint8_t* buf = scratch.data() + std::size_t(i) * std::size_t(strip_bytes);
+      // Uncompressed strips are read straight into the buffer by libtiff, which then trusts
+      // the row count over StripByteCounts: a short strip would silently take its
+      // neighbours' bytes.
+      if (fmt.compression == COMPRESSION_NONE &&
+          TIFFGetStrileByteCount(tif, std::uint32_t(strip)) < need)
+        file.fail("strip " + std::to_string(strip) + " of page " +
+                  std::to_string(file.current_page()) + " holds " +
+                  std::to_string(TIFFGetStrileByteCount(tif, std::uint32_t(strip))) + " bytes, " +
+                  std::to_string(need) + " needed");
       const tmsize_t got = TIFFReadEncodedStrip(tif, std::uint32_t(strip), buf, tmsize_t(need));
       if (got < 0 || std::uint64_t(got) < need)
         file.fail("cannot decode strip " + std::to_string(strip) + " of page " +
@@ -733,6 +742,11 @@ void decode_tiles(const TiffFile& file, const PageFormat& fmt, const SampleSelec
         const std::uint32_t tile =
             TIFFComputeTile(tif, std::uint32_t(tx * tw), std::uint32_t(ty * th), 0, sample);
         std::uint8_t* buf = scratch.data() + std::size_t(i) * std::size_t(tile_bytes);
+        if (fmt.compression == COMPRESSION_NONE && TIFFGetStrileByteCount(tif, tile) < tile_bytes)
+          file.fail("tile " + std::to_string(tile) + " of page " +
+                    std::to_string(file.current_page()) + " holds " +
+                    std::to_string(TIFFGetStrileByteCount(tif, tile)) + " bytes, " +
+                    std::to_string(tile_bytes) + " needed");
         const tmsize_t got = TIFFReadEncodedTile(tif, tile, buf, tmsize_t(tile_bytes));
         if (got < 0 || std::uint64_t(got) < tile_bytes)
           file.fail("cannot decode tile " + std::to_string(tile) + " of page " +
