@@ -474,6 +474,9 @@ void StackReader::Impl::finish_probe() {
   info.planar_separate = f.planar_separate;
   if (f.photometric == PHOTOMETRIC_MINISWHITE)
     info.notes.push_back("min-is-white: values are read as stored (not inverted)");
+  if (f.orientation != ORIENTATION_TOPLEFT && !f.rgba_path)
+    info.notes.push_back("Orientation tag " + std::to_string(f.orientation) +
+                         " not applied: pixels are in stored order (row 0 first)");
   if (f.photometric == PHOTOMETRIC_PALETTE)
     info.notes.push_back("palette image: voxels are the palette indices");
   if (f.bits != 8 && f.bits != 16 && f.bits != 32)

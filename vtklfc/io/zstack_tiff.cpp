@@ -365,6 +365,9 @@ PageFormat read_page_format(const TiffFile& file, std::int64_t page) {
     photometric = spp >= 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK;
   std::uint32_t subfile = 0;
   TIFFGetFieldDefaulted(tif, TIFFTAG_SUBFILETYPE, &subfile);
+  std::uint16_t orientation = ORIENTATION_TOPLEFT;
+  TIFFGetFieldDefaulted(tif, TIFFTAG_ORIENTATION, &orientation);
+  f.orientation = orientation;
   f.bits = bps;
   f.samples = spp;
   f.sample_format = fmt == SAMPLEFORMAT_VOID ? SAMPLEFORMAT_UINT : fmt;

@@ -87,6 +87,7 @@ struct PageFormat {
   std::int64_t tile_width = 0, tile_height = 0;
   std::int64_t rows_per_strip = 0;
   std::uint32_t subfile_type = 0;
+  int orientation = 1;     ///< TIFF Orientation (1: top-left; others are not applied)
   bool rgba_path = false;  ///< decoded through libtiff's RGBA interface (YCbCr, OJPEG)
   VoxelType out_type = VoxelType::UInt8;
 
