@@ -4,6 +4,7 @@
 // timings.csv), a chart of degradation per frame with one line per strategy
 // (degradation.png) and a summary table (summary.md, summary.json; also printed).
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -18,9 +19,12 @@
 #include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/light_field_page_query.h"
+#include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/trace/trace_json.h"
 #include "vtklfc/io/atomic_file.h"
 #include "vtklfc/io/chart.h"
+#include "vtklfc/io/lightfield_store.h"
 
 namespace lfcvr {
 
@@ -39,6 +43,28 @@ struct Args {
   int neighbours = -1;
   bool no_texels = false;
   std::string meter = "rays";
+  std::string viewport = "320x180";
+  int tile = 64;
+};
+
+/// Page texels from a store; pages never rendered read as zeros (a partly filled store
+/// still benchmarks: texel values do not enter the degradation).
+class StoreSource : public lfc::PageSource {
+ public:
+  explicit StoreSource(const lfc::PageStore& store) : store_(store) {}
+  const lfc::PageLayout& layout() const override { return store_.layout(); }
+  bool page_is_empty(lfc::PageIndex page) const override {
+    return store_.state(page) == lfc::PageState::Empty;
+  }
+  void read_page(lfc::PageIndex page, std::uint8_t* dst) const override {
+    if (store_.state(page) == lfc::PageState::Stored)
+      std::memcpy(dst, store_.texels(page), store_.page_bytes());
+    else
+      std::memset(dst, 0, store_.page_bytes());
+  }
+
+ private:
+  const lfc::PageStore& store_;
 };
 
 /// The `bench` group, shared with other benchmark subcommands (created by whichever
@@ -75,11 +101,6 @@ lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
 void run(const Args& a) {
   if (a.lf_dir.empty() == a.synthetic.empty())
     throw lfc::Error("bench strategies: give exactly one of --lf DIR and --synthetic SPEC");
-  if (!a.lf_dir.empty())
-    throw lfc::Error(
-        "bench strategies: --lf needs an on-disk light-field page store, which core/lightfield "
-        "does not define yet; use --synthetic spherical:... (the same geometry, page testing "
-        "and ray sampling, without rendered texels)");
   if (a.meter != "rays" && a.meter != "pages")
     throw lfc::Error("bench strategies: --meter must be 'rays' or 'pages', got '" + a.meter + "'");
   lfc::StrategyBenchConfig cfg;
@@ -99,7 +120,35 @@ void run(const Args& a) {
   const lfc::Trace trace = lfc::read_trace(a.trace);
 
   lfc::StrategyBenchResult r;
-  if (a.synthetic.rfind("model", 0) == 0) {
+  if (!a.lf_dir.empty()) {
+    // A rendered light field (lfcvr lightfield build): its geometry, page testing, EMPTY
+    // marks and texels.
+    int vw = 0, vh = 0;
+    if (std::sscanf(a.viewport.c_str(), "%dx%d", &vw, &vh) != 2 || vw < 1 || vh < 1 || vw > 16384 ||
+        vh > 16384)
+      throw lfc::Error("bench strategies: --viewport must be WxH, got '" + a.viewport + "'");
+    std::printf("reading light-field store %s...\n", a.lf_dir.c_str());
+    const lfc::io::StoredLightField stored = lfc::io::read_light_field_store(a.lf_dir);
+    const lfc::LightField& lf = stored.light_field;
+    const std::uint32_t unrendered = stored.pages.missing_count();
+    std::printf(
+        "light field %s: %u cameras, %u pages of %ux%u texels (%u stored, %u EMPTY, %u "
+        "not rendered)\n",
+        lfc::to_string(lf.parameterization()), lf.camera_count(), lf.layout().page_count(),
+        lf.page_size(), lf.page_size(), stored.pages.stored_count(), stored.pages.empty_count(),
+        unrendered);
+    if (unrendered > 0)
+      std::printf("note: %u pages were never rendered; loading one copies zeros\n", unrendered);
+    const lfc::LightFieldPageQuery query(lf, vw, vh, std::uint32_t(a.tile));
+    const StoreSource source(stored.pages);
+    lfc::RayContributionMeter rays(lf, vw, vh);
+    std::ostringstream name;
+    name << "store " << a.lf_dir << " (" << lfc::to_string(lf.parameterization()) << ", "
+         << lf.camera_count() << " cameras, viewport " << vw << "x" << vh << ", tile " << a.tile
+         << ")";
+    r = lfc::run_strategy_bench(query, &source, trace, cfg, a.meter == "rays" ? &rays : nullptr,
+                                name.str());
+  } else if (a.synthetic.rfind("model", 0) == 0) {
     // Closed-form model (core/cache/synthetic_light_field.h): no ray sampling, page counts only.
     if (a.meter == "rays")
       std::printf(
@@ -142,8 +191,9 @@ void add_bench_strategies_command(CLI::App& app) {
       "strategies",
       "Compare caching strategies on one trace at one budget (degradation per frame)");
   cmd->footer("Strategies:\n" + lfc::strategy_help());
-  auto* lf = cmd->add_option("--lf", args->lf_dir, "Light-field store folder")
-                 ->check(CLI::ExistingDirectory);
+  auto* lf =
+      cmd->add_option("--lf", args->lf_dir, "Light-field store folder (lfcvr lightfield build)")
+          ->check(CLI::ExistingDirectory);
   auto* syn = cmd->add_option(
       "--synthetic", args->synthetic,
       "Light field without pixels: spherical:cameras=N,width=W,page=P[,viewport=WxH][,tile=T] "
@@ -169,6 +219,12 @@ void add_bench_strategies_command(CLI::App& app) {
   cmd->add_option("--neighbours", args->neighbours,
                   "probability: neighbourhood steps m per direction (default 2)")
       ->check(CLI::Range(0, 60));
+  cmd->add_option("--viewport", args->viewport,
+                  "--lf: viewport WxH of page testing and ray sampling")
+      ->capture_default_str();
+  cmd->add_option("--tile", args->tile, "--lf: page-testing tile size, pixels")
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
   cmd->add_option("--meter", args->meter,
                   "Degradation: rays (missing ray contribution, by ray sampling) or pages "
                   "(fraction of required pages missing)")
