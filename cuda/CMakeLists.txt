@@ -4,6 +4,8 @@ find_package(CUDAToolkit REQUIRED)
 add_library(lfc_cuda
   device.cu
   gpu_memory.cu
+  page_cache.cu
+  ray_sampling.cu
   compositor.cu
   ssim.cu
   bench_gpu.cu
@@ -19,4 +21,8 @@ option(LFC_CUDA_RESOURCE_REPORT "Print ptxas resource usage of lfc_cuda kernels"
 if(LFC_CUDA_RESOURCE_REPORT)
   target_compile_options(lfc_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Xptxas=-v>)
 endif()
+# Ray sampling computes the same floats as the host reference (g++ on x86-64 contracts
+# nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
+set_source_files_properties(ray_sampling.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
+  COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

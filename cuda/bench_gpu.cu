@@ -1,6 +1,7 @@
 #include "cuda/bench_gpu.cuh"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -10,8 +11,15 @@
 #include "cuda/compositor.cuh"
 #include "cuda/device.cuh"
 #include "cuda/gpu_memory.cuh"
+#include "cuda/page_cache.cuh"
+#include "cuda/ray_sampling.cuh"
 #include "cuda/ssim.cuh"
 #include "cuda/timing.cuh"
+#include "vtklfc/core/cache/strategy_bench.h"
+#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/render_params.h"
+#include "vtklfc/core/trace/trace_generate.h"
 
 namespace lfc::cuda {
 
@@ -118,38 +126,326 @@ void bench_copy_ceilings(const GpuBenchOptions& options, GpuBenchReport& report)
              std::to_string(h2d_bytes >> 20) + " MiB: the upload ceiling");
 }
 
+namespace {
+
+// Pages in ordinary (pageable) host memory, as a page store holds them: a few hundred MB of
+// distinct pages, page p reads slot p % stored.
+class HostPageSource : public PageSource {
+ public:
+  HostPageSource(std::uint32_t page_side, std::uint32_t tiles, std::size_t stored_bytes)
+      : layout_({tiles * page_side}, {tiles * page_side}, page_side),
+        page_bytes_(std::size_t(page_side) * page_side * 4) {
+    stored_ = std::max<std::size_t>(
+        1, std::min<std::size_t>(layout_.page_count(), stored_bytes / page_bytes_));
+    data_.resize(stored_ * page_bytes_);
+    for (std::size_t i = 0; i < data_.size(); ++i) data_[i] = std::uint8_t((i * 2654435761u) >> 24);
+  }
+  const PageLayout& layout() const override { return layout_; }
+  bool page_is_empty(PageIndex) const override { return false; }
+  void read_page(PageIndex page, std::uint8_t* dst) const override {
+    std::memcpy(dst, data_.data() + (page % stored_) * page_bytes_, page_bytes_);
+  }
+
+ private:
+  PageLayout layout_;
+  std::size_t page_bytes_, stored_;
+  std::vector<std::uint8_t> data_;
+};
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
 void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) {
   Stream stream;
   const std::size_t total = options.quick ? (16u << 20) : (128u << 20);
   for (std::uint32_t side : options.page_sides) {
     const std::size_t page_bytes = std::size_t(side) * side * 4;
     const std::size_t n = std::max<std::size_t>(1, total / page_bytes);
+    const std::string kb = std::to_string(page_bytes >> 10) + "K";
     PinnedBuffer<std::uint8_t> h(n * page_bytes, "upload benchmark pages");
     for (std::size_t i = 0; i < h.size(); ++i) h[i] = std::uint8_t(i * 2654435761u >> 24);
     DeviceBuffer<std::uint8_t> slots(2 * n * page_bytes, "upload benchmark slots");
     std::vector<std::size_t> slot(2 * n);
     std::iota(slot.begin(), slot.end(), std::size_t(0));
     std::shuffle(slot.begin(), slot.end(), std::mt19937(side));
-    // Plain: one cudaMemcpyAsync per page into its (random) slot.
+    // Plain: one cudaMemcpyAsync per page (pinned) into its (random) slot.
     const double ms_plain = time_median_ms(stream, 1, reps(options, 10), [&] {
       for (std::size_t i = 0; i < n; ++i)
         LFC_CUDA_CHECK(cudaMemcpyAsync(slots.data() + slot[i] * page_bytes,
                                        h.data() + i * page_bytes, page_bytes,
                                        cudaMemcpyHostToDevice, stream));
     });
-    // The same bytes as one copy: what the pages would cost at the link's best.
+    // The same bytes as one copy: the link at its best for this batch.
     const double ms_one = time_median_ms(stream, 1, reps(options, 10), [&] {
       LFC_CUDA_CHECK(
           cudaMemcpyAsync(slots.data(), h.data(), n * page_bytes, cudaMemcpyHostToDevice, stream));
     });
-    const double gb_plain = double(n * page_bytes) / (ms_plain * 1e6);
-    const double gb_one = double(n * page_bytes) / (ms_one * 1e6);
-    const std::string size = std::to_string(page_bytes >> 10) + " KB pages x " + std::to_string(n);
-    report.add("upload", "plain per-page memcpy " + std::to_string(page_bytes >> 10) + "K",
-               gb_plain, "GB/s",
-               size + ", " + fmt(100.0 * gb_plain / report.h2d_gbps, 1) + "% of h2d");
-    report.add("upload", "same bytes, one memcpy " + std::to_string(page_bytes >> 10) + "K", gb_one,
-               "GB/s", fmt(100.0 * gb_one / report.h2d_gbps, 1) + "% of h2d");
+    const double bytes = double(n * page_bytes);
+    const double gb_plain = bytes / (ms_plain * 1e6), gb_one = bytes / (ms_one * 1e6);
+    const std::string batch = std::to_string(n) + " pages of " + kb;
+    report.add("upload", "plain memcpy per page " + kb, gb_plain, "GB/s",
+               batch + ", pinned; " + fmt(100.0 * gb_plain / report.h2d_gbps, 1) + "% of h2d");
+    report.add("upload", "same bytes, one memcpy " + kb, gb_one, "GB/s",
+               fmt(100.0 * gb_one / report.h2d_gbps, 1) + "% of h2d");
+    slots = DeviceBuffer<std::uint8_t>();
+    h = PinnedBuffer<std::uint8_t>();
+
+    // The device page cache: pages from pageable host memory (a page store) through the
+    // staging ring, batched copies, scatter kernel and index entries. Two settings:
+    //  staged   - the whole batch staged first, one flush at publish: device time only;
+    //  streamed - 8 MB flushes overlapping the host's staging: end-to-end wall time.
+    const std::uint32_t tiles = std::uint32_t(std::ceil(std::sqrt(double(4 * n))));
+    const HostPageSource src(side, tiles, std::min<std::size_t>(256u << 20, 2 * n * page_bytes));
+    const PageIndex pages = src.layout().page_count();
+    for (int mode = 0; mode < 2; ++mode) {
+      DeviceCacheSettings ds;
+      ds.request_bytes = std::uint64_t(n) * page_bytes;
+      ds.staging_bytes = mode == 0 ? std::uint64_t(n) * page_bytes : (64ull << 20);
+      ds.flush_bytes = mode == 0 ? 0 : (8ull << 20);
+      DevicePageCache dev(pages, side, ds);
+      PageCache cache(pages, side, dev.capacity_bytes());
+      dev.attach(cache, src);
+      std::vector<SlotAssignment> batch;
+      std::vector<double> dev_ms, host_ms, wall_ms;
+      Event start(true), stop(true);
+      const int rounds = reps(options, 8) + 1;
+      for (int r = 0; r < rounds; ++r) {
+        cache.begin_frame(std::uint64_t(r + 1));
+        cache.evict_all();
+        batch.clear();
+        const PageIndex first = PageIndex((r % 2) * n);  // alternate two page sets
+        for (std::size_t i = 0; i < n; ++i) {
+          const PageIndex p = first + PageIndex(i);
+          const std::int32_t s = cache.start_load(p);
+          batch.push_back({p, s});
+        }
+        if (mode == 1) start.record(dev.upload_stream());
+        const double t0 = now_ms();
+        dev.upload(batch.data(), batch.size());
+        const double t1 = now_ms();
+        for (const SlotAssignment& a : batch) cache.commit_load(a.page);
+        if (mode == 0) start.record(dev.upload_stream());
+        dev.publish();
+        stop.record(dev.upload_stream());
+        stop.synchronize();
+        const double t2 = now_ms();
+        if (r == 0) continue;  // warm-up
+        dev_ms.push_back(stop.elapsed_ms_since(start));
+        host_ms.push_back(t1 - t0);
+        wall_ms.push_back(t2 - t0);
+      }
+      if (mode == 0) {
+        const double gb = bytes / (median(dev_ms) * 1e6);
+        report.add("upload", "device cache, device part " + kb, gb, "GB/s",
+                   fmt(100.0 * gb / report.h2d_gbps, 1) +
+                       "% of h2d (target >= 80%); copy + scatter + entries of " +
+                       std::to_string(batch.size()) + " staged pages, " +
+                       std::to_string(dev.stats().copies / std::uint64_t(rounds)) +
+                       " copy per frame");
+        const double gh = bytes / (median(host_ms) * 1e6);
+        report.add("upload", "host staging memcpy " + kb, gh, "GB/s",
+                   "PageSource::read_page into the pinned ring, one thread");
+      } else {
+        const double gb = bytes / (median(wall_ms) * 1e6);
+        report.add("upload", "device cache, end to end " + kb, gb, "GB/s",
+                   fmt(100.0 * gb / report.h2d_gbps, 1) +
+                       "% of h2d; staging overlapped with 8 MB copies, wall clock");
+      }
+    }
+  }
+}
+
+namespace {
+
+struct PageInfo {
+  std::uint32_t camera, tx, ty, width, height;
+};
+
+// Procedural premultiplied texels of page blockIdx.x (one block row of texels per
+// blockIdx.y step): a pattern that varies per camera and texel, zero outside the image.
+__global__ void fill_pages(const PageInfo* info, std::uint32_t P, std::uint8_t* slots,
+                           const std::int32_t* table) {
+  const std::uint32_t page = blockIdx.x;
+  const std::int32_t slot = table[page];
+  if (slot < 0) return;
+  const PageInfo pi = info[page];
+  uchar4* dst = reinterpret_cast<uchar4*>(slots) + std::uint64_t(slot) * P * P;
+  for (std::uint32_t i = threadIdx.x; i < P * P; i += blockDim.x) {
+    const std::uint32_t x = pi.tx * P + i % P, y = pi.ty * P + i / P;
+    uchar4 t = make_uchar4(0, 0, 0, 0);
+    if (x < pi.width && y < pi.height) {
+      const std::uint32_t a = 96u + ((x / 7u + y / 5u + pi.camera * 13u) % 160u);
+      t = make_uchar4(std::uint8_t(a * ((x + pi.camera) & 255u) / 255u),
+                      std::uint8_t(a * ((y * 3u) & 255u) / 255u),
+                      std::uint8_t(a * ((x ^ y) & 255u) / 255u), std::uint8_t(a));
+    }
+    dst[i] = t;
+  }
+}
+
+}  // namespace
+
+void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
+  Stream stream;
+  VolumeGrid grid;
+  grid.nx = grid.ny = 512;
+  grid.nz = 256;
+  LightFieldSpec spec;
+  spec.camera_count = options.quick ? 256 : options.cameras;
+  spec.viewport_width = options.width;
+  spec.viewport_height = options.height;
+  const LightField lf = build_light_field(grid, spec);
+  const PageIndex pages = lf.layout().page_count();
+  const std::uint32_t P = lf.page_size();
+  const std::uint64_t page_bytes = std::uint64_t(P) * P * 4;
+
+  // Page table: pages whose centre lies outside the ellipse inscribed in the camera image
+  // are EMPTY (the corners around a volume's silhouette); every other page has slot p.
+  std::vector<PageInfo> info(pages);
+  std::vector<std::int32_t> all(pages);
+  std::uint64_t nonempty = 0;
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const CameraPages& cp = lf.layout().camera(k);
+    for (std::uint32_t ty = 0; ty < cp.tiles_y; ++ty)
+      for (std::uint32_t tx = 0; tx < cp.tiles_x; ++tx) {
+        const PageIndex p = cp.first_page + ty * cp.tiles_x + tx;
+        info[p] = {k, tx, ty, cp.width, cp.height};
+        const double u = (tx + 0.5) * P / cp.width - 0.5, v = (ty + 0.5) * P / cp.height - 0.5;
+        const bool empty = u * u + v * v > 0.25 * 1.1;
+        all[p] = empty ? kEmptyPage : std::int32_t(p);
+        nonempty += !empty;
+      }
+  }
+  std::vector<std::int32_t> partial = all;
+  std::mt19937 rng(5);
+  for (std::int32_t& e : partial)
+    if (e >= 0 && (rng() & 1u)) e = kNotResident;
+  DeviceBuffer<PageInfo> d_info(pages, "page info");
+  d_info.upload(info.data(), pages, stream);
+  DeviceBuffer<std::int32_t> d_all(pages, "table: all resident"), d_partial(pages, "table: half");
+  d_all.upload(all.data(), pages, stream);
+  d_partial.upload(partial.data(), pages, stream);
+  DeviceBuffer<std::uint8_t> d_slots(std::uint64_t(pages) * page_bytes, "light-field slots");
+  fill_pages<<<pages, 256, 0, stream>>>(d_info.data(), P, d_slots.data(), d_all.data());
+  LFC_CUDA_CHECK_LAUNCH();
+
+  FallbackLightField fb(lf);
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const FallbackImageInfo& im = fb.info(k);
+    std::uint8_t* t = fb.image(k);
+    for (std::uint32_t y = 0; y < im.height; ++y)
+      for (std::uint32_t x = 0; x < im.width; ++x) {
+        std::uint8_t* q = t + 4 * (std::size_t(y) * im.width + x);
+        const std::uint32_t a = 96u + ((x + y + k) % 160u);
+        q[0] = std::uint8_t(a * (x & 255u) / 255u);
+        q[1] = std::uint8_t(a * (y & 255u) / 255u);
+        q[2] = std::uint8_t(a / 2);
+        q[3] = std::uint8_t(a);
+      }
+    fb.mark_filled(k);
+  }
+  const DeviceLightField dlf(lf, &fb);
+  stream.synchronize();
+  const PageTableView t_all{d_all.data(), d_slots.data(), P},
+      t_partial{d_partial.data(), d_slots.data(), P};
+  report.add("render", "synthetic light field", double(lf.camera_count()), "cameras",
+             std::to_string(pages) + " pages of " + std::to_string(page_bytes >> 10) + " KB (" +
+                 std::to_string(nonempty) + " non-empty, " +
+                 fmt(double(nonempty * page_bytes) / double(1ull << 30), 2) +
+                 " GiB resident), images ~" + std::to_string(lf.camera(0).width) + "x" +
+                 std::to_string(lf.camera(0).height) + ", fallback " +
+                 fmt(double(dlf.fallback_bytes()) / double(1 << 20), 1) + " MiB");
+
+  LightFieldRenderer r(dlf, options.width, options.height);
+  const std::string res = std::to_string(options.width) + "x" + std::to_string(options.height);
+  const struct {
+    const char* name;
+    double aperture;
+  } apertures[] = {{"smallest", 0.0}, {"medium", 0.5 * kFullAperture}, {"full", kFullAperture}};
+  for (const auto& a : apertures) {
+    ViewParams v;
+    v.aperture = a.aperture;
+    const RenderParams params = make_render_params(v, lf, options.width, options.height);
+    TileCandidates tiles;
+    std::vector<double> cpu_ms;
+    for (int i = 0; i < (options.quick ? 2 : 5); ++i) {
+      const double t0 = now_ms();
+      build_tile_candidates(lf, params, 16, tiles);
+      cpu_ms.push_back(now_ms() - t0);
+    }
+    const double per_tile = double(tiles.cameras.size()) / double(tiles.offsets.size() - 1);
+    report.add("render", std::string("tile candidates (CPU) ") + a.name, median(cpu_ms), "ms",
+               "aperture " + fmt(a.aperture, 1) + ": " + fmt(per_tile, 1) +
+                   " cameras per 16x16 tile; build_tile_candidates, host, one thread");
+    std::vector<PageIndex> read;
+    r.pages_read(params, tiles, read, stream);
+    for (int part = 0; part < 2; ++part) {
+      const PageTableView& table = part ? t_partial : t_all;
+      const double ms = time_median_ms(stream, 3, reps(options, 40),
+                                       [&] { r.render(params, tiles, table, stream); });
+      double req = 0.0, miss = 0.0;
+      r.frame_sums(req, miss);
+      std::uint64_t full = 0, fbt = 0;
+      r.texels_touched(params, tiles, table, full, fbt, stream);
+      const double px = double(options.width) * options.height;
+      const double bytes = 4.0 * double(full) + 4.0 * double(fbt) + 9.0 * px +
+                           double(r.tile_bytes()) + 4.0 * double(read.size());
+      const double floor_ms = bytes / (report.d2d_gbps * 1e6);
+      const std::string what =
+          std::string("LF ") + a.name + (part ? ", half resident " : ", all resident ") + res;
+      report.add("render", what, ms, "ms",
+                 "floor " + fmt(floor_ms * 1e3, 1) + " us = " + fmt(bytes / 1e6, 1) + " MB (" +
+                     fmt(4.0 * full / 1e6, 1) + " MB full texels, " + fmt(4.0 * fbt / 1e6, 1) +
+                     " MB fallback, " + fmt(9.0 * px / 1e6, 1) + " MB out) at the d2d rate; " +
+                     fmt(ms / floor_ms, 1) + "x floor; missing " +
+                     fmt(100.0 * (req > 0 ? miss / req : 0.0), 1) + "%; " +
+                     std::to_string(read.size()) + " pages read");
+    }
+  }
+}
+
+void bench_strategy_step(const GpuBenchOptions& options, GpuBenchReport& report) {
+  for (std::uint32_t target : options.strategy_pages) {
+    SyntheticSphereSpec spec;
+    spec.page_size = 64;
+    spec.width = target < 50000 ? 256 : (target < 500000 ? 512 : 1024);
+    const std::uint32_t per_camera = (spec.width / spec.page_size) * (spec.width / spec.page_size);
+    spec.cameras = std::max<std::uint32_t>(20, (target + per_camera - 1) / per_camera);
+    const SyntheticSphereLightField lf(spec);
+    TraceSpec ts;
+    ts.kind = "orbit";
+    ts.frames = options.quick ? 12 : 50;
+    ts.start.aperture = 1.0;
+    const Trace trace = generate_trace(ts);
+    StrategyBenchConfig c;
+    c.strategies = {"probability", "lru"};
+    c.budget = Budget::pages(64);
+    const std::uint64_t page_bytes = std::uint64_t(spec.page_size) * spec.page_size * 4;
+    c.cache_bytes = std::max<std::uint64_t>(1, lf.layout().page_count() / 4) * page_bytes;
+    c.copy_texels = false;
+    const StrategyBenchResult res =
+        run_strategy_bench(lf, nullptr, trace, c, nullptr, spec.to_string());
+    for (const StrategyBenchRun& run : res.runs) {
+      const BenchSummary& s = run.summary;
+      report.add("strategy",
+                 run.strategy + " step, " + std::to_string(lf.layout().page_count()) + " pages",
+                 s.mean_strategy_ms, "ms",
+                 "max " + fmt(s.max_strategy_ms, 2) + " ms; " + fmt(s.mean_page_tests, 0) +
+                     " page tests/frame: test " + fmt(s.mean_page_test_ms, 3) + ", integrate " +
+                     fmt(s.mean_integrate_ms, 3) + ", select " + fmt(s.mean_select_ms, 3) +
+                     " ms (CPU; synthetic sphere " + std::to_string(spec.cameras) +
+                     " cameras, cache 1/4)");
+    }
   }
 }
 
@@ -236,6 +532,8 @@ GpuBenchReport run_gpu_bench(const GpuBenchOptions& options) {
   report.device = device_summary();
   bench_copy_ceilings(options, report);
   bench_page_uploads(options, report);
+  bench_lf_render(options, report);
+  bench_strategy_step(options, report);
   bench_ssim(options, report);
   bench_compositor(options, report);
   return report;

@@ -19,8 +19,12 @@ struct GpuBenchOptions {
   int height = 720;
   int repeats = 30;    ///< timed repetitions per row (median reported)
   bool quick = false;  ///< smaller buffers and fewer repeats (smoke test)
-  /// Page sizes for the upload rows, bytes (64 KB .. 1 MB by default).
+  /// Page sides P for the upload rows: P * P * 4 bytes, 64 KB .. 1 MB by default.
   std::vector<std::uint32_t> page_sides{128, 256, 512};
+  /// Cameras of the synthetic light field of the render rows.
+  std::uint32_t cameras = 1024;
+  /// Page counts of the strategy-step rows.
+  std::vector<std::uint32_t> strategy_pages{10000, 100000, 1000000};
 };
 
 /// One measured quantity.
@@ -53,6 +57,8 @@ GpuBenchReport run_gpu_bench(const GpuBenchOptions& options);
 // The groups, each appending to `report` (run_gpu_bench calls them in this order).
 void bench_copy_ceilings(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report);
+void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report);
+void bench_strategy_step(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_ssim(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_compositor(const GpuBenchOptions& options, GpuBenchReport& report);
 

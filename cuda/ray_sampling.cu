@@ -1,0 +1,390 @@
+#include "cuda/ray_sampling.cuh"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace lfc::cuda {
+
+namespace {
+
+constexpr int kBlockX = 16, kBlockY = 16;  // one 16 x 16 tile: one candidate list per block
+constexpr int kThreads = kBlockX * kBlockY;
+
+__device__ inline std::uint8_t to_u8(float v) {
+  const float c = v < 0.f ? 0.f : (v > 1.f ? 1.f : v);
+  return std::uint8_t(lroundf(c * 255.f));  // as std::lround on the host
+}
+
+__device__ inline void block_sum2(double& a, double& b, double* scratch) {
+  for (int o = 16; o > 0; o >>= 1) {
+    a += __shfl_down_sync(0xffffffffu, a, o);
+    b += __shfl_down_sync(0xffffffffu, b, o);
+  }
+  const int tid = threadIdx.y * blockDim.x + threadIdx.x;
+  const int lane = tid & 31, warp = tid >> 5;
+  if (lane == 0) {
+    scratch[2 * warp] = a;
+    scratch[2 * warp + 1] = b;
+  }
+  __syncthreads();
+  if (warp == 0) {
+    a = lane < kThreads / 32 ? scratch[2 * lane] : 0.0;
+    b = lane < kThreads / 32 ? scratch[2 * lane + 1] : 0.0;
+    for (int o = 16; o > 0; o >>= 1) {
+      a += __shfl_down_sync(0xffffffffu, a, o);
+      b += __shfl_down_sync(0xffffffffu, b, o);
+    }
+  }
+}
+
+// The input struct is a __grid_constant__ parameter: sample_pixel takes its address (its
+// readers hold a pointer to it) without the kernel copying it to local memory.
+__global__ void __launch_bounds__(kThreads)
+    render_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
+                  float* missing, std::uint8_t* lod, double* block_sums) {
+  __shared__ double scratch[2 * kThreads / 32];
+  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
+  const int w = in.params.camera.width, h = in.params.camera.height;
+  double req = 0.0, miss = 0.0;
+  if (x < w && y < h) {
+    const PixelSample s = sample_pixel(in, x, y);
+    const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
+    reinterpret_cast<uchar4*>(colour)[i] =
+        make_uchar4(to_u8(s.rgba[0]), to_u8(s.rgba[1]), to_u8(s.rgba[2]), to_u8(s.rgba[3]));
+    missing[i] = s.required > 0.f ? s.missing / s.required : 0.f;
+    lod[i] = s.lod;
+    req = s.required;
+    miss = s.missing;
+  }
+  block_sum2(req, miss, scratch);
+  if (threadIdx.x == 0 && threadIdx.y == 0) {
+    const std::size_t b = std::size_t(blockIdx.y) * gridDim.x + blockIdx.x;
+    block_sums[2 * b] = req;
+    block_sums[2 * b + 1] = miss;
+  }
+}
+
+// Fixed-order sum of the block sums (one block): the frame sums do not depend on scheduling.
+__global__ void __launch_bounds__(256)
+    frame_sums_kernel(const double* block_sums, int n, double* sums) {
+  __shared__ double pa[256], pb[256];
+  double a = 0.0, b = 0.0;
+  for (int i = threadIdx.x; i < n; i += 256) {
+    a += block_sums[2 * i];
+    b += block_sums[2 * i + 1];
+  }
+  pa[threadIdx.x] = a;
+  pb[threadIdx.x] = b;
+  __syncthreads();
+  for (int stride = 128; stride > 0; stride >>= 1) {
+    if (int(threadIdx.x) < stride) {
+      pa[threadIdx.x] += pa[threadIdx.x + stride];
+      pb[threadIdx.x] += pb[threadIdx.x + stride];
+    }
+    __syncthreads();
+  }
+  if (threadIdx.x == 0) {
+    sums[0] = pa[0];
+    sums[1] = pb[0];
+  }
+}
+
+__global__ void __launch_bounds__(kThreads)
+    pages_read_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* pages_read) {
+  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
+  if (x >= in.params.camera.width || y >= in.params.camera.height) return;
+  // Every thread that marks a page writes the same value: the races are benign.
+  const PageReadRecorder rec{&in, pages_read};
+  sample_pixel_with(in, x, y, rec);
+}
+
+// Marks the texels the bilinear taps of each sample read: full resolution where the four
+// taps' pages are available (as TexelReader decides), else the fallback's four taps.
+struct TexelTouchRecorder {
+  const RaySamplingInputs* in;
+  const std::uint64_t* camera_texel_offset;  // first full-resolution texel id of camera k
+  unsigned int* full_bits;
+  unsigned int* fallback_bits;
+
+  __device__ static void mark(unsigned int* bits, std::uint64_t id) {
+    atomicOr(bits + (id >> 5), 1u << (id & 31u));
+  }
+  __device__ bool read(std::uint32_t k, const LFCamera& cam, const glm::vec2& x,
+                       glm::vec4& colour) const {
+    colour = glm::vec4(0.f);
+    const BilinearTaps t = bilinear_taps(x.x, x.y, cam.width, cam.height);
+    const PageGridView& g = in->grid;
+    const PageTableView& tab = in->table;
+    const bool missing = tab.entry(g.page_of_texel(k, t.x0, t.y0)) == kNotResident ||
+                         tab.entry(g.page_of_texel(k, t.x1, t.y0)) == kNotResident ||
+                         tab.entry(g.page_of_texel(k, t.x0, t.y1)) == kNotResident ||
+                         tab.entry(g.page_of_texel(k, t.x1, t.y1)) == kNotResident;
+    if (!missing) {
+      const std::uint64_t base = camera_texel_offset[k];
+      mark(full_bits, base + std::uint64_t(t.y0) * cam.width + t.x0);
+      mark(full_bits, base + std::uint64_t(t.y0) * cam.width + t.x1);
+      mark(full_bits, base + std::uint64_t(t.y1) * cam.width + t.x0);
+      mark(full_bits, base + std::uint64_t(t.y1) * cam.width + t.x1);
+      return false;
+    }
+    const FallbackView& fb = in->fallback;
+    if (!fb.available()) return true;
+    const FallbackImageInfo& im = fb.images[k];
+    const float s = 1.f / float(fb.factor);
+    const BilinearTaps f = bilinear_taps(x.x * s, x.y * s, im.width, im.height);
+    const std::uint64_t base = im.offset / 4u;
+    mark(fallback_bits, base + std::uint64_t(f.y0) * im.width + f.x0);
+    mark(fallback_bits, base + std::uint64_t(f.y0) * im.width + f.x1);
+    mark(fallback_bits, base + std::uint64_t(f.y1) * im.width + f.x0);
+    mark(fallback_bits, base + std::uint64_t(f.y1) * im.width + f.x1);
+    return true;
+  }
+};
+
+__global__ void __launch_bounds__(kThreads)
+    texels_touched_kernel(const __grid_constant__ RaySamplingInputs in,
+                          const std::uint64_t* camera_texel_offset, unsigned int* full_bits,
+                          unsigned int* fallback_bits) {
+  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
+  if (x >= in.params.camera.width || y >= in.params.camera.height) return;
+  const TexelTouchRecorder rec{&in, camera_texel_offset, full_bits, fallback_bits};
+  sample_pixel_with(in, x, y, rec);
+}
+
+__global__ void popcount_kernel(const unsigned int* bits, std::size_t n, unsigned long long* out) {
+  unsigned long long c = 0;
+  for (std::size_t i = std::size_t(blockIdx.x) * blockDim.x + threadIdx.x; i < n;
+       i += std::size_t(gridDim.x) * blockDim.x)
+    c += __popc(bits[i]);
+  for (int o = 16; o > 0; o >>= 1) c += __shfl_down_sync(0xffffffffu, c, o);
+  if ((threadIdx.x & 31) == 0 && c) atomicAdd(out, c);
+}
+
+dim3 grid_for(int w, int h) {
+  return dim3((w + kBlockX - 1) / kBlockX, (h + kBlockY - 1) / kBlockY);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+
+DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightField* fallback)
+    : lf_(&lf) {
+  Stream s;
+  d_cameras_.resize(lf.camera_count(), "light-field cameras");
+  d_cameras_.upload(lf.cameras().data(), lf.camera_count(), s);
+  d_pages_.resize(lf.layout().camera_count(), "light-field page grid");
+  d_pages_.upload(lf.layout().cameras().data(), lf.layout().camera_count(), s);
+  if (fallback && fallback->bytes() > 0) {
+    if (fallback->camera_count() != lf.camera_count() || fallback->factor() != lf.fallback_factor())
+      throw Error("device light field: the fallback light field has " +
+                  std::to_string(fallback->camera_count()) + " cameras at factor " +
+                  std::to_string(fallback->factor()) + ", the light field " +
+                  std::to_string(lf.camera_count()) + " at " +
+                  std::to_string(lf.fallback_factor()));
+    d_fallback_texels_.resize(fallback->bytes(), "fallback light field");
+    d_fallback_texels_.upload(fallback->data().data(), fallback->bytes(), s);
+    std::vector<FallbackImageInfo> info(fallback->camera_count());
+    for (std::uint32_t k = 0; k < fallback->camera_count(); ++k) info[k] = fallback->info(k);
+    d_fallback_images_.resize(info.size(), "fallback image table");
+    d_fallback_images_.upload(info.data(), info.size(), s);
+    fallback_factor_ = fallback->factor();
+  }
+  s.synchronize();
+}
+
+RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const PageTableView& d_table,
+                                           const TileCandidatesView& d_tiles) const {
+  RaySamplingInputs in;
+  in.surface = lf_->surface();
+  in.cameras = {d_cameras_.data(), lf_->camera_count()};
+  in.grid = {d_pages_.data(), lf_->layout().camera_count(), lf_->layout().page_size(),
+             lf_->layout().page_count()};
+  in.table = d_table;
+  if (has_fallback())
+    in.fallback = {d_fallback_texels_.data(), d_fallback_images_.data(), fallback_factor_};
+  in.tiles = d_tiles;
+  in.params = params;
+  return in;
+}
+
+// ---------------------------------------------------------------------------------------
+
+LightFieldRenderer::LightFieldRenderer(const DeviceLightField& dlf, int width, int height)
+    : dlf_(dlf) {
+  if (width <= 0 || height <= 0)
+    throw Error("light-field renderer: viewport " + std::to_string(width) + "x" +
+                std::to_string(height));
+  const std::size_t n = std::size_t(width) * std::size_t(height);
+  frame_.width = width;
+  frame_.height = height;
+  frame_.colour.resize(4 * n, "light-field colour");
+  frame_.missing.resize(n, "light-field missing contribution");
+  frame_.lod.resize(n, "light-field LOD");
+  const dim3 g = grid_for(width, height);
+  d_block_sums_.resize(2 * std::size_t(g.x) * g.y, "light-field block sums");
+  d_sums_.resize(2, "light-field frame sums");
+  h_sums_ = PinnedBuffer<double>(2, "light-field frame sums");
+}
+
+void LightFieldRenderer::upload_tiles(const TileCandidates& tiles, cudaStream_t stream) {
+  const int w = frame_.width, h = frame_.height;
+  LFC_CHECK_MSG(tiles.tile_size >= 1 &&
+                    tiles.tiles_x == (std::uint32_t(w) + tiles.tile_size - 1) / tiles.tile_size &&
+                    tiles.tiles_y == (std::uint32_t(h) + tiles.tile_size - 1) / tiles.tile_size &&
+                    tiles.offsets.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y + 1 &&
+                    tiles.offsets.back() == tiles.cameras.size(),
+                "tile candidate lists do not match the " << w << " x " << h << " viewport");
+  const std::size_t n_off = tiles.offsets.size(), n_cam = tiles.cameras.size();
+  const std::size_t total = n_off + n_cam;
+  // The pinned buffer may still be read by the previous frame's copy.
+  if (tiles_in_flight_) tiles_copied_.synchronize();
+  if (h_tiles_.size() < total)
+    h_tiles_ = PinnedBuffer<std::uint32_t>(total + total / 2, "tile lists");
+  std::memcpy(h_tiles_.data(), tiles.offsets.data(), n_off * 4);
+  std::memcpy(h_tiles_.data() + n_off, tiles.cameras.data(), n_cam * 4);
+  if (d_offsets_.size() < n_off) d_offsets_.resize(n_off, "tile offsets");
+  if (d_cameras_.size() < std::max<std::size_t>(1, n_cam))
+    d_cameras_.resize(std::max<std::size_t>(1, n_cam + n_cam / 2), "tile candidates");
+  d_offsets_.upload(h_tiles_.data(), n_off, stream);
+  d_cameras_.upload(h_tiles_.data() + n_off, n_cam, stream);
+  tiles_copied_.record(stream);
+  tiles_in_flight_ = true;
+  d_tiles_ = {d_offsets_.data(), d_cameras_.data(), tiles.tiles_x, tiles.tiles_y, tiles.tile_size};
+  tile_bytes_ = total * 4;
+}
+
+RaySamplingInputs LightFieldRenderer::last_inputs(const RenderParams& params,
+                                                  const PageTableView& d_table) const {
+  LFC_CHECK_MSG(params.camera.width == frame_.width && params.camera.height == frame_.height,
+                "render parameters for " << params.camera.width << "x" << params.camera.height
+                                         << ", renderer for " << frame_.width << "x"
+                                         << frame_.height);
+  LFC_CHECK_MSG(d_table.slot_of_page != nullptr, "no page table");
+  LFC_CHECK_MSG(d_table.page_size == dlf_.light_field().page_size(),
+                "page table has page size " << d_table.page_size << ", light field "
+                                            << dlf_.light_field().page_size());
+  return dlf_.inputs(params, d_table, d_tiles_);
+}
+
+void LightFieldRenderer::render(const RenderParams& params, const TileCandidates& tiles,
+                                const PageTableView& d_table, cudaStream_t stream) {
+  upload_tiles(tiles, stream);
+  const RaySamplingInputs in = last_inputs(params, d_table);
+  const dim3 g = grid_for(frame_.width, frame_.height);
+  render_kernel<<<g, dim3(kBlockX, kBlockY), 0, stream>>>(
+      in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(), d_block_sums_.data());
+  LFC_CUDA_CHECK_LAUNCH();
+  frame_sums_kernel<<<1, 256, 0, stream>>>(d_block_sums_.data(), int(g.x * g.y), d_sums_.data());
+  LFC_CUDA_CHECK_LAUNCH();
+  d_sums_.download(h_sums_.data(), 2, stream);
+  done_.record(stream);
+  rendered_ = true;
+}
+
+void LightFieldRenderer::poison(cudaStream_t stream) {
+  frame_.colour.fill_bytes(0xcd, stream);
+  frame_.missing.fill_bytes(0xff, stream);  // NaN
+  frame_.lod.fill_bytes(0xff, stream);
+}
+
+void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing) {
+  LFC_CHECK_MSG(rendered_, "light-field renderer: no frame rendered yet");
+  done_.synchronize();
+  weight_required = h_sums_[0];
+  weight_missing = h_sums_[1];
+}
+
+void LightFieldRenderer::download(LightFieldFrame& out, cudaStream_t stream) {
+  const int w = frame_.width, h = frame_.height;
+  out.colour = ImageRGBA8(w, h);
+  out.missing = ImageF(w, h);
+  out.lod = ImageGray8(w, h);
+  out.colour_float = ImageRGBAF();
+  frame_.colour.download(out.colour.pixels.data(), out.colour.pixels.size(), stream);
+  frame_.missing.download(out.missing.pixels.data(), out.missing.pixels.size(), stream);
+  frame_.lod.download(out.lod.pixels.data(), out.lod.pixels.size(), stream);
+  LFC_CUDA_CHECK(cudaStreamSynchronize(stream));
+  frame_sums(out.weight_required, out.weight_missing);
+}
+
+void LightFieldRenderer::pages_read(const RenderParams& params, const TileCandidates& tiles,
+                                    std::vector<PageIndex>& out, cudaStream_t stream) {
+  upload_tiles(tiles, stream);
+  // Residency does not change which pages are queried: any table will do.
+  PageTableView none;
+  none.slot_of_page = reinterpret_cast<const std::int32_t*>(1);  // never dereferenced
+  none.page_size = dlf_.light_field().page_size();
+  const RaySamplingInputs in = last_inputs(params, none);
+  const PageIndex n = dlf_.light_field().layout().page_count();
+  DeviceBuffer<std::uint8_t> d_read(n, "pages read");
+  d_read.fill_bytes(0, stream);
+  pages_read_kernel<<<grid_for(frame_.width, frame_.height), dim3(kBlockX, kBlockY), 0, stream>>>(
+      in, d_read.data());
+  LFC_CUDA_CHECK_LAUNCH();
+  std::vector<std::uint8_t> read(n);
+  d_read.download(read.data(), n, stream);
+  LFC_CUDA_CHECK(cudaStreamSynchronize(stream));
+  out.clear();
+  for (PageIndex p = 0; p < n; ++p)
+    if (read[p]) out.push_back(p);
+}
+
+void LightFieldRenderer::texels_touched(const RenderParams& params, const TileCandidates& tiles,
+                                        const PageTableView& d_table, std::uint64_t& full_texels,
+                                        std::uint64_t& fallback_texels, cudaStream_t stream) {
+  upload_tiles(tiles, stream);
+  const RaySamplingInputs in = last_inputs(params, d_table);
+  const LightField& lf = dlf_.light_field();
+  std::vector<std::uint64_t> offsets(lf.camera_count());
+  std::uint64_t total = 0;
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    offsets[k] = total;
+    total += std::uint64_t(lf.camera(k).width) * lf.camera(k).height;
+  }
+  const std::uint64_t fb_total = std::max<std::uint64_t>(1, dlf_.fallback_bytes() / 4);
+  DeviceBuffer<std::uint64_t> d_offsets(offsets.size(), "texel offsets");
+  d_offsets.upload(offsets.data(), offsets.size(), stream);
+  DeviceBuffer<unsigned int> full_bits((total + 31) / 32, "touched texels");
+  DeviceBuffer<unsigned int> fb_bits((fb_total + 31) / 32, "touched fallback texels");
+  full_bits.fill_bytes(0, stream);
+  fb_bits.fill_bytes(0, stream);
+  texels_touched_kernel<<<grid_for(frame_.width, frame_.height), dim3(kBlockX, kBlockY), 0,
+                          stream>>>(in, d_offsets.data(), full_bits.data(), fb_bits.data());
+  LFC_CUDA_CHECK_LAUNCH();
+  DeviceBuffer<unsigned long long> counts(2, "touched counts");
+  counts.fill_bytes(0, stream);
+  popcount_kernel<<<256, 256, 0, stream>>>(full_bits.data(), full_bits.size(), counts.data());
+  LFC_CUDA_CHECK_LAUNCH();
+  popcount_kernel<<<256, 256, 0, stream>>>(fb_bits.data(), fb_bits.size(), counts.data() + 1);
+  LFC_CUDA_CHECK_LAUNCH();
+  unsigned long long h[2];
+  counts.download(h, 2, stream);
+  LFC_CUDA_CHECK(cudaStreamSynchronize(stream));
+  full_texels = h[0];
+  fallback_texels = h[1];
+}
+
+void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
+                        const TileCandidates& tiles, const PageTableView& h_table,
+                        std::uint64_t slot_count, LightFieldFrame& out) {
+  const LightField& lf = dlf.light_field();
+  LFC_CHECK_MSG(h_table.slot_of_page != nullptr, "no page table");
+  LFC_CHECK_MSG(h_table.page_size == lf.page_size(), "page table has page size "
+                                                         << h_table.page_size << ", light field "
+                                                         << lf.page_size());
+  Stream s;
+  const std::uint64_t page_bytes = std::uint64_t(lf.page_size()) * lf.page_size() * 4;
+  DeviceBuffer<std::int32_t> d_table(lf.layout().page_count(), "index table");
+  d_table.upload(h_table.slot_of_page, d_table.size(), s);
+  DeviceBuffer<std::uint8_t> d_slots(std::max<std::uint64_t>(1, slot_count * page_bytes), "slots");
+  if (slot_count) d_slots.upload(h_table.slot_texels, slot_count * page_bytes, s);
+  PageTableView dv{d_table.data(), d_slots.data(), lf.page_size()};
+  LightFieldRenderer r(dlf, params.camera.width, params.camera.height);
+  r.poison(s);
+  r.render(params, tiles, dv, s);
+  r.download(out, s);
+}
+
+}  // namespace lfc::cuda

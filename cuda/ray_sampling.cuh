@@ -1,0 +1,117 @@
+// CUDA launcher of light-field ray sampling (mirrors core/lightfield/ray_sampling_cpu.h):
+// one thread per pixel runs lfc::sample_pixel, the same LFC_HOST_DEVICE body as the CPU
+// reference, reading the index table and slot pool of the device page cache (or any
+// device PageTableView) and the always-resident fallback light field. It writes the
+// premultiplied RGBA8 colour, the per-pixel missing contribution and level of detail, and
+// the frame's required / missing weight sums (per-block partial sums added in a fixed
+// order, so the sums do not depend on scheduling). The kernel is compiled without FMA
+// contraction, so it computes the same floats as the host reference: identical page
+// sets, and colours within rounding of the CPU's.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "cuda/gpu_memory.cuh"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/page_store.h"
+#include "vtklfc/core/lightfield/ray_sampling.h"
+#include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+#include "vtklfc/core/lightfield/tile_candidates.h"
+
+namespace lfc::cuda {
+
+/// The parts of a light field that stay on the device: cameras, page grid and the complete
+/// fallback light field. Built once per light field.
+class DeviceLightField {
+ public:
+  /// `fallback` may be null: ray sampling then has no fallback (missing samples are
+  /// transparent, LOD none). Synchronous (start-up).
+  DeviceLightField(const LightField& lf, const FallbackLightField* fallback);
+
+  const LightField& light_field() const { return *lf_; }
+  /// RaySamplingInputs with device pointers for everything but the table and tiles.
+  RaySamplingInputs inputs(const RenderParams& params, const PageTableView& d_table,
+                           const TileCandidatesView& d_tiles) const;
+  std::uint64_t fallback_bytes() const { return d_fallback_texels_.bytes(); }
+  bool has_fallback() const { return !d_fallback_texels_.empty(); }
+
+ private:
+  const LightField* lf_;
+  DeviceBuffer<LFCamera> d_cameras_;
+  DeviceBuffer<CameraPages> d_pages_;
+  DeviceBuffer<std::uint8_t> d_fallback_texels_;
+  DeviceBuffer<FallbackImageInfo> d_fallback_images_;
+  std::uint32_t fallback_factor_ = 1;
+};
+
+/// Device outputs of one frame, width x height.
+struct DeviceFrame {
+  int width = 0, height = 0;
+  DeviceBuffer<std::uint8_t> colour;  ///< RGBA8 premultiplied
+  DeviceBuffer<float> missing;        ///< missing weight / required weight per pixel
+  DeviceBuffer<std::uint8_t> lod;     ///< PixelLod per pixel
+};
+
+/// Renders frames of one light field for one viewport size; holds the per-frame device
+/// buffers (candidate lists, outputs, block sums) so frames allocate nothing once warm.
+class LightFieldRenderer {
+ public:
+  LightFieldRenderer(const DeviceLightField& dlf, int width, int height);
+
+  /// Enqueues one frame on `stream`: copies the candidate lists through pinned memory
+  /// (waiting on the host only if the previous frame's copy has not left it yet), then
+  /// ray sampling of every pixel through `d_table` (device memory, e.g.
+  /// DevicePageCache::view(); the caller orders `stream` after its uploads).
+  void render(const RenderParams& params, const TileCandidates& tiles, const PageTableView& d_table,
+              cudaStream_t stream);
+  /// Fills the outputs with a poison pattern (colour 0xCD, missing NaN, LOD 255).
+  void poison(cudaStream_t stream);
+
+  const DeviceFrame& frame() const { return frame_; }
+  /// Waits for the last frame and returns its sums (required, missing weight).
+  void frame_sums(double& weight_required, double& weight_missing);
+  /// Waits and copies the last frame into `out` (colour, missing, lod, sums).
+  void download(LightFieldFrame& out, cudaStream_t stream);
+
+  /// Every page the last render's rays query (ground truth for page testing, as
+  /// lfc::pages_read_exact), recorded on the device with the same sampling body.
+  /// Synchronous.
+  void pages_read(const RenderParams& params, const TileCandidates& tiles,
+                  std::vector<PageIndex>& out, cudaStream_t stream);
+
+  /// Distinct full-resolution and fallback texels the frame's bilinear taps touch, for
+  /// the memory-traffic floor (each would be read from memory at least once). Synchronous.
+  void texels_touched(const RenderParams& params, const TileCandidates& tiles,
+                      const PageTableView& d_table, std::uint64_t& full_texels,
+                      std::uint64_t& fallback_texels, cudaStream_t stream);
+
+  /// Bytes of candidate lists of the last frame (copied host -> device).
+  std::uint64_t tile_bytes() const { return tile_bytes_; }
+
+ private:
+  void upload_tiles(const TileCandidates& tiles, cudaStream_t stream);
+  RaySamplingInputs last_inputs(const RenderParams& params, const PageTableView& d_table) const;
+
+  const DeviceLightField& dlf_;
+  DeviceFrame frame_;
+  DeviceBuffer<std::uint32_t> d_offsets_, d_cameras_;
+  PinnedBuffer<std::uint32_t> h_tiles_;
+  Event tiles_copied_;
+  bool tiles_in_flight_ = false;
+  TileCandidatesView d_tiles_;
+  std::uint64_t tile_bytes_ = 0;
+  DeviceBuffer<double> d_block_sums_;  // 2 per block
+  DeviceBuffer<double> d_sums_;        // 2
+  PinnedBuffer<double> h_sums_;
+  Event done_;
+  bool rendered_ = false;
+};
+
+/// Synchronous convenience with the interface of lfc::render_light_field_cpu: uploads the
+/// host table and slot texels, renders on the device, downloads into `out`. For tests.
+void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
+                        const TileCandidates& tiles, const PageTableView& h_table,
+                        std::uint64_t slot_count, LightFieldFrame& out);
+
+}  // namespace lfc::cuda
