@@ -530,12 +530,24 @@ GpuBenchReport run_gpu_bench(const GpuBenchOptions& options) {
     throw Error("bench gpu: image size must be at least 16x16 and repeats at least 1");
   GpuBenchReport report;
   report.device = device_summary();
-  bench_copy_ceilings(options, report);
-  bench_page_uploads(options, report);
-  bench_lf_render(options, report);
-  bench_strategy_step(options, report);
-  bench_ssim(options, report);
-  bench_compositor(options, report);
+  bench_copy_ceilings(options, report);  // the ceilings every other row is compared with
+  // A group that fails reports its error as a row; the others still run.
+  const struct {
+    const char* name;
+    void (*run)(const GpuBenchOptions&, GpuBenchReport&);
+  } groups[] = {{"upload", bench_page_uploads},
+                {"render", bench_lf_render},
+                {"strategy", bench_strategy_step},
+                {"ssim", bench_ssim},
+                {"compositor", bench_compositor}};
+  for (const auto& g : groups) {
+    try {
+      g.run(options, report);
+    } catch (const std::exception& e) {
+      report.add(g.name, "ERROR", 0.0, "", e.what());
+      cudaGetLastError();
+    }
+  }
   return report;
 }
 

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The ONE command a device call runs (see docs/benchmarks.md): builds core + cuda + lfcvr +
+# the GPU tests, runs the GPU tests and `lfcvr bench gpu`, keeps the logs under $OUT and
+# prints a short table last. Usage on the device (after scripts/gpu/prepare.sh here):
+#   cd .devsrc && bash scripts/gpu/device-run.sh [--quick]
+set -uo pipefail
+cd "$(dirname "$0")/../.."
+OUT=${OUT:-$PWD/out}
+mkdir -p "$OUT"
+quick=""
+[[ "${1:-}" == "--quick" ]] && quick="--quick"
+t0=$(date +%s)
+nvidia-smi --query-gpu=name,driver_version,memory.total,memory.used,clocks.sm,clocks.max.sm,clocks.max.mem,pcie.link.gen.current,pcie.link.width.current \
+  --format=csv >"$OUT/gpu.txt" 2>&1
+if ! bash scripts/gpu/device-build.sh >"$OUT/build.log" 2>&1; then
+  grep -E "error|Error" "$OUT/build.log" | head -40
+  tail -20 "$OUT/build.log"
+  echo "device-run: BUILD FAILED"
+  exit 1
+fi
+t1=$(date +%s)
+# The render kernel's machine code and resource use, for the notes.
+{
+  grep -A2 "render_kernel\|ssim_tiles\|scatter_pages\|composite_kernel" "$OUT/build.log" | grep -E "Used|spill|stack" || true
+  if command -v cuobjdump >/dev/null; then
+    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o |
+      awk '/Function : .*render_kernel/{f=1} /Function : .*frame_sums/{f=0} f' >"$OUT/render.sass"
+    echo "render_kernel SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/render.sass")"
+    grep -oE "(LDG|LDL|STL|LDS|STG|LDC)[.A-Z0-9]*" "$OUT/render.sass" | sort | uniq -c
+  fi
+} >"$OUT/kernels.txt" 2>&1
+
+# GPU tests: each binary directly (their printed statistics go to the log).
+test_rc=0
+: >"$OUT/tests.log"
+for t in build-gpu/tests/cuda/cuda_*_test; do
+  echo "=== $t" >>"$OUT/tests.log"
+  timeout 150 "$t" >>"$OUT/tests.log" 2>&1 || test_rc=1
+done
+t2=$(date +%s)
+timeout 240 ./build-gpu/app/lfcvr bench gpu $quick --json "$OUT/bench.json" >"$OUT/bench.txt" 2>&1
+bench_rc=$?
+t3=$(date +%s)
+
+echo "== kernels"; cat "$OUT/kernels.txt" | head -30
+echo "== tests (rc $test_rc)"
+grep -E "^\[  (PASSED|FAILED) |^\[==========\] [0-9]+ tests? from .* ran|^    |Failure|Expected|Which is|actual|error" "$OUT/tests.log" | head -70
+echo "== bench (rc $bench_rc)"
+cat "$OUT/bench.txt"
+echo "== time: build $((t1 - t0)) s, tests $((t2 - t1)) s, bench $((t3 - t2)) s"
+cat "$OUT/gpu.txt"
+[[ $test_rc == 0 && $bench_rc == 0 ]]
