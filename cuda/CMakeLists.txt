@@ -6,6 +6,7 @@ add_library(lfc_cuda
   gpu_memory.cu
   page_cache.cu
   ray_sampling.cu
+  ray_sampling_fast.cu
   compositor.cu
   ssim.cu
   bench_gpu.cu
@@ -25,4 +26,7 @@ endif()
 # nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
 set_source_files_properties(ray_sampling.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
+# RenderPrecision::Fast: the same kernel source with contraction and approximate division.
+set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
+  COMPILE_OPTIONS "--fmad=true;-prec-div=false;-prec-sqrt=false")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

@@ -86,6 +86,7 @@ __global__ void copy_kernel(const uint4* __restrict__ src, uint4* __restrict__ d
 }
 
 int reps(const GpuBenchOptions& o, int full) {
+  if (o.repeats > 0) return o.repeats;
   return o.quick ? std::max(3, full / 10) : full;
 }
 
@@ -207,8 +208,9 @@ void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) 
     const std::uint32_t tiles = std::uint32_t(std::ceil(std::sqrt(double(4 * n))));
     const HostPageSource src(side, tiles, std::min<std::size_t>(256u << 20, 2 * n * page_bytes));
     const PageIndex pages = src.layout().page_count();
-    for (int mode = 0; mode < 2; ++mode) {
+    for (int mode = 0; mode < 3; ++mode) {
       DeviceCacheSettings ds;
+      ds.staging_threads = mode == 2 ? 8 : 1;
       ds.request_bytes = std::uint64_t(n) * page_bytes;
       ds.staging_bytes = mode == 0 ? std::uint64_t(n) * page_bytes : (64ull << 20);
       ds.flush_bytes = mode == 0 ? 0 : (8ull << 20);
@@ -229,7 +231,7 @@ void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) 
           const std::int32_t s = cache.start_load(p);
           batch.push_back({p, s});
         }
-        if (mode == 1) start.record(dev.upload_stream());
+        if (mode != 0) start.record(dev.upload_stream());
         const double t0 = now_ms();
         dev.upload(batch.data(), batch.size());
         const double t1 = now_ms();
@@ -257,7 +259,10 @@ void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) 
                    "PageSource::read_page into the pinned ring, one thread");
       } else {
         const double gb = bytes / (median(wall_ms) * 1e6);
-        report.add("upload", "device cache, end to end " + kb, gb, "GB/s",
+        report.add("upload",
+                   "device cache, end to end, " + std::to_string(ds.staging_threads) +
+                       (ds.staging_threads > 1 ? " threads " : " thread ") + kb,
+                   gb, "GB/s",
                    fmt(100.0 * gb / report.h2d_gbps, 1) +
                        "% of h2d; staging overlapped with 8 MB copies, wall clock");
       }
@@ -389,20 +394,36 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
                    " cameras per 16x16 tile; build_tile_candidates, host, one thread");
     std::vector<PageIndex> read;
     r.pages_read(params, tiles, read, stream);
-    for (int part = 0; part < 2; ++part) {
-      const PageTableView& table = part ? t_partial : t_all;
+    // Exact (the default) all and half resident, then Fast all resident. (The order is
+    // relied on by scripts/gpu/device-run.sh to profile the full-aperture exact frame.)
+    double floor_all_ms = 0.0, exact_all_ms = 0.0;
+    for (int variant = 0; variant < 3; ++variant) {
+      const bool half = variant == 1;
+      const RenderPrecision prec = variant == 2 ? RenderPrecision::Fast : RenderPrecision::Exact;
+      const PageTableView& table = half ? t_partial : t_all;
       const double ms = time_median_ms(stream, 3, reps(options, 40),
-                                       [&] { r.render(params, tiles, table, stream); });
+                                       [&] { r.render(params, tiles, table, stream, prec); });
       double req = 0.0, miss = 0.0;
       r.frame_sums(req, miss);
+      const std::string what =
+          std::string("LF ") + a.name +
+          (variant == 0 ? ", all resident " : (half ? ", half resident " : ", all, Fast ")) + res;
+      if (variant == 2) {
+        report.add("render", what, ms, "ms",
+                   "FMA + approximate division: " + fmt(exact_all_ms / ms, 2) +
+                       "x the exact kernel; " + fmt(ms / floor_all_ms, 1) + "x floor");
+        continue;
+      }
       std::uint64_t full = 0, fbt = 0;
       r.texels_touched(params, tiles, table, full, fbt, stream);
       const double px = double(options.width) * options.height;
       const double bytes = 4.0 * double(full) + 4.0 * double(fbt) + 9.0 * px +
                            double(r.tile_bytes()) + 4.0 * double(read.size());
       const double floor_ms = bytes / (report.d2d_gbps * 1e6);
-      const std::string what =
-          std::string("LF ") + a.name + (part ? ", half resident " : ", all resident ") + res;
+      if (variant == 0) {
+        floor_all_ms = floor_ms;
+        exact_all_ms = ms;
+      }
       report.add("render", what, ms, "ms",
                  "floor " + fmt(floor_ms * 1e3, 1) + " us = " + fmt(bytes / 1e6, 1) + " MB (" +
                      fmt(4.0 * full / 1e6, 1) + " MB full texels, " + fmt(4.0 * fbt / 1e6, 1) +
@@ -526,8 +547,13 @@ void bench_compositor(const GpuBenchOptions& options, GpuBenchReport& report) {
 
 GpuBenchReport run_gpu_bench(const GpuBenchOptions& options) {
   if (device_count() == 0) throw Error("bench gpu: no usable CUDA device");
-  if (options.width < 16 || options.height < 16 || options.repeats < 1)
-    throw Error("bench gpu: image size must be at least 16x16 and repeats at least 1");
+  if (options.width < 16 || options.height < 16 || options.repeats < 0)
+    throw Error("bench gpu: image size must be at least 16x16 and repeats not negative");
+  const std::vector<std::string> known = {"upload", "render", "strategy", "ssim", "compositor"};
+  for (const std::string& g : options.groups)
+    if (std::find(known.begin(), known.end(), g) == known.end())
+      throw Error("bench gpu: unknown group '" + g +
+                  "' (upload, render, strategy, ssim, compositor)");
   GpuBenchReport report;
   report.device = device_summary();
   bench_copy_ceilings(options, report);  // the ceilings every other row is compared with
@@ -541,6 +567,9 @@ GpuBenchReport run_gpu_bench(const GpuBenchOptions& options) {
                 {"ssim", bench_ssim},
                 {"compositor", bench_compositor}};
   for (const auto& g : groups) {
+    if (!options.groups.empty() &&
+        std::find(options.groups.begin(), options.groups.end(), g.name) == options.groups.end())
+      continue;
     try {
       g.run(options, report);
     } catch (const std::exception& e) {

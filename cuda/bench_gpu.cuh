@@ -17,7 +17,7 @@ namespace lfc::cuda {
 struct GpuBenchOptions {
   int width = 1280;
   int height = 720;
-  int repeats = 30;    ///< timed repetitions per row (median reported)
+  int repeats = 0;     ///< timed repetitions per row (median reported); 0: each row's default
   bool quick = false;  ///< smaller buffers and fewer repeats (smoke test)
   /// Page sides P for the upload rows: P * P * 4 bytes, 64 KB .. 1 MB by default.
   std::vector<std::uint32_t> page_sides{128, 256, 512};
@@ -25,6 +25,9 @@ struct GpuBenchOptions {
   std::uint32_t cameras = 1024;
   /// Page counts of the strategy-step rows.
   std::vector<std::uint32_t> strategy_pages{10000, 100000, 1000000};
+  /// Groups to run after the copy ceilings (empty: all): upload, render, strategy, ssim,
+  /// compositor.
+  std::vector<std::string> groups;
 };
 
 /// One measured quantity.

@@ -123,6 +123,74 @@ void StagingRing::retire(std::uint64_t begin, std::uint64_t end, cudaStream_t st
 }
 
 // ---------------------------------------------------------------------------------------
+// StagingWorkers
+
+StagingWorkers::StagingWorkers(int threads) {
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+}
+
+StagingWorkers::~StagingWorkers() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  start_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void StagingWorkers::drain() {
+  for (std::size_t i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) {
+    try {
+      (*fn_)(i);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
+  }
+}
+
+void StagingWorkers::work() {
+  std::uint64_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+    }
+    drain();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --busy_;
+    }
+    finished_.notify_one();
+  }
+}
+
+void StagingWorkers::run(std::size_t count, const std::function<void(std::size_t)>& fn) {
+  if (count == 0) return;
+  if (workers_.empty() || count == 1) {
+    for (std::size_t i = 0; i < count; ++i) fn(i);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    fn_ = &fn;
+    count_ = count;
+    next_.store(0);
+    error_ = nullptr;
+    busy_ = int(workers_.size());
+    ++generation_;
+  }
+  start_.notify_all();
+  drain();
+  std::unique_lock<std::mutex> lock(mutex_);
+  finished_.wait(lock, [&] { return busy_ == 0; });
+  fn_ = nullptr;
+  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+}
+
+// ---------------------------------------------------------------------------------------
 // DevicePageCache
 
 DevicePageCache::DevicePageCache(PageIndex page_count, std::uint32_t page_size,
@@ -184,6 +252,11 @@ DevicePageCache::DevicePageCache(PageIndex page_count, std::uint32_t page_size,
         << ": the cache is smaller";
   message_ = msg.str();
   readers_.resize(kReaderRing);
+  if (settings.staging_threads < 1 || settings.staging_threads > 256)
+    throw Error("device page cache: staging threads must be 1..256, got " +
+                std::to_string(settings.staging_threads));
+  if (settings.staging_threads > 1)
+    workers_ = std::make_unique<StagingWorkers>(settings.staging_threads);
 }
 
 DevicePageCache::~DevicePageCache() {
@@ -250,7 +323,6 @@ void DevicePageCache::upload(const SlotAssignment* uploads, std::size_t count) {
     evictions_checked_ = ev.size();
     if (run_open_ && (ring_.would_wrap(page_bytes_, 16) || pending_.size() >= max_pending)) flush();
     const std::uint64_t off = ring_.reserve(page_bytes_, 16, stats_.staging_waits);
-    source_->read_page(u.page, ring_.host(off));
     if (!run_open_) {
       run_begin_ = off;
       run_open_ = true;
@@ -262,6 +334,21 @@ void DevicePageCache::upload(const SlotAssignment* uploads, std::size_t count) {
     stats_.bytes_uploaded += page_bytes_;
     if (flush_bytes_ && run_end_ - run_begin_ >= flush_bytes_) flush();
   }
+  read_pending();  // the texels are in the ring when upload() returns
+}
+
+void DevicePageCache::read_pending() {
+  const std::size_t n = pending_.size() - unread_;
+  if (n == 0) return;
+  const UploadDesc* first = pending_.data() + unread_;
+  const std::function<void(std::size_t)> read = [&](std::size_t i) {
+    source_->read_page(first[i].page, ring_.host(first[i].offset));
+  };
+  if (workers_)
+    workers_->run(n, read);
+  else
+    for (std::size_t i = 0; i < n; ++i) read(i);
+  unread_ = pending_.size();
 }
 
 void DevicePageCache::publish() {
@@ -336,6 +423,7 @@ void DevicePageCache::flush() {
   evictions_applied_ = evictions_checked_ = e1;
 
   // 2. Staged pages: one copy of the whole run, descriptors, scatter, then the entries.
+  read_pending();
   if (!pending_.empty()) {
     const std::uint32_t n = std::uint32_t(pending_.size());
     LFC_CUDA_CHECK(cudaMemcpyAsync(ring_.device(run_begin_), ring_.host(run_begin_),
@@ -359,6 +447,7 @@ void DevicePageCache::flush() {
     ring_.retire(run_begin_, run_end_, stream_);
     for (const UploadDesc& d : pending_) pending_mark_[d.page] = 0;
     pending_.clear();
+    unread_ = 0;
     run_open_ = false;
   }
 }

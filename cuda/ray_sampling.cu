@@ -4,66 +4,15 @@
 #include <cmath>
 #include <cstring>
 
+#define LFC_RS_VARIANT exact
+#include "cuda/ray_sampling_kernels.cuh"
+
 namespace lfc::cuda {
 
 namespace {
 
-constexpr int kBlockX = 16, kBlockY = 16;  // one 16 x 16 tile: one candidate list per block
-constexpr int kThreads = kBlockX * kBlockY;
-
-__device__ inline std::uint8_t to_u8(float v) {
-  const float c = v < 0.f ? 0.f : (v > 1.f ? 1.f : v);
-  return std::uint8_t(lroundf(c * 255.f));  // as std::lround on the host
-}
-
-__device__ inline void block_sum2(double& a, double& b, double* scratch) {
-  for (int o = 16; o > 0; o >>= 1) {
-    a += __shfl_down_sync(0xffffffffu, a, o);
-    b += __shfl_down_sync(0xffffffffu, b, o);
-  }
-  const int tid = threadIdx.y * blockDim.x + threadIdx.x;
-  const int lane = tid & 31, warp = tid >> 5;
-  if (lane == 0) {
-    scratch[2 * warp] = a;
-    scratch[2 * warp + 1] = b;
-  }
-  __syncthreads();
-  if (warp == 0) {
-    a = lane < kThreads / 32 ? scratch[2 * lane] : 0.0;
-    b = lane < kThreads / 32 ? scratch[2 * lane + 1] : 0.0;
-    for (int o = 16; o > 0; o >>= 1) {
-      a += __shfl_down_sync(0xffffffffu, a, o);
-      b += __shfl_down_sync(0xffffffffu, b, o);
-    }
-  }
-}
-
-// The input struct is a __grid_constant__ parameter: sample_pixel takes its address (its
-// readers hold a pointer to it) without the kernel copying it to local memory.
-__global__ void __launch_bounds__(kThreads)
-    render_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
-                  float* missing, std::uint8_t* lod, double* block_sums) {
-  __shared__ double scratch[2 * kThreads / 32];
-  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
-  const int w = in.params.camera.width, h = in.params.camera.height;
-  double req = 0.0, miss = 0.0;
-  if (x < w && y < h) {
-    const PixelSample s = sample_pixel(in, x, y);
-    const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
-    reinterpret_cast<uchar4*>(colour)[i] =
-        make_uchar4(to_u8(s.rgba[0]), to_u8(s.rgba[1]), to_u8(s.rgba[2]), to_u8(s.rgba[3]));
-    missing[i] = s.required > 0.f ? s.missing / s.required : 0.f;
-    lod[i] = s.lod;
-    req = s.required;
-    miss = s.missing;
-  }
-  block_sum2(req, miss, scratch);
-  if (threadIdx.x == 0 && threadIdx.y == 0) {
-    const std::size_t b = std::size_t(blockIdx.y) * gridDim.x + blockIdx.x;
-    block_sums[2 * b] = req;
-    block_sums[2 * b + 1] = miss;
-  }
-}
+constexpr int kBlockX = detail::kRenderBlockX, kBlockY = detail::kRenderBlockY;
+constexpr int kThreads = detail::kRenderThreads;
 
 // Fixed-order sum of the block sums (one block): the frame sums do not depend on scheduling.
 __global__ void __launch_bounds__(256)
@@ -269,13 +218,17 @@ RaySamplingInputs LightFieldRenderer::last_inputs(const RenderParams& params,
 }
 
 void LightFieldRenderer::render(const RenderParams& params, const TileCandidates& tiles,
-                                const PageTableView& d_table, cudaStream_t stream) {
+                                const PageTableView& d_table, cudaStream_t stream,
+                                RenderPrecision precision) {
   upload_tiles(tiles, stream);
   const RaySamplingInputs in = last_inputs(params, d_table);
   const dim3 g = grid_for(frame_.width, frame_.height);
-  render_kernel<<<g, dim3(kBlockX, kBlockY), 0, stream>>>(
-      in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(), d_block_sums_.data());
-  LFC_CUDA_CHECK_LAUNCH();
+  if (precision == RenderPrecision::Fast)
+    detail::launch_render_fast(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
+                               d_block_sums_.data(), stream);
+  else
+    detail::exact::launch_render(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
+                                 d_block_sums_.data(), stream);
   frame_sums_kernel<<<1, 256, 0, stream>>>(d_block_sums_.data(), int(g.x * g.y), d_sums_.data());
   LFC_CUDA_CHECK_LAUNCH();
   d_sums_.download(h_sums_.data(), 2, stream);
@@ -368,7 +321,7 @@ void LightFieldRenderer::texels_touched(const RenderParams& params, const TileCa
 
 void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
                         const TileCandidates& tiles, const PageTableView& h_table,
-                        std::uint64_t slot_count, LightFieldFrame& out) {
+                        std::uint64_t slot_count, LightFieldFrame& out, RenderPrecision precision) {
   const LightField& lf = dlf.light_field();
   LFC_CHECK_MSG(h_table.slot_of_page != nullptr, "no page table");
   LFC_CHECK_MSG(h_table.page_size == lf.page_size(), "page table has page size "
@@ -383,7 +336,7 @@ void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
   PageTableView dv{d_table.data(), d_slots.data(), lf.page_size()};
   LightFieldRenderer r(dlf, params.camera.width, params.camera.height);
   r.poison(s);
-  r.render(params, tiles, dv, s);
+  r.render(params, tiles, dv, s, precision);
   r.download(out, s);
 }
 

@@ -21,6 +21,13 @@
 
 namespace lfc::cuda {
 
+/// How the render kernel computes its floats. Exact (the default): no FMA contraction,
+/// IEEE division and square root, so every float is the host reference's (identical page
+/// sets, colours within rounding). Fast: FMA contraction and approximate division and
+/// square root: fewer instructions, floats within a few ulp of the reference, so a tap on
+/// a texel or page boundary may land on the other side (the page test's margins cover it).
+enum class RenderPrecision { Exact, Fast };
+
 /// The parts of a light field that stay on the device: cameras, page grid and the complete
 /// fallback light field. Built once per light field.
 class DeviceLightField {
@@ -64,7 +71,7 @@ class LightFieldRenderer {
   /// ray sampling of every pixel through `d_table` (device memory, e.g.
   /// DevicePageCache::view(); the caller orders `stream` after its uploads).
   void render(const RenderParams& params, const TileCandidates& tiles, const PageTableView& d_table,
-              cudaStream_t stream);
+              cudaStream_t stream, RenderPrecision precision = RenderPrecision::Exact);
   /// Fills the outputs with a poison pattern (colour 0xCD, missing NaN, LOD 255).
   void poison(cudaStream_t stream);
 
@@ -112,6 +119,7 @@ class LightFieldRenderer {
 /// host table and slot texels, renders on the device, downloads into `out`. For tests.
 void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
                         const TileCandidates& tiles, const PageTableView& h_table,
-                        std::uint64_t slot_count, LightFieldFrame& out);
+                        std::uint64_t slot_count, LightFieldFrame& out,
+                        RenderPrecision precision = RenderPrecision::Exact);
 
 }  // namespace lfc::cuda

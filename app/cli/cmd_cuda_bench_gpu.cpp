@@ -53,6 +53,11 @@ void add_bench_gpu_command(CLI::App& app) {
   cmd->add_option("--height", args->options.height, "Frame height")->check(CLI::Range(16, 16384));
   cmd->add_option("--repeats", args->options.repeats, "Timed repetitions per row (median)")
       ->check(CLI::Range(1, 100000));
+  cmd->add_option(
+         "--groups", args->options.groups,
+         "Only these groups after the copy ceilings: upload render strategy ssim compositor")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"upload", "render", "strategy", "ssim", "compositor"}));
   cmd->add_flag("--quick", args->options.quick, "Small buffers, few repeats (smoke test)");
   cmd->add_option("--json", args->json, "Also write the rows as JSON to this file");
   cmd->callback([args] {

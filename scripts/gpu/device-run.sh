@@ -25,8 +25,11 @@ t1=$(date +%s)
   if command -v cuobjdump >/dev/null; then
     cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o |
       awk '/Function : .*render_kernel/{f=1} /Function : .*frame_sums/{f=0} f' >"$OUT/render.sass"
-    echo "render_kernel SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/render.sass")"
+    echo "render_kernel (exact) SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/render.sass")"
     grep -oE "(LDG|LDL|STL|LDS|STG|LDC)[.A-Z0-9]*" "$OUT/render.sass" | sort | uniq -c
+    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling_fast.cu.o >"$OUT/fast.sass.tmp"
+    echo "render_kernel (fast) SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/fast.sass.tmp")"
+    rm -f "$OUT/fast.sass.tmp"
   fi
 } >"$OUT/kernels.txt" 2>&1
 
@@ -42,11 +45,45 @@ timeout 240 ./build-gpu/app/lfcvr bench gpu $quick --json "$OUT/bench.json" >"$O
 bench_rc=$?
 t3=$(date +%s)
 
+# What bounds the render: Nsight Compute on the full-aperture, all-resident frame, exact
+# then fast (launch order of bench_lf_render: per aperture exact-all, exact-half, fast-all,
+# 4 launches each with --repeats 1).
+: >"$OUT/ncu.txt"
+if command -v ncu >/dev/null && [[ -z "$quick" ]]; then
+  for skip in 24 32; do
+    echo "=== render_kernel launch $((skip + 1))" >>"$OUT/ncu.txt"
+    timeout 120 ncu --kernel-name-base mangled -k regex:render_kernel --launch-skip $skip \
+      --launch-count 1 --section SpeedOfLight --section Occupancy --section LaunchStats \
+      --section WarpStateStats --section ComputeWorkloadAnalysis --section InstructionStats \
+      --section MemoryWorkloadAnalysis --section SchedulerStats \
+      ./build-gpu/app/lfcvr bench gpu --groups render --repeats 1 >>"$OUT/ncu.txt" 2>&1
+  done
+fi
+# Memory errors and races in the kernels the tests drive.
+if command -v compute-sanitizer >/dev/null && [[ -z "$quick" ]]; then
+  for f in "cuda_compositor_test:*" "cuda_ssim_test:*MatchesCpu*" \
+    "cuda_page_cache_test:*Bookkeeping*" "cuda_ray_sampling_test:*MatchesCpu*:*Pipeline*"; do
+    bin=${f%%:*}
+    filt=${f#*:}
+    echo "=== compute-sanitizer memcheck $bin $filt" >>"$OUT/tests.log"
+    timeout 150 compute-sanitizer --tool memcheck --error-exitcode 9 "build-gpu/tests/cuda/$bin" \
+      --gtest_filter="$filt" --gtest_brief=1 >>"$OUT/tests.log" 2>&1 || {
+      echo "memcheck FAILED: $bin (rc $?)" >>"$OUT/tests.log"
+      test_rc=1
+    }
+  done
+fi
+t4=$(date +%s)
+
 echo "== kernels"; cat "$OUT/kernels.txt" | head -30
 echo "== tests (rc $test_rc)"
 grep -E "^\[  (PASSED|FAILED) |^\[==========\] [0-9]+ tests? from .* ran|^    |Failure|Expected|Which is|actual|error" "$OUT/tests.log" | head -70
+echo "== sanitizer"
+grep -E "^=== compute|ERROR SUMMARY|memcheck FAILED" "$OUT/tests.log"
+echo "== ncu (render_kernel, full aperture, all resident: exact, fast)"
+grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|SM Busy|Compute \(SM\) Throughput|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Warp Cycles Per Issued|Registers Per|Block Limit|==PROF==|ERR" "$OUT/ncu.txt" | head -50
 echo "== bench (rc $bench_rc)"
 cat "$OUT/bench.txt"
-echo "== time: build $((t1 - t0)) s, tests $((t2 - t1)) s, bench $((t3 - t2)) s"
+echo "== time: build $((t1 - t0)) s, tests $((t2 - t1)) s, bench $((t3 - t2)) s, profile+sanitizer $((t4 - t3)) s"
 cat "$OUT/gpu.txt"
 [[ $test_rc == 0 && $bench_rc == 0 ]]

@@ -26,18 +26,23 @@ struct Case {
   std::string strategy;
   Budget budget;
   std::uint64_t staging_pages;  ///< staging ring size in pages (small: wraps and waits)
+  int staging_threads = 1;
+  std::uint64_t flush_pages = 0;  ///< flush every this many pages (0: at publish)
 };
 
 void run_against_cpu(const Case& c, const SyntheticSphereLightField& lf, const Trace& trace,
                      std::int32_t slots) {
   SCOPED_TRACE(c.strategy + " budget " + c.budget.to_string() + " ring " +
-               std::to_string(c.staging_pages) + " pages");
+               std::to_string(c.staging_pages) + " pages, " + std::to_string(c.staging_threads) +
+               " staging threads");
   const PageIndex pages = lf.layout().page_count();
   const std::uint32_t P = lf.layout().page_size();
   const std::uint64_t page_bytes = std::uint64_t(P) * P * 4;
   cuda::DeviceCacheSettings ds;
   ds.request_bytes = std::uint64_t(slots) * page_bytes;
   ds.staging_bytes = c.staging_pages * page_bytes;
+  ds.staging_threads = c.staging_threads;
+  ds.flush_bytes = c.flush_pages * page_bytes;
   cuda::DevicePageCache dev(pages, P, ds);
   ASSERT_EQ(dev.slot_count(), slots) << dev.message();
   PageCache host_cpu(pages, P, dev.capacity_bytes()), host_gpu(pages, P, dev.capacity_bytes());
@@ -127,10 +132,14 @@ TEST(CudaPageCache, BookkeepingAndReadersMatchCpuBackendOverATrace) {
   ts.start.aperture = 1.5;
   const Trace trace = generate_trace(ts);
   const std::vector<Case> cases = {
-      {"on-demand", Budget::pages(96), 1024},      {"lru", Budget::pages(48), 1024},
-      {"perspective-dr", Budget::pages(64), 1024}, {"probability", Budget::pages(64), 1024},
+      {"on-demand", Budget::pages(96), 1024},
+      {"lru", Budget::pages(48), 1024},
+      {"perspective-dr", Budget::pages(64), 1024},
+      {"probability", Budget::pages(64), 1024},
       {"probability", Budget::pages(64), 5},  // the ring wraps every few pages
-      {"lru", Budget::bytes(40 * 4096), 3}};
+      {"lru", Budget::bytes(40 * 4096), 3},
+      {"probability", Budget::pages(64), 1024, 4, 7},  // parallel staging, 7-page flushes
+      {"on-demand", Budget::pages(96), 20, 3, 0}};
   for (const Case& c : cases) run_against_cpu(c, lf, trace, 600);
 }
 

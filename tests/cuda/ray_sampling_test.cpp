@@ -142,6 +142,47 @@ TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
   }
 }
 
+TEST(CudaRaySampling, FastPrecisionStaysCloseToTheReference) {
+  LFC_REQUIRE_GPU();
+  // Fast moves floats by a few ulp, so a bilinear tap on a page boundary may read the
+  // neighbouring page: compared where that cannot change the result, every page resident
+  // or none (fallback everywhere).
+  std::mt19937 rng(99);
+  for (int param = 0; param < 2; ++param) {
+    const RenderedLightField r =
+        rendered(param == 0 ? spherical_lf(60, 0.7, 16) : two_plane_lf(25, 0.6, 16));
+    const cuda::DeviceLightField dlf(r.lf, &r.fallback);
+    const std::uint64_t page_bytes = std::uint64_t(r.lf.page_size()) * r.lf.page_size() * 4;
+    const std::uint64_t slots = r.store.slot_data().size() / page_bytes;
+    std::size_t exact = 0, pixels = 0;
+    for (int view = 0; view < 16; ++view) {
+      ViewParams v = testing::random_view(rng);
+      if (param == 1)
+        v.elevation_deg = 40.0 + 50.0 * std::uniform_real_distribution<double>(0, 1)(rng);
+      const int w = 17 + int(rng() % 100), h = 9 + int(rng() % 80);
+      std::vector<std::int32_t> table = r.store.slots();
+      if (view % 2)
+        for (std::int32_t& s : table)
+          if (s >= 0) s = kNotResident;
+      const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
+      const RenderParams p = make_render_params(v, r.lf, w, h);
+      TileCandidates tiles;
+      build_tile_candidates(r.lf, p, 16, tiles);
+      LightFieldFrame cpu, gpu;
+      render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
+      cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu, cuda::RenderPrecision::Fast);
+      expect_close(cpu, gpu,
+                   (param ? "two-plane" : "spherical") + std::string(" view ") +
+                       std::to_string(view) + (view % 2 ? " fallback only" : " all resident"));
+      const Diff d = compare(cpu, gpu);
+      exact += d.exact;
+      pixels += d.pixels;
+    }
+    std::printf("    fast, %s: %zu of %zu pixels bit-identical in colour\n",
+                param ? "two-plane" : "spherical", exact, pixels);
+  }
+}
+
 TEST(CudaRaySampling, PageSetsAreIdentical) {
   LFC_REQUIRE_GPU();
   std::mt19937 rng(77);
