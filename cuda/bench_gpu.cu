@@ -7,6 +7,7 @@
 #include <numeric>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "cuda/compositor.cuh"
 #include "cuda/device.cuh"
@@ -64,7 +65,7 @@ std::string GpuBenchReport::to_json() const {
   std::ostringstream o;
   o.precision(9);
   o << "{\n  \"device\": \"" << json_escape(device) << "\",\n  \"d2d_gbps\": " << d2d_gbps
-    << ",\n  \"h2d_gbps\": " << h2d_gbps << ",\n  \"rows\": [\n";
+    << ",\n  \"h2d_gbps\": " << h2d_gbps << ",\n  \"host_copy_gbps\": " << host_copy_gbps << ",\n  \"rows\": [\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const GpuBenchRow& r = rows[i];
     o << "    {\"group\": \"" << json_escape(r.group) << "\", \"name\": \"" << json_escape(r.name)
@@ -125,6 +126,34 @@ void bench_copy_ceilings(const GpuBenchOptions& options, GpuBenchReport& report)
   report.h2d_gbps = double(h2d_bytes) / (ms_h2d * 1e6);
   report.add("copy", "h2d pinned, one copy", report.h2d_gbps, "GB/s",
              std::to_string(h2d_bytes >> 20) + " MiB: the upload ceiling");
+
+  // The host side of staging: memcpy from ordinary memory into pinned memory, 1 and 8
+  // threads (each thread its own slice), best of a few rounds.
+  std::vector<std::uint8_t> src(h2d_bytes, 0x21);
+  for (int threads : {1, 8}) {
+    double best = 1e30;
+    for (int round = 0; round < 3; ++round) {
+      const double t0 = std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now().time_since_epoch())
+                            .count();
+      std::vector<std::thread> pool;
+      const std::size_t slice = h2d_bytes / std::size_t(threads);
+      for (int t = 0; t < threads; ++t)
+        pool.emplace_back(
+            [&, t] { std::memcpy(h.data() + t * slice, src.data() + t * slice, slice); });
+      for (std::thread& t : pool) t.join();
+      const double t1 = std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now().time_since_epoch())
+                            .count();
+      best = std::min(best, t1 - t0);
+    }
+    const double gb = double(h2d_bytes) / (best * 1e6);
+    if (threads == 8) report.host_copy_gbps = gb;
+    report.add(
+        "copy",
+        "host memcpy to pinned, " + std::to_string(threads) + " thread" + (threads > 1 ? "s" : ""),
+        gb, "GB/s", "pageable -> pinned: the host side of staging");
+  }
 }
 
 namespace {
@@ -208,9 +237,10 @@ void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) 
     const std::uint32_t tiles = std::uint32_t(std::ceil(std::sqrt(double(4 * n))));
     const HostPageSource src(side, tiles, std::min<std::size_t>(256u << 20, 2 * n * page_bytes));
     const PageIndex pages = src.layout().page_count();
-    for (int mode = 0; mode < 3; ++mode) {
+    const int threads_of_mode[] = {1, 1, 4, 8, 16};
+    for (int mode = 0; mode < 5; ++mode) {
       DeviceCacheSettings ds;
-      ds.staging_threads = mode == 2 ? 8 : 1;
+      ds.staging_threads = threads_of_mode[mode];
       ds.request_bytes = std::uint64_t(n) * page_bytes;
       ds.staging_bytes = mode == 0 ? std::uint64_t(n) * page_bytes : (64ull << 20);
       ds.flush_bytes = mode == 0 ? 0 : (8ull << 20);
@@ -263,8 +293,10 @@ void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report) 
                    "device cache, end to end, " + std::to_string(ds.staging_threads) +
                        (ds.staging_threads > 1 ? " threads " : " thread ") + kb,
                    gb, "GB/s",
-                   fmt(100.0 * gb / report.h2d_gbps, 1) +
-                       "% of h2d; staging overlapped with 8 MB copies, wall clock");
+                   fmt(100.0 * gb / report.h2d_gbps, 1) + "% of h2d, " +
+                       fmt(100.0 * gb / std::min(report.h2d_gbps, report.host_copy_gbps), 1) +
+                       "% of min(h2d, 8-thread host memcpy); staging overlapped with 8 MB copies, "
+                       "wall clock");
       }
     }
   }

@@ -43,8 +43,9 @@ struct GpuBenchReport {
   std::string device;
   std::vector<GpuBenchRow> rows;
   /// Measured ceilings, GB/s (0 until measured).
-  double d2d_gbps = 0.0;  ///< device-to-device copy, bytes read + bytes written per second
-  double h2d_gbps = 0.0;  ///< one large pinned host-to-device copy
+  double d2d_gbps = 0.0;        ///< device-to-device copy, bytes read + bytes written per second
+  double h2d_gbps = 0.0;        ///< one large pinned host-to-device copy
+  double host_copy_gbps = 0.0;  ///< host memcpy, pageable -> pinned, 8 threads
 
   void add(const std::string& group, const std::string& name, double value, const std::string& unit,
            const std::string& note = "");

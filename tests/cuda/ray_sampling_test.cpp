@@ -88,13 +88,18 @@ Diff compare(const LightFieldFrame& cpu, const LightFieldFrame& gpu) {
   return d;
 }
 
-void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const std::string& what) {
+// weight_rel: relative tolerance of the frame's weight sum. Exact computes the per-pixel
+// float weights bit for bit as the host does (only the double sums' order differs: 1e-9);
+// Fast moves each float weight by a few ulp (2^-24 relative each): 1e-6.
+void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const std::string& what,
+                  double weight_rel = 1e-9) {
   const Diff d = compare(cpu, gpu);
   EXPECT_LE(d.colour, 1) << what;
   EXPECT_LE(d.missing, 1e-5) << what;
   EXPECT_EQ(d.lod, 0u) << what;
   EXPECT_NEAR(gpu.missing_fraction(), cpu.missing_fraction(), 1e-5) << what;
-  EXPECT_NEAR(gpu.weight_required, cpu.weight_required, 1e-9 * (1.0 + cpu.weight_required)) << what;
+  EXPECT_NEAR(gpu.weight_required, cpu.weight_required, weight_rel * (1.0 + cpu.weight_required))
+      << what;
 }
 
 TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
@@ -173,7 +178,8 @@ TEST(CudaRaySampling, FastPrecisionStaysCloseToTheReference) {
       cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu, cuda::RenderPrecision::Fast);
       expect_close(cpu, gpu,
                    (param ? "two-plane" : "spherical") + std::string(" view ") +
-                       std::to_string(view) + (view % 2 ? " fallback only" : " all resident"));
+                       std::to_string(view) + (view % 2 ? " fallback only" : " all resident"),
+                   1e-6);
       const Diff d = compare(cpu, gpu);
       exact += d.exact;
       pixels += d.pixels;
