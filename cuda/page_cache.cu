@@ -304,6 +304,38 @@ void DevicePageCache::sync_frame() {
 
 void DevicePageCache::upload(const SlotAssignment* uploads, std::size_t count) {
   sync_frame();
+  call_begin_ = pending_.size();
+  call_flushed_.clear();
+  in_upload_ = true;
+  try {
+    stage(uploads, count);
+    read_pending();  // the texels are in the ring when upload() returns
+  } catch (...) {
+    // The caller aborts every load of this call (CacheFrameDriver does): forget the ones
+    // still staged and take back the entries of those already flushed, so that the
+    // device table keeps matching the host's.
+    in_upload_ = false;
+    for (std::size_t i = call_begin_; i < pending_.size(); ++i) {
+      pending_mark_[pending_[i].page] = 0;
+      --stats_.pages_uploaded;
+      stats_.bytes_uploaded -= page_bytes_;
+    }
+    pending_.resize(call_begin_);
+    unread_ = std::min(unread_, pending_.size());
+    if (pending_.empty())
+      run_open_ = false;
+    else
+      run_end_ = pending_.back().offset + page_bytes_;
+    std::vector<PageIndex> undo;
+    undo.swap(call_flushed_);
+    clear_entries(undo.data(), undo.size());
+    throw;
+  }
+  in_upload_ = false;
+  call_flushed_.clear();
+}
+
+void DevicePageCache::stage(const SlotAssignment* uploads, std::size_t count) {
   const std::vector<SlotAssignment>& ev = cache_->transfers().evictions;
   const std::uint64_t max_pending = std::max<std::uint64_t>(1, ring_.capacity() / page_bytes_);
   for (std::size_t i = 0; i < count; ++i) {
@@ -334,7 +366,6 @@ void DevicePageCache::upload(const SlotAssignment* uploads, std::size_t count) {
     stats_.bytes_uploaded += page_bytes_;
     if (flush_bytes_ && run_end_ - run_begin_ >= flush_bytes_) flush();
   }
-  read_pending();  // the texels are in the ring when upload() returns
 }
 
 void DevicePageCache::read_pending() {
@@ -405,20 +436,12 @@ void DevicePageCache::flush() {
   for (std::size_t e = e0; e < e1; ++e) wait_for_readers_of(ev[e].page);
   for (const UploadDesc& d : pending_) wait_for_readers_of(d.page);
 
-  // 1. Evictions, in chunks that fit the descriptor ring.
-  const std::size_t chunk = std::size_t(descs_.capacity() / 2 / sizeof(std::uint32_t));
-  for (std::size_t b = e0; b < e1; b += chunk) {
-    const std::uint32_t n = std::uint32_t(std::min(chunk, e1 - b));
-    const std::uint64_t off = descs_.reserve(n * sizeof(std::uint32_t), 16, stats_.staging_waits);
-    auto* h = reinterpret_cast<std::uint32_t*>(descs_.host(off));
-    for (std::uint32_t i = 0; i < n; ++i) h[i] = ev[b + i].page;
-    LFC_CUDA_CHECK(cudaMemcpyAsync(descs_.device(off), h, n * sizeof(std::uint32_t),
-                                   cudaMemcpyHostToDevice, stream_));
-    evict_entries<<<(n + 255) / 256, 256, 0, stream_>>>(
-        d_table_.data(), reinterpret_cast<const std::uint32_t*>(descs_.device(off)), n);
-    LFC_CUDA_CHECK_LAUNCH();
-    descs_.retire(off, off + n * sizeof(std::uint32_t), stream_);
-    stats_.evictions += n;
+  // 1. Evictions: their entries become kNotResident.
+  if (e1 > e0) {
+    evicted_.clear();
+    for (std::size_t e = e0; e < e1; ++e) evicted_.push_back(ev[e].page);
+    enqueue_clears(evicted_.data(), evicted_.size());
+    stats_.evictions += e1 - e0;
   }
   evictions_applied_ = evictions_checked_ = e1;
 
@@ -446,10 +469,38 @@ void DevicePageCache::flush() {
     descs_.retire(off, off + dbytes, stream_);
     ring_.retire(run_begin_, run_end_, stream_);
     for (const UploadDesc& d : pending_) pending_mark_[d.page] = 0;
+    if (in_upload_)  // this upload() call's pages now committed on the device
+      for (std::size_t i = call_begin_; i < pending_.size(); ++i)
+        call_flushed_.push_back(pending_[i].page);
+    call_begin_ = 0;
     pending_.clear();
     unread_ = 0;
     run_open_ = false;
   }
+}
+
+void DevicePageCache::enqueue_clears(const PageIndex* pages, std::size_t count) {
+  // In chunks that fit the descriptor ring: page numbers, then a kernel that clears them.
+  const std::size_t chunk = std::size_t(descs_.capacity() / 2 / sizeof(std::uint32_t));
+  for (std::size_t b = 0; b < count; b += chunk) {
+    const std::uint32_t n = std::uint32_t(std::min(chunk, count - b));
+    const std::uint64_t off = descs_.reserve(n * sizeof(std::uint32_t), 16, stats_.staging_waits);
+    auto* h = reinterpret_cast<std::uint32_t*>(descs_.host(off));
+    for (std::uint32_t i = 0; i < n; ++i) h[i] = pages[b + i];
+    LFC_CUDA_CHECK(cudaMemcpyAsync(descs_.device(off), h, n * sizeof(std::uint32_t),
+                                   cudaMemcpyHostToDevice, stream_));
+    evict_entries<<<(n + 255) / 256, 256, 0, stream_>>>(
+        d_table_.data(), reinterpret_cast<const std::uint32_t*>(descs_.device(off)), n);
+    LFC_CUDA_CHECK_LAUNCH();
+    descs_.retire(off, off + n * sizeof(std::uint32_t), stream_);
+  }
+}
+
+void DevicePageCache::clear_entries(const PageIndex* pages, std::size_t count) {
+  if (count == 0) return;
+  waited_this_flush_ = false;
+  for (std::size_t i = 0; i < count; ++i) wait_for_readers_of(pages[i]);
+  enqueue_clears(pages, count);
 }
 
 PageTableView DevicePageCache::view() const {

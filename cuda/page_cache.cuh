@@ -151,7 +151,9 @@ class DevicePageCache : public SlotUploader {
 
   /// SlotUploader (called by CacheFrameDriver before it commits these loads): reads each
   /// page from the source into the pinned ring and enqueues its copy, the evictions logged
-  /// before it and the scatter that commits it on the device, in log order.
+  /// before it and the scatter that commits it on the device, in log order. If it throws
+  /// (the source failed), none of this call's pages stays on the device: the caller aborts
+  /// these loads (CacheFrameDriver does), and the tables still agree.
   void upload(const SlotAssignment* uploads, std::size_t count) override;
 
   /// After the frame's cache work: flushes what is still staged and the evictions logged
@@ -182,8 +184,13 @@ class DevicePageCache : public SlotUploader {
     std::uint64_t offset;  // of its texels in the device twin of the ring
   };
   void sync_frame();
+  void stage(const SlotAssignment* uploads, std::size_t count);
   void read_pending();
   void flush();
+  /// Enqueues table[page] = kNotResident for `pages` (descriptor copy + kernel).
+  void enqueue_clears(const PageIndex* pages, std::size_t count);
+  /// As enqueue_clears, after waiting for renders in flight that read those pages.
+  void clear_entries(const PageIndex* pages, std::size_t count);
   void wait_for_readers_of(PageIndex page);
 
   PageIndex page_count_ = 0;
@@ -210,6 +217,12 @@ class DevicePageCache : public SlotUploader {
   // Staged, not yet flushed.
   std::vector<UploadDesc> pending_;
   std::size_t unread_ = 0;  // pending_[unread_..] still to be read
+  // The upload() call in progress: where its pages begin in pending_, and those of its
+  // pages already flushed (to take back if the call fails).
+  bool in_upload_ = false;
+  std::size_t call_begin_ = 0;
+  std::vector<PageIndex> call_flushed_;
+  std::vector<PageIndex> evicted_;  // scratch
   std::unique_ptr<StagingWorkers> workers_;
   std::vector<std::uint8_t> pending_mark_;     // per page: 1 while staged in pending_
   std::uint64_t run_begin_ = 0, run_end_ = 0;  // ring range of pending_'s texels

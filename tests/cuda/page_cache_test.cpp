@@ -7,6 +7,7 @@
 // compared at the end. Also: out-of-memory at start-up gives a smaller cache and a message.
 #include "cuda/page_cache.cuh"
 
+#include <atomic>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -141,6 +142,88 @@ TEST(CudaPageCache, BookkeepingAndReadersMatchCpuBackendOverATrace) {
       {"probability", Budget::pages(64), 1024, 4, 7},  // parallel staging, 7-page flushes
       {"on-demand", Budget::pages(96), 20, 3, 0}};
   for (const Case& c : cases) run_against_cpu(c, lf, trace, 600);
+}
+
+// The synthetic light field, with a read that fails on request (the n-th read from now).
+class FailingSource : public PageSource {
+ public:
+  explicit FailingSource(const SyntheticSphereLightField& lf) : lf_(lf) {}
+  const PageLayout& layout() const override { return lf_.layout(); }
+  bool page_is_empty(PageIndex p) const override { return lf_.page_is_empty(p); }
+  void read_page(PageIndex p, std::uint8_t* dst) const override {
+    if (countdown_.fetch_sub(1) == 1) throw Error("page " + std::to_string(p) + " unreadable");
+    lf_.read_page(p, dst);
+  }
+  void fail_on_read(int n) { countdown_.store(n); }
+
+ private:
+  const SyntheticSphereLightField& lf_;
+  mutable std::atomic<int> countdown_{0};
+};
+
+TEST(CudaPageCache, FailedReadLeavesDeviceAndHostTablesInAgreement) {
+  LFC_REQUIRE_GPU();
+  SyntheticSphereSpec spec;
+  spec.cameras = 120;
+  spec.width = 128;
+  spec.page_size = 16;  // 64 pages per camera, 1 KB each
+  const SyntheticSphereLightField lf(spec);
+  FailingSource src_gpu(lf), src_cpu(lf);
+  const PageIndex pages = lf.layout().page_count();
+  const std::uint64_t page_bytes = 16 * 16 * 4;
+  TraceSpec ts;
+  ts.kind = "orbit";
+  ts.frames = 30;
+  ts.start.aperture = 1.0;
+  const Trace trace = generate_trace(ts);
+  for (const std::uint64_t flush_pages : {std::uint64_t(0), std::uint64_t(2)}) {
+    SCOPED_TRACE("flush every " + std::to_string(flush_pages) + " pages");
+    cuda::DeviceCacheSettings ds;
+    ds.request_bytes = 300 * page_bytes;
+    ds.staging_bytes = 64 * page_bytes;
+    ds.flush_bytes = flush_pages * page_bytes;  // 2: the failing call has flushed pages
+    cuda::DevicePageCache dev(pages, 16, ds);
+    PageCache host_gpu(pages, 16, dev.capacity_bytes()), host_cpu(pages, 16, dev.capacity_bytes());
+    dev.attach(host_gpu, src_gpu);
+    CpuSlotPool cpu(host_cpu, src_cpu);
+    auto s_gpu = make_strategy("lru"), s_cpu = make_strategy("lru");
+    CacheFrameDriver d_gpu(host_gpu, lf, *s_gpu, Budget::pages(24), 25.0, &dev);
+    CacheFrameDriver d_cpu(host_cpu, lf, *s_cpu, Budget::pages(24), 25.0, &cpu);
+    int failures = 0;
+    for (std::size_t f = 0; f < trace.frames.size(); ++f) {
+      const TraceFrame& tf = trace.frames[f];
+      if (f % 7 == 3) {  // the 5th read of this frame fails, in both backends
+        src_gpu.fail_on_read(5);
+        src_cpu.fail_on_read(5);
+      }
+      bool threw_gpu = false, threw_cpu = false;
+      try {
+        d_gpu.step(tf.time_s, tf.view);
+      } catch (const Error&) {
+        threw_gpu = true;
+      }
+      try {
+        d_cpu.step(tf.time_s, tf.view);
+      } catch (const Error&) {
+        threw_cpu = true;
+      }
+      src_gpu.fail_on_read(0);
+      src_cpu.fail_on_read(0);
+      ASSERT_EQ(threw_gpu, threw_cpu) << "frame " << f;
+      failures += threw_gpu;
+      host_gpu.check_invariants();
+      ASSERT_EQ(host_gpu.index_table(), host_cpu.index_table()) << "frame " << f;
+      dev.publish();
+      ASSERT_EQ(dev.download_table(), host_gpu.index_table()) << "frame " << f;
+    }
+    EXPECT_GT(failures, 0);
+    std::vector<std::uint8_t> texels(page_bytes);
+    for (std::int32_t s = 0; s < host_gpu.slot_count(); ++s) {
+      if (!host_gpu.slot_resident(s)) continue;
+      dev.download_slot(s, texels.data());
+      ASSERT_EQ(0, std::memcmp(texels.data(), cpu.slot_texels(s), page_bytes)) << "slot " << s;
+    }
+  }
 }
 
 TEST(CudaPageCache, OutOfMemoryAtStartUpGivesSmallerCacheAndMessage) {
