@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/io/scratch_dir.h"
 #include "tests/io/tiff_builder.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
@@ -125,7 +126,7 @@ TEST(ZStackBadInput, FixtureListsEveryBadFile) {
 }
 
 fs::path temp_file(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("lfc_zstack_bad_" + std::to_string(::getpid()));
+  const fs::path d = testing::scratch_dir("lfc_zstack_bad");
   fs::create_directories(d);
   return d / name;
 }

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/io/scratch_dir.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
 
@@ -94,8 +95,7 @@ void put_value(VoxelType t, std::vector<std::uint8_t>& buf, std::size_t i, doubl
 }
 
 fs::path write_with_libtiff(const Layout& L) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("lfc_zstack_codec_" + std::to_string(::getpid()));
+  const fs::path dir = testing::scratch_dir("lfc_zstack_codec");
   fs::create_directories(dir);
   const fs::path path = dir / (L.name() + ".tif");
   TIFF* tif = TIFFOpen(path.c_str(), L.big_endian ? "wb" : "wl");
@@ -293,8 +293,7 @@ TEST(ZStackCodecs, JpegYCbCrDecodesWithinItsLoss) {
 
 TEST(ZStackCodecs, DecompressionBombIsBoundedByTheMemoryLimit) {
   // 8192 x 8192 zeros: 64 MiB of voxels in a file of a few hundred KiB.
-  const fs::path path =
-      fs::temp_directory_path() / ("lfc_bomb_" + std::to_string(::getpid()) + ".tif");
+  const fs::path path = testing::scratch_dir("lfc_zstack_codec") / "bomb.tif";
   TIFF* tif = TIFFOpen(path.c_str(), "w");
   ASSERT_NE(tif, nullptr);
   const std::uint32_t n = 8192;

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/io/scratch_dir.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/io/zstack_writer.h"
@@ -26,8 +27,7 @@ void probe_and_read(const std::string& path) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("lfc_zstack_folder_" + std::to_string(::getpid())) / name;
+  const fs::path d = testing::scratch_dir("lfc_zstack_folder") / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

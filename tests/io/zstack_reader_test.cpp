@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/io/scratch_dir.h"
 #include "tests/io/tiff_builder.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_writer.h"
@@ -56,8 +57,7 @@ const nlohmann::json& fixture() {
 }
 
 fs::path temp_dir() {
-  const fs::path d =
-      fs::temp_directory_path() / ("lfc_zstack_reader_" + std::to_string(::getpid()));
+  const fs::path d = testing::scratch_dir("lfc_zstack_reader");
   fs::create_directories(d);
   return d;
 }

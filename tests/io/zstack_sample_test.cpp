@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "tests/io/scratch_dir.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
 
@@ -75,8 +76,7 @@ TEST(ZStackSample, LooksLikeCellsOverANoisyBackground) {
 }
 
 TEST(ZStackSample, WritesImageJStackWithMicronSpacing) {
-  const fs::path path =
-      fs::temp_directory_path() / ("lfc_sample_" + std::to_string(::getpid()) + ".tif");
+  const fs::path path = testing::scratch_dir("lfc_zstack_sample") / "sample.tif";
   SampleOptions o = small();
   o.spacing = {0.2, 0.2, 0.5};
   write_sample_stack(path.string(), o);
@@ -97,8 +97,7 @@ TEST(ZStackSample, WritesImageJStackWithMicronSpacing) {
 }
 
 TEST(ZStackSample, CancelledWriteLeavesNoFile) {
-  const fs::path path =
-      fs::temp_directory_path() / ("lfc_sample_cancel_" + std::to_string(::getpid()) + ".tif");
+  const fs::path path = testing::scratch_dir("lfc_zstack_sample") / "cancel.tif";
   fs::remove(path);
   EXPECT_THROW(write_sample_stack(path.string(), small(),
                                   [](std::int64_t done, std::int64_t) { return done < 3; }),

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/io/scratch_dir.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
 
@@ -21,8 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir() {
-  const fs::path d =
-      fs::temp_directory_path() / ("lfc_zstack_writer_" + std::to_string(::getpid()));
+  const fs::path d = testing::scratch_dir("lfc_zstack_writer");
   fs::create_directories(d);
   return d;
 }
