@@ -27,18 +27,22 @@ if(LFC_WITH_IO)
   find_package(PNG REQUIRED)
 endif()
 
+# One find_package(VTK) with every component: a second call would replace VTK_LIBRARIES.
+if(LFC_WITH_QT AND NOT LFC_WITH_VTK)
+  message(FATAL_ERROR "LFC_WITH_QT needs LFC_WITH_VTK")
+endif()
+if(LFC_WITH_VTK AND NOT LFC_WITH_IO)
+  message(FATAL_ERROR "LFC_WITH_VTK needs LFC_WITH_IO")
+endif()
 if(LFC_WITH_VTK)
-  find_package(VTK REQUIRED COMPONENTS
+  set(lfc_vtk_components
     CommonCore CommonDataModel CommonMath CommonTransforms RenderingCore RenderingOpenGL2
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle IOImage ImagingCore)
-endif()
-
-if(LFC_WITH_QT)
-  if(NOT LFC_WITH_VTK)
-    message(FATAL_ERROR "LFC_WITH_QT needs LFC_WITH_VTK")
+  if(LFC_WITH_QT)
+    list(APPEND lfc_vtk_components GUISupportQt)
+    find_package(Qt5 REQUIRED COMPONENTS Widgets)
   endif()
-  find_package(Qt5 REQUIRED COMPONENTS Widgets)
-  find_package(VTK REQUIRED COMPONENTS GUISupportQt)
+  find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_components})
 endif()
 
 # CUDA: detected, never required unless asked for. CMAKE_CUDA_ARCHITECTURES must be set
