@@ -104,8 +104,10 @@ ViewParams view_from_eye(const LightField& lf, const glm::dvec3& eye, const View
   const glm::dvec3 dir = d / len;
   ViewParams v = base;
   v.elevation_deg = std::asin(std::clamp(dir.z, -1.0, 1.0)) * 180.0 / M_PI;
-  // At the poles the azimuth is free: keep the base's so the image keeps its orientation.
-  if (std::hypot(dir.x, dir.y) > 1e-12) v.azimuth_deg = std::atan2(dir.y, dir.x) * 180.0 / M_PI;
+  // At the poles the azimuth only turns the image: keep the base's there, also for an eye
+  // a float rounding off the pole (a plane camera grid's centre cell), so that the picture
+  // keeps its orientation.
+  if (std::hypot(dir.x, dir.y) > 1e-5) v.azimuth_deg = std::atan2(dir.y, dir.x) * 180.0 / M_PI;
   v.distance = len / lf.bounding_radius();
   return v;
 }

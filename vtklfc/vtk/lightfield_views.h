@@ -28,7 +28,8 @@ glm::dvec3 point_between_cameras(const LightField& lf, const glm::dvec3& near,
                                  double* distance = nullptr);
 
 /// The orbit view (ViewParams: azimuth, elevation, distance) whose eye is at `eye`, looking
-/// at the volume centre; fov, focus and aperture are taken from `base`.
+/// at the volume centre; fov, focus and aperture are taken from `base`, and so is the
+/// azimuth within 1e-5 rad of the poles (where it only turns the image).
 ViewParams view_from_eye(const LightField& lf, const glm::dvec3& eye, const ViewParams& base = {});
 
 /// A page table over `store` in which only `fraction` (0..1) of the stored pages are
