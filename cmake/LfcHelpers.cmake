@@ -11,7 +11,7 @@ function(lfc_target_defaults target)
   endif()
 endfunction()
 
-# lfc_add_test(NAME SOURCES src... LIBS lib... [LABELS l...] [XVFB])
+# lfc_add_test(NAME SOURCES src... LIBS lib... LABELS area [XVFB])
 # One GoogleTest executable per module; tests are discovered so each TEST is a ctest case.
 function(lfc_add_test name)
   cmake_parse_arguments(T "XVFB" "" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -21,19 +21,17 @@ function(lfc_add_test name)
   target_compile_definitions(${name} PRIVATE
     LFC_SHARED_DATA_DIR="${LFC_SHARED_DATA_DIR}"
     LFC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  set(props LABELS "${T_LABELS}")
-  if(T_XVFB)
-    # Rendering tests start their own Xvfb (tests/support/xvfb_environment.h) unless
-    # DISPLAY is set; the label lets them be run or skipped as a group.
-    set(props LABELS "${T_LABELS};render")
-  endif()
-  gtest_discover_tests(${name} PROPERTIES ${props} DISCOVERY_TIMEOUT 60)
+  # One label per test, its area (core, io, app, vtk, cuda): gtest_discover_tests passes
+  # PROPERTIES on as name/value pairs, so a list of labels would keep only its first entry.
+  # Select groups with a regex instead: `ctest -L '^(core|io)$'`.
+  list(GET T_LABELS 0 label)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# lfc_add_tests_in_folder(AREA LIBS lib... [LABELS l...] [XVFB]): one test executable per
+# lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [XVFB]): one test executable per
 # *_test.cpp in the calling folder, so that adding a module's test needs no CMake edit.
 function(lfc_add_tests_in_folder area)
-  cmake_parse_arguments(T "XVFB" "" "LIBS;LABELS;EXTRA_SOURCES" ${ARGN})
+  cmake_parse_arguments(T "XVFB" "" "LIBS;EXTRA_SOURCES" ${ARGN})
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   foreach(src ${test_sources})
     get_filename_component(stem ${src} NAME_WE)
@@ -42,6 +40,6 @@ function(lfc_add_tests_in_folder area)
       set(xvfb_flag XVFB)
     endif()
     lfc_add_test(${area}_${stem} SOURCES ${src} ${T_EXTRA_SOURCES} LIBS ${T_LIBS}
-                 LABELS ${area} ${T_LABELS} ${xvfb_flag})
+                 LABELS ${area} ${xvfb_flag})
   endforeach()
 endfunction()

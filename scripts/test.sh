@@ -16,5 +16,5 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DLFC_SANITIZE=ON \
   -DLFC_WITH_VTK=OFF -DLFC_WITH_QT=OFF -DLFC_WITH_CUDA=OFF >/dev/null
 cmake --build build-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir build-asan --output-on-failure -j "$jobs" -L sanitize --timeout 900
+  ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(core|io)$' --timeout 900
 echo "lfcvr: all tests passed"

@@ -1,1 +1,1 @@
-lfc_add_tests_in_folder(core LIBS lfc_core LABELS sanitize)
+lfc_add_tests_in_folder(core LIBS lfc_core)

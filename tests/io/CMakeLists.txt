@@ -1,2 +1,2 @@
 # libtiff is linked for tests that write layouts and codecs with it (zstack_codec_test).
-lfc_add_tests_in_folder(io LIBS lfc_io lfc_json TIFF::TIFF LABELS sanitize)
+lfc_add_tests_in_folder(io LIBS lfc_io lfc_json TIFF::TIFF)
