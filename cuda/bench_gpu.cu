@@ -426,43 +426,71 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
                    " cameras per 16x16 tile; build_tile_candidates, host, one thread");
     std::vector<PageIndex> read;
     r.pages_read(params, tiles, read, stream);
-    // Exact (the default) all and half resident, then Fast all resident. (The order is
-    // relied on by scripts/gpu/device-run.sh to profile the full-aperture exact frame.)
-    double floor_all_ms = 0.0, exact_all_ms = 0.0;
-    for (int variant = 0; variant < 3; ++variant) {
-      const bool half = variant == 1;
-      const RenderPrecision prec = variant == 2 ? RenderPrecision::Fast : RenderPrecision::Exact;
+    // The device-built lists of the same view (T = 16) and their build time alone.
+    const double gpu_lists_ms =
+        time_median_ms(stream, 3, reps(options, 40), [&] { r.build_device_lists(params, stream); });
+    report.add("render", std::string("tile candidates (GPU) ") + a.name, gpu_lists_ms, "ms",
+               "records + lists on the device (frame_prep_kernel), " +
+                   fmt(median(cpu_ms) / gpu_lists_ms, 0) + "x faster than the host build");
+    // Variants, in this order (scripts/gpu/device-run.sh counts launches of the exact
+    // render_tile_kernel and of render_kernel_legacy to profile the full-aperture frames):
+    //   0 exact, host lists, all   1 exact, host lists, half   2 fast, host lists, all
+    //   3 legacy, host lists, all  4 legacy, host lists, half
+    //   5 exact, device lists, all 6 fast, device lists, all   7 exact, device lists, half
+    double floor_all_ms = 0.0, floor_half_ms = 0.0, exact_all_ms = 0.0, legacy_all_ms = 0.0,
+           legacy_half_ms = 0.0;
+    for (int variant = 0; variant < 8; ++variant) {
+      const bool half = variant == 1 || variant == 4 || variant == 7;
+      const bool device_lists = variant >= 5;
+      const RenderPrecision prec =
+          (variant == 2 || variant == 6)
+              ? RenderPrecision::Fast
+              : ((variant == 3 || variant == 4) ? RenderPrecision::ExactLegacy
+                                                : RenderPrecision::Exact);
       const PageTableView& table = half ? t_partial : t_all;
-      const double ms = time_median_ms(stream, 3, reps(options, 40),
-                                       [&] { r.render(params, tiles, table, stream, prec); });
+      const double ms = time_median_ms(stream, 3, reps(options, 40), [&] {
+        if (device_lists)
+          r.render(params, table, stream, prec);
+        else
+          r.render(params, tiles, table, stream, prec);
+      });
       double req = 0.0, miss = 0.0;
       r.frame_sums(req, miss);
-      const std::string what =
-          std::string("LF ") + a.name +
-          (variant == 0 ? ", all resident " : (half ? ", half resident " : ", all, Fast ")) + res;
-      if (variant == 2) {
+      const char* kernel = prec == RenderPrecision::Fast
+                               ? "Fast"
+                               : (prec == RenderPrecision::ExactLegacy ? "legacy" : "exact");
+      const std::string what = std::string("LF ") + a.name + ", " + kernel +
+                               (device_lists ? ", GPU lists, " : ", host lists, ") +
+                               (half ? "half " : "all ") + res;
+      const double floor_ms = half ? floor_half_ms : floor_all_ms;
+      if (variant <= 1) {
+        std::uint64_t full = 0, fbt = 0;
+        r.texels_touched(params, tiles, table, full, fbt, stream);
+        const double px = double(options.width) * options.height;
+        const double bytes = 4.0 * double(full) + 4.0 * double(fbt) + 9.0 * px +
+                             double(r.tile_bytes()) + 4.0 * double(read.size());
+        const double f = bytes / (report.d2d_gbps * 1e6);
+        (half ? floor_half_ms : floor_all_ms) = f;
+        if (!half) exact_all_ms = ms;
         report.add("render", what, ms, "ms",
-                   "FMA + approximate division: " + fmt(exact_all_ms / ms, 2) +
-                       "x the exact kernel; " + fmt(ms / floor_all_ms, 1) + "x floor");
+                   "floor " + fmt(f * 1e3, 1) + " us = " + fmt(bytes / 1e6, 1) + " MB (" +
+                       fmt(4.0 * full / 1e6, 1) + " MB full texels, " + fmt(4.0 * fbt / 1e6, 1) +
+                       " MB fallback, " + fmt(9.0 * px / 1e6, 1) + " MB out) at the d2d rate; " +
+                       fmt(ms / f, 1) + "x floor; missing " +
+                       fmt(100.0 * (req > 0 ? miss / req : 0.0), 1) + "%; " +
+                       std::to_string(read.size()) + " pages read");
         continue;
       }
-      std::uint64_t full = 0, fbt = 0;
-      r.texels_touched(params, tiles, table, full, fbt, stream);
-      const double px = double(options.width) * options.height;
-      const double bytes = 4.0 * double(full) + 4.0 * double(fbt) + 9.0 * px +
-                           double(r.tile_bytes()) + 4.0 * double(read.size());
-      const double floor_ms = bytes / (report.d2d_gbps * 1e6);
-      if (variant == 0) {
-        floor_all_ms = floor_ms;
-        exact_all_ms = ms;
-      }
-      report.add("render", what, ms, "ms",
-                 "floor " + fmt(floor_ms * 1e3, 1) + " us = " + fmt(bytes / 1e6, 1) + " MB (" +
-                     fmt(4.0 * full / 1e6, 1) + " MB full texels, " + fmt(4.0 * fbt / 1e6, 1) +
-                     " MB fallback, " + fmt(9.0 * px / 1e6, 1) + " MB out) at the d2d rate; " +
-                     fmt(ms / floor_ms, 1) + "x floor; missing " +
-                     fmt(100.0 * (req > 0 ? miss / req : 0.0), 1) + "%; " +
-                     std::to_string(read.size()) + " pages read");
+      if (variant == 3) legacy_all_ms = ms;
+      if (variant == 4) legacy_half_ms = ms;
+      std::string note = fmt(ms / floor_ms, 1) + "x floor";
+      if (variant == 3)
+        note += "; the first kernel, " + fmt(ms / exact_all_ms, 2) + "x the tuned one (host lists)";
+      if (device_lists && prec == RenderPrecision::Exact)
+        note += "; includes the device list build; frame total vs legacy + host build: " +
+                fmt((median(cpu_ms) + (half ? legacy_half_ms : legacy_all_ms)) / ms, 1) + "x";
+      if (prec == RenderPrecision::Fast) note += "; FMA + approximate division";
+      report.add("render", what, ms, "ms", note);
     }
   }
 }

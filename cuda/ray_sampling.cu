@@ -6,6 +6,7 @@
 
 #define LFC_RS_VARIANT exact
 #include "cuda/ray_sampling_kernels.cuh"
+#include "cuda/ray_sampling_legacy.cuh"
 
 namespace lfc::cuda {
 
@@ -59,17 +60,16 @@ struct TexelTouchRecorder {
   __device__ static void mark(unsigned int* bits, std::uint64_t id) {
     atomicOr(bits + (id >> 5), 1u << (id & 31u));
   }
-  __device__ bool read(std::uint32_t k, const LFCamera& cam, const glm::vec2& x,
+  __device__ bool read(std::uint32_t k, const SampleCamera& cam, float ix, float iy,
                        glm::vec4& colour) const {
     colour = glm::vec4(0.f);
-    const BilinearTaps t = bilinear_taps(x.x, x.y, cam.width, cam.height);
-    const PageGridView& g = in->grid;
+    const PageTaps pt = page_taps(cam, ix, iy, PageDivider(in->grid.page_size));
     const PageTableView& tab = in->table;
-    const bool missing = tab.entry(g.page_of_texel(k, t.x0, t.y0)) == kNotResident ||
-                         tab.entry(g.page_of_texel(k, t.x1, t.y0)) == kNotResident ||
-                         tab.entry(g.page_of_texel(k, t.x0, t.y1)) == kNotResident ||
-                         tab.entry(g.page_of_texel(k, t.x1, t.y1)) == kNotResident;
+    const bool missing =
+        tab.entry(pt.page[0]) == kNotResident || tab.entry(pt.page[1]) == kNotResident ||
+        tab.entry(pt.page[2]) == kNotResident || tab.entry(pt.page[3]) == kNotResident;
     if (!missing) {
+      const BilinearTaps t = bilinear_taps(ix, iy, cam.width, cam.height);
       const std::uint64_t base = camera_texel_offset[k];
       mark(full_bits, base + std::uint64_t(t.y0) * cam.width + t.x0);
       mark(full_bits, base + std::uint64_t(t.y0) * cam.width + t.x1);
@@ -81,7 +81,7 @@ struct TexelTouchRecorder {
     if (!fb.available()) return true;
     const FallbackImageInfo& im = fb.images[k];
     const float s = 1.f / float(fb.factor);
-    const BilinearTaps f = bilinear_taps(x.x * s, x.y * s, im.width, im.height);
+    const BilinearTaps f = bilinear_taps(ix * s, iy * s, im.width, im.height);
     const std::uint64_t base = im.offset / 4u;
     mark(fallback_bits, base + std::uint64_t(f.y0) * im.width + f.x0);
     mark(fallback_bits, base + std::uint64_t(f.y0) * im.width + f.x1);
@@ -110,6 +110,151 @@ __global__ void popcount_kernel(const unsigned int* bits, std::size_t n, unsigne
   if ((threadIdx.x & 31) == 0 && c) atomicAdd(out, c);
 }
 
+// The first render kernel (cuda/ray_sampling_legacy.cuh), for before/after benchmarks.
+__global__ void __launch_bounds__(kThreads)
+    render_kernel_legacy(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
+                         float* missing, std::uint8_t* lod, double* block_sums) {
+  __shared__ double scratch[2 * kThreads / 32];
+  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
+  const int w = in.params.camera.width, h = in.params.camera.height;
+  const bool active = x < w && y < h;
+  const PixelSample s = active ? legacy::sample_pixel(in, x, y) : PixelSample{};
+  detail::exact::write_pixel(s, active, x, y, w, colour, missing, lod, block_sums, scratch);
+}
+
+// ---------------------------------------------------------------------------------------
+// Per-frame preparation on the device: the SampleCamera records of every camera and,
+// optionally, the tile candidate lists of build_tile_candidates (T = 16: blocks of 4 x 4
+// tiles), computed with the same LFC_HOST_DEVICE double arithmetic (this file is compiled
+// without FMA contraction, so every region, distance and reach is the host's). The k-d
+// tree's queries become brute force over the cameras with the same predicates:
+// nearest = the smallest |u_k - q|^2, within = |u_k - q|^2 < reach^2, each tile's list =
+// the block's list filtered by |u_k - q| < reach(smallest |u_k - q| over the block's
+// list). One thread block per block of tiles; lists in camera order (warp ballots).
+
+constexpr std::uint32_t kListTileSize = 16;
+constexpr std::uint32_t kGroup = 4;  // tile_group_size(16)
+static_assert(kGroup * kListTileSize == 64, "blocks of 64 x 64 pixels");
+
+struct FramePrep {
+  PinholeCamera cam;
+  SurfaceU surface;
+  float focal_depth;
+  double r;  // aperture radius, as build_tile_candidates reads it
+  std::uint32_t cameras;
+  std::uint32_t tiles_x, tiles_y, groups_x;
+};
+
+__device__ inline double warp_min(double v) {
+  for (int o = 16; o > 0; o >>= 1) v = fmin(v, __shfl_xor_sync(0xffffffffu, v, o));
+  return v;
+}
+
+__device__ inline double distance2(const glm::dvec3& a, const glm::dvec3& b) {
+  const glm::dvec3 d = a - b;
+  return glm::dot(d, d);  // as CameraIndex
+}
+
+__global__ void __launch_bounds__(256)
+    frame_prep_kernel(const __grid_constant__ FramePrep fp, const LFCamera* cams,
+                      const CameraPages* pages, const glm::dvec3* points, SampleCamera* records,
+                      std::uint32_t* lists, std::uint32_t* counts, std::uint32_t* block_lists,
+                      int build_lists) {
+  const int tid = threadIdx.x, lane = tid & 31, warp = tid >> 5;
+  const std::uint32_t N = fp.cameras;
+  for (std::uint32_t k = blockIdx.x * 256u + tid; k < N; k += gridDim.x * 256u)
+    records[k] = make_sample_camera(cams[k], pages[k], fp.cam, fp.focal_depth);
+  if (!build_lists) return;
+
+  __shared__ double s_regions_raw[(kGroup * kGroup + 1) * (sizeof(TileRegion) / 8 + 1)];
+  __shared__ double s_min[8];
+  __shared__ std::uint32_t s_warp_count[8];
+  __shared__ std::uint32_t s_count;
+  TileRegion* regions = reinterpret_cast<TileRegion*>(s_regions_raw);
+  const std::uint32_t T = kListTileSize;
+  const std::uint32_t gx = blockIdx.x % fp.groups_x, gy = blockIdx.x / fp.groups_x;
+  const std::uint32_t bx = gx * kGroup, by = gy * kGroup;
+  const std::uint32_t ex = min(fp.tiles_x, bx + kGroup), ey = min(fp.tiles_y, by + kGroup);
+  const std::uint32_t ntx = ex - bx, nt = ntx * (ey - by);
+  const int W = fp.cam.width, H = fp.cam.height;
+  if (std::uint32_t(tid) < nt) {
+    const int x0 = int((bx + tid % ntx) * T), y0 = int((by + tid / ntx) * T);
+    regions[tid] = tile_region(fp.surface, tile_rays(fp.cam, x0, y0, min(W, x0 + int(T)),
+                                                     min(H, y0 + int(T))));
+  }
+  if (tid == 32)
+    regions[kGroup * kGroup] =
+        tile_region(fp.surface, tile_rays(fp.cam, int(bx * T), int(by * T), min(W, int(ex * T)),
+                                          min(H, int(ey * T))));
+  __syncthreads();
+  const TileRegion breg = regions[kGroup * kGroup];
+  auto tile_index = [&](std::uint32_t j) { return (by + j / ntx) * fp.tiles_x + bx + j % ntx; };
+  if (!breg.rays) {
+    if (std::uint32_t(tid) < nt) counts[tile_index(tid)] = 0;
+    return;
+  }
+  // The block's list (query(): all cameras when unbounded, else nearest + within).
+  std::uint32_t* blist = block_lists + std::size_t(blockIdx.x) * N;
+  const bool all = !breg.bounded;
+  std::uint32_t bn = N;
+  if (!all) {
+    double m2 = 1.0 / 0.0;
+    for (std::uint32_t k = tid; k < N; k += 256u) m2 = fmin(m2, distance2(points[k], breg.q));
+    m2 = warp_min(m2);
+    if (lane == 0) s_min[warp] = m2;
+    if (tid == 0) s_count = 0;
+    __syncthreads();
+    m2 = s_min[0];
+    for (int i = 1; i < 8; ++i) m2 = fmin(m2, s_min[i]);
+    const double reach = candidate_reach(fp.r, breg, sqrt(m2));
+    const double r2 = reach * reach;
+    const bool any = reach > 0.0;
+    for (std::uint32_t base = 0; base < N; base += 256u) {
+      const std::uint32_t k = base + tid;
+      const bool in = any && k < N && distance2(points[k], breg.q) < r2;
+      const unsigned ballot = __ballot_sync(0xffffffffu, in);
+      if (lane == 0) s_warp_count[warp] = __popc(ballot);
+      __syncthreads();
+      std::uint32_t before = s_count;
+      for (int i = 0; i < warp; ++i) before += s_warp_count[i];
+      if (in) blist[before + __popc(ballot & ((1u << lane) - 1u))] = k;
+      __syncthreads();
+      if (tid == 0)
+        for (int i = 0; i < 8; ++i) s_count += s_warp_count[i];
+      __syncthreads();
+    }
+    bn = s_count;
+  }
+  // Each tile: a warp filters the block's list.
+  for (std::uint32_t j = warp; j < nt; j += 8) {
+    const TileRegion reg = regions[j];
+    const std::uint32_t t = tile_index(j);
+    std::uint32_t* out = lists + std::size_t(t) * N;
+    std::uint32_t cnt = 0;
+    if (reg.rays) {
+      if (!reg.bounded) {
+        for (std::uint32_t i = lane; i < bn; i += 32) out[i] = all ? i : blist[i];
+        cnt = bn;
+      } else {
+        double dub = 1e300;
+        for (std::uint32_t i = lane; i < bn; i += 32)
+          dub = fmin(dub, glm::length(points[all ? i : blist[i]] - reg.q));
+        dub = warp_min(dub);
+        const double reach = candidate_reach(fp.r, reg, dub);
+        for (std::uint32_t i0 = 0; i0 < bn; i0 += 32) {
+          const std::uint32_t i = i0 + lane;
+          const std::uint32_t k = i < bn ? (all ? i : blist[i]) : 0u;
+          const bool in = i < bn && glm::length(points[k] - reg.q) < reach;
+          const unsigned ballot = __ballot_sync(0xffffffffu, in);
+          if (in) out[cnt + __popc(ballot & ((1u << lane) - 1u))] = k;
+          cnt += __popc(ballot);
+        }
+      }
+    }
+    if (lane == 0) counts[t] = cnt;
+  }
+}
+
 dim3 grid_for(int w, int h) {
   return dim3((w + kBlockX - 1) / kBlockX, (h + kBlockY - 1) / kBlockY);
 }
@@ -125,6 +270,10 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
   d_cameras_.upload(lf.cameras().data(), lf.camera_count(), s);
   d_pages_.resize(lf.layout().camera_count(), "light-field page grid");
   d_pages_.upload(lf.layout().cameras().data(), lf.layout().camera_count(), s);
+  std::vector<glm::dvec3> points(lf.camera_count());
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) points[k] = lf.index().point(k);
+  d_points_.resize(points.size(), "camera centres (double)");
+  d_points_.upload(points.data(), points.size(), s);
   if (fallback && fallback->bytes() > 0) {
     if (fallback->camera_count() != lf.camera_count() || fallback->factor() != lf.fallback_factor())
       throw Error("device light field: the fallback light field has " +
@@ -173,6 +322,14 @@ LightFieldRenderer::LightFieldRenderer(const DeviceLightField& dlf, int width, i
   frame_.lod.resize(n, "light-field LOD");
   const dim3 g = grid_for(width, height);
   d_block_sums_.resize(2 * std::size_t(g.x) * g.y, "light-field block sums");
+  const std::size_t N = dlf.light_field().camera_count();
+  d_records_.resize(N, "per-frame camera records");
+  const std::uint32_t tx = (std::uint32_t(width) + kListTileSize - 1) / kListTileSize;
+  const std::uint32_t ty = (std::uint32_t(height) + kListTileSize - 1) / kListTileSize;
+  const std::uint32_t groups = ((tx + kGroup - 1) / kGroup) * ((ty + kGroup - 1) / kGroup);
+  d_lists_.resize(std::size_t(tx) * ty * N, "device tile candidate lists");
+  d_counts_.resize(std::size_t(tx) * ty, "device tile candidate counts");
+  d_block_lists_.resize(std::size_t(groups) * N, "device block candidate lists");
   d_sums_.resize(2, "light-field frame sums");
   h_sums_ = PinnedBuffer<double>(2, "light-field frame sums");
 }
@@ -217,23 +374,109 @@ RaySamplingInputs LightFieldRenderer::last_inputs(const RenderParams& params,
   return dlf_.inputs(params, d_table, d_tiles_);
 }
 
-void LightFieldRenderer::render(const RenderParams& params, const TileCandidates& tiles,
-                                const PageTableView& d_table, cudaStream_t stream,
-                                RenderPrecision precision) {
-  upload_tiles(tiles, stream);
+void LightFieldRenderer::prepare(const RenderParams& params, bool build_lists,
+                                 cudaStream_t stream) {
+  LFC_CHECK_MSG(params.camera.width == frame_.width && params.camera.height == frame_.height,
+                "render parameters for " << params.camera.width << "x" << params.camera.height
+                                         << ", renderer for " << frame_.width << "x"
+                                         << frame_.height);
+  const LightField& lf = dlf_.light_field();
+  FramePrep fp;
+  fp.cam = params.camera;
+  fp.surface = lf.surface();
+  fp.focal_depth = params.focal_depth;
+  fp.r = double(params.aperture_radius);
+  fp.cameras = lf.camera_count();
+  fp.tiles_x = (std::uint32_t(frame_.width) + kListTileSize - 1) / kListTileSize;
+  fp.tiles_y = (std::uint32_t(frame_.height) + kListTileSize - 1) / kListTileSize;
+  fp.groups_x = (fp.tiles_x + kGroup - 1) / kGroup;
+  const std::uint32_t groups = fp.groups_x * ((fp.tiles_y + kGroup - 1) / kGroup);
+  const std::uint32_t blocks = build_lists ? groups : (fp.cameras + 255) / 256;
+  frame_prep_kernel<<<blocks, 256, 0, stream>>>(fp, dlf_.cameras(), dlf_.pages(), dlf_.points(),
+                                                d_records_.data(), d_lists_.data(),
+                                                d_counts_.data(), d_block_lists_.data(),
+                                                build_lists ? 1 : 0);
+  LFC_CUDA_CHECK_LAUNCH();
+  if (build_lists) {
+    d_tiles_ = TileCandidatesView{};
+    d_tiles_.cameras = d_lists_.data();
+    d_tiles_.counts = d_counts_.data();
+    d_tiles_.stride = fp.cameras;
+    d_tiles_.tiles_x = fp.tiles_x;
+    d_tiles_.tiles_y = fp.tiles_y;
+    d_tiles_.tile_size = kListTileSize;
+    tile_bytes_ = 0;  // nothing crosses the bus
+  }
+  d_tiles_.sample_cameras = d_records_.data();
+}
+
+void LightFieldRenderer::launch(const RenderParams& params, const PageTableView& d_table,
+                                cudaStream_t stream, RenderPrecision precision) {
   const RaySamplingInputs in = last_inputs(params, d_table);
   const dim3 g = grid_for(frame_.width, frame_.height);
-  if (precision == RenderPrecision::Fast)
+  if (precision == RenderPrecision::ExactLegacy) {
+    LFC_CHECK_MSG(d_tiles_.counts == nullptr, "the legacy kernel reads host-built lists only");
+    render_kernel_legacy<<<g, dim3(kBlockX, kBlockY), 0, stream>>>(
+        in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(), d_block_sums_.data());
+    LFC_CUDA_CHECK_LAUNCH();
+  } else if (precision == RenderPrecision::Fast) {
     detail::launch_render_fast(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
                                d_block_sums_.data(), stream);
-  else
+  } else {
     detail::exact::launch_render(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
                                  d_block_sums_.data(), stream);
+  }
   frame_sums_kernel<<<1, 256, 0, stream>>>(d_block_sums_.data(), int(g.x * g.y), d_sums_.data());
   LFC_CUDA_CHECK_LAUNCH();
   d_sums_.download(h_sums_.data(), 2, stream);
   done_.record(stream);
   rendered_ = true;
+}
+
+void LightFieldRenderer::render(const RenderParams& params, const TileCandidates& tiles,
+                                const PageTableView& d_table, cudaStream_t stream,
+                                RenderPrecision precision) {
+  upload_tiles(tiles, stream);
+  if (precision != RenderPrecision::ExactLegacy) prepare(params, false, stream);
+  launch(params, d_table, stream, precision);
+}
+
+void LightFieldRenderer::render(const RenderParams& params, const PageTableView& d_table,
+                                cudaStream_t stream, RenderPrecision precision) {
+  LFC_CHECK_MSG(precision != RenderPrecision::ExactLegacy,
+                "the legacy kernel reads host-built lists only");
+  prepare(params, true, stream);
+  launch(params, d_table, stream, precision);
+}
+
+void LightFieldRenderer::device_tile_lists(const RenderParams& params, TileCandidates& out,
+                                           cudaStream_t stream) {
+  LFC_CHECK_MSG(params.camera.width == frame_.width && params.camera.height == frame_.height,
+                "render parameters for " << params.camera.width << "x" << params.camera.height
+                                         << ", renderer for " << frame_.width << "x"
+                                         << frame_.height);
+  prepare(params, true, stream);
+  const std::size_t tiles = std::size_t(d_tiles_.tiles_x) * d_tiles_.tiles_y;
+  const std::size_t N = d_tiles_.stride;
+  std::vector<std::uint32_t> counts(tiles), lists(tiles * N);
+  d_counts_.download(counts.data(), tiles, stream);
+  d_lists_.download(lists.data(), tiles * N, stream);
+  LFC_CUDA_CHECK(cudaStreamSynchronize(stream));
+  out = TileCandidates{};
+  out.tile_size = d_tiles_.tile_size;
+  out.tiles_x = d_tiles_.tiles_x;
+  out.tiles_y = d_tiles_.tiles_y;
+  out.offsets.assign(tiles + 1, 0);
+  for (std::size_t t = 0; t < tiles; ++t) {
+    LFC_CHECK_MSG(counts[t] <= N, "device tile list " << t << " has " << counts[t] << " entries");
+    out.cameras.insert(out.cameras.end(), lists.begin() + std::ptrdiff_t(t * N),
+                       lists.begin() + std::ptrdiff_t(t * N + counts[t]));
+    out.offsets[t + 1] = std::uint32_t(out.cameras.size());
+  }
+}
+
+void LightFieldRenderer::build_device_lists(const RenderParams& params, cudaStream_t stream) {
+  prepare(params, true, stream);
 }
 
 void LightFieldRenderer::poison(cudaStream_t stream) {
@@ -265,6 +508,7 @@ void LightFieldRenderer::download(LightFieldFrame& out, cudaStream_t stream) {
 void LightFieldRenderer::pages_read(const RenderParams& params, const TileCandidates& tiles,
                                     std::vector<PageIndex>& out, cudaStream_t stream) {
   upload_tiles(tiles, stream);
+  prepare(params, false, stream);
   // Residency does not change which pages are queried: any table will do.
   PageTableView none;
   none.slot_of_page = reinterpret_cast<const std::int32_t*>(1);  // never dereferenced
@@ -288,6 +532,7 @@ void LightFieldRenderer::texels_touched(const RenderParams& params, const TileCa
                                         const PageTableView& d_table, std::uint64_t& full_texels,
                                         std::uint64_t& fallback_texels, cudaStream_t stream) {
   upload_tiles(tiles, stream);
+  prepare(params, false, stream);
   const RaySamplingInputs in = last_inputs(params, d_table);
   const LightField& lf = dlf_.light_field();
   std::vector<std::uint64_t> offsets(lf.camera_count());

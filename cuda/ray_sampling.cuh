@@ -1,12 +1,14 @@
 // CUDA launcher of light-field ray sampling (mirrors core/lightfield/ray_sampling_cpu.h):
-// one thread per pixel runs lfc::sample_pixel, the same LFC_HOST_DEVICE body as the CPU
+// one thread per pixel runs lfc::PixelRays, the same LFC_HOST_DEVICE body as the CPU
 // reference, reading the index table and slot pool of the device page cache (or any
 // device PageTableView) and the always-resident fallback light field. It writes the
 // premultiplied RGBA8 colour, the per-pixel missing contribution and level of detail, and
 // the frame's required / missing weight sums (per-block partial sums added in a fixed
 // order, so the sums do not depend on scheduling). The kernel is compiled without FMA
 // contraction, so it computes the same floats as the host reference: identical page
-// sets, and colours within rounding of the CPU's.
+// sets and colours. Per frame the device computes the SampleCamera records and, unless
+// host-built lists are given, the tile candidate lists themselves (the same arithmetic
+// as build_tile_candidates, so the same lists).
 #pragma once
 
 #include <cstdint>
@@ -26,7 +28,9 @@ namespace lfc::cuda {
 /// sets, colours within rounding). Fast: FMA contraction and approximate division and
 /// square root: fewer instructions, floats within a few ulp of the reference, so a tap on
 /// a texel or page boundary may land on the other side (the page test's margins cover it).
-enum class RenderPrecision { Exact, Fast };
+/// ExactLegacy: the first kernel (per-byte texel loads, LFCamera::project per sample, no
+/// shared memory), kept only to benchmark before against after on the same card.
+enum class RenderPrecision { Exact, Fast, ExactLegacy };
 
 /// The parts of a light field that stay on the device: cameras, page grid and the complete
 /// fallback light field. Built once per light field.
@@ -42,11 +46,16 @@ class DeviceLightField {
                            const TileCandidatesView& d_tiles) const;
   std::uint64_t fallback_bytes() const { return d_fallback_texels_.bytes(); }
   bool has_fallback() const { return !d_fallback_texels_.empty(); }
+  const LFCamera* cameras() const { return d_cameras_.data(); }
+  const CameraPages* pages() const { return d_pages_.data(); }
+  /// Camera centres in double, as the host's CameraIndex holds them.
+  const glm::dvec3* points() const { return d_points_.data(); }
 
  private:
   const LightField* lf_;
   DeviceBuffer<LFCamera> d_cameras_;
   DeviceBuffer<CameraPages> d_pages_;
+  DeviceBuffer<glm::dvec3> d_points_;
   DeviceBuffer<std::uint8_t> d_fallback_texels_;
   DeviceBuffer<FallbackImageInfo> d_fallback_images_;
   std::uint32_t fallback_factor_ = 1;
@@ -72,6 +81,14 @@ class LightFieldRenderer {
   /// DevicePageCache::view(); the caller orders `stream` after its uploads).
   void render(const RenderParams& params, const TileCandidates& tiles, const PageTableView& d_table,
               cudaStream_t stream, RenderPrecision precision = RenderPrecision::Exact);
+  /// The same with the tile candidate lists (T = 16) built on the device: no host work
+  /// and no copy per frame. The lists equal build_tile_candidates' (tested).
+  void render(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream,
+              RenderPrecision precision = RenderPrecision::Exact);
+  /// The device-built lists of a view (T = 16), downloaded. Synchronous (for tests).
+  void device_tile_lists(const RenderParams& params, TileCandidates& out, cudaStream_t stream);
+  /// Enqueues only the per-frame preparation (records and device lists), for benchmarks.
+  void build_device_lists(const RenderParams& params, cudaStream_t stream);
   /// Fills the outputs with a poison pattern (colour 0xCD, missing NaN, LOD 255).
   void poison(cudaStream_t stream);
 
@@ -93,11 +110,16 @@ class LightFieldRenderer {
                       const PageTableView& d_table, std::uint64_t& full_texels,
                       std::uint64_t& fallback_texels, cudaStream_t stream);
 
-  /// Bytes of candidate lists of the last frame (copied host -> device).
+  /// Bytes of candidate lists of the last frame copied host -> device (0 when built on
+  /// the device).
   std::uint64_t tile_bytes() const { return tile_bytes_; }
 
  private:
   void upload_tiles(const TileCandidates& tiles, cudaStream_t stream);
+  /// Records of every camera; with build_lists also the device tile lists (then used).
+  void prepare(const RenderParams& params, bool build_lists, cudaStream_t stream);
+  void launch(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream,
+              RenderPrecision precision);
   RaySamplingInputs last_inputs(const RenderParams& params, const PageTableView& d_table) const;
 
   const DeviceLightField& dlf_;
@@ -108,6 +130,8 @@ class LightFieldRenderer {
   bool tiles_in_flight_ = false;
   TileCandidatesView d_tiles_;
   std::uint64_t tile_bytes_ = 0;
+  DeviceBuffer<SampleCamera> d_records_;  // per camera, this frame
+  DeviceBuffer<std::uint32_t> d_lists_, d_counts_, d_block_lists_;  // device-built lists
   DeviceBuffer<double> d_block_sums_;  // 2 per block
   DeviceBuffer<double> d_sums_;        // 2
   PinnedBuffer<double> h_sums_;

@@ -21,15 +21,16 @@ fi
 t1=$(date +%s)
 # The render kernel's machine code and resource use, for the notes.
 {
-  grep -A2 "render_kernel\|ssim_tiles\|scatter_pages\|composite_kernel" "$OUT/build.log" | grep -E "Used|spill|stack" || true
+  grep -A3 "Compiling entry.*\(render_tile_kernel\|render_kernel_legacy\|frame_prep_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
+    grep -E "entry|Used|spill" | sed -E 's/.*entry function .(_Z[^ ]*).*/\1/; s/_ZN[0-9A-Za-z_]*_cu_[0-9a-f]*//' || true
   if command -v cuobjdump >/dev/null; then
-    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o |
-      awk '/Function : .*render_kernel/{f=1} /Function : .*frame_sums/{f=0} f' >"$OUT/render.sass"
-    echo "render_kernel (exact) SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/render.sass")"
-    grep -oE "(LDG|LDL|STL|LDS|STG|LDC)[.A-Z0-9]*" "$OUT/render.sass" | sort | uniq -c
-    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling_fast.cu.o >"$OUT/fast.sass.tmp"
-    echo "render_kernel (fast) SASS instructions: $(grep -c '/\*[0-9a-f]*\*/' "$OUT/fast.sass.tmp")"
-    rm -f "$OUT/fast.sass.tmp"
+    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o >"$OUT/ray_sampling.sass"
+    for k in render_tile_kernel render_kernel_legacy; do
+      awk -v k="$k" '$0 ~ "Function : .*"k {f=1; next} /Function : /{f=0} f' "$OUT/ray_sampling.sass" >"$OUT/$k.sass"
+      echo "$k (exact) SASS instructions: $(grep -cE '^ +/\*[0-9a-f]{4}\*/' "$OUT/$k.sass")"
+      grep -oE "(LDG|LDL|STL|LDS|STG)[.A-Z0-9]*" "$OUT/$k.sass" | sort | uniq -c | tr '\n' ' '
+      echo
+    done
   fi
 } >"$OUT/kernels.txt" 2>&1
 
@@ -45,14 +46,16 @@ timeout 240 ./build-gpu/app/lfcvr bench gpu $quick --json "$OUT/bench.json" >"$O
 bench_rc=$?
 t3=$(date +%s)
 
-# What bounds the render: Nsight Compute on the full-aperture, all-resident frame, exact
-# then fast (launch order of bench_lf_render: per aperture exact-all, exact-half, fast-all,
-# 4 launches each with --repeats 1).
+# What bounds the render: Nsight Compute on the full-aperture, all-resident frame, the
+# tuned exact kernel through device lists, then the first (legacy) kernel. Launch order of
+# bench_lf_render with --repeats 1 (3 warm-ups + 1 per variant): per aperture the exact
+# render_tile_kernel runs 4x host-all, 4x host-half, 4x device-all, 4x device-half (16),
+# render_kernel_legacy 4x all, 4x half (8); full aperture is the third.
 : >"$OUT/ncu.txt"
 if command -v ncu >/dev/null && [[ -z "$quick" ]]; then
-  for skip in 24 32; do
-    echo "=== render_kernel launch $((skip + 1))" >>"$OUT/ncu.txt"
-    timeout 120 ncu --kernel-name-base mangled -k regex:render_kernel --launch-skip $skip \
+  for spec in "5exact.*render_tile_kernel:40" "render_kernel_legacy:16"; do
+    echo "=== ${spec%%:*} launch $((${spec##*:} + 1))" >>"$OUT/ncu.txt"
+    timeout 120 ncu --kernel-name-base mangled -k "regex:${spec%%:*}" --launch-skip "${spec##*:}" \
       --launch-count 1 --section SpeedOfLight --section Occupancy --section LaunchStats \
       --section WarpStateStats --section ComputeWorkloadAnalysis --section InstructionStats \
       --section MemoryWorkloadAnalysis --section SchedulerStats \
@@ -62,7 +65,8 @@ fi
 # Memory errors and races in the kernels the tests drive.
 if command -v compute-sanitizer >/dev/null && [[ -z "$quick" ]]; then
   for f in "cuda_compositor_test:*" "cuda_ssim_test:*MatchesCpu*" \
-    "cuda_page_cache_test:*Bookkeeping*" "cuda_ray_sampling_test:*MatchesCpu*:*Pipeline*"; do
+    "cuda_page_cache_test:*Bookkeeping*:*FailedRead*" \
+    "cuda_ray_sampling_test:*MatchesCpu*:*Pipeline*:*DeviceTileLists*:*DeviceLists*"; do
     bin=${f%%:*}
     filt=${f#*:}
     echo "=== compute-sanitizer memcheck $bin $filt" >>"$OUT/tests.log"
@@ -80,7 +84,7 @@ echo "== tests (rc $test_rc)"
 grep -E "^\[  (PASSED|FAILED) |^\[==========\] [0-9]+ tests? from .* ran|^    |Failure|Expected|Which is|actual|error" "$OUT/tests.log" | head -70
 echo "== sanitizer"
 grep -E "^=== compute|ERROR SUMMARY|memcheck FAILED" "$OUT/tests.log"
-echo "== ncu (render_kernel, full aperture, all resident: exact, fast)"
+echo "== ncu (full aperture, all resident: tuned exact via device lists, then legacy)"
 grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|SM Busy|Compute \(SM\) Throughput|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Warp Cycles Per Issued|Registers Per|Block Limit|==PROF==|ERR" "$OUT/ncu.txt" | head -50
 echo "== bench (rc $bench_rc)"
 cat "$OUT/bench.txt"

@@ -1,10 +1,12 @@
 // The CUDA light-field render against the CPU reference (core/lightfield/ray_sampling_cpu)
 // on random camera parameters, viewports, apertures and residency patterns, for both
-// parameterizations, with and without a fallback light field: colour within 1/255,
+// parameterizations, with and without a fallback light field: Exact colours bit-identical,
 // per-pixel and frame missing contribution within 1e-5, identical LOD and identical page
-// sets. Outputs are poisoned before each render. Then the whole pipeline: the device page
-// cache driven by the cache state machine with the real page test, renders waiting on its
-// events, against the CPU backend frame by frame.
+// sets; Fast within 1/255. The tile candidate lists built on the device equal the host's,
+// and renders through them are bit-identical to the CPU's. Outputs are poisoned before
+// each render. Then the whole pipeline: the device page cache driven by the cache state
+// machine with the real page test, renders waiting on its events, against the CPU backend
+// frame by frame.
 #include "cuda/ray_sampling.cuh"
 
 #include <cmath>
@@ -139,12 +141,133 @@ TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
                                " keep " + std::to_string(keep) + (use_fb ? "" : " no fallback");
       expect_close(cpu, gpu, what);
       const Diff d = compare(cpu, gpu);
+      EXPECT_EQ(d.exact, d.pixels) << what;  // Exact: the host's floats
       exact += d.exact;
       pixels += d.pixels;
     }
     std::printf("    %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);
   }
+}
+
+// Random views as the tests above draw them (both parameterizations, eye inside and
+// outside U, every aperture, focus, fov 10-90 degrees, odd viewports).
+struct ViewCase {
+  ViewParams view;
+  int w, h;
+};
+ViewCase random_case(std::mt19937& rng, int param) {
+  ViewCase c;
+  c.view = testing::random_view(rng);
+  if (param == 1)
+    c.view.elevation_deg = 40.0 + 50.0 * std::uniform_real_distribution<double>(0, 1)(rng);
+  c.w = 17 + int(rng() % 150);
+  c.h = 9 + int(rng() % 110);
+  return c;
+}
+
+TEST(CudaRaySampling, DeviceTileListsEqualTheHostLists) {
+  LFC_REQUIRE_GPU();
+  std::mt19937 rng(4711);
+  for (int param = 0; param < 2; ++param) {
+    const LightField lf = param == 0 ? spherical_lf(200, 0.7, 16) : two_plane_lf(49, 0.6, 16);
+    const cuda::DeviceLightField dlf(lf, nullptr);
+    cuda::Stream s;
+    std::size_t entries = 0, tiles = 0;
+    for (int view = 0; view < 60; ++view) {
+      const ViewCase c = random_case(rng, param);
+      const RenderParams p = make_render_params(c.view, lf, c.w, c.h);
+      TileCandidates host, dev;
+      build_tile_candidates(lf, p, 16, host);
+      cuda::LightFieldRenderer r(dlf, c.w, c.h);
+      r.device_tile_lists(p, dev, s);
+      const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
+                               std::to_string(view) + " aperture " + std::to_string(c.view.aperture);
+      ASSERT_EQ(dev.tiles_x, host.tiles_x) << what;
+      ASSERT_EQ(dev.tiles_y, host.tiles_y) << what;
+      ASSERT_EQ(dev.offsets, host.offsets) << what;
+      ASSERT_EQ(dev.cameras, host.cameras) << what;
+      entries += host.cameras.size();
+      tiles += host.offsets.size() - 1;
+    }
+    EXPECT_GT(entries, 0u);
+    std::printf("    %s: identical lists, %zu tiles, %.1f cameras per tile\n",
+                param ? "two-plane" : "spherical", tiles, double(entries) / double(tiles));
+  }
+}
+
+TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
+  LFC_REQUIRE_GPU();
+  std::mt19937 rng(31337);
+  for (int param = 0; param < 2; ++param) {
+    const RenderedLightField r =
+        rendered(param == 0 ? spherical_lf(60, 0.7, 16) : two_plane_lf(25, 0.6, 16));
+    const cuda::DeviceLightField dlf(r.lf, &r.fallback);
+    const std::uint32_t P = r.lf.page_size();
+    cuda::Stream s;
+    cuda::DeviceBuffer<std::uint8_t> d_slots(r.store.slot_data().size(), "slots");
+    d_slots.upload(r.store.slot_data().data(), r.store.slot_data().size(), s);
+    cuda::DeviceBuffer<std::int32_t> d_table(r.lf.layout().page_count(), "table");
+    std::size_t exact = 0, pixels = 0;
+    for (int view = 0; view < 16; ++view) {
+      const ViewCase c = random_case(rng, param);
+      std::vector<std::int32_t> table = r.store.slots();
+      const double keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
+      for (std::int32_t& e : table)
+        if (e >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) e = kNotResident;
+      d_table.upload(table.data(), table.size(), s);
+      const PageTableView h_table{table.data(), r.store.slot_data().data(), P};
+      const PageTableView dv{d_table.data(), d_slots.data(), P};
+      const RenderParams p = make_render_params(c.view, r.lf, c.w, c.h);
+      TileCandidates tiles;
+      build_tile_candidates(r.lf, p, 16, tiles);
+      LightFieldFrame cpu, gpu;
+      render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
+      cuda::LightFieldRenderer renderer(dlf, c.w, c.h);
+      renderer.poison(s);
+      renderer.render(p, dv, s);
+      renderer.download(gpu, s);
+      const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
+                               std::to_string(view) + " keep " + std::to_string(keep);
+      expect_close(cpu, gpu, what);
+      const Diff d = compare(cpu, gpu);
+      EXPECT_EQ(d.exact, d.pixels) << what;
+      exact += d.exact;
+      pixels += d.pixels;
+    }
+    std::printf("    device lists, %s: %zu of %zu pixels bit-identical in colour\n",
+                param ? "two-plane" : "spherical", exact, pixels);
+  }
+}
+
+TEST(CudaRaySampling, LegacyKernelStaysCloseToTheReference) {
+  LFC_REQUIRE_GPU();
+  // The first kernel (kept for before/after benchmarks) computes the projection another
+  // way, so its floats differ in the last bits: compared with every page resident.
+  std::mt19937 rng(5);
+  const RenderedLightField r = rendered(spherical_lf(60, 0.7, 16));
+  const cuda::DeviceLightField dlf(r.lf, &r.fallback);
+  const std::uint64_t page_bytes = std::uint64_t(r.lf.page_size()) * r.lf.page_size() * 4;
+  const std::uint64_t slots = r.store.slot_data().size() / page_bytes;
+  int worst = 0;
+  for (int view = 0; view < 8; ++view) {
+    const ViewCase c = random_case(rng, 0);
+    const std::vector<std::int32_t> table = r.store.slots();
+    const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
+    const RenderParams p = make_render_params(c.view, r.lf, c.w, c.h);
+    TileCandidates tiles;
+    build_tile_candidates(r.lf, p, 16, tiles);
+    LightFieldFrame cpu, gpu;
+    render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
+    cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu,
+                             cuda::RenderPrecision::ExactLegacy);
+    const Diff d = compare(cpu, gpu);
+    EXPECT_LE(d.colour, 2) << "view " << view;
+    EXPECT_EQ(d.lod, 0u) << "view " << view;
+    EXPECT_LE(d.missing, 1e-5) << "view " << view;
+    worst = std::max(worst, d.colour);
+  }
+  std::printf("    legacy kernel: largest channel difference %d\n", worst);
 }
 
 TEST(CudaRaySampling, FastPrecisionStaysCloseToTheReference) {

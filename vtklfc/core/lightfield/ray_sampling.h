@@ -1,11 +1,19 @@
 // Ray sampling (README "Ray sampling", DESIGN.md §3): the colour, missing ray contribution
 // and level of detail of one pixel of the rendering camera, read from the resident
-// full-resolution pages or else the fallback light field. One header-only function per
-// pixel; the CPU launcher (ray_sampling_cpu.h) and the CUDA kernels only loop over pixels.
+// full-resolution pages or else the fallback light field. One header-only body per pixel
+// (PixelRays: begin, one step per candidate camera, finish); the CPU launcher
+// (ray_sampling_cpu.h) and the CUDA kernels only loop over pixels and hand it the
+// candidates (the CUDA render kernel from shared memory, the same records).
+//
+// Cost per candidate sample (what the CUDA kernel is bound by, docs/benchmarks.md): the
+// projection is the frame's homography (SampleCamera, one reciprocal), page coordinates
+// use a shift when P is a power of two and one division per axis otherwise, a texel is one
+// 32-bit load, bilinear weights act on byte values (the 1/255 is applied once per pixel).
 #pragma once
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
@@ -71,6 +79,7 @@ LFC_HOST_DEVICE inline BilinearTaps bilinear_taps(float x, float y, std::uint32_
   return t;
 }
 
+/// (The per-byte form of the first kernel; the body now uses load_rgba8 / rgba8_bytes.)
 LFC_HOST_DEVICE inline glm::vec4 unpack_rgba8(const std::uint8_t* t) {
   return glm::vec4(float(t[0]), float(t[1]), float(t[2]), float(t[3])) * (1.f / 255.f);
 }
@@ -80,48 +89,169 @@ LFC_HOST_DEVICE inline glm::vec4 bilerp(const glm::vec4& a, const glm::vec4& b, 
   return (a * (1.f - fx) + b * fx) * (1.f - fy) + (c * (1.f - fx) + d * fx) * fy;
 }
 
-/// Reads L_k at f from the cache (resident full-resolution pages) or else the fallback.
+/// One RGBA8 texel as a 32-bit word (byte 0 = R in the low bits; texels are 4-byte aligned).
+LFC_HOST_DEVICE inline std::uint32_t load_rgba8(const std::uint8_t* t) {
+#ifdef __CUDA_ARCH__
+  return *reinterpret_cast<const std::uint32_t*>(t);
+#else
+  std::uint32_t v;
+  std::memcpy(&v, t, 4);
+  return v;
+#endif
+}
+
+/// The four channels of a texel word as floats 0..255. On the device each channel is one
+/// byte permute into the mantissa of 2^23 and one subtraction (exact), avoiding the
+/// conversion unit; the values equal the host's float(byte).
+LFC_HOST_DEVICE inline glm::vec4 rgba8_bytes(std::uint32_t v) {
+#ifdef __CUDA_ARCH__
+  const float m = 8388608.f;
+  return glm::vec4(__uint_as_float(__byte_perm(v, 0x4b000000u, 0x7540u)) - m,
+                   __uint_as_float(__byte_perm(v, 0x4b000000u, 0x7541u)) - m,
+                   __uint_as_float(__byte_perm(v, 0x4b000000u, 0x7542u)) - m,
+                   __uint_as_float(__byte_perm(v, 0x4b000000u, 0x7543u)) - m);
+#else
+  return glm::vec4(float(v & 0xffu), float((v >> 8) & 0xffu), float((v >> 16) & 0xffu),
+                   float(v >> 24));
+#endif
+}
+
+/// Bilinear blend of four texels (byte units) with weights from (fx, fy).
+LFC_HOST_DEVICE inline glm::vec4 bilinear_bytes(std::uint32_t t00, std::uint32_t t10,
+                                                std::uint32_t t01, std::uint32_t t11, float fx,
+                                                float fy) {
+  const float gx = 1.f - fx, gy = 1.f - fy;
+  return rgba8_bytes(t00) * (gx * gy) + rgba8_bytes(t10) * (fx * gy) +
+         rgba8_bytes(t01) * (gx * fy) + rgba8_bytes(t11) * (fx * fy);
+}
+
+/// x / P and x % P for the page size P: a shift and a mask when P is a power of two.
+struct PageDivider {
+  std::uint32_t p = 1, shift = 0;
+  bool pow2 = true;
+
+  LFC_HOST_DEVICE explicit PageDivider(std::uint32_t page_size) : p(page_size) {
+    pow2 = page_size != 0u && (page_size & (page_size - 1u)) == 0u;
+    shift = 0;
+    if (pow2)
+      while ((1u << shift) < page_size) ++shift;
+  }
+  LFC_HOST_DEVICE std::uint32_t quot(std::uint32_t x) const { return pow2 ? x >> shift : x / p; }
+};
+
+/// The four bilinear taps of image coordinates (ix, iy) of camera c as pages and texel
+/// offsets inside them, in the order (x0,y0) (x1,y0) (x0,y1) (x1,y1) of BilinearTaps.
+struct PageTaps {
+  PageIndex page[4];
+  std::uint32_t offset[4];  ///< ty * P + tx inside the page
+  float fx, fy;
+};
+LFC_HOST_DEVICE inline PageTaps page_taps(const SampleCamera& c, float ix, float iy,
+                                          const PageDivider& div) {
+  const BilinearTaps t = bilinear_taps(ix, iy, c.width, c.height);
+  const std::uint32_t P = div.p;
+  // x1 is x0 or x0 + 1 (clamped), so its page follows from x0's without a division.
+  const std::uint32_t qx0 = div.quot(t.x0), rx0 = t.x0 - qx0 * P;
+  const std::uint32_t qy0 = div.quot(t.y0), ry0 = t.y0 - qy0 * P;
+  std::uint32_t qx1 = qx0, rx1 = rx0, qy1 = qy0, ry1 = ry0;
+  if (t.x1 != t.x0) {
+    rx1 = rx0 + 1u;
+    if (rx1 == P) {
+      rx1 = 0u;
+      qx1 = qx0 + 1u;
+    }
+  }
+  if (t.y1 != t.y0) {
+    ry1 = ry0 + 1u;
+    if (ry1 == P) {
+      ry1 = 0u;
+      qy1 = qy0 + 1u;
+    }
+  }
+  const PageIndex row0 = c.first_page + qy0 * c.tiles_x, row1 = c.first_page + qy1 * c.tiles_x;
+  PageTaps pt;
+  pt.page[0] = row0 + qx0;
+  pt.page[1] = row0 + qx1;
+  pt.page[2] = row1 + qx0;
+  pt.page[3] = row1 + qx1;
+  pt.offset[0] = ry0 * P + rx0;
+  pt.offset[1] = ry0 * P + rx1;
+  pt.offset[2] = ry1 * P + rx0;
+  pt.offset[3] = ry1 * P + rx1;
+  pt.fx = t.fx;
+  pt.fy = t.fy;
+  return pt;
+}
+
+/// Reads L_k at image coordinates from the cache (resident full-resolution pages) or else
+/// the fallback. Colours are in byte units (0..255), premultiplied.
 struct TexelReader {
   const RaySamplingInputs* in;
+  PageDivider div;
+  float fallback_scale;  ///< 1 / fallback factor
 
-  /// Colour of camera k's image at continuous coordinates `x` (inside the window). Returns
-  /// true when the sample is missing at full resolution (read from the fallback).
-  LFC_HOST_DEVICE bool read(std::uint32_t k, const LFCamera& cam, const glm::vec2& x,
+  LFC_HOST_DEVICE explicit TexelReader(const RaySamplingInputs& inputs)
+      : in(&inputs),
+        div(inputs.grid.page_size),
+        fallback_scale(1.f / float(inputs.fallback.factor)) {}
+
+  /// Colour of camera k's image at (ix, iy) (inside the window). Returns true when the
+  /// sample is missing at full resolution (read from the fallback).
+  LFC_HOST_DEVICE bool read(std::uint32_t k, const SampleCamera& c, float ix, float iy,
                             glm::vec4& colour) const {
-    const BilinearTaps t = bilinear_taps(x.x, x.y, cam.width, cam.height);
-    const PageGridView& g = in->grid;
+    const BilinearTaps t = bilinear_taps(ix, iy, c.width, c.height);
+    const std::uint32_t P = div.p;
+    const std::uint32_t qx = div.quot(t.x0), rx = t.x0 - qx * P;
+    const std::uint32_t qy = div.quot(t.y0), ry = t.y0 - qy * P;
+    const std::uint32_t dx = t.x1 - t.x0, dy = t.y1 - t.y0;  // 0 or 1
     const PageTableView& tab = in->table;
-    const std::int32_t e00 = tab.entry(g.page_of_texel(k, t.x0, t.y0));
-    const std::int32_t e10 = tab.entry(g.page_of_texel(k, t.x1, t.y0));
-    const std::int32_t e01 = tab.entry(g.page_of_texel(k, t.x0, t.y1));
-    const std::int32_t e11 = tab.entry(g.page_of_texel(k, t.x1, t.y1));
+    if (rx + dx < P && ry + dy < P) {
+      // All four taps in one page (all but ~2/P of the samples): one index entry, one
+      // base address.
+      const std::int32_t e = tab.entry(c.first_page + qy * c.tiles_x + qx);
+      if (e == kNotResident) {
+        colour = fallback(k, ix, iy);
+        return true;
+      }
+      if (e < 0) {
+        colour = bilinear_bytes(0u, 0u, 0u, 0u, t.fx, t.fy);  // EMPTY: resident, all zero
+        return false;
+      }
+      const std::uint8_t* b =
+          tab.slot_texels + (std::uint64_t(e) * (std::uint64_t(P) * P) + (ry * P + rx)) * 4u;
+      const std::uint32_t row = dy * P * 4u;
+      colour = bilinear_bytes(load_rgba8(b), load_rgba8(b + 4u * dx), load_rgba8(b + row),
+                              load_rgba8(b + row + 4u * dx), t.fx, t.fy);
+      return false;
+    }
+    const PageTaps pt = page_taps(c, ix, iy, div);
+    const std::int32_t e00 = tab.entry(pt.page[0]), e10 = tab.entry(pt.page[1]);
+    const std::int32_t e01 = tab.entry(pt.page[2]), e11 = tab.entry(pt.page[3]);
     if (e00 == kNotResident || e10 == kNotResident || e01 == kNotResident || e11 == kNotResident) {
-      colour = fallback(k, x);
+      colour = fallback(k, ix, iy);
       return true;
     }
-    const std::uint32_t p = g.page_size;
-    const glm::vec4 c00 = fetch(e00, t.x0 % p, t.y0 % p);
-    const glm::vec4 c10 = fetch(e10, t.x1 % p, t.y0 % p);
-    const glm::vec4 c01 = fetch(e01, t.x0 % p, t.y1 % p);
-    const glm::vec4 c11 = fetch(e11, t.x1 % p, t.y1 % p);
-    colour = bilerp(c00, c10, c01, c11, t.fx, t.fy);
+    colour = bilinear_bytes(fetch(e00, pt.offset[0]), fetch(e10, pt.offset[1]),
+                            fetch(e01, pt.offset[2]), fetch(e11, pt.offset[3]), pt.fx, pt.fy);
     return false;
   }
 
-  LFC_HOST_DEVICE glm::vec4 fetch(std::int32_t entry, std::uint32_t tx, std::uint32_t ty) const {
-    if (entry < 0) return glm::vec4(0.f);  // EMPTY: resident, all zero
-    return unpack_rgba8(in->table.texel(entry, tx, ty));
+  /// Texel word at `offset` inside the page of index entry `entry` (EMPTY: zero).
+  LFC_HOST_DEVICE std::uint32_t fetch(std::int32_t entry, std::uint32_t offset) const {
+    if (entry < 0) return 0u;  // EMPTY: resident, all zero
+    const std::uint64_t page_texels = std::uint64_t(div.p) * div.p;
+    return load_rgba8(in->table.slot_texels + (std::uint64_t(entry) * page_texels + offset) * 4u);
   }
 
-  LFC_HOST_DEVICE glm::vec4 fallback(std::uint32_t k, const glm::vec2& x) const {
+  LFC_HOST_DEVICE glm::vec4 fallback(std::uint32_t k, float ix, float iy) const {
     const FallbackView& fb = in->fallback;
     if (!fb.available()) return glm::vec4(0.f);
     const FallbackImageInfo& im = fb.images[k];
-    const float s = 1.f / float(fb.factor);
-    const BilinearTaps t = bilinear_taps(x.x * s, x.y * s, im.width, im.height);
-    return bilerp(unpack_rgba8(fb.texel(k, t.x0, t.y0)), unpack_rgba8(fb.texel(k, t.x1, t.y0)),
-                  unpack_rgba8(fb.texel(k, t.x0, t.y1)), unpack_rgba8(fb.texel(k, t.x1, t.y1)),
-                  t.fx, t.fy);
+    const BilinearTaps t =
+        bilinear_taps(ix * fallback_scale, iy * fallback_scale, im.width, im.height);
+    return bilinear_bytes(load_rgba8(fb.texel(k, t.x0, t.y0)), load_rgba8(fb.texel(k, t.x1, t.y0)),
+                          load_rgba8(fb.texel(k, t.x0, t.y1)), load_rgba8(fb.texel(k, t.x1, t.y1)),
+                          t.fx, t.fy);
   }
 };
 
@@ -131,16 +261,113 @@ struct PageReadRecorder {
   const RaySamplingInputs* in;
   std::uint8_t* pages_read;
 
-  LFC_HOST_DEVICE bool read(std::uint32_t k, const LFCamera& cam, const glm::vec2& x,
+  LFC_HOST_DEVICE bool read(std::uint32_t, const SampleCamera& c, float ix, float iy,
                             glm::vec4& colour) const {
-    const BilinearTaps t = bilinear_taps(x.x, x.y, cam.width, cam.height);
-    const PageGridView& g = in->grid;
-    pages_read[g.page_of_texel(k, t.x0, t.y0)] = 1;
-    pages_read[g.page_of_texel(k, t.x1, t.y0)] = 1;
-    pages_read[g.page_of_texel(k, t.x0, t.y1)] = 1;
-    pages_read[g.page_of_texel(k, t.x1, t.y1)] = 1;
+    const PageTaps pt = page_taps(c, ix, iy, PageDivider(in->grid.page_size));
+    for (int i = 0; i < 4; ++i) pages_read[pt.page[i]] = 1;
     colour = glm::vec4(0.f);
     return false;
+  }
+};
+
+/// The record of camera k for this frame: the precomputed one, or computed now (the same
+/// function, so the same floats).
+LFC_HOST_DEVICE inline SampleCamera sample_camera_of(const RaySamplingInputs& in, std::uint32_t k) {
+  if (in.tiles.sample_cameras) return in.tiles.sample_cameras[k];
+  return make_sample_camera(in.cameras[k], in.grid.cameras[k], in.params.camera,
+                            in.params.focal_depth);
+}
+
+/// The rays of one pixel as the README defines them: begin(), then step() for each
+/// candidate of the pixel's tile in list order, then finish(). Callers only choose where
+/// the candidates' records come from (the CPU from the frame's array, the CUDA render
+/// kernel from shared memory); the arithmetic is this code in both.
+struct PixelRays {
+  glm::vec3 p;     ///< p_i on U
+  float xc, yc;    ///< pixel position relative to the viewport centre (SampleCamera)
+  float r2, inv_r;
+  bool aperture;   ///< r > 0: tent weights
+  glm::vec4 acc;   ///< sum of w * colour, colour in byte units
+  float wsum, wreq, wmiss;
+  float best2;     ///< nearest candidate so far (for the smallest aperture)
+  std::uint32_t best;
+  bool found;
+
+  /// Steps 1-2. False: the pixel has no light-field rays (known transparent).
+  LFC_HOST_DEVICE bool begin(const RaySamplingInputs& in, int x, int y) {
+    const PinholeCamera& cam = in.params.camera;
+    const glm::vec3 d = cam.pixel_direction(x, y);
+    const glm::vec3 dn = glm::normalize(d);
+    float t = 0.f;
+    if (!in.surface.intersect(cam.eye, dn, t)) return false;
+    p = cam.eye + t * dn;
+    xc = float(x) - 0.5f * float(cam.width - 1);
+    yc = float(y) - 0.5f * float(cam.height - 1);
+    const float r = in.params.aperture_radius;
+    aperture = r > 0.f;
+    r2 = r * r;
+    inv_r = aperture ? 1.f / r : 0.f;
+    acc = glm::vec4(0.f);
+    wsum = wreq = wmiss = 0.f;
+    best2 = 0.f;
+    best = 0u;
+    found = false;
+    return true;
+  }
+
+  /// Step 3 for candidate camera k: tent weight within r (and the nearest so far).
+  template <class Reader>
+  LFC_HOST_DEVICE void step(const SampleCamera& c, std::uint32_t k, const Reader& reader) {
+    const float vx = c.cx - p.x, vy = c.cy - p.y, vz = c.cz - p.z;
+    const float d2 = vx * vx + vy * vy + vz * vz;
+    // The nearest candidate is only read when no tent weight is positive in the end.
+    if (!(wsum > 0.f) && (!found || d2 < best2)) {
+      found = true;
+      best2 = d2;
+      best = k;
+    }
+    if (aperture && d2 < r2) {
+      const float w = 1.f - sqrtf(d2) * inv_r;
+      if (w > 0.f) contribute(c, k, w, reader);
+    }
+  }
+
+  /// Step 4 for one contributing camera: proj_k(f_i), transparent outside its window or
+  /// behind it, else one bilinear sample.
+  template <class Reader>
+  LFC_HOST_DEVICE void contribute(const SampleCamera& c, std::uint32_t k, float w,
+                                  const Reader& reader) {
+    wsum += w;
+    const float Z = c.hz0 * xc + c.hz1 * yc + c.hz2;
+    if (!(Z > c.min_depth)) return;  // behind camera k: known transparent
+    const float X = c.hx0 * xc + c.hx1 * yc + c.hx2;
+    const float Y = c.hy0 * xc + c.hy1 * yc + c.hy2;
+    const float rz = 1.f / Z;
+    const float ix = c.px + X * rz, iy = c.py + Y * rz;
+    if (!(ix >= 0.f && iy >= 0.f && ix <= c.wf && iy <= c.hf)) return;  // outside: needs no page
+    wreq += w;
+    glm::vec4 colour;
+    if (reader.read(k, c, ix, iy, colour)) wmiss += w;
+    acc += w * colour;
+  }
+
+  /// The nearest candidate alone if no tent weight was positive, then step 5.
+  /// `record(k)` gives camera k's SampleCamera.
+  template <class Reader, class Records>
+  LFC_HOST_DEVICE PixelSample finish(const RaySamplingInputs& in, const Reader& reader,
+                                     const Records& record) {
+    PixelSample out;
+    if (!(wsum > 0.f)) {
+      if (!found) return out;  // cannot happen for a tile whose region has rays
+      contribute(record(best), best, 1.f, reader);
+    }
+    // 5. Normalized premultiplied colour, missing contribution, level of detail.
+    out.rgba = acc * (1.f / (255.f * wsum));
+    out.weight = wsum;
+    out.required = wreq;
+    out.missing = wmiss;
+    out.lod = wmiss > 0.f ? (in.fallback.available() ? kLodFallback : kLodNone) : kLodFull;
+    return out;
   }
 };
 
@@ -148,73 +375,18 @@ struct PageReadRecorder {
 template <class Reader>
 LFC_HOST_DEVICE inline PixelSample sample_pixel_with(const RaySamplingInputs& in, int x, int y,
                                                      const Reader& reader) {
-  PixelSample out;
-  const PinholeCamera& cam = in.params.camera;
-  const glm::vec3 d = cam.pixel_direction(x, y);
-  // 1. The focal plane: depth t_F along the view axis (d has unit forward component).
-  const glm::vec3 f = cam.eye + in.params.focal_depth * d;
-  // 2. p_i on U.
-  const glm::vec3 dn = glm::normalize(d);
-  float t = 0.f;
-  if (!in.surface.intersect(cam.eye, dn, t)) return out;  // no rays: known transparent
-  const glm::vec3 p = cam.eye + t * dn;
-  // 3. Candidates of the pixel's tile; tent weights within r, else the nearest alone.
-  const std::uint32_t tile = in.tiles.tile_of(x, y);
-  const std::uint32_t* cand = in.tiles.cameras + in.tiles.offsets[tile];
-  const std::uint32_t n = in.tiles.offsets[tile + 1] - in.tiles.offsets[tile];
-  const float r = in.params.aperture_radius;
-  glm::vec4 acc(0.f);
-  float wsum = 0.f, wreq = 0.f, wmiss = 0.f;
-  // 4. One contributing camera: proj_k(f), transparent outside its window or behind it.
-  auto contribute = [&](std::uint32_t k, float w) {
-    const LFCamera& c = in.cameras[k];
-    glm::vec2 xi;
-    wsum += w;
-    if (!c.project(f, xi) || !c.inside(xi)) return;  // known transparent: needs no page
-    wreq += w;
-    glm::vec4 colour;
-    if (reader.read(k, c, xi, colour)) wmiss += w;
-    acc += w * colour;
-  };
-  if (r > 0.f) {
-    const float r2 = r * r, inv_r = 1.f / r;
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const glm::vec3 v = in.cameras[cand[i]].centre - p;
-      const float d2 = glm::dot(v, v);
-      if (d2 < r2) {
-        const float w = 1.f - sqrtf(d2) * inv_r;
-        if (w > 0.f) contribute(cand[i], w);
-      }
-    }
-  }
-  if (!(wsum > 0.f)) {
-    std::uint32_t best = 0;
-    float best2 = 0.f;
-    bool found = false;
-    for (std::uint32_t i = 0; i < n; ++i) {
-      const glm::vec3 v = in.cameras[cand[i]].centre - p;
-      const float d2 = glm::dot(v, v);
-      if (!found || d2 < best2) {
-        found = true;
-        best2 = d2;
-        best = cand[i];
-      }
-    }
-    if (!found) return out;  // cannot happen for a tile whose region has rays
-    contribute(best, 1.f);
-  }
-  // 5. Normalized premultiplied colour, missing contribution, level of detail.
-  out.rgba = acc / wsum;
-  out.weight = wsum;
-  out.required = wreq;
-  out.missing = wmiss;
-  out.lod = wmiss > 0.f ? (in.fallback.available() ? kLodFallback : kLodNone) : kLodFull;
-  return out;
+  PixelRays rays;
+  if (!rays.begin(in, x, y)) return PixelSample{};  // no rays: known transparent
+  const std::uint32_t* cand;
+  std::uint32_t n;
+  in.tiles.list(in.tiles.tile_of(x, y), cand, n);
+  for (std::uint32_t i = 0; i < n; ++i) rays.step(sample_camera_of(in, cand[i]), cand[i], reader);
+  return rays.finish(in, reader, [&](std::uint32_t k) { return sample_camera_of(in, k); });
 }
 
 /// Ray sampling of pixel (x, y) from the cache and the fallback light field.
 LFC_HOST_DEVICE inline PixelSample sample_pixel(const RaySamplingInputs& in, int x, int y) {
-  const TexelReader reader{&in};
+  const TexelReader reader(in);
   return sample_pixel_with(in, x, y, reader);
 }
 

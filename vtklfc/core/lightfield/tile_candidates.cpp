@@ -26,7 +26,7 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
   // the k-d tree, each tile's from filtering it with the same test (the block's list
   // holds every camera any of its pixels needs, so the smallest distance to it bounds
   // dmin, as README "Page testing" explains).
-  const std::uint32_t group = tile_size < 32 ? std::max(1u, 64u / tile_size) : 1u;
+  const std::uint32_t group = tile_group_size(tile_size);
   std::vector<std::uint32_t> block, all, lists;
   std::vector<std::uint64_t> span(tiles, 0);  // (begin << 32 | count) into lists
   auto query = [&](const TileRegion& reg, std::vector<std::uint32_t>& found) {
@@ -38,12 +38,9 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
       found = all;
       return;
     }
-    // Float distance tests of ray sampling: a margin well above their error.
-    const double eps = 1e-5 * reg.scale;
     double dmin = 0.0;
     index.nearest(reg.q, &dmin);
-    const double reach = std::max(r + eps, dmin + reg.radius + eps) + reg.radius;
-    index.within(reg.q, reach, found);
+    index.within(reg.q, candidate_reach(r, reg, dmin), found);
   };
   for (std::uint32_t by = 0; by < out.tiles_y; by += group)
     for (std::uint32_t bx = 0; bx < out.tiles_x; bx += group) {
@@ -75,11 +72,10 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
           } else if (!reg.bounded) {
             lists.insert(lists.end(), block.begin(), block.end());
           } else {
-            const double eps = 1e-5 * reg.scale;
             double dub = 1e300;
             for (const std::uint32_t k : block)
               dub = std::min(dub, glm::length(index.point(k) - reg.q));
-            const double reach = std::max(r + eps, dub + reg.radius + eps) + reg.radius;
+            const double reach = candidate_reach(r, reg, dub);
             for (const std::uint32_t k : block)
               if (glm::length(index.point(k) - reg.q) < reach) lists.push_back(k);
           }
@@ -96,6 +92,15 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
     at += n;
     out.offsets[t + 1] = at;
   }
+  // The listed cameras' per-frame records (ray sampling reads only these).
+  out.sample_cameras.resize(lf.camera_count());
+  std::vector<std::uint8_t> done(lf.camera_count(), 0);
+  for (const std::uint32_t k : out.cameras)
+    if (!done[k]) {
+      done[k] = 1;
+      out.sample_cameras[k] =
+          make_sample_camera(lf.camera(k), lf.layout().camera(k), cam, params.focal_depth);
+    }
 }
 
 }  // namespace lfc
