@@ -65,7 +65,8 @@ std::string GpuBenchReport::to_json() const {
   std::ostringstream o;
   o.precision(9);
   o << "{\n  \"device\": \"" << json_escape(device) << "\",\n  \"d2d_gbps\": " << d2d_gbps
-    << ",\n  \"h2d_gbps\": " << h2d_gbps << ",\n  \"host_copy_gbps\": " << host_copy_gbps << ",\n  \"rows\": [\n";
+    << ",\n  \"h2d_gbps\": " << h2d_gbps << ",\n  \"host_copy_gbps\": " << host_copy_gbps
+    << ",\n  \"rows\": [\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const GpuBenchRow& r = rows[i];
     o << "    {\"group\": \"" << json_escape(r.group) << "\", \"name\": \"" << json_escape(r.name)

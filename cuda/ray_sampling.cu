@@ -179,13 +179,13 @@ __global__ void __launch_bounds__(256)
   const int W = fp.cam.width, H = fp.cam.height;
   if (std::uint32_t(tid) < nt) {
     const int x0 = int((bx + tid % ntx) * T), y0 = int((by + tid / ntx) * T);
-    regions[tid] = tile_region(fp.surface, tile_rays(fp.cam, x0, y0, min(W, x0 + int(T)),
-                                                     min(H, y0 + int(T))));
+    regions[tid] = tile_region(fp.surface,
+                               tile_rays(fp.cam, x0, y0, min(W, x0 + int(T)), min(H, y0 + int(T))));
   }
   if (tid == 32)
-    regions[kGroup * kGroup] =
-        tile_region(fp.surface, tile_rays(fp.cam, int(bx * T), int(by * T), min(W, int(ex * T)),
-                                          min(H, int(ey * T))));
+    regions[kGroup * kGroup] = tile_region(
+        fp.surface,
+        tile_rays(fp.cam, int(bx * T), int(by * T), min(W, int(ex * T)), min(H, int(ey * T))));
   __syncthreads();
   const TileRegion breg = regions[kGroup * kGroup];
   auto tile_index = [&](std::uint32_t j) { return (by + j / ntx) * fp.tiles_x + bx + j % ntx; };
@@ -392,10 +392,9 @@ void LightFieldRenderer::prepare(const RenderParams& params, bool build_lists,
   fp.groups_x = (fp.tiles_x + kGroup - 1) / kGroup;
   const std::uint32_t groups = fp.groups_x * ((fp.tiles_y + kGroup - 1) / kGroup);
   const std::uint32_t blocks = build_lists ? groups : (fp.cameras + 255) / 256;
-  frame_prep_kernel<<<blocks, 256, 0, stream>>>(fp, dlf_.cameras(), dlf_.pages(), dlf_.points(),
-                                                d_records_.data(), d_lists_.data(),
-                                                d_counts_.data(), d_block_lists_.data(),
-                                                build_lists ? 1 : 0);
+  frame_prep_kernel<<<blocks, 256, 0, stream>>>(
+      fp, dlf_.cameras(), dlf_.pages(), dlf_.points(), d_records_.data(), d_lists_.data(),
+      d_counts_.data(), d_block_lists_.data(), build_lists ? 1 : 0);
   LFC_CUDA_CHECK_LAUNCH();
   if (build_lists) {
     d_tiles_ = TileCandidatesView{};

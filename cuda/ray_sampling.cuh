@@ -130,10 +130,10 @@ class LightFieldRenderer {
   bool tiles_in_flight_ = false;
   TileCandidatesView d_tiles_;
   std::uint64_t tile_bytes_ = 0;
-  DeviceBuffer<SampleCamera> d_records_;  // per camera, this frame
+  DeviceBuffer<SampleCamera> d_records_;                            // per camera, this frame
   DeviceBuffer<std::uint32_t> d_lists_, d_counts_, d_block_lists_;  // device-built lists
-  DeviceBuffer<double> d_block_sums_;  // 2 per block
-  DeviceBuffer<double> d_sums_;        // 2
+  DeviceBuffer<double> d_block_sums_;                               // 2 per block
+  DeviceBuffer<double> d_sums_;                                     // 2
   PinnedBuffer<double> h_sums_;
   Event done_;
   bool rendered_ = false;

@@ -149,10 +149,10 @@ inline void launch_render(const RaySamplingInputs& in, std::uint8_t* colour, flo
   if (in.tiles.tile_size == std::uint32_t(kBlockX) && in.tiles.tiles_x == grid.x &&
       in.tiles.sample_cameras != nullptr)
     render_tile_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(in, colour, missing, lod,
-                                                                     block_sums);
+                                                                    block_sums);
   else
-    render_any_tiles_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(in, colour, missing,
-                                                                          lod, block_sums);
+    render_any_tiles_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(in, colour, missing, lod,
+                                                                         block_sums);
   LFC_CUDA_CHECK_LAUNCH();
 }
 

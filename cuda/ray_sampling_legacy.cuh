@@ -21,7 +21,7 @@ struct TexelReader {
   /// Colour of camera k's image at continuous coordinates `x` (inside the window). Returns
   /// true when the sample is missing at full resolution (read from the fallback).
   __device__ bool read(std::uint32_t k, const LFCamera& cam, const glm::vec2& x,
-                            glm::vec4& colour) const {
+                       glm::vec4& colour) const {
     const BilinearTaps t = bilinear_taps(x.x, x.y, cam.width, cam.height);
     const PageGridView& g = in->grid;
     const PageTableView& tab = in->table;
@@ -62,7 +62,7 @@ struct TexelReader {
 /// The rays of pixel (x, y) as the README defines them, each read through `reader`.
 template <class Reader>
 __device__ inline PixelSample sample_pixel_with(const RaySamplingInputs& in, int x, int y,
-                                                     const Reader& reader) {
+                                                const Reader& reader) {
   PixelSample out;
   const PinholeCamera& cam = in.params.camera;
   const glm::vec3 d = cam.pixel_direction(x, y);

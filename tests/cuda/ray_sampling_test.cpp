@@ -182,7 +182,8 @@ TEST(CudaRaySampling, DeviceTileListsEqualTheHostLists) {
       cuda::LightFieldRenderer r(dlf, c.w, c.h);
       r.device_tile_lists(p, dev, s);
       const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
-                               std::to_string(view) + " aperture " + std::to_string(c.view.aperture);
+                               std::to_string(view) + " aperture " +
+                               std::to_string(c.view.aperture);
       ASSERT_EQ(dev.tiles_x, host.tiles_x) << what;
       ASSERT_EQ(dev.tiles_y, host.tiles_y) << what;
       ASSERT_EQ(dev.offsets, host.offsets) << what;

@@ -283,13 +283,13 @@ LFC_HOST_DEVICE inline SampleCamera sample_camera_of(const RaySamplingInputs& in
 /// the candidates' records come from (the CPU from the frame's array, the CUDA render
 /// kernel from shared memory); the arithmetic is this code in both.
 struct PixelRays {
-  glm::vec3 p;     ///< p_i on U
-  float xc, yc;    ///< pixel position relative to the viewport centre (SampleCamera)
+  glm::vec3 p;   ///< p_i on U
+  float xc, yc;  ///< pixel position relative to the viewport centre (SampleCamera)
   float r2, inv_r;
-  bool aperture;   ///< r > 0: tent weights
-  glm::vec4 acc;   ///< sum of w * colour, colour in byte units
+  bool aperture;  ///< r > 0: tent weights
+  glm::vec4 acc;  ///< sum of w * colour, colour in byte units
   float wsum, wreq, wmiss;
-  float best2;     ///< nearest candidate so far (for the smallest aperture)
+  float best2;  ///< nearest candidate so far (for the smallest aperture)
   std::uint32_t best;
   bool found;
 

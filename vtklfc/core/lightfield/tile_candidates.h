@@ -262,7 +262,7 @@ struct alignas(16) SampleCamera {
   float wf;  ///< float(width)
   float hf;  ///< float(height)
   std::uint32_t width, height;
-  PageIndex first_page;  ///< the camera's page (0, 0)
+  PageIndex first_page;   ///< the camera's page (0, 0)
   std::uint32_t tiles_x;  ///< pages per image row
   std::uint32_t pad[3];
 };
