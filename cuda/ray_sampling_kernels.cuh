@@ -115,8 +115,7 @@ __global__ void __launch_bounds__(kThreads, LFC_RS_MIN_BLOCKS)
     if (has_rays) {
       const SampleCamera* rec = records;
       const std::uint32_t* idx = s_index;
-      for (const SampleCamera* end = records + m; rec != end; ++rec, ++idx)
-        rays.step(*rec, *idx, reader);
+      for (int left = m; left > 0; --left, ++rec, ++idx) rays.step(*rec, *idx, reader);
     }
     __syncthreads();
   }

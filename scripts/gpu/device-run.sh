@@ -31,6 +31,8 @@ t1=$(date +%s)
       grep -oE "(LDG|LDL|STL|LDS|STG)[.A-Z0-9]*" "$OUT/$k.sass" | sort | uniq -c | tr '\n' ' '
       echo
     done
+    # The device tool brings back only a few files: keep the counts, not the listings.
+    rm -f "$OUT"/*.sass
   fi
 } >"$OUT/kernels.txt" 2>&1
 
@@ -79,15 +81,16 @@ if command -v compute-sanitizer >/dev/null && [[ -z "$quick" ]]; then
 fi
 t4=$(date +%s)
 
-echo "== kernels"; cat "$OUT/kernels.txt" | head -30
-echo "== tests (rc $test_rc)"
-grep -E "^\[  (PASSED|FAILED) |^\[==========\] [0-9]+ tests? from .* ran|^    |Failure|Expected|Which is|actual|error" "$OUT/tests.log" | head -70
-echo "== sanitizer"
-grep -E "^=== compute|ERROR SUMMARY|memcheck FAILED" "$OUT/tests.log"
-echo "== ncu (full aperture, all resident: tuned exact via device lists, then legacy)"
-grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|SM Busy|Compute \(SM\) Throughput|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Warp Cycles Per Issued|Registers Per|Block Limit|==PROF==|ERR" "$OUT/ncu.txt" | head -50
+# The table last-but-one and the test summary last (the reply carries only the tail).
 echo "== bench (rc $bench_rc)"
 cat "$OUT/bench.txt"
+echo "== kernels"; cat "$OUT/kernels.txt" | tail -12
+echo "== ncu (full aperture, all resident: tuned exact via device lists, then legacy)"
+grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Registers Per|Block Limit Reg|==ERR" "$OUT/ncu.txt" | head -40
+echo "== sanitizer"
+grep -E "^=== compute|ERROR SUMMARY|memcheck FAILED" "$OUT/tests.log"
+echo "== tests (rc $test_rc)"
+grep -E "^\[  (PASSED|FAILED) |^\[==========\] [0-9]+ tests? from .* ran|^    |Failure|Expected|Which is|actual|error" "$OUT/tests.log" | head -60
 echo "== time: build $((t1 - t0)) s, tests $((t2 - t1)) s, bench $((t3 - t2)) s, profile+sanitizer $((t4 - t3)) s"
 cat "$OUT/gpu.txt"
 [[ $test_rc == 0 && $bench_rc == 0 ]]

@@ -31,6 +31,17 @@
 
 namespace lfc {
 
+/// a * b + c rounded once: the same float on the host (std::fma, correctly rounded) and the
+/// device (FFMA, even where contraction is off), so the body may use it and stay the
+/// reference bit for bit.
+LFC_HOST_DEVICE inline float fma_f(float a, float b, float c) {
+#ifdef __CUDA_ARCH__
+  return __fmaf_rn(a, b, c);
+#else
+  return std::fma(a, b, c);
+#endif
+}
+
 /// Per-pixel level of detail the light field achieved (for the compositor).
 enum PixelLod : std::uint8_t {
   kLodNone = 0,      ///< some ray needed a missing page and there is no fallback
@@ -116,13 +127,19 @@ LFC_HOST_DEVICE inline glm::vec4 rgba8_bytes(std::uint32_t v) {
 #endif
 }
 
-/// Bilinear blend of four texels (byte units) with weights from (fx, fy).
+/// Bilinear blend of four texels (byte units) with weights from (fx, fy): one multiply and
+/// three fused multiply-adds per channel.
 LFC_HOST_DEVICE inline glm::vec4 bilinear_bytes(std::uint32_t t00, std::uint32_t t10,
                                                 std::uint32_t t01, std::uint32_t t11, float fx,
                                                 float fy) {
   const float gx = 1.f - fx, gy = 1.f - fy;
-  return rgba8_bytes(t00) * (gx * gy) + rgba8_bytes(t10) * (fx * gy) +
-         rgba8_bytes(t01) * (gx * fy) + rgba8_bytes(t11) * (fx * fy);
+  const float a00 = gx * gy, a10 = fx * gy, a01 = gx * fy, a11 = fx * fy;
+  const glm::vec4 c00 = rgba8_bytes(t00), c10 = rgba8_bytes(t10), c01 = rgba8_bytes(t01),
+                  c11 = rgba8_bytes(t11);
+  glm::vec4 r;
+  for (int i = 0; i < 4; ++i)
+    r[i] = fma_f(c11[i], a11, fma_f(c01[i], a01, fma_f(c10[i], a10, c00[i] * a00)));
+  return r;
 }
 
 /// x / P and x % P for the page size P: a shift and a mask when P is a power of two.
@@ -319,7 +336,7 @@ struct PixelRays {
   template <class Reader>
   LFC_HOST_DEVICE void step(const SampleCamera& c, std::uint32_t k, const Reader& reader) {
     const float vx = c.cx - p.x, vy = c.cy - p.y, vz = c.cz - p.z;
-    const float d2 = vx * vx + vy * vy + vz * vz;
+    const float d2 = fma_f(vz, vz, fma_f(vy, vy, vx * vx));
     // The nearest candidate is only read when no tent weight is positive in the end.
     if (!(wsum > 0.f) && (!found || d2 < best2)) {
       found = true;
@@ -327,7 +344,7 @@ struct PixelRays {
       best = k;
     }
     if (aperture && d2 < r2) {
-      const float w = 1.f - sqrtf(d2) * inv_r;
+      const float w = fma_f(-sqrtf(d2), inv_r, 1.f);
       if (w > 0.f) contribute(c, k, w, reader);
     }
   }
@@ -338,17 +355,17 @@ struct PixelRays {
   LFC_HOST_DEVICE void contribute(const SampleCamera& c, std::uint32_t k, float w,
                                   const Reader& reader) {
     wsum += w;
-    const float Z = c.hz0 * xc + c.hz1 * yc + c.hz2;
+    const float Z = fma_f(c.hz0, xc, fma_f(c.hz1, yc, c.hz2));
     if (!(Z > c.min_depth)) return;  // behind camera k: known transparent
-    const float X = c.hx0 * xc + c.hx1 * yc + c.hx2;
-    const float Y = c.hy0 * xc + c.hy1 * yc + c.hy2;
+    const float X = fma_f(c.hx0, xc, fma_f(c.hx1, yc, c.hx2));
+    const float Y = fma_f(c.hy0, xc, fma_f(c.hy1, yc, c.hy2));
     const float rz = 1.f / Z;
-    const float ix = c.px + X * rz, iy = c.py + Y * rz;
+    const float ix = fma_f(X, rz, c.px), iy = fma_f(Y, rz, c.py);
     if (!(ix >= 0.f && iy >= 0.f && ix <= c.wf && iy <= c.hf)) return;  // outside: needs no page
     wreq += w;
     glm::vec4 colour;
     if (reader.read(k, c, ix, iy, colour)) wmiss += w;
-    acc += w * colour;
+    for (int i = 0; i < 4; ++i) acc[i] = fma_f(w, colour[i], acc[i]);
   }
 
   /// The nearest candidate alone if no tent weight was positive, then step 5.
