@@ -318,6 +318,21 @@ ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera_in, const Te
   return out;
 }
 
+std::string OffscreenRenderer::opengl_renderer() {
+  auto* gl = vtkOpenGLRenderWindow::SafeDownCast(vtk_->window);
+  if (!gl) return {};
+  gl->Initialize();
+  gl->MakeCurrent();
+  const char* caps = gl->ReportCapabilities();
+  const std::string text = caps ? caps : "";
+  const std::string key = "OpenGL renderer string:";
+  const auto at = text.find(key);
+  if (at == std::string::npos) return {};
+  std::string line = text.substr(at + key.size(), text.find('\n', at) - at - key.size());
+  const auto first = line.find_first_not_of(" \t");
+  return first == std::string::npos ? std::string() : line.substr(first);
+}
+
 ImageRGBA8 over_background(const ImageRGBA8& image, double r, double g, double b) {
   ImageRGBA8 out(image.width, image.height);
   const double bg[3] = {r, g, b};

@@ -51,6 +51,10 @@ class OffscreenRenderer {
   /// Wall time of the last render (VTK render and read-back), seconds.
   double last_render_seconds() const { return last_seconds_; }
   MapperKind mapper() const { return mapper_; }
+  /// The OpenGL renderer string of the render window (e.g. "NVIDIA H100 80GB HBM3/PCIe/SSE2"
+  /// or "llvmpipe (LLVM 15.0.6, 256 bits)"), for reports: it says where the GPU mapper
+  /// runs. Empty when VTK does not report it.
+  std::string opengl_renderer();
   VolumeScene& scene() { return *scene_; }
 
  private:

@@ -1,0 +1,280 @@
+// Pieces that the VTK-area commands share (`lfcvr lightfield ...`, `lfcvr bench pipeline`):
+// argument parsing and validators (sizes, colours, residency, PNG and output paths, view
+// options), loading a stack into a VolumeScene with the usual options, Ctrl-C as a clean
+// cancel, page-rendering progress lines and the printed shape of a light field. Header
+// only, because the command files are the only translation units of their area.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/view.h"
+#include "vtklfc/io/zstack_reader.h"
+#include "vtklfc/vtk/offscreen_renderer.h"
+#include "vtklfc/vtk/page_renderer.h"
+#include "vtklfc/vtk/x_display.h"
+
+namespace lfcvr::vtkcli {
+
+using Clock = std::chrono::steady_clock;
+inline double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// ------------------------------------------------------------------ argument parsing
+
+// "WxH" with both sides in 1..max; "" when fine, else the message.
+inline std::string parse_size(const std::string& s, int& w, int& h,
+                              int max = lfc::scene::kMaxRenderSize) {
+  int a = 0, b = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+    return "expected a size WxH such as 1280x720, got '" + s + "'";
+  if (a < 1 || b < 1 || a > max || b > max)
+    return "width and height must be 1 to " + std::to_string(max) + ", got '" + s + "'";
+  w = a;
+  h = b;
+  return {};
+}
+
+inline CLI::Validator size_validator(int min_side = 1) {
+  return CLI::Validator(
+      [min_side](std::string& s) {
+        int w = 0, h = 0;
+        std::string e = parse_size(s, w, h);
+        if (e.empty() && (w < min_side || h < min_side))
+          e = "width and height must be at least " + std::to_string(min_side) + ", got '" + s + "'";
+        return e;
+      },
+      "WxH");
+}
+
+// "R,G,B" in 0..1 (or 0..255 when any is above 1).
+inline std::string parse_rgb(const std::string& s, glm::vec3& out) {
+  double v[3];
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &extra) != 3)
+    return "expected a colour R,G,B such as 0,0,0 or 255,255,255, got '" + s + "'";
+  const bool bytes = v[0] > 1.0 || v[1] > 1.0 || v[2] > 1.0;
+  for (double& c : v) {
+    if (!(c >= 0.0) || c > (bytes ? 255.0 : 1.0))
+      return "colour components must be in 0..1 (or 0..255), got '" + s + "'";
+    if (bytes) c /= 255.0;
+  }
+  out = glm::vec3(float(v[0]), float(v[1]), float(v[2]));
+  return {};
+}
+
+// "all", "none" or a fraction in [0, 1].
+inline std::string parse_resident(const std::string& s, double& f) {
+  if (s == "all") return f = 1.0, std::string();
+  if (s == "none") return f = 0.0, std::string();
+  char extra = 0;
+  if (std::sscanf(s.c_str(), "%lf%c", &f, &extra) != 1 || !(f >= 0.0 && f <= 1.0))
+    return "expected all, none or a fraction 0..1 of the stored pages, got '" + s + "'";
+  return {};
+}
+
+// A PNG path in an existing folder.
+inline std::string check_png(const std::string& s) {
+  const std::filesystem::path p(s);
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".png") return "expected a .png file name, got '" + s + "'";
+  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    return "the folder '" + dir.string() + "' does not exist";
+  return {};
+}
+inline CLI::Validator png_validator() {
+  return CLI::Validator([](std::string& s) { return check_png(s); }, "FILE.png");
+}
+
+// A file in an existing folder.
+inline CLI::Validator out_file_validator(const char* what) {
+  return CLI::Validator(
+      [](std::string& s) {
+        const std::filesystem::path p(s);
+        const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
+        std::error_code ec;
+        if (!std::filesystem::is_directory(dir, ec))
+          return "the folder '" + dir.string() + "' does not exist";
+        return std::string();
+      },
+      what);
+}
+
+inline void add_view_options(CLI::App* cmd, lfc::ViewParams& v) {
+  cmd->add_option("--azimuth", v.azimuth_deg, "view: degrees around the stack (z) axis")
+      ->check(CLI::Range(-3600.0, 3600.0))
+      ->capture_default_str();
+  cmd->add_option("--elevation", v.elevation_deg, "view: degrees above the xy plane")
+      ->check(CLI::Range(-90.0, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--fov", v.fov_deg, "view: vertical field of view, degrees")
+      ->check(CLI::Range(0.1, 170.0))
+      ->capture_default_str();
+}
+
+// ------------------------------------------------------------------ stack and scene
+
+struct StackArgs {
+  std::string stack;
+  std::int64_t channel = 0, time = 0;
+  std::string preset = "green";
+  bool quiet = false;
+};
+
+inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
+  cmd->add_option("--stack,-s", a.stack, "multi-page TIFF, or a folder of single-slice TIFFs")
+      ->required()
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--preset", a.preset, "transfer function: green, grey, fire, em")
+      ->check(CLI::IsMember(lfc::scene::preset_names()))
+      ->capture_default_str();
+  cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
+}
+
+inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
+  lfc::scene::require_x_display();  // before a possibly long load
+  lfc::io::ReadOptions opt;
+  opt.channel = a.channel;
+  opt.time = a.time;
+  const auto t0 = Clock::now();
+  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
+  const lfc::VolumeGrid& g = volume->grid();
+  const auto tf =
+      lfc::scene::default_transfer_function(*volume, lfc::scene::parse_preset(a.preset));
+  auto scene = std::make_shared<lfc::scene::VolumeScene>(volume, tf);
+  if (!a.quiet)
+    std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
+                " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",
+                a.stack.c_str(), g.nx, g.ny, g.nz, lfc::to_string(volume->type()), g.spacing.x,
+                g.spacing.y, g.spacing.z, g.unit.c_str(), since(t0),
+                lfc::scene::describe(tf).c_str());
+  return scene;
+}
+
+// ------------------------------------------------------------------ progress, Ctrl-C
+
+inline std::atomic<bool> g_interrupted{false};
+extern "C" inline void lfcvr_on_sigint(int) {
+  g_interrupted = true;
+}
+
+// Installs a SIGINT handler for its lifetime: Ctrl-C cancels the build cleanly (nothing is
+// written) instead of killing it.
+struct InterruptGuard {
+  void (*old)(int) = nullptr;
+  InterruptGuard() {
+    g_interrupted = false;
+    old = std::signal(SIGINT, lfcvr_on_sigint);
+  }
+  ~InterruptGuard() { std::signal(SIGINT, old); }
+};
+
+// Progress lines at most every half second, in place on a terminal.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(fileno(stderr))) {}
+  bool operator()(const char* what, const lfc::scene::PageRenderProgress& p) {
+    if (g_interrupted) return false;
+    const bool last = p.pages_done == p.pages_total;
+    if (quiet_ || (!last && since(last_) < 0.5)) return true;
+    last_ = Clock::now();
+    std::fprintf(stderr, "%s%s: %" PRIu64 "/%" PRIu64 " (%.0f/s, %.1f s, ETA %.1f s)%s",
+                 tty_ ? "\r" : "", what, p.pages_done, p.pages_total, p.pages_per_second(),
+                 p.seconds, p.eta_seconds(), tty_ && !last ? "   " : "\n");
+    std::fflush(stderr);
+    return true;
+  }
+
+ private:
+  bool quiet_, tty_;
+  Clock::time_point last_ = Clock::now() - std::chrono::seconds(1);
+};
+
+// ------------------------------------------------------------------ shape printing
+
+inline std::string mib(double bytes) {
+  char buf[64];
+  if (bytes < 1024.0 * 1024.0)
+    std::snprintf(buf, sizeof buf, "%.1f KiB", bytes / 1024.0);
+  else
+    std::snprintf(buf, sizeof buf, "%.1f MiB", bytes / (1024.0 * 1024.0));
+  return buf;
+}
+
+inline void print_shape(const lfc::LightField& lf, std::uint64_t stored, std::uint64_t empty,
+                        std::uint64_t missing, std::uint64_t fallback_bytes,
+                        const std::string& unit) {
+  std::uint32_t wmin = ~0u, wmax = 0, hmin = ~0u, hmax = 0;
+  std::vector<std::uint32_t> ws, hs;
+  for (const lfc::LFCamera& c : lf.cameras()) {
+    wmin = std::min(wmin, c.width);
+    wmax = std::max(wmax, c.width);
+    hmin = std::min(hmin, c.height);
+    hmax = std::max(hmax, c.height);
+    ws.push_back(c.width);
+    hs.push_back(c.height);
+  }
+  std::nth_element(ws.begin(), ws.begin() + ws.size() / 2, ws.end());
+  std::nth_element(hs.begin(), hs.begin() + hs.size() / 2, hs.end());
+  const double R = lf.bounding_radius();
+  std::printf("light field: %s, %u cameras, texel %.4g %s", lfc::to_string(lf.parameterization()),
+              lf.camera_count(), lf.texel_size(), unit.c_str());
+  if (lf.parameterization() == lfc::Parameterization::Spherical)
+    std::printf(", sphere U radius %.4g (%.3g bounding radii)\n", double(lf.surface().radius),
+                double(lf.surface().radius) / R);
+  else
+    std::printf(", camera plane %.4g from the centre\n",
+                glm::dot(glm::dvec3(lf.surface().centre) - lf.bounds().center(),
+                         -glm::dvec3(lf.surface().normal)));
+  std::printf("camera images: %u x %u texels typical (%u..%u x %u..%u), pages %u x %u\n",
+              ws[ws.size() / 2], hs[hs.size() / 2], wmin, wmax, hmin, hmax, lf.page_size(),
+              lf.page_size());
+  const double pb = double(lf.page_size()) * lf.page_size() * 4.0;
+  std::printf("pages: %u, non-empty %" PRIu64 ", empty %" PRIu64 ", missing %" PRIu64
+              "; %s of texels (%.1f %% of all pages)\n",
+              lf.layout().page_count(), stored, empty, missing, mib(double(stored) * pb).c_str(),
+              100.0 * double(stored) / std::max(1.0, double(lf.layout().page_count())));
+  std::printf("fallback: factor %u, %s\n", lf.fallback_factor(),
+              mib(double(fallback_bytes)).c_str());
+  const lfc::LayoutStats& st = lf.stats();
+  std::printf("layout: mean camera spacing %.4g %s", st.mean_spacing, unit.c_str());
+  if (lf.parameterization() == lfc::Parameterization::Spherical)
+    std::printf(" (%.3g deg)",
+                2.0 * std::asin(std::min(1.0, st.mean_spacing / (2.0 * lf.surface().radius))) *
+                    180.0 / M_PI);
+  std::printf(
+      ", uniformity %.3f (largest / smallest nearest-neighbour spacing), "
+      "covering radius <= %.4g (%.2f spacings)\n",
+      st.uniformity(), lf.covering_radius_bound(),
+      st.mean_spacing > 0 ? lf.covering_radius_bound() / st.mean_spacing : 0.0);
+}
+
+inline double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+}  // namespace lfcvr::vtkcli
