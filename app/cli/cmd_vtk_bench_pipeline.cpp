@@ -193,6 +193,35 @@ std::vector<FrameView> frame_views(const lfc::Trace& trace, const lfc::LightFiel
   return out;
 }
 
+/// The default trace with views between cameras, all distinct: consecutive frames of the
+/// orbit often share their nearest point between cameras (a few degrees apart on U), so the
+/// path is sampled 8 times more densely, its distinct points between cameras are kept in
+/// path order and `frames` of them are taken evenly along it (repeating some only when the
+/// path passes fewer). `trace` receives the views as rendered, at 25 frames/s.
+std::vector<FrameView> distinct_views_between(const lfc::LightField& lf, int frames,
+                                              lfc::Trace& trace) {
+  const lfc::Trace dense = default_trace(frames * 8);
+  const std::vector<FrameView> all = frame_views(dense, lf, true);
+  std::vector<FrameView> unique;
+  for (const FrameView& fv : all) {
+    const glm::dvec3 d = lfc::orbit_direction(fv.view.azimuth_deg, fv.view.elevation_deg);
+    bool seen = false;
+    for (const FrameView& u : unique)
+      seen = seen ||
+             glm::length(d - lfc::orbit_direction(u.view.azimuth_deg, u.view.elevation_deg)) < 1e-6;
+    if (!seen) unique.push_back(fv);
+  }
+  std::vector<FrameView> out;
+  trace = default_trace(frames);
+  for (int i = 0; i < frames; ++i) {
+    out.push_back(unique[std::size_t(i) * unique.size() / std::size_t(frames)]);
+    trace.frames[i].view = out.back().view;
+  }
+  trace.name = "orbit with elevation changes, between cameras";
+  trace.generator += "; each view moved to a distinct point between light-field cameras";
+  return out;
+}
+
 // ------------------------------------------------------------------ results
 
 struct Setting {
@@ -432,9 +461,18 @@ void run_pipeline(PipelineArgs& a) {
   std::printf("light-field frames: %s\n", backend->description().c_str());
 
   // 3. The trace and its views.
-  lfc::Trace trace = a.trace.empty() ? default_trace(a.frames) : lfc::read_trace(a.trace);
   const std::string views = a.views.empty() ? (a.trace.empty() ? "between" : "as-is") : a.views;
-  const std::vector<FrameView> fviews = frame_views(trace, lf, views == "between");
+  lfc::Trace trace;
+  std::vector<FrameView> fviews;
+  if (a.trace.empty() && views == "between" && lf.camera_count() >= 3) {
+    fviews = distinct_views_between(lf, a.frames, trace);
+  } else {
+    trace = a.trace.empty() ? default_trace(a.frames) : lfc::read_trace(a.trace);
+    fviews = frame_views(trace, lf, views == "between");
+    for (std::size_t i = 0; i < fviews.size(); ++i) trace.frames[i].view = fviews[i].view;
+  }
+  // The views as rendered, so that another run (or another renderer) can replay them.
+  lfc::write_trace(a.out + "/trace.json", trace);
   std::printf("trace: %s, %zu frames; views %s\n", trace.name.c_str(), fviews.size(),
               views == "between" ? "moved between light-field cameras" : "as recorded");
 
@@ -653,7 +691,7 @@ void run_pipeline(PipelineArgs& a) {
       speed_accuracy_chart(settings, sums,
                            "Speed against accuracy: " + stack_name + ", " + a.size + ", " +
                                std::to_string(fviews.size()) + " frames"));
-  std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png%s\n",
+  std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png, trace.json%s\n",
               out.c_str(), a.images ? ", images/" : "");
   for (const auto& c : ssim_check)
     std::printf("SSIM check, frame 0, %s: CUDA %.6f, CPU %.6f\n",
