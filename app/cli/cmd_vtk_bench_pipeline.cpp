@@ -295,8 +295,8 @@ lfc::io::Chart speed_accuracy_chart(const std::vector<Setting>& settings,
   c.title = title;
   c.x_label = "time per frame, log10(ms) (median over the trace)";
   c.y_label = "mean SSIM vs VTK full resolution";
-  c.width = 1000;
-  c.height = 600;
+  c.width = 1100;
+  c.height = 650;
   struct Group {
     const char* method;
     const char* name;
@@ -315,7 +315,9 @@ lfc::io::Chart speed_accuracy_chart(const std::vector<Setting>& settings,
       if (!(ms > 0.0)) continue;
       s.x.push_back(std::log10(ms));
       s.y.push_back(sums[i].mean_ssim);
-      s.point_labels.push_back(short_name(settings[i]) + ": " + fmt(ms, ms < 10 ? 2 : 1) + " ms");
+      // The GPU-event points sit just left of the host-frame points: short labels.
+      const std::string t = fmt(ms, ms < 10 ? 2 : 1);
+      s.point_labels.push_back(g.device ? t : short_name(settings[i]) + ": " + t + " ms");
     }
     if (!s.x.empty()) c.series.push_back(std::move(s));
   }
@@ -689,7 +691,7 @@ void run_pipeline(PipelineArgs& a) {
   lfc::io::write_chart_png(
       out + "speed_vs_accuracy.png",
       speed_accuracy_chart(settings, sums,
-                           "Speed against accuracy: " + stack_name + ", " + a.size + ", " +
+                           "Speed vs accuracy: " + stack_name + " " + a.size + ", " +
                                std::to_string(fviews.size()) + " frames"));
   std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png, trace.json%s\n",
               out.c_str(), a.images ? ", images/" : "");

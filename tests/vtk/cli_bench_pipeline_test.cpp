@@ -135,6 +135,15 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
       EXPECT_EQ(std::stod(row.at("missing_fraction")), 0.0);
     }
   }
+  // Every frame is a different view (consecutive orbit frames that share their nearest
+  // point between cameras are not repeated).
+  std::vector<std::string> views;
+  for (const auto& row : rows)
+    if (row.at("method") == "vtk-full")
+      views.push_back(row.at("azimuth") + "/" + row.at("elevation"));
+  ASSERT_EQ(views.size(), 4u);
+  for (std::size_t i = 0; i < views.size(); ++i)
+    for (std::size_t j = i + 1; j < views.size(); ++j) EXPECT_NE(views[i], views[j]);
   ASSERT_EQ(ssim.size(), 5u);
   for (double s : ssim["vtk-full full"]) EXPECT_EQ(s, 1.0);
   // The preview against full resolution: close but not identical.
@@ -151,7 +160,7 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
       EXPECT_LT(s, 0.9999) << k;
     }
   const lfc::ImageRGBA8 chart = lfc::io::read_png((fs::path(o) / "speed_vs_accuracy.png").string());
-  EXPECT_EQ(chart.width, 1000);
+  EXPECT_EQ(chart.width, 1100);
   const std::string md = read_text(fs::path(o) / "summary.md");
   for (const char* what :
        {"| vtk-preview | lod 4 |", "| light-field | aperture 0 |", "speed-up vs full", "SSIM: "})
