@@ -355,6 +355,9 @@ void run_pipeline(PipelineArgs& a) {
   if (!a.save_lf.empty() && !a.lf_dir.empty())
     throw lfc::Error("--save-lf writes a light field this run builds; it cannot be used with --lf");
 
+  if (a.lf_renderer == "cuda" && !pipeline::cuda_backend_factory())
+    throw lfc::Error("--lf-renderer cuda: this lfcvr is built without CUDA");
+
   auto scene = load_scene(a.stack);
   lfc::scene::OffscreenRenderer vtk(scene, mapper);
   const std::string gl = vtk.opengl_renderer();
