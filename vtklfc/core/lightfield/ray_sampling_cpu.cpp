@@ -4,6 +4,7 @@
 #include <cmath>
 #include <thread>
 
+#include "vtklfc/core/cpu_dispatch.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/ray_sampling.h"
@@ -25,6 +26,25 @@ void check_tiles(const RenderParams& params, const TileCandidates& tiles) {
           tiles.tiles_y == (std::uint32_t(cam.height) + tiles.tile_size - 1) / tiles.tile_size &&
           tiles.offsets.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y + 1,
       "tile candidate lists do not match the " << cam.width << " x " << cam.height << " viewport");
+}
+
+/// One image row: the hot loop, cloned for AVX2 + FMA (the shared body's fma_f is then an
+/// instruction rather than a libm call; results are identical).
+LFC_CPU_CLONES LFC_FLATTEN void render_row(const RaySamplingInputs& in, int y, bool float_colour,
+                                           LightFieldFrame& out, double& total, double& missing) {
+  total = 0.0;
+  missing = 0.0;
+  for (int x = 0; x < in.params.camera.width; ++x) {
+    const PixelSample s = sample_pixel(in, x, y);
+    std::uint8_t* c = out.colour.at(x, y);
+    for (int i = 0; i < 4; ++i) c[i] = to_u8(s.rgba[i]);
+    if (float_colour)
+      for (int i = 0; i < 4; ++i) out.colour_float.at(x, y)[i] = s.rgba[i];
+    *out.missing.at(x, y) = s.required > 0.f ? s.missing / s.required : 0.f;
+    *out.lod.at(x, y) = s.lod;
+    total += s.required;
+    missing += s.missing;
+  }
 }
 }  // namespace
 
@@ -61,22 +81,9 @@ void render_light_field_cpu(const LightField& lf, const RenderParams& params,
   const RaySamplingInputs in = make_ray_sampling_inputs(lf, params, tiles, table, fallback);
   std::vector<double> row_total(std::size_t(h), 0.0), row_missing(std::size_t(h), 0.0);
   auto run_rows = [&](int first, int step) {
-    for (int y = first; y < h; y += step) {
-      double total = 0.0, missing = 0.0;
-      for (int x = 0; x < w; ++x) {
-        const PixelSample s = sample_pixel(in, x, y);
-        std::uint8_t* c = out.colour.at(x, y);
-        for (int i = 0; i < 4; ++i) c[i] = to_u8(s.rgba[i]);
-        if (options.float_colour)
-          for (int i = 0; i < 4; ++i) out.colour_float.at(x, y)[i] = s.rgba[i];
-        *out.missing.at(x, y) = s.required > 0.f ? s.missing / s.required : 0.f;
-        *out.lod.at(x, y) = s.lod;
-        total += s.required;
-        missing += s.missing;
-      }
-      row_total[std::size_t(y)] = total;
-      row_missing[std::size_t(y)] = missing;
-    }
+    for (int y = first; y < h; y += step)
+      render_row(in, y, options.float_colour, out, row_total[std::size_t(y)],
+                 row_missing[std::size_t(y)]);
   };
   int threads = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, h));

@@ -1,5 +1,7 @@
 #include "vtklfc/core/metrics/ssim.h"
 
+#include "vtklfc/core/cpu_dispatch.h"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -15,16 +17,10 @@ namespace {
 constexpr int R = kSsimRadius;
 constexpr int kChannels = 5;  // E[x], E[y], E[x^2], E[y^2], E[xy] of the shifted images
 
-// With GCC on x86-64 Linux the kernel is compiled twice, for the baseline ISA and for
-// x86-64-v3 (AVX2 + FMA), and one is picked at load time (about 2x faster on AVX2
-// machines); the kernel is always inlined into both clones. LFC_IVDEP tells GCC that the
-// row pointers of a loop do not alias, which it cannot prove.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
-    !defined(LFC_SSIM_NO_CLONES)
-#define LFC_SSIM_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define LFC_SSIM_CLONES
-#endif
+// The kernel is compiled for the baseline ISA and for x86-64-v3 and picked at load time
+// (LFC_CPU_CLONES; about 2x faster on AVX2 machines); it is always inlined into both
+// clones. LFC_IVDEP tells GCC that the row pointers of a loop do not alias, which it
+// cannot prove.
 #if defined(__GNUC__) && !defined(__clang__)
 #define LFC_IVDEP _Pragma("GCC ivdep")
 #else
@@ -141,13 +137,13 @@ LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w,
   return interior_sum / (double(w - 2 * R) * double(h - 2 * R));
 }
 
-LFC_SSIM_CLONES double ssim_kernel_double(const float* a, const float* b, int w, int h,
-                                          double shift, double c1, double c2, float* map) {
+LFC_CPU_CLONES double ssim_kernel_double(const float* a, const float* b, int w, int h, double shift,
+                                         double c1, double c2, float* map) {
   return ssim_kernel<double>(a, b, w, h, shift, c1, c2, map);
 }
 
-LFC_SSIM_CLONES double ssim_kernel_float(const float* a, const float* b, int w, int h, float shift,
-                                         float c1, float c2, float* map) {
+LFC_CPU_CLONES double ssim_kernel_float(const float* a, const float* b, int w, int h, float shift,
+                                        float c1, float c2, float* map) {
   return ssim_kernel<float>(a, b, w, h, shift, c1, c2, map);
 }
 

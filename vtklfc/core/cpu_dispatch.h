@@ -1,0 +1,21 @@
+// LFC_CPU_CLONES: compile a hot CPU function twice, for the baseline x86-64 ISA and for
+// x86-64-v3 (AVX2 + FMA), and pick one at load time. Shared per-pixel bodies inlined into
+// such a function then use the FMA instruction for std::fma (a libm call otherwise) and
+// wider vectors, without changing results: fma is correctly rounded either way. GCC on
+// x86-64 Linux only; elsewhere the macro is empty.
+#pragma once
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
+    !defined(LFC_NO_CPU_CLONES) && !defined(__CUDACC__)
+#define LFC_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define LFC_CPU_CLONES
+#endif
+
+/// Inline every call inside the function (recursively), so that the bodies it calls are
+/// compiled for each LFC_CPU_CLONES target rather than called out of line.
+#if defined(__GNUC__) && !defined(__CUDACC__)
+#define LFC_FLATTEN __attribute__((flatten))
+#else
+#define LFC_FLATTEN
+#endif
