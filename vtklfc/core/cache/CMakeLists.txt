@@ -13,3 +13,10 @@ target_sources(lfc_core PRIVATE
   strategy_registry.cpp
   synthetic_light_field.cpp
 )
+
+if(LFC_BUILD_BENCHMARKS)
+  # Per-call page testing cost and tightness along a trace (see the file comment).
+  add_executable(lfc_bench_page_query bench_page_query.cpp)
+  target_link_libraries(lfc_bench_page_query PRIVATE lfc_core)
+  lfc_target_defaults(lfc_bench_page_query)
+endif()

@@ -58,7 +58,7 @@ LFC_HOST_DEVICE inline void clip_poly(const Poly& in, double a, double b, double
                                       Poly& out) {
   out.n = 0;
   for (int i = 0; i < in.n; ++i) {
-    const int j = (i + 1) % in.n;
+    const int j = i + 1 == in.n ? 0 : i + 1;
     const double si = a * in.x[i] + b * in.y[i] + c * in.z[i] + d;
     const double sj = a * in.x[j] + b * in.y[j] + c * in.z[j] + d;
     if (si >= 0.0 && out.n < 16) {
@@ -77,80 +77,151 @@ LFC_HOST_DEVICE inline void clip_poly(const Poly& in, double a, double b, double
   }
 }
 
+/// A polygon in image coordinates.
+struct Poly2 {
+  double x[16], y[16];
+  int n;
+};
+
+/// clip_poly for the half-plane sign * coordinate + d >= 0 of one image axis (Y: the y
+/// axis), the same arithmetic without the zero terms: s = d - c or c + d.
+template <bool Y>
+LFC_HOST_DEVICE inline void clip_axis(const Poly2& in, bool negative, double d, Poly2& out) {
+  double s[16];
+  for (int i = 0; i < in.n; ++i) {
+    const double c = Y ? in.y[i] : in.x[i];
+    s[i] = negative ? d - c : c + d;
+  }
+  out.n = 0;
+  for (int i = 0; i < in.n; ++i) {
+    const int j = i + 1 == in.n ? 0 : i + 1;
+    if (s[i] >= 0.0 && out.n < 16) {
+      out.x[out.n] = in.x[i];
+      out.y[out.n] = in.y[i];
+      ++out.n;
+    }
+    if ((s[i] >= 0.0) != (s[j] >= 0.0) && out.n < 16) {
+      const double t = s[i] / (s[i] - s[j]);
+      out.x[out.n] = in.x[i] + t * (in.x[j] - in.x[i]);
+      out.y[out.n] = in.y[i] + t * (in.y[j] - in.y[i]);
+      ++out.n;
+    }
+  }
+}
+
 }  // namespace detail
 
-/// The texels of camera `cam` that bilinear ray sampling of any pixel of the tile may read
-/// (clamped to the image). False when it reads none.
-LFC_HOST_DEVICE inline bool tile_footprint(const LFCamera& cam, const TileFocalQuad& quad,
-                                           TexelRect& out) {
+/// What the footprint needs of camera k, in double (view-independent).
+struct FootprintFrame {
+  double h;       ///< plane distance dot(o - u, n)
+  double pa, pb;  ///< (u - o) . ex, (u - o) . ey
+  double tau;     ///< texel size
+  double w, h_img;
+  double ulen;  ///< |u|, for the float error of f - u
+  std::uint32_t width, height;
+};
+LFC_HOST_DEVICE inline FootprintFrame footprint_frame(const LFCamera& cam) {
   const glm::dvec3 u(cam.centre), o(cam.origin), ex(cam.ex), ey(cam.ey), n(cam.normal);
-  const double tau = double(cam.texel);
-  const double w = double(cam.width), h_img = double(cam.height);
-  const double h = glm::dot(o - u, n);
-  const double pa = glm::dot(u - o, ex), pb = glm::dot(u - o, ey);
-  detail::Poly p, q;
-  double fmax_len = 0.0;
-  p.n = 4;
-  for (int j = 0; j < 4; ++j) {
-    const glm::dvec3 v = quad.f[j] - u;
-    p.x[j] = glm::dot(v, ex);
-    p.y[j] = glm::dot(v, ey);
-    p.z[j] = glm::dot(v, n);
-    fmax_len = fmax(fmax_len, glm::length(quad.f[j]));
-  }
-  // Error of v = f - u as ray sampling computes it (f's own error plus roundings).
-  const double dv = quad.error + 1e-6 * (fmax_len + glm::length(u));
+  FootprintFrame f;
+  f.h = glm::dot(o - u, n);
+  f.pa = glm::dot(u - o, ex);
+  f.pb = glm::dot(u - o, ey);
+  f.tau = double(cam.texel);
+  f.w = double(cam.width);
+  f.h_img = double(cam.height);
+  f.ulen = glm::length(u);
+  f.width = cam.width;
+  f.height = cam.height;
+  return f;
+}
+
+namespace detail {
+/// fmax / fmin with their NaN rule (a NaN operand yields the other) without a libm call.
+LFC_HOST_DEVICE inline double maxd(double a, double b) {
+  return (a > b || b != b) ? a : b;
+}
+LFC_HOST_DEVICE inline double mind(double a, double b) {
+  return (a < b || b != b) ? a : b;
+}
+}  // namespace detail
+
+/// The texels of a camera that bilinear ray sampling may read for focal-plane points in
+/// the convex polygon `p` (1 to 4 vertices, as f - u_k in the camera frame (ex, ey, n)),
+/// whose coordinates float ray sampling may get wrong by up to `dv` (clamped to the
+/// image). False when it reads none.
+LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const detail::Poly& p,
+                                              double dv, TexelRect& out) {
+  using detail::maxd;
+  using detail::mind;
+  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
+  detail::Poly q;
   // Ray sampling accepts float depth > 1e-4 h; keep every exact point it may accept.
   const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
   if (!(z_clip > 0.0)) {
     // Depth errors swamp the threshold: any point in front may be sampled anywhere.
     double zmax = -1e300;
-    for (int j = 0; j < 4; ++j) zmax = fmax(zmax, p.z[j]);
+    for (int j = 0; j < p.n; ++j) zmax = maxd(zmax, p.z[j]);
     if (!(zmax + 2.0 * dv > 0.0)) return false;
-    out = {0u, 0u, cam.width - 1u, cam.height - 1u};
+    out = {0u, 0u, c.width - 1u, c.height - 1u};
     return true;
   }
   // Usually every corner is in front and projects into the window: no clipping then.
   bool all_front = true;
-  for (int j = 0; j < 4; ++j) all_front = all_front && p.z[j] >= z_clip;
+  for (int j = 0; j < p.n; ++j) all_front = all_front && p.z[j] >= z_clip;
   if (!all_front) {
     detail::clip_poly(p, 0.0, 0.0, 1.0, -z_clip, q);
     if (q.n == 0) return false;
   }
   const detail::Poly& front = all_front ? p : q;
   // Project; bound the projection error of float ray sampling.
-  detail::Poly img;
+  detail::Poly2 img, tmp;
   img.n = front.n;
   double zmin = 1e300, lmax = 0.0;
   for (int i = 0; i < front.n; ++i) {
     const double s = h / front.z[i];
     img.x[i] = (pa + s * front.x[i]) / tau;
     img.y[i] = (pb + s * front.y[i]) / tau;
-    img.z[i] = 0.0;
-    zmin = fmin(zmin, front.z[i]);
-    lmax = fmax(lmax, fmax(fabs(front.x[i]), fabs(front.y[i])));
+    zmin = mind(zmin, front.z[i]);
+    lmax = maxd(lmax, maxd(fabs(front.x[i]), fabs(front.y[i])));
   }
   const double s_max = h / zmin;
   const double err =
       (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(pa) + fabs(pb) + s_max * lmax)) / tau + 1e-3;
-  // Samples outside [0, W] x [0, H] are transparent and read nothing.
-  bool inside = true;
-  for (int i = 0; i < img.n; ++i)
-    inside = inside && img.x[i] >= -err && img.x[i] <= w + err && img.y[i] >= -err &&
-             img.y[i] <= h_img + err;
-  if (!inside) {
-    detail::clip_poly(img, 1.0, 0.0, 0.0, err, q);
-    detail::clip_poly(q, -1.0, 0.0, 0.0, w + err, img);
-    detail::clip_poly(img, 0.0, 1.0, 0.0, err, q);
-    detail::clip_poly(q, 0.0, -1.0, 0.0, h_img + err, img);
-    if (img.n == 0) return false;
+  // Samples outside [0, W] x [0, H] are transparent and read nothing. Clip against the
+  // sides some vertex lies beyond (the others keep every vertex); all vertices beyond
+  // one side: nothing is read.
+  int beyond[4] = {0, 0, 0, 0};
+  for (int i = 0; i < img.n; ++i) {
+    beyond[0] += !(img.x[i] >= -err);
+    beyond[1] += !(img.x[i] <= w + err);
+    beyond[2] += !(img.y[i] >= -err);
+    beyond[3] += !(img.y[i] <= h_img + err);
+  }
+  const detail::Poly2* poly = &img;
+  if (beyond[0] | beyond[1] | beyond[2] | beyond[3]) {
+    for (int side = 0; side < 4; ++side)
+      if (beyond[side] == img.n) return false;
+    detail::Poly2* a = &img;
+    detail::Poly2* b = &tmp;
+    for (int side = 0; side < 4; ++side) {
+      if (!beyond[side]) continue;
+      if (side < 2)
+        detail::clip_axis<false>(*a, side == 1, side == 1 ? w + err : err, *b);
+      else
+        detail::clip_axis<true>(*a, side == 3, side == 3 ? h_img + err : err, *b);
+      detail::Poly2* t = a;
+      a = b;
+      b = t;
+    }
+    if (a->n == 0) return false;
+    poly = a;
   }
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-  for (int i = 0; i < img.n; ++i) {
-    xmin = fmin(xmin, img.x[i]);
-    xmax = fmax(xmax, img.x[i]);
-    ymin = fmin(ymin, img.y[i]);
-    ymax = fmax(ymax, img.y[i]);
+  for (int i = 0; i < poly->n; ++i) {
+    xmin = mind(xmin, poly->x[i]);
+    xmax = maxd(xmax, poly->x[i]);
+    ymin = mind(ymin, poly->y[i]);
+    ymax = maxd(ymax, poly->y[i]);
   }
   // Bilinear taps of x: floor(x - 0.5) and floor(x - 0.5) + 1, clamped to the image.
   const double lx = floor(xmin - err - 0.5), hx = floor(xmax + err - 0.5) + 1.0;
@@ -159,6 +230,126 @@ LFC_HOST_DEVICE inline bool tile_footprint(const LFCamera& cam, const TileFocalQ
   out.x1 = std::uint32_t(detail::clampd(hx, 0.0, w - 1.0));
   out.y0 = std::uint32_t(detail::clampd(ly, 0.0, h_img - 1.0));
   out.y1 = std::uint32_t(detail::clampd(hy, 0.0, h_img - 1.0));
+  return true;
+}
+
+/// The texels of camera `cam` that bilinear ray sampling of any pixel of the tile may read
+/// (clamped to the image). False when it reads none.
+LFC_HOST_DEVICE inline bool tile_footprint(const LFCamera& cam, const TileFocalQuad& quad,
+                                           TexelRect& out) {
+  const FootprintFrame c = footprint_frame(cam);
+  const glm::dvec3 u(cam.centre), ex(cam.ex), ey(cam.ey), n(cam.normal);
+  detail::Poly p;
+  double fmax_len = 0.0;
+  p.n = 4;
+  for (int j = 0; j < 4; ++j) {
+    const glm::dvec3 v = quad.f[j] - u;
+    p.x[j] = glm::dot(v, ex);
+    p.y[j] = glm::dot(v, ey);
+    p.z[j] = glm::dot(v, n);
+    fmax_len = detail::maxd(fmax_len, glm::length(quad.f[j]));
+  }
+  // Error of v = f - u as ray sampling computes it (f's own error plus roundings).
+  const double dv = quad.error + 1e-6 * (fmax_len + c.ulen);
+  return polygon_footprint(c, p, dv, out);
+}
+
+/// Camera k's footprint for one view as affine functions of the continuous pixel position
+/// (px, py): f - u_k = a0 + px * ax + py * ay (PinholeCamera::direction at depth t_F), in
+/// the camera frame. The same polygon as tile_footprint's, without forming f per corner.
+struct FootprintCamera {
+  FootprintFrame frame;
+  double x[3], y[3], z[3];  ///< coefficients of px, py, 1 of the frame's x, y and z
+};
+LFC_HOST_DEVICE inline FootprintCamera footprint_camera(const LFCamera& cam,
+                                                        const PinholeCamera& view,
+                                                        double focal_depth) {
+  FootprintCamera fc;
+  fc.frame = footprint_frame(cam);
+  const glm::dvec3 u(cam.centre), ex(cam.ex), ey(cam.ey), n(cam.normal);
+  // pixel_direction_d: forward + ((2 px / W - 1) t aspect) right + ((1 - 2 py / H) t) up,
+  // and t aspect 2 / W = 2 t / H.
+  const double t = double(view.tan_half_fov_y);
+  const double aspect = double(view.width) / double(view.height);
+  const double k = 2.0 * t / double(view.height);
+  const glm::dvec3 right(view.right), up(view.up);
+  const glm::dvec3 a0 = glm::dvec3(view.eye) - u +
+                        focal_depth * (glm::dvec3(view.forward) - (t * aspect) * right + t * up);
+  const glm::dvec3 ax = (focal_depth * k) * right, ay = (-focal_depth * k) * up;
+  const glm::dvec3 axes[3] = {ex, ey, n};
+  double* rows[3] = {fc.x, fc.y, fc.z};
+  for (int i = 0; i < 3; ++i) {
+    rows[i][0] = glm::dot(ax, axes[i]);
+    rows[i][1] = glm::dot(ay, axes[i]);
+    rows[i][2] = glm::dot(a0, axes[i]);
+  }
+  return fc;
+}
+
+/// Pixel-centre polygon of a pixel rectangle (or one pixel centre) and the float error of
+/// its focal-plane points, as tile_footprint bounds it, less the camera's own term.
+struct FocalRect {
+  double px[4], py[4];
+  int n;
+  double error;  ///< TileFocalQuad::error + 1e-6 max |f|
+};
+/// The pixel-centre rectangle of pixels [x0, x1) x [y0, y1); `quad` its focal quad.
+LFC_HOST_DEVICE inline FocalRect focal_rect(int x0, int y0, int x1, int y1,
+                                            const TileFocalQuad& quad) {
+  FocalRect r;
+  const double ax = x0 + 0.5, bx = x1 - 0.5, ay = y0 + 0.5, by = y1 - 0.5;
+  r.px[0] = ax, r.py[0] = ay;
+  r.px[1] = bx, r.py[1] = ay;
+  r.px[2] = bx, r.py[2] = by;
+  r.px[3] = ax, r.py[3] = by;
+  r.n = 4;
+  double fmax_len = 0.0;
+  for (int j = 0; j < 4; ++j) fmax_len = detail::maxd(fmax_len, glm::length(quad.f[j]));
+  r.error = quad.error + 1e-6 * fmax_len;
+  return r;
+}
+
+/// tile_footprint of the rectangle (or pixel) for camera `fc`.
+LFC_HOST_DEVICE inline bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
+                                           TexelRect& out) {
+  detail::Poly p;
+  p.n = r.n;
+  for (int j = 0; j < r.n; ++j) {
+    p.x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
+    p.y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
+    p.z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
+  }
+  return polygon_footprint(fc.frame, p, r.error + 1e-6 * fc.frame.ulen, out);
+}
+
+/// rect_footprint of the single pixel centre (px, py), with the error bound of a
+/// FocalRect holding it (the same arithmetic as a one-vertex polygon).
+LFC_HOST_DEVICE inline bool point_footprint(const FootprintCamera& fc, double px, double py,
+                                            double rect_error, TexelRect& out) {
+  const FootprintFrame& c = fc.frame;
+  const double x = fc.x[0] * px + fc.x[1] * py + fc.x[2];
+  const double y = fc.y[0] * px + fc.y[1] * py + fc.y[2];
+  const double z = fc.z[0] * px + fc.z[1] * py + fc.z[2];
+  const double dv = rect_error + 1e-6 * c.ulen;
+  const double z_clip = double(LFCamera::kMinDepthFraction) * c.h * (1.0 - 1e-5) - 2.0 * dv;
+  if (!(z_clip > 0.0)) {
+    if (!(z + 2.0 * dv > 0.0)) return false;
+    out = {0u, 0u, c.width - 1u, c.height - 1u};
+    return true;
+  }
+  if (!(z >= z_clip)) return false;
+  const double s = c.h / z;
+  const double ix = (c.pa + s * x) / c.tau, iy = (c.pb + s * y) / c.tau;
+  const double lmax = detail::maxd(fabs(x), fabs(y));
+  const double err =
+      (s * dv * (1.0 + lmax / z) + 1e-6 * (fabs(c.pa) + fabs(c.pb) + s * lmax)) / c.tau + 1e-3;
+  if (!(ix >= -err && ix <= c.w + err && iy >= -err && iy <= c.h_img + err)) return false;
+  const double lx = floor(ix - err - 0.5), hx = floor(ix + err - 0.5) + 1.0;
+  const double ly = floor(iy - err - 0.5), hy = floor(iy + err - 0.5) + 1.0;
+  out.x0 = std::uint32_t(detail::clampd(lx, 0.0, c.w - 1.0));
+  out.x1 = std::uint32_t(detail::clampd(hx, 0.0, c.w - 1.0));
+  out.y0 = std::uint32_t(detail::clampd(ly, 0.0, c.h_img - 1.0));
+  out.y1 = std::uint32_t(detail::clampd(hy, 0.0, c.h_img - 1.0));
   return true;
 }
 
@@ -176,12 +367,28 @@ class PageTester {
   /// The candidate lists of the last run(..., tile_size, ...).
   const TileCandidates& tiles() const { return tiles_; }
 
+  /// Work of the last run (for benchmarks and the README's cost section).
+  struct Stats {
+    std::uint64_t rects = 0;             ///< tiles and sub-rectangles visited
+    std::uint64_t footprints = 0;        ///< (rectangle, camera) footprints projected
+    std::uint64_t pixel_footprints = 0;  ///< single-pixel footprints (per-pixel path)
+    std::uint64_t covered = 0;           ///< footprints whose pages were all marked already
+  };
+  const Stats& stats() const { return stats_; }
+
  private:
   /// Smallest side of a sub-rectangle that page testing splits a tile into.
   static constexpr int kMinSplit = 4;
   /// A rectangle is split when its p_i ball radius exceeds this fraction of the reach of
   /// its aperture / nearest-camera test (the ball's slack then dominates the test).
   static constexpr double kSplitSlack = 0.05;
+  /// A camera whose aperture holds a rectangle's whole ball is marked with the rectangle's
+  /// footprint, not split further, when the footprint has at least this many pixels per
+  /// page (sparser ones may need the per-pixel path below).
+  static constexpr std::uint64_t kDensePixels = 16;
+  /// Candidate list entries with this bit are settled: their pages are marked (or they
+  /// read none) for the whole rectangle; they stay in the list for the dmin bound only.
+  static constexpr std::uint32_t kSettled = 0x80000000u;
   struct Job {
     int x0, y0, x1, y1;
     std::uint32_t first, count;
@@ -190,6 +397,10 @@ class PageTester {
   std::vector<std::uint32_t> words_;
   std::vector<std::uint32_t> scratch_;
   std::vector<Job> jobs_;
+  std::vector<FootprintCamera> fcams_;  ///< this view's footprint records, by camera
+  std::vector<std::uint32_t> fstamp_;   ///< run number for which fcams_[k] is valid
+  std::uint32_t run_ = 0;
+  Stats stats_;
   TileCandidates tiles_;
 };
 
