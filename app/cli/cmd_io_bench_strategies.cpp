@@ -45,6 +45,7 @@ struct Args {
   std::string meter = "rays";
   std::string viewport = "320x180";
   int tile = 64;
+  int page_test_threads = 0;
 };
 
 /// Page texels from a store; pages never rendered read as zeros (a partly filled store
@@ -139,13 +140,13 @@ void run(const Args& a) {
         unrendered);
     if (unrendered > 0)
       std::printf("note: %u pages were never rendered; loading one copies zeros\n", unrendered);
-    const lfc::LightFieldPageQuery query(lf, vw, vh, std::uint32_t(a.tile));
+    const lfc::LightFieldPageQuery query(lf, vw, vh, std::uint32_t(a.tile), a.page_test_threads);
     const StoreSource source(stored.pages);
     lfc::RayContributionMeter rays(lf, vw, vh);
     std::ostringstream name;
     name << "store " << a.lf_dir << " (" << lfc::to_string(lf.parameterization()) << ", "
          << lf.camera_count() << " cameras, viewport " << vw << "x" << vh << ", tile " << a.tile
-         << ")";
+         << ", page tests on " << query.threads() << " threads)";
     r = lfc::run_strategy_bench(query, &source, trace, cfg, a.meter == "rays" ? &rays : nullptr,
                                 name.str());
   } else if (a.synthetic.rfind("model", 0) == 0) {
@@ -161,13 +162,15 @@ void run(const Args& a) {
     r = lfc::run_strategy_bench(lf, &lf, trace, cfg, nullptr, spec.to_string());
   } else {
     const lfc::BenchLightFieldSpec spec = lfc::BenchLightFieldSpec::parse(a.synthetic);
-    const std::unique_ptr<lfc::BenchLightField> lf = lfc::make_bench_light_field(spec);
+    const std::unique_ptr<lfc::BenchLightField> lf =
+        lfc::make_bench_light_field(spec, a.page_test_threads);
     std::printf("light field %s: %u cameras, %u pages of %ux%u texels\n", spec.to_string().c_str(),
                 lf->light_field.camera_count(), lf->light_field.layout().page_count(),
                 spec.page_size, spec.page_size);
     lfc::RayContributionMeter rays(lf->light_field, spec.viewport_width, spec.viewport_height);
-    r = lfc::run_strategy_bench(*lf->query, lf->source.get(), trace, cfg,
-                                a.meter == "rays" ? &rays : nullptr, spec.to_string());
+    r = lfc::run_strategy_bench(
+        *lf->query, lf->source.get(), trace, cfg, a.meter == "rays" ? &rays : nullptr,
+        spec.to_string() + " (page tests on " + std::to_string(lf->query->threads()) + " threads)");
   }
 
   std::error_code ec;
@@ -224,6 +227,11 @@ void add_bench_strategies_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--tile", args->tile, "--lf: page-testing tile size, pixels")
       ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
+  cmd->add_option("--page-test-threads", args->page_test_threads,
+                  "Threads for a frame's page tests (0: the hardware's, up to 8; 1: none); the "
+                  "results do not depend on it")
+      ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--meter", args->meter,
                   "Degradation: rays (missing ray contribution, by ray sampling) or pages "

@@ -111,6 +111,24 @@ TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
   const StrategyBenchResult b =
       run_strategy_bench(*lf->query, lf->source.get(), trace, cfg, &meter, "tiny");
   EXPECT_EQ(bench_frames_csv(a), bench_frames_csv(b));
+  // The probability strategy asks for its parameter sets in one batch: the page-test
+  // threads change nothing (a zoom, where the sets differ most).
+  Trace zoom = test::orbit_trace(30, 2.0);
+  for (std::size_t i = 0; i < zoom.frames.size(); ++i) {
+    zoom.frames[i].view.aperture = 1.5;
+    zoom.frames[i].view.distance = 3.0 + 0.1 * double(i);
+  }
+  cfg.strategies = {"probability", "perspective-dr"};
+  const auto one = make_bench_light_field(lf->spec, 1);
+  const auto three = make_bench_light_field(lf->spec, 3);
+  ASSERT_EQ(one->query->threads(), 1);
+  ASSERT_EQ(three->query->threads(), 3);
+  const StrategyBenchResult c =
+      run_strategy_bench(*one->query, one->source.get(), zoom, cfg, &meter, "tiny");
+  const StrategyBenchResult d =
+      run_strategy_bench(*three->query, three->source.get(), zoom, cfg, &meter, "tiny");
+  EXPECT_EQ(bench_frames_csv(c), bench_frames_csv(d));
+  for (const StrategyBenchRun& run : d.runs) EXPECT_GT(run.summary.mean_page_tests, 1.0);
 }
 
 }  // namespace

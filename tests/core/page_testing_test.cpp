@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "lf_test_scene.h"
+#include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
@@ -60,6 +61,7 @@ struct Tightness {
 enum class Views {
   Any,        ///< everything: tiny viewports at wide fields of view included
   Realistic,  ///< pixel footprint at C within [0.5, 2] texels, as the resolution rule makes it
+  Zoom,       ///< zoomed far in and out: distance 1.05-20 bounding radii, fov 5-90 degrees
 };
 
 /// Every page ray sampling reads is among the tested pages; collects the tightness.
@@ -77,6 +79,14 @@ void check_conservative(const LightField& lf, std::uint32_t tile, int views, std
     if (kind == Views::Any) {
       w = 8 + int(88 * uni(rng));
       h = 8 + int(88 * uni(rng));
+    } else if (kind == Views::Zoom) {
+      // Log-uniform, so both ends are as well covered as the middle: the eye just outside
+      // the volume (inside U) up to far outside U, telephoto to wide angle.
+      v.distance = 1.05 * std::pow(20.0 / 1.05, uni(rng));
+      v.fov_deg = 5.0 * std::pow(18.0, uni(rng));
+      v.focus = (uni(rng) - 0.3) * 1.5 * std::min(v.distance, 3.0);
+      h = 16 + int(80 * uni(rng));
+      w = int(h * (1.0 + uni(rng)));
     } else {
       h = 32 + int(64 * uni(rng));
       w = int(h * (1.0 + uni(rng)));
@@ -143,6 +153,22 @@ TEST(PageTesting, IsConservativeOnRandomTwoPlaneViews) {
   }
 }
 
+// The zoom extremes: far outside U (the volume a few pixels wide) and inside U next to
+// the volume, at telephoto and wide-angle fields of view.
+TEST(PageTesting, IsConservativeOnZoomedViews) {
+  const LightField sphere = make_lf(Parameterization::Spherical, 60, 0.9, 8);
+  const LightField plane = make_lf(Parameterization::TwoPlane, 25, 0.7, 8);
+  for (const std::uint32_t tile : {16u, 64u}) {
+    Tightness s, p;
+    check_conservative(sphere, tile, tile == 16 ? 500 : 250, 500 + tile, Views::Zoom, false, s);
+    check_conservative(plane, tile, tile == 16 ? 300 : 150, 600 + tile, Views::Zoom, true, p);
+    s.print("spherical, zoomed", tile);
+    p.print("two-plane, top-down zoomed", tile);
+    EXPECT_GT(s.nonempty, s.views / 2);
+    EXPECT_GT(p.nonempty, p.views / 4);
+  }
+}
+
 TEST(PageTesting, ViewPageQueryAnswersPageTesting) {
   const LightField lf = make_lf(Parameterization::Spherical, 40, 0.8, 16);
   const LightFieldPageQuery query(lf, 64, 48, 32);
@@ -168,6 +194,37 @@ TEST(PageTesting, ViewPageQueryAnswersPageTesting) {
   EXPECT_EQ(a, c);
   EXPECT_EQ(a, d);
   EXPECT_FALSE(a.empty());
+}
+
+TEST(PageTesting, BatchesAnswerAsSingleCallsOnAnyThreadCount) {
+  const LightField lf = make_lf(Parameterization::Spherical, 40, 0.8, 16);
+  std::mt19937 rng(5);
+  std::vector<ViewParams> views;
+  for (int i = 0; i < 37; ++i) views.push_back(testing::random_view(rng));
+  views.push_back(views.back());  // a repeat
+  const LightFieldPageQuery single(lf, 64, 48, 32, 1);
+  std::vector<std::vector<PageIndex>> expect(views.size());
+  for (std::size_t i = 0; i < views.size(); ++i) single.pages_for_view(views[i], expect[i]);
+  for (const int threads : {1, 2, 5}) {
+    const LightFieldPageQuery q(lf, 64, 48, 32, threads);
+    EXPECT_EQ(q.threads(), threads);
+    for (int round = 0; round < 3; ++round) {  // the pool is reused
+      std::vector<std::vector<PageIndex>> got(views.size(), std::vector<PageIndex>{7u});
+      q.pages_for_views(views.data(), views.size(), got.data());
+      EXPECT_EQ(got, expect) << threads << " threads, round " << round;
+    }
+    // Two batches at once: one gets the pool, the other runs on its own thread.
+    std::vector<std::vector<PageIndex>> a(views.size()), b(views.size());
+    std::thread t1([&] { q.pages_for_views(views.data(), views.size(), a.data()); });
+    std::thread t2([&] { q.pages_for_views(views.data(), views.size(), b.data()); });
+    t1.join();
+    t2.join();
+    EXPECT_EQ(a, expect);
+    EXPECT_EQ(b, expect);
+    q.pages_for_views(views.data(), 0, nullptr);  // nothing to do
+  }
+  EXPECT_GE(LightFieldPageQuery(lf, 64, 48).threads(), 1);
+  EXPECT_THROW(LightFieldPageQuery(lf, 64, 48, 32, -1), lfc::Error);
 }
 
 TEST(PageTesting, CandidateListsHoldTheNearestCameraOfEveryPixel) {

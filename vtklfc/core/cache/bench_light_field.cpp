@@ -113,7 +113,8 @@ void PatternPageSource::read_page(PageIndex page, std::uint8_t* dst) const {
   std::memcpy(dst, patterns_.data() + ((page * 2654435761u) >> 28) * bytes, bytes);
 }
 
-std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpec& spec) {
+std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpec& spec,
+                                                        int page_test_threads) {
   VolumeGrid grid;
   grid.nx = grid.ny = grid.nz = 256;
   LightFieldSpec ls;
@@ -137,7 +138,8 @@ std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpe
   if (out->light_field.layout().page_count() == 0)
     throw Error("benchmark light field " + spec.to_string() + " has no pages");
   out->query = std::make_unique<LightFieldPageQuery>(out->light_field, spec.viewport_width,
-                                                     spec.viewport_height, spec.tile_size);
+                                                     spec.viewport_height, spec.tile_size,
+                                                     page_test_threads);
   out->source = std::make_unique<PatternPageSource>(out->light_field.layout());
   return out;
 }

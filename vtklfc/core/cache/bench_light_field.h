@@ -58,7 +58,9 @@ struct BenchLightField {
 
 /// Builds the geometry around a 256^3 unit-spacing cube with the texel size chosen so the
 /// median camera image is about W texels across. Throws lfc::Error for impossible specs.
-std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpec& spec);
+/// page_test_threads: the query's threads for batches (LightFieldPageQuery; 0 = auto).
+std::unique_ptr<BenchLightField> make_bench_light_field(const BenchLightFieldSpec& spec,
+                                                        int page_test_threads = 0);
 
 /// Missing ray contribution (DESIGN.md §3) by ray sampling the view at the light field's
 /// viewport against the cache's committed index table: sum of the weights of rays whose

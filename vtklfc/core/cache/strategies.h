@@ -71,7 +71,10 @@ class ProbabilityStrategy : public CacheStrategy {
   void add_pages(const std::vector<PageIndex>& pages, float weight, bool current);
   void add_cameras(const PageLayout& layout, const std::vector<PageIndex>& pages, float weight,
                    bool current);
-  void test_and_add(const StrategyInput& in, const ViewParams& view, float weight, CachePlan& plan);
+  /// Adds a parameter set with its weight to this frame's page tests.
+  void queue(const StrategyInput& in, const ViewParams& view, float weight);
+  /// Page-tests the queued sets (one batch) and adds their pages with their weights.
+  void test_and_add(const StrategyInput& in, CachePlan& plan);
   void normalize_and_expand(const PageLayout& layout);
   void select(const StrategyInput& in, CachePlan& plan);
   std::uint32_t rank_bits(PageIndex page) const;  // tier << 31 | probability bits (31)
@@ -85,9 +88,13 @@ class ProbabilityStrategy : public CacheStrategy {
   std::vector<float> cam_prob_;  // camera mode
   std::vector<std::uint32_t> cam_stamp_;
   std::vector<std::uint32_t> cams_;
-  ViewParams last_tested_{};
-  bool have_last_tested_ = false;
-  std::vector<PageIndex> last_pages_;  // output of the last page test (reused for repeats)
+  struct Queued {
+    float weight;
+    int view;  // index into views_, or -1: the current view's pages
+  };
+  std::vector<ViewParams> views_;  // this frame's parameter sets to test (no repeats in a row)
+  std::vector<Queued> queued_;     // every parameter set in order, with its weight
+  std::vector<std::vector<PageIndex>> tested_;  // pages of views_[i]
   std::vector<Ranked> cand_;
   std::vector<Ranked> victims_;
   std::vector<std::uint32_t> slot_rank_;   // per slot: rank bits of its page this frame

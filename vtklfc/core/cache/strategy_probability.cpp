@@ -96,7 +96,8 @@ void ProbabilityStrategy::begin(const StrategyInput& in) {
   ++epoch_;
   scored_.clear();
   cams_.clear();
-  have_last_tested_ = false;
+  views_.clear();
+  queued_.clear();
 }
 
 void ProbabilityStrategy::add_pages(const std::vector<PageIndex>& pages, float weight,
@@ -135,23 +136,33 @@ void ProbabilityStrategy::add_cameras(const PageLayout& layout, const std::vecto
   }
 }
 
-void ProbabilityStrategy::test_and_add(const StrategyInput& in, const ViewParams& view,
-                                       float weight, CachePlan& plan) {
-  const std::vector<PageIndex>* pages = &last_pages_;
+void ProbabilityStrategy::queue(const StrategyInput& in, const ViewParams& view, float weight) {
+  // The current view's pages are known; a repeat of the set tested just before (e.g. a
+  // prediction while the camera rests) reuses its answer, as testing them in turn would.
   if (same_view(view, in.history->back().view)) {
-    pages = in.current_pages;  // e.g. a prediction while the camera rests
-  } else if (!have_last_tested_ || !same_view(view, last_tested_)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    in.query->pages_for_view(view, last_pages_);
-    plan.page_test_ms += ms_since(t0);
-    ++plan.page_tests;
-    last_tested_ = view;
-    have_last_tested_ = true;
+    queued_.push_back({weight, -1});
+    return;
   }
-  if (unit_ == Unit::Page)
-    add_pages(*pages, weight, false);
-  else
-    add_cameras(in.query->layout(), *pages, weight, false);
+  if (views_.empty() || !same_view(view, views_.back())) views_.push_back(view);
+  queued_.push_back({weight, int(views_.size()) - 1});
+}
+
+void ProbabilityStrategy::test_and_add(const StrategyInput& in, CachePlan& plan) {
+  if (!views_.empty()) {
+    if (tested_.size() < views_.size()) tested_.resize(views_.size());
+    const auto t0 = std::chrono::steady_clock::now();
+    in.query->pages_for_views(views_.data(), views_.size(), tested_.data());
+    plan.page_test_ms += ms_since(t0);
+    plan.page_tests += std::uint32_t(views_.size());
+  }
+  for (const Queued& q : queued_) {
+    const std::vector<PageIndex>& pages =
+        q.view < 0 ? *in.current_pages : tested_[std::size_t(q.view)];
+    if (unit_ == Unit::Page)
+      add_pages(pages, q.weight, false);
+    else
+      add_cameras(in.query->layout(), pages, q.weight, false);
+  }
 }
 
 void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
@@ -257,8 +268,7 @@ void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
     ParamMotion motion[ViewParams::kCount];
     estimate_motion(*in.history, motion);
     for (int f = 1; f <= n; ++f) {
-      const ViewParams v = extrapolate(motion, double(f) / in.frame_rate);
-      test_and_add(in, v, wdr * std::ldexp(1.f, -f), plan);
+      queue(in, extrapolate(motion, double(f) / in.frame_rate), wdr * std::ldexp(1.f, -f));
     }
   }
   // Parameter neighbourhood of the current set: +-k steps, p = 1/2^|k| (page mode only).
@@ -270,11 +280,14 @@ void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
         for (const int sign : {-1, 1}) {
           const ViewParams v = offset_param(current, i, sign * k * step);
           if (v.get(i) == current.get(i)) continue;  // clamped onto the current value
-          test_and_add(in, v, float(w) * std::ldexp(1.f, -k), plan);
+          queue(in, v, float(w) * std::ldexp(1.f, -k));
         }
       }
     }
   }
+  // All parameter sets are page-tested at once (the query may run them concurrently), then
+  // added in the order above.
+  test_and_add(in, plan);
   normalize_and_expand(layout);
   plan.integrate_ms = std::max(0.0, ms_since(t0) - plan.page_test_ms);
   select(in, plan);

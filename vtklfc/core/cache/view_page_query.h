@@ -4,6 +4,7 @@
 // the renderer share one definition of "the pages a view reads".
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 #include "vtklfc/core/lightfield/page_layout.h"
@@ -17,6 +18,13 @@ class ViewPageQuery {
   virtual const PageLayout& layout() const = 0;
   /// Sorted unique full-resolution pages that rendering `view` reads (conservative).
   virtual void pages_for_view(const ViewParams& view, std::vector<PageIndex>& out) const = 0;
+  /// pages_for_view of views[i] into outs[i] for i < n: the same answers, which an
+  /// implementation may compute concurrently (strategies ask for a frame's parameter sets
+  /// at once). The default asks one after the other.
+  virtual void pages_for_views(const ViewParams* views, std::size_t n,
+                               std::vector<PageIndex>* outs) const {
+    for (std::size_t i = 0; i < n; ++i) pages_for_view(views[i], outs[i]);
+  }
 };
 
 }  // namespace lfc
