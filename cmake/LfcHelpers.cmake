@@ -4,6 +4,10 @@
 function(lfc_target_defaults target)
   target_compile_options(${target} PRIVATE
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter>)
+  # No silent a * b + c fusion: GCC fuses by default wherever the ISA has FMA, which the
+  # x86-64-v3 clones (cpu_dispatch.h) do, so results would depend on the CPU and drift from
+  # CUDA's exact kernel (--fmad=false). Explicit std::fma stays fused.
+  target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
   if(LFC_SANITIZE)
     target_compile_options(${target} PRIVATE
       $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined>)

@@ -588,5 +588,49 @@ TEST(RaySampling, CpuLauncherOutputDoesNotDependOnThreads) {
   EXPECT_LT(one.missing_fraction(), 1.0);
 }
 
+// The launcher's row loop is compiled for AVX2 + FMA where the CPU has it (cpu_dispatch.h);
+// this file is compiled for the baseline ISA. With floating-point contraction off the two
+// agree bit for bit, which is what lets CUDA's exact kernel match the CPU on any machine.
+TEST(RaySampling, CpuLauncherMatchesTheSharedBodyBitForBit) {
+  RenderedLightField r{spherical_lf(40, 0.8, 16), {}, {}, {}};
+  testing::render_all(r, disc_for(r.lf));
+  std::vector<std::int32_t> slots = r.store.slots();
+  for (std::size_t i = 0; i < slots.size(); i += 4) slots[i] = kNotResident;
+  const PageTableView table{slots.data(), r.store.slot_data().data(), r.lf.page_size()};
+  for (const double aperture : {0.0, 1.3, 3.0}) {
+    ViewParams v;
+    v.aperture = aperture;
+    v.distance = 2.4;
+    v.azimuth_deg = 17.0;
+    const int w = 53, h = 41;
+    const RenderParams params = make_render_params(v, r.lf, w, h);
+    TileCandidates tiles;
+    build_tile_candidates(r.lf, params, 16, tiles);
+    LightFieldFrame got;
+    render_light_field_cpu(r.lf, params, tiles, table, r.fallback.view(), got, {1, true});
+    const RaySamplingInputs in =
+        make_ray_sampling_inputs(r.lf, params, tiles, table, r.fallback.view());
+    double total = 0.0, missing = 0.0;
+    std::size_t differ = 0;
+    for (int y = 0; y < h; ++y) {
+      double row_total = 0.0, row_missing = 0.0;
+      for (int x = 0; x < w; ++x) {
+        const PixelSample s = sample_pixel(in, x, y);
+        for (int i = 0; i < 4; ++i) differ += got.colour_float.at(x, y)[i] != s.rgba[i];
+        const float m = s.required > 0.f ? s.missing / s.required : 0.f;
+        differ += *got.missing.at(x, y) != m;
+        row_total += s.required;
+        row_missing += s.missing;
+      }
+      total += row_total;
+      missing += row_missing;
+    }
+    EXPECT_EQ(differ, 0u) << "aperture " << aperture;
+    EXPECT_EQ(got.weight_required, total) << "aperture " << aperture;
+    EXPECT_EQ(got.weight_missing, missing) << "aperture " << aperture;
+    EXPECT_GT(total, 0.0);
+  }
+}
+
 }  // namespace
 }  // namespace lfc
