@@ -1,8 +1,10 @@
 // LFC_CPU_CLONES: compile a hot CPU function twice, for the baseline x86-64 ISA and for
 // x86-64-v3 (AVX2 + FMA), and pick one at load time. Shared per-pixel bodies inlined into
 // such a function then use the FMA instruction for std::fma (a libm call otherwise) and
-// wider vectors, without changing results: fma is correctly rounded either way. GCC on
-// x86-64 Linux only; elsewhere the macro is empty.
+// wider vectors, without changing results: fma is correctly rounded either way, and the
+// build turns off implicit contraction (-ffp-contract=off, cmake/LfcHelpers.cmake). GCC on
+// x86-64 Linux only; elsewhere the macro is empty. ThreadSanitizer builds crash at start-up
+// in the clones' ifunc resolvers: add -DLFC_NO_CPU_CLONES to them.
 #pragma once
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
