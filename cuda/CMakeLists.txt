@@ -7,6 +7,7 @@ add_library(lfc_cuda
   page_cache.cu
   ray_sampling.cu
   ray_sampling_fast.cu
+  page_testing.cu
   compositor.cu
   ssim.cu
   bench_gpu.cu
@@ -22,9 +23,9 @@ option(LFC_CUDA_RESOURCE_REPORT "Print ptxas resource usage of lfc_cuda kernels"
 if(LFC_CUDA_RESOURCE_REPORT)
   target_compile_options(lfc_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Xptxas=-v>)
 endif()
-# Ray sampling computes the same floats as the host reference (g++ on x86-64 contracts
+# Ray sampling and page testing compute the same floats as the host reference (g++ on x86-64 contracts
 # nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
-set_source_files_properties(ray_sampling.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
+set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
 # RenderPrecision::Fast: the same kernel source with contraction and approximate division.
 set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES

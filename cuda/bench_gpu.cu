@@ -13,9 +13,11 @@
 #include "cuda/device.cuh"
 #include "cuda/gpu_memory.cuh"
 #include "cuda/page_cache.cuh"
+#include "cuda/page_testing.cuh"
 #include "cuda/ray_sampling.cuh"
 #include "cuda/ssim.cuh"
 #include "cuda/timing.cuh"
+#include "vtklfc/core/cache/bench_light_field.h"
 #include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/lightfield/light_field.h"
@@ -528,6 +530,57 @@ void bench_strategy_step(const GpuBenchOptions& options, GpuBenchReport& report)
                      " ms (CPU; synthetic sphere " + std::to_string(spec.cameras) +
                      " cameras, cache 1/4)");
     }
+  }
+  bench_strategy_gpu_page_test(options, report);
+}
+
+// The probability step on a real light field's geometry at about 10^6 pages with the page
+// test on the CPU (LightFieldPageQuery, its worker pool) and on the GPU (DevicePageQuery,
+// the same page lists), over an orbit, the session trace (zooms, tilts, jumps) and a
+// zoom-in: mean page-test ms and step ms per frame, GPU against CPU in one run.
+void bench_strategy_gpu_page_test(const GpuBenchOptions& options, GpuBenchReport& report) {
+  BenchLightFieldSpec spec;
+  spec.cameras = 2430;  // 412 pages of 32 x 32 per camera at W = 640: ~10^6 pages
+  spec.width = 640;
+  spec.page_size = 32;
+  const std::unique_ptr<BenchLightField> bl = make_bench_light_field(spec);
+  const LightField& lf = bl->light_field;
+  const DevicePageQuery gpu(lf, spec.viewport_width, spec.viewport_height, spec.tile_size);
+  const std::string pages = std::to_string(lf.layout().page_count());
+  for (const char* kind : {"orbit", "session", "zoom-in"}) {
+    TraceSpec ts;
+    ts.kind = kind;
+    ts.frames = options.quick ? 25 : (std::string(kind) == "session" ? 250 : 100);
+    ts.start.aperture = 1.5;
+    if (std::string(kind) == "zoom-in") ts.zoom_factor = 2.5;
+    const Trace trace = generate_trace(ts);
+    StrategyBenchConfig c;
+    c.strategies = {"probability"};
+    c.budget = Budget::pages(256);
+    c.cache_bytes = 160ull << 20;
+    c.copy_texels = false;
+    const StrategyBenchResult cpu_res =
+        run_strategy_bench(*bl->query, nullptr, trace, c, nullptr, spec.to_string());
+    const StrategyBenchResult gpu_res =
+        run_strategy_bench(gpu, nullptr, trace, c, nullptr, spec.to_string());
+    const BenchSummary& a = cpu_res.runs.at(0).summary;
+    const BenchSummary& b = gpu_res.runs.at(0).summary;
+    const bool same = bench_frames_csv(cpu_res) == bench_frames_csv(gpu_res);
+    const std::string what = std::string(kind) + ", " + pages + " pages";
+    report.add("strategy", "probability page test CPU, " + what, a.mean_page_test_ms, "ms",
+               "median " + fmt(a.median_page_test_ms, 3) + "; " + fmt(a.mean_page_tests, 0) +
+                   " page tests/frame on " + std::to_string(bl->query->threads()) + " threads; " +
+                   spec.to_string());
+    report.add("strategy", "probability page test GPU, " + what, b.mean_page_test_ms, "ms",
+               "median " + fmt(b.median_page_test_ms, 3) + "; CPU / GPU " +
+                   fmt(a.mean_page_test_ms / std::max(1e-9, b.mean_page_test_ms), 1) + "x" +
+                   (same ? "; frames identical to CPU" : "; FRAMES DIFFER FROM CPU"));
+    report.add("strategy", "probability step CPU page test, " + what, a.mean_strategy_ms, "ms",
+               "median " + fmt(a.median_strategy_ms, 3) + ", max " + fmt(a.max_strategy_ms, 2));
+    report.add("strategy", "probability step GPU page test, " + what, b.mean_strategy_ms, "ms",
+               "median " + fmt(b.median_strategy_ms, 3) + ", max " + fmt(b.max_strategy_ms, 2) +
+                   "; CPU / GPU " +
+                   fmt(a.mean_strategy_ms / std::max(1e-9, b.mean_strategy_ms), 1) + "x");
   }
 }
 

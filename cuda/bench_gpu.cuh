@@ -63,6 +63,8 @@ void bench_copy_ceilings(const GpuBenchOptions& options, GpuBenchReport& report)
 void bench_page_uploads(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_strategy_step(const GpuBenchOptions& options, GpuBenchReport& report);
+/// Part of the strategy group: the probability step with CPU against GPU page testing.
+void bench_strategy_gpu_page_test(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_ssim(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_compositor(const GpuBenchOptions& options, GpuBenchReport& report);
 

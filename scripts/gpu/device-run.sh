@@ -68,7 +68,8 @@ fi
 if command -v compute-sanitizer >/dev/null && [[ -z "$quick" ]]; then
   for f in "cuda_compositor_test:*" "cuda_ssim_test:*MatchesCpu*" \
     "cuda_page_cache_test:*Bookkeeping*:*FailedRead*" \
-    "cuda_ray_sampling_test:*MatchesCpu*:*Pipeline*:*DeviceTileLists*:*DeviceLists*"; do
+    "cuda_ray_sampling_test:*MatchesCpu*:*Pipeline*:*DeviceTileLists*:*DeviceLists*" \
+    "cuda_page_testing_test:*QueryBatches*"; do
     bin=${f%%:*}
     filt=${f#*:}
     echo "=== compute-sanitizer memcheck $bin $filt" >>"$OUT/tests.log"
