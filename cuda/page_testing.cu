@@ -19,6 +19,18 @@ constexpr double kSplitSlack = 0.05;
 constexpr std::uint64_t kDensePixels = 16;
 constexpr std::uint32_t kSettled = 0x80000000u;
 
+// Resident blocks per SM level_kernel is compiled for (fewer registers, more spills).
+#ifndef LFC_PT_LEVEL_BLOCKS
+#define LFC_PT_LEVEL_BLOCKS 1
+#endif
+
+// Footprints of at most this many pages are marked by one lane (level_kernel).
+constexpr std::uint64_t kLanePages = 16;
+
+// Batch size and memory the constructor sizes the buffers for.
+constexpr std::size_t kPresizedViews = 64;
+constexpr std::size_t kPresizedBytes = std::size_t(64) << 20;
+
 constexpr int kWarpsPerBlock = 4;
 constexpr int kThreads = 32 * kWarpsPerBlock;
 constexpr int kCompactWords = 256;  // bitset words per compaction block
@@ -191,7 +203,7 @@ __device__ void warp_mark(const Args& a, unsigned long long* bits, std::uint32_t
 }
 
 // One level of the rectangle tree: one warp per rectangle, PageTester's decisions.
-__global__ void __launch_bounds__(kThreads)
+__global__ void __launch_bounds__(kThreads, LFC_PT_LEVEL_BLOCKS)
     level_kernel(const Args a, int level, int last_level, const PtNode* nodes_in, PtNode* nodes_out,
                  unsigned long long node_capacity) {
   const int lane = threadIdx.x & 31;
@@ -200,6 +212,7 @@ __global__ void __launch_bounds__(kThreads)
   const unsigned long long items =
       level == 0 ? (unsigned long long)(a.views) * a.tiles : a.counters[level];
   const int T = int(a.tile_size);
+  unsigned long long rects = 0;  // this warp's, added once (not an atomic per rectangle)
   for (unsigned long long item = gw; item < items; item += nw) {
     std::uint32_t v, cnt_in;
     int x0, y0, x1, y1;
@@ -221,7 +234,7 @@ __global__ void __launch_bounds__(kThreads)
       x0 = nd.x0, y0 = nd.y0, x1 = nd.x1, y1 = nd.y1;
     }
     if (cnt_in == 0) continue;
-    if (lane == 0) atomicAdd(a.counters + kRects, 1ull);
+    ++rects;
     const RenderParams p = a.params[v];
     const double r = double(p.aperture_radius), tf = double(p.focal_depth);
     const TileRays rays = tile_rays(p.camera, x0, y0, x1, y1);
@@ -251,6 +264,7 @@ __global__ void __launch_bounds__(kThreads)
       split = count > 1 && reg.radius > kSplitSlack * reach;
     }
     const int w = x1 - x0, h = y1 - y0;
+    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h);
     split = split && (w >= 2 * kMinSplit || h >= 2 * kMinSplit) && level < last_level;
     // A split rectangle's list (with its settled marks) goes to the pool for its quadrants.
     unsigned long long first = 0;
@@ -277,19 +291,24 @@ __global__ void __launch_bounds__(kThreads)
       pos += __popc(kept);
       int act = 0;  // 1: open (goes down), 2: mark
       TexelRect rect;
+      std::uint64_t pages = 0;
       if (keep && !(e & kSettled)) {
         const std::uint32_t k = e;
         if (rect_footprint(fcams[k], fr, rect)) {
-          const std::uint64_t pages =
-              std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
-          const bool dense = kDensePixels * pages <= std::uint64_t(w) * std::uint64_t(h);
+          pages = std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
+          const bool dense = kDensePixels * pages <= pixels;
           act = split && !(dense && glm::length(a.points[k] - reg.q) + reg.radius <= r) ? 1 : 2;
         }
         if (act != 1) e |= kSettled;
       }
       if (keep && split) a.pool[first + at] = e;
       open += __popc(__ballot_sync(0xffffffffu, act == 1));
-      unsigned marks = __ballot_sync(0xffffffffu, act == 2);
+      // A footprint of a few pages is marked by its own lane (the lanes' L2 reads in flight
+      // together); larger ones, and those marked per pixel, by the whole warp, one at a time.
+      // The same pages either way (warp_mark's rectangle case).
+      const bool own = act == 2 && pages <= kLanePages && pages <= 2 * pixels + 4;
+      if (own) mark_rect_serial(bits, a.pages[e & ~kSettled], rect, P);
+      unsigned marks = __ballot_sync(0xffffffffu, act == 2 && !own);
       while (marks) {
         const int src = __ffs(marks) - 1;
         marks &= marks - 1;
@@ -326,6 +345,7 @@ __global__ void __launch_bounds__(kThreads)
       }
     }
   }
+  if (lane == 0 && rects) atomicAdd(a.counters + kRects, rects);
 }
 
 // Compaction 1: set bits per block of kCompactWords words.
@@ -441,7 +461,22 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   if (words_ == 0) words_ = kCompactWords;
   pool_capacity_ = std::size_t(1) << 22;
   d_pool_.resize(pool_capacity_, "page testing: list pool");
-  stream_.synchronize();
+  // Load the kernels now: with lazy module loading the first batch would pay for it.
+  cudaFuncAttributes attr;
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, footprint_kernel));
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, lists_kernel));
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, level_kernel));
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, count_kernel));
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, scan_kernel));
+  LFC_CUDA_CHECK(cudaFuncGetAttributes(&attr, write_kernel));
+  // Buffers for batches of up to kPresizedViews views (a strategy's batch), within
+  // kPresizedBytes, so that the first frames allocate nothing.
+  const std::size_t tiles = std::size_t(tiles_x_) * tiles_y_;
+  std::size_t nodes = tiles;
+  for (int l = 1; l < levels_; ++l) nodes *= 4;
+  const std::size_t per_view = N * (sizeof(FootprintCamera) + tiles * 4) +
+                               (levels_ > 1 ? 2 * nodes * sizeof(PtNode) : 0) + words_ * 8 + 64;
+  reserve(std::clamp<std::size_t>(kPresizedBytes / per_view, 1, kPresizedViews));
 }
 
 void DevicePageTester::reserve(std::size_t views) {
@@ -472,6 +507,8 @@ void DevicePageTester::reserve(std::size_t views) {
       d_out_.empty() ? 0 : d_out_.size() - 2 - capacity_ - 1, std::size_t(1) << 20);
   d_out_.resize(2 + n + 1 + pages, "page testing: output");
   copy_pages_ = std::max<std::size_t>(copy_pages_, 1u << 16);
+  const std::size_t copy = std::min(2 + n + 1 + copy_pages_, d_out_.size());
+  if (h_out_.size() < copy) h_out_ = PinnedBuffer<std::uint32_t>(copy, "page testing: output");
   capacity_ = n;
   stream_.synchronize();
 }
