@@ -19,11 +19,6 @@ constexpr double kSplitSlack = 0.05;
 constexpr std::uint64_t kDensePixels = 16;
 constexpr std::uint32_t kSettled = 0x80000000u;
 
-// Resident blocks per SM level_kernel is compiled for (fewer registers, more spills).
-#ifndef LFC_PT_LEVEL_BLOCKS
-#define LFC_PT_LEVEL_BLOCKS 1
-#endif
-
 // Footprints of at most this many pages are marked by one lane (level_kernel).
 constexpr std::uint64_t kLanePages = 16;
 
@@ -32,6 +27,10 @@ constexpr std::size_t kPresizedViews = 64;
 constexpr std::size_t kPresizedBytes = std::size_t(64) << 20;
 
 constexpr int kWarpsPerBlock = 4;
+// Resident blocks per SM level_kernel is compiled for: 3 leaves it its ~150 registers
+// without spills (4 would spill). On an H200 (docs/benchmarks.md) spilling cost more than
+// occupancy gained: 6 blocks (80 registers) and 8 (64) ran the zoom-in 15-40% slower.
+constexpr int kLevelBlocks = 3;
 constexpr int kThreads = 32 * kWarpsPerBlock;
 constexpr int kCompactWords = 256;  // bitset words per compaction block
 
@@ -165,6 +164,72 @@ __global__ void __launch_bounds__(kThreads) lists_kernel(const Args a) {
   }
 }
 
+// rect_footprint(fc, fr, out) for the usual case, in registers: (ax, ay), (bx, ay),
+// (bx, by), (ax, by) are fr's pixel-centre corners (focal_rect) and `error` its error.
+// The general code keeps its polygons in local memory (their vertex counts are not known
+// at compile time); here the four vertices are scalars. The same expressions in the same
+// order as rect_footprint and polygon_footprint (this file is compiled without FMA
+// contraction), so the rectangle is the host's to the bit. Returns false, with `out`
+// untouched, where those would clip (a vertex behind the depth limit or beyond a side of
+// the image, or depth errors swamping the limit, NaNs included): the caller then calls
+// rect_footprint, which decides.
+__device__ inline bool rect_footprint_unclipped(const FootprintCamera& fc, double ax, double bx,
+                                                double ay, double by, double error,
+                                                TexelRect& out) {
+  using lfc::detail::maxd;
+  using lfc::detail::mind;
+  const FootprintFrame& c = fc.frame;
+  const double px[4] = {ax, bx, bx, ax}, py[4] = {ay, ay, by, by};
+  double x[4], y[4], z[4];
+#pragma unroll
+  for (int j = 0; j < 4; ++j) {
+    x[j] = fc.x[0] * px[j] + fc.x[1] * py[j] + fc.x[2];
+    y[j] = fc.y[0] * px[j] + fc.y[1] * py[j] + fc.y[2];
+    z[j] = fc.z[0] * px[j] + fc.z[1] * py[j] + fc.z[2];
+  }
+  const double dv = error + 1e-6 * c.ulen;
+  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
+  const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
+  if (!(z_clip > 0.0)) return false;
+  bool all_front = true;
+#pragma unroll
+  for (int j = 0; j < 4; ++j) all_front = all_front && z[j] >= z_clip;
+  if (!all_front) return false;
+  double ix[4], iy[4];
+  double zmin = 1e300, lmax = 0.0;
+#pragma unroll
+  for (int i = 0; i < 4; ++i) {
+    const double s = h / z[i];
+    ix[i] = (pa + s * x[i]) / tau;
+    iy[i] = (pb + s * y[i]) / tau;
+    zmin = mind(zmin, z[i]);
+    lmax = maxd(lmax, maxd(fabs(x[i]), fabs(y[i])));
+  }
+  const double s_max = h / zmin;
+  const double err =
+      (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(pa) + fabs(pb) + s_max * lmax)) / tau + 1e-3;
+  bool inside = true;
+#pragma unroll
+  for (int i = 0; i < 4; ++i)
+    inside = inside && ix[i] >= -err && ix[i] <= w + err && iy[i] >= -err && iy[i] <= h_img + err;
+  if (!inside) return false;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+#pragma unroll
+  for (int i = 0; i < 4; ++i) {
+    xmin = mind(xmin, ix[i]);
+    xmax = maxd(xmax, ix[i]);
+    ymin = mind(ymin, iy[i]);
+    ymax = maxd(ymax, iy[i]);
+  }
+  const double lx = floor(xmin - err - 0.5), hx = floor(xmax + err - 0.5) + 1.0;
+  const double ly = floor(ymin - err - 0.5), hy = floor(ymax + err - 0.5) + 1.0;
+  out.x0 = std::uint32_t(lfc::detail::clampd(lx, 0.0, w - 1.0));
+  out.x1 = std::uint32_t(lfc::detail::clampd(hx, 0.0, w - 1.0));
+  out.y0 = std::uint32_t(lfc::detail::clampd(ly, 0.0, h_img - 1.0));
+  out.y1 = std::uint32_t(lfc::detail::clampd(hy, 0.0, h_img - 1.0));
+  return true;
+}
+
 __device__ inline void set_page(unsigned long long* bits, PageIndex page) {
   unsigned long long* word = bits + (page >> 6);
   const unsigned long long m = 1ull << (page & 63u);
@@ -203,7 +268,7 @@ __device__ void warp_mark(const Args& a, unsigned long long* bits, std::uint32_t
 }
 
 // One level of the rectangle tree: one warp per rectangle, PageTester's decisions.
-__global__ void __launch_bounds__(kThreads, LFC_PT_LEVEL_BLOCKS)
+__global__ void __launch_bounds__(kThreads, kLevelBlocks)
     level_kernel(const Args a, int level, int last_level, const PtNode* nodes_in, PtNode* nodes_out,
                  unsigned long long node_capacity) {
   const int lane = threadIdx.x & 31;
@@ -277,6 +342,9 @@ __global__ void __launch_bounds__(kThreads, LFC_PT_LEVEL_BLOCKS)
       if (first + count > a.pool_capacity) split = false;  // the batch is rerun
     }
     const FocalRect fr = focal_rect(x0, y0, x1, y1, tile_focal_quad(rays, tf));
+    // fr's corners as focal_rect computes them, in registers (rect_footprint_unclipped).
+    const double cx0 = x0 + 0.5, cx1 = x1 - 0.5, cy0 = y0 + 0.5, cy1 = y1 - 0.5;
+    const double fr_error = fr.error;
     const FootprintCamera* fcams = a.fcams + std::size_t(v) * a.N;
     unsigned long long* bits = a.bits + std::size_t(v) * a.words;
     const std::uint32_t P = a.page_size;
@@ -294,7 +362,9 @@ __global__ void __launch_bounds__(kThreads, LFC_PT_LEVEL_BLOCKS)
       std::uint64_t pages = 0;
       if (keep && !(e & kSettled)) {
         const std::uint32_t k = e;
-        if (rect_footprint(fcams[k], fr, rect)) {
+        const FootprintCamera& fc = fcams[k];
+        if (rect_footprint_unclipped(fc, cx0, cx1, cy0, cy1, fr_error, rect) ||
+            rect_footprint(fc, fr, rect)) {
           pages = std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
           const bool dense = kDensePixels * pages <= pixels;
           act = split && !(dense && glm::length(a.points[k] - reg.q) + reg.radius <= r) ? 1 : 2;
@@ -318,7 +388,7 @@ __global__ void __launch_bounds__(kThreads, LFC_PT_LEVEL_BLOCKS)
         rc.y0 = __shfl_sync(0xffffffffu, rect.y0, src);
         rc.x1 = __shfl_sync(0xffffffffu, rect.x1, src);
         rc.y1 = __shfl_sync(0xffffffffu, rect.y1, src);
-        warp_mark(a, bits, k, fcams[k], rc, fr.error, x0, y0, x1, y1, lane);
+        warp_mark(a, bits, k, fcams[k], rc, fr_error, x0, y0, x1, y1, lane);
       }
     }
     if (!split || open == 0) continue;
