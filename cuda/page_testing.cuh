@@ -35,8 +35,8 @@ struct PtNode {
 }  // namespace detail
 
 /// Device page tester of one light field, viewport and tile size. Owns its stream and
-/// buffers (grown on demand, kept between batches). Not thread-safe: one caller at a time
-/// (DevicePageQuery serialises).
+/// buffers (sized for 64 views at construction, grown on demand, kept between batches).
+/// Not thread-safe: one caller at a time (DevicePageQuery serialises).
 class DevicePageTester {
  public:
   DevicePageTester(const LightField& lf, int width, int height, std::uint32_t tile_size);
