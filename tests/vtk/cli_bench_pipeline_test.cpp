@@ -6,10 +6,8 @@
 // preview and light-field SSIM in a sane range, the views between cameras, a light field
 // read back from a store giving the same scores, and clear errors for bad arguments. No
 // timing is asserted (times are only required to be positive).
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +18,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.h"
 #include "vtklfc/io/image_io.h"
 
 namespace {
@@ -29,26 +28,10 @@ namespace fs = std::filesystem;
 const std::string kGolgi =
     std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_calibrated_16bit__golgi_bfa.tif";
 
-struct RunResult {
-  int status = -1;  ///< exit code; 128 + signal when killed by one
-  std::string output;
-};
-
+using lfc::testing::contains;
+using lfc::testing::RunResult;
 RunResult run(const std::string& args) {
-  const std::string cmd = std::string(LFCVR_BINARY) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-  return r;
-}
-
-bool contains(const std::string& s, const std::string& what) {
-  return s.find(what) != std::string::npos;
+  return lfc::testing::run_lfcvr(args);
 }
 
 std::string read_text(const fs::path& p) {

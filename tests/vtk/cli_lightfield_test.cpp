@@ -3,10 +3,8 @@
 // non-empty pages (the volume read from the fallback: blue) and with half of them; every bad
 // argument, an existing target and a corrupt store get a clear message and a non-zero exit, never
 // an abort.
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.h"
 #include "vtklfc/core/compositor/compositor.h"
 #include "vtklfc/io/image_io.h"
 
@@ -24,26 +23,10 @@ namespace fs = std::filesystem;
 const std::string kGolgi =
     std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_calibrated_16bit__golgi_bfa.tif";
 
-struct RunResult {
-  int status = -1;  ///< exit code; 128 + signal when killed by one
-  std::string output;
-};
-
+using lfc::testing::contains;
+using lfc::testing::RunResult;
 RunResult run(const std::string& args) {
-  const std::string cmd = std::string(LFCVR_BINARY) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-  return r;
-}
-
-bool contains(const std::string& s, const std::string& what) {
-  return s.find(what) != std::string::npos;
+  return lfc::testing::run_lfcvr(args);
 }
 
 class CliLightField : public ::testing::Test {

@@ -1,15 +1,16 @@
 // `lfcvr render` end to end: a real stack to a PNG composited over the background, the
 // preview, and every kind of bad argument answered by a clear message and a non-zero
 // exit (never an abort), including a missing X display.
-#include <sys/wait.h>
 
-#include <array>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "tests/support/cli_run.h"
 #include "vtklfc/io/image_io.h"
 
 namespace {
@@ -19,22 +20,9 @@ namespace fs = std::filesystem;
 const std::string kGolgi =
     std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_calibrated_16bit__golgi_bfa.tif";
 
-struct RunResult {
-  int status = -1;  ///< exit code; 128 + signal when killed by one
-  std::string output;
-};
-
+using lfc::testing::RunResult;
 RunResult run(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " " + LFCVR_BINARY + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-  return r;
+  return lfc::testing::run_lfcvr(args, env);
 }
 
 class CliRender : public ::testing::Test {
