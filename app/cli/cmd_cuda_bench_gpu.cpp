@@ -1,45 +1,15 @@
 // `lfcvr bench gpu`: benchmarks of the CUDA backend (cuda/bench_gpu.cuh) with the ceilings
 // they are bounded by, measured in the same run. Needs a CUDA device; builds without VTK.
-#include <cstdio>
-#include <fstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
 #include "cuda/bench_gpu.cuh"
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
 
 namespace lfcvr {
-
-namespace {
-
-// `bench` groups several areas' benchmarks (strategies, gpu, ...): whichever command
-// registers first creates it, the others add to it.
-CLI::App* bench_group(CLI::App& app) {
-  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
-    return sub;
-  CLI::App* bench = app.add_subcommand("bench", "Benchmarks");
-  bench->require_subcommand(1);
-  return bench;
-}
-
-void write_text_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw lfc::Error("cannot write " + tmp);
-    out << text;
-    out.flush();
-    if (!out) throw lfc::Error("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw lfc::Error("cannot rename " + tmp + " to " + path);
-  }
-}
-
-}  // namespace
 
 void add_bench_gpu_command(CLI::App& app) {
   struct Args {
@@ -63,7 +33,7 @@ void add_bench_gpu_command(CLI::App& app) {
   cmd->callback([args] {
     const lfc::cuda::GpuBenchReport report = lfc::cuda::run_gpu_bench(args->options);
     report.print(stdout);
-    if (!args->json.empty()) write_text_atomically(args->json, report.to_json());
+    if (!args->json.empty()) lfc::write_text_file(args->json, report.to_json());
   });
 }
 LFCVR_COMMAND(add_bench_gpu_command);

@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/cache/bench_light_field.h"
 #include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/cache/strategy_bench.h"
@@ -22,7 +23,6 @@
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/trace/trace_json.h"
-#include "vtklfc/io/atomic_file.h"
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/lightfield_store.h"
 
@@ -67,16 +67,6 @@ class StoreSource : public lfc::PageSource {
  private:
   const lfc::PageStore& store_;
 };
-
-/// The `bench` group, shared with other benchmark subcommands (created by whichever
-/// registers first).
-CLI::App* bench_group(CLI::App& app) {
-  for (CLI::App* s : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
-    return s;
-  CLI::App* b = app.add_subcommand("bench", "Benchmarks");
-  b->require_subcommand(1);
-  return b;
-}
 
 lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
   lfc::io::Chart c;
@@ -178,10 +168,10 @@ void run(const Args& a) {
   if (ec) throw lfc::Error("bench strategies: cannot create " + a.out + ": " + ec.message());
   const std::filesystem::path out(a.out);
   const std::string md = lfc::bench_summary_markdown(r);
-  lfc::io::write_text_file((out / "frames.csv").string(), lfc::bench_frames_csv(r));
-  lfc::io::write_text_file((out / "timings.csv").string(), lfc::bench_timings_csv(r));
-  lfc::io::write_text_file((out / "summary.md").string(), md);
-  lfc::io::write_text_file((out / "summary.json").string(), lfc::bench_summary_json(r));
+  lfc::write_text_file((out / "frames.csv").string(), lfc::bench_frames_csv(r));
+  lfc::write_text_file((out / "timings.csv").string(), lfc::bench_timings_csv(r));
+  lfc::write_text_file((out / "summary.md").string(), md);
+  lfc::write_text_file((out / "summary.json").string(), lfc::bench_summary_json(r));
   lfc::io::write_chart_png((out / "degradation.png").string(), degradation_chart(r));
   std::printf(
       "%s\nwrote frames.csv, timings.csv, summary.md, summary.json, degradation.png to %s\n",

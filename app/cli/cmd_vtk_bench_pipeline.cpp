@@ -31,6 +31,7 @@
 #include "app/cli/bench_pipeline.h"
 #include "app/cli/commands.h"
 #include "app/cli/vtk_cli_common.h"
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
@@ -39,7 +40,6 @@
 #include "vtklfc/core/trace/trace_generate.h"
 #include "vtklfc/core/trace/trace_json.h"
 #include "vtklfc/core/view.h"
-#include "vtklfc/io/atomic_file.h"
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
@@ -116,16 +116,6 @@ struct PipelineArgs {
   bool images = false;
   std::string out;
 };
-
-/// The `bench` group, shared with the other benchmark subcommands (created by whichever
-/// registers first).
-CLI::App* bench_group(CLI::App& app) {
-  for (CLI::App* s : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
-    return s;
-  CLI::App* b = app.add_subcommand("bench", "Benchmarks");
-  b->require_subcommand(1);
-  return b;
-}
 
 // ------------------------------------------------------------------ trace and views
 
@@ -689,8 +679,8 @@ void run_pipeline(PipelineArgs& a) {
 
   const std::string out = a.out + "/";
   csv.write(out + "frames.csv");
-  lfc::io::write_text_file(out + "summary.json", j.dump(2) + "\n");
-  lfc::io::write_text_file(out + "summary.md", md.str());
+  lfc::write_text_file(out + "summary.json", j.dump(2) + "\n");
+  lfc::write_text_file(out + "summary.md", md.str());
   lfc::io::write_chart_png(
       out + "speed_vs_accuracy.png",
       speed_accuracy_chart(settings, sums,

@@ -17,6 +17,10 @@ using CommandAdder = void (*)(CLI::App& app);
 /// All registered subcommand adders, in registration order.
 std::vector<CommandAdder>& command_registry();
 
+/// The `bench` group that several areas' benchmark subcommands (strategies, gpu,
+/// pipeline) add to: created by whichever registers first.
+CLI::App* bench_group(CLI::App& app);
+
 struct CommandRegistrar {
   explicit CommandRegistrar(CommandAdder adder) { command_registry().push_back(adder); }
 };

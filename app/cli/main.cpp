@@ -14,6 +14,14 @@ std::vector<CommandAdder>& command_registry() {
   return adders;
 }
 
+CLI::App* bench_group(CLI::App& app) {
+  for (CLI::App* s : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
+    return s;
+  CLI::App* b = app.add_subcommand("bench", "Benchmarks");
+  b->require_subcommand(1);
+  return b;
+}
+
 namespace {
 void add_version_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("version", "Print the version and the built components");

@@ -1,6 +1,7 @@
 # lfc_core: pure C++17 + GLM. No VTK, Qt or CUDA; builds and is tested everywhere.
 # Each subfolder adds its sources with target_sources(lfc_core PRIVATE ...).
 add_library(lfc_core
+  atomic_file.cpp
   error.cpp
   volume.cpp
   view.cpp

@@ -1,6 +1,5 @@
 # lfc_io: z-stack reader (libtiff), page store, image/CSV/JSON writers. Depends on lfc_core.
 add_library(lfc_io
-  atomic_file.cpp
   image_io.cpp
   zstack_metadata.cpp
   zstack_reader.cpp

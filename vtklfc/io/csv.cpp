@@ -3,8 +3,8 @@
 #include <charconv>
 #include <cmath>
 
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
-#include "vtklfc/io/atomic_file.h"
 
 namespace lfc::io {
 

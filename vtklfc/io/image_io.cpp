@@ -6,8 +6,8 @@
 
 #include <png.h>
 
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
-#include "vtklfc/io/atomic_file.h"
 
 namespace lfc::io {
 
@@ -24,8 +24,8 @@ void png_error_fn(png_structp png, png_const_charp message) {
 }
 void png_warning_fn(png_structp, png_const_charp) {}
 
-void write_png_rows(const std::string& path, int width, int height, int color_type,
-                    int channels, const std::uint8_t* pixels) {
+void write_png_rows(const std::string& path, int width, int height, int color_type, int channels,
+                    const std::uint8_t* pixels) {
   if (width <= 0 || height <= 0) throw Error(path + ": cannot write an empty image");
   AtomicFile file(path);
   PngMessage message;

@@ -1,17 +1,14 @@
 #include "vtklfc/core/trace/trace_json.h"
 
-#include <atomic>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
+#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
 
 namespace lfc {
@@ -38,29 +35,6 @@ double frame_number(const nlohmann::json& frame, const char* key, const std::str
   const double v = it->get<double>();
   if (!std::isfinite(v)) throw Error(where + "\"" + key + "\" is not finite");
   return v;
-}
-
-// Atomic text file: lfc_core cannot use lfc::io::AtomicFile (io depends on core), so the
-// same protocol is repeated here: temporary name beside the target, fsync, rename.
-void write_text_atomically(const std::string& path, const std::string& text) {
-  static std::atomic<unsigned> counter{0};
-  const std::string temp =
-      path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
-  std::FILE* f = std::fopen(temp.c_str(), "wb");
-  if (!f) throw Error(path + ": cannot create file: " + std::strerror(errno));
-  bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  ok = ok && std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const int saved = errno;
-  ok = (std::fclose(f) == 0) && ok;
-  if (!ok) {
-    std::remove(temp.c_str());
-    throw Error(path + ": write failed: " + std::strerror(saved));
-  }
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(temp.c_str());
-    throw Error(path + ": cannot rename into place: " + why);
-  }
 }
 
 }  // namespace
@@ -149,7 +123,7 @@ Trace read_trace(const std::string& path) {
 
 void write_trace(const std::string& path, const Trace& trace) {
   validate_trace(trace, path);
-  write_text_atomically(path, trace_to_json(trace));
+  write_text_file(path, trace_to_json(trace));
 }
 
 }  // namespace lfc

@@ -1,4 +1,4 @@
-#include "vtklfc/io/atomic_file.h"
+#include "vtklfc/core/atomic_file.h"
 
 #include <atomic>
 #include <cerrno>
@@ -8,11 +8,13 @@
 
 #include "vtklfc/core/error.h"
 
-namespace lfc::io {
+namespace lfc {
 
 namespace {
 std::atomic<unsigned> temp_counter{0};
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 }  // namespace
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
@@ -58,4 +60,4 @@ void write_text_file(const std::string& path, const std::string& text) {
   file.commit();
 }
 
-}  // namespace lfc::io
+}  // namespace lfc

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-namespace lfc::io {
+namespace lfc {
 
 /// A FILE* open on "<path>.tmp-<pid>-<n>"; commit() flushes, syncs and renames it to path.
 /// Destroyed without commit(), it removes the temporary file.
@@ -33,4 +33,4 @@ class AtomicFile {
 /// Writes `text` to `path` atomically.
 void write_text_file(const std::string& path, const std::string& text);
 
-}  // namespace lfc::io
+}  // namespace lfc
