@@ -118,6 +118,22 @@ inline VolumeGrid cube_grid(std::int64_t n) {
   return g;
 }
 
+/// A light field around a 33^3 cube (a 33 x 33 x 9 slab for the two-plane
+/// parameterization, as for a stack seen from above), U at 3 bounding radii.
+inline LightField cube_light_field(Parameterization kind, std::uint32_t cameras, double texel,
+                                   std::uint32_t page, double plane_extent = 1.0) {
+  LightFieldSpec spec;
+  spec.parameterization = kind;
+  spec.camera_count = cameras;
+  spec.texel_size = texel;
+  spec.page_size = page;
+  spec.surface_distance = 3.0;
+  spec.plane_extent = plane_extent;
+  VolumeGrid g = cube_grid(33);
+  if (kind == Parameterization::TwoPlane) g.nz = 9;
+  return build_light_field(g, spec);
+}
+
 /// Random view parameters: eye inside and outside U (distance 0.4 .. 7 bounding radii),
 /// every orbit direction, apertures 0 .. full, focus offsets, fov 10 .. 90 degrees.
 inline ViewParams random_view(std::mt19937& rng) {

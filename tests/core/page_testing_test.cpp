@@ -26,15 +26,7 @@ constexpr int kViewDivisor = 1;
 #endif
 
 LightField make_lf(Parameterization kind, std::uint32_t n, double texel, std::uint32_t page) {
-  LightFieldSpec spec;
-  spec.parameterization = kind;
-  spec.camera_count = n;
-  spec.texel_size = texel;
-  spec.page_size = page;
-  spec.surface_distance = 3.0;
-  VolumeGrid g = testing::cube_grid(33);
-  if (kind == Parameterization::TwoPlane) g.nz = 9;
-  return build_light_field(g, spec);
+  return testing::cube_light_field(kind, n, texel, page);
 }
 
 struct Tightness {

@@ -27,18 +27,8 @@ namespace lfc {
 namespace {
 
 LightField make_lf(Parameterization kind, std::uint32_t n, double texel, std::uint32_t page) {
-  LightFieldSpec spec;
-  spec.parameterization = kind;
-  spec.camera_count = n;
-  spec.texel_size = texel;
-  spec.page_size = page;
-  spec.surface_distance = 3.0;
-  VolumeGrid g = testing::cube_grid(33);
-  if (kind == Parameterization::TwoPlane) {
-    g.nz = 9;
-    spec.plane_extent = 0.8;
-  }
-  return build_light_field(g, spec);
+  return testing::cube_light_field(kind, n, texel, page,
+                                   kind == Parameterization::TwoPlane ? 0.8 : 1.0);
 }
 
 /// Random views: half as testing::random_view (eye 0.4-7 radii, inside and outside U),
