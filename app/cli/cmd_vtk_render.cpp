@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/view.h"
 #include "vtklfc/io/image_io.h"
@@ -97,23 +98,6 @@ std::string parse_window(const std::string& s, double& lo, double& hi) {
   return {};
 }
 
-std::string check_out(const std::string& s) {
-  const std::filesystem::path p(s);
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (ext != ".png") return "the output must be a .png file, got '" + s + "'";
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : ".";
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
-    return "the output folder '" + dir.string() + "' does not exist";
-  return {};
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 void run_render(const RenderArgs& a) {
   int w = 0, h = 0;
   parse_size(a.size, w, h);
@@ -140,16 +124,16 @@ void run_render(const RenderArgs& a) {
   const bool tty = isatty(fileno(stderr));
   opt.progress = [&](std::int64_t done, std::int64_t total) {
     const int tenth = int(10 * done / std::max<std::int64_t>(total, 1));
-    if (a.quiet || tenth == last_tenth || (!shown && seconds_since(t_load) < 0.5)) return true;
+    if (a.quiet || tenth == last_tenth || (!shown && vtkcli::since(t_load) < 0.5)) return true;
     last_tenth = tenth;
     shown = true;
     std::fprintf(stderr, "%sloading %s: slice %" PRId64 "/%" PRId64 " (%.1f s)%s", tty ? "\r" : "",
-                 a.stack.c_str(), done, total, seconds_since(t_load),
+                 a.stack.c_str(), done, total, vtkcli::since(t_load),
                  tty && done < total ? "" : "\n");
     return true;
   };
   lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
-  const double load_s = seconds_since(t_load);
+  const double load_s = vtkcli::since(t_load);
   const lfc::VolumeGrid& g = volume->grid();
 
   lfc::scene::TransferFunction tf = lfc::scene::default_transfer_function(*volume, preset);
@@ -249,7 +233,7 @@ void add_render_command(CLI::App& app) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--out,-o", args->out, "output PNG (written atomically)")
       ->required()
-      ->check(CLI::Validator([](std::string& s) { return check_out(s); }, "FILE.png"));
+      ->check(vtkcli::png_validator());
   cmd->add_flag("--quiet", args->quiet, "no progress or stack summary");
   cmd->callback([args] { run_render(*args); });
 }
