@@ -38,17 +38,18 @@ inline double since(Clock::time_point t0) {
 
 // ------------------------------------------------------------------ argument parsing
 
-// "WxH" with both sides in 1..max; "" when fine, else the message.
+// "WxH" with both sides in 1..max; "" when fine, else the message. Read as 64-bit
+// integers, so absurd sizes are refused rather than overflowing int.
 inline std::string parse_size(const std::string& s, int& w, int& h,
                               int max = lfc::scene::kMaxRenderSize) {
-  int a = 0, b = 0;
+  long long a = 0, b = 0;
   char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+  if (std::sscanf(s.c_str(), "%lld%c%lld%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
     return "expected a size WxH such as 1280x720, got '" + s + "'";
   if (a < 1 || b < 1 || a > max || b > max)
     return "width and height must be 1 to " + std::to_string(max) + ", got '" + s + "'";
-  w = a;
-  h = b;
+  w = int(a);
+  h = int(b);
   return {};
 }
 
