@@ -167,6 +167,7 @@ TEST_F(CliLightField, BadArgumentsAndBadStoresGetAMessageAndAnExitCode) {
       {render + "--resident 1.5" + png, "all, none or a fraction", true},
       {render + "--resident some" + png, "all, none or a fraction", true},
       {render + "--size 0x10" + png, "1 to", true},
+      {render + "--size 4294967297x10" + png, "1 to", true},  // would wrap to 1x10 as int
       {render + "--background 1,2" + png, "R,G,B", true},
       {render + "--elevation 91" + png, "--elevation", true},
       {render + "--out " + out("x.jpg"), ".png", true},
