@@ -114,10 +114,14 @@ void run(const Args& a) {
   if (!a.lf_dir.empty()) {
     // A rendered light field (lfcvr lightfield build): its geometry, page testing, EMPTY
     // marks and texels.
-    int vw = 0, vh = 0;
-    if (std::sscanf(a.viewport.c_str(), "%dx%d", &vw, &vh) != 2 || vw < 1 || vh < 1 || vw > 16384 ||
-        vh > 16384)
+    // 64-bit reads and a trailing-character check: "4294967297x100" or "320x180abc" are
+    // refused, not wrapped or truncated.
+    long long lw = 0, lh = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(a.viewport.c_str(), "%lld%c%lld%c", &lw, &x, &lh, &extra) != 3 || x != 'x' ||
+        lw < 1 || lh < 1 || lw > 16384 || lh > 16384)
       throw lfc::Error("bench strategies: --viewport must be WxH, got '" + a.viewport + "'");
+    const int vw = int(lw), vh = int(lh);
     std::printf("reading light-field store %s...\n", a.lf_dir.c_str());
     const lfc::io::StoredLightField stored = lfc::io::read_light_field_store(a.lf_dir);
     const lfc::LightField& lf = stored.light_field;
