@@ -123,74 +123,6 @@ void StagingRing::retire(std::uint64_t begin, std::uint64_t end, cudaStream_t st
 }
 
 // ---------------------------------------------------------------------------------------
-// StagingWorkers
-
-StagingWorkers::StagingWorkers(int threads) {
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
-}
-
-StagingWorkers::~StagingWorkers() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  start_.notify_all();
-  for (std::thread& t : workers_) t.join();
-}
-
-void StagingWorkers::drain() {
-  for (std::size_t i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) {
-    try {
-      (*fn_)(i);
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!error_) error_ = std::current_exception();
-    }
-  }
-}
-
-void StagingWorkers::work() {
-  std::uint64_t seen = 0;
-  for (;;) {
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
-    }
-    drain();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      --busy_;
-    }
-    finished_.notify_one();
-  }
-}
-
-void StagingWorkers::run(std::size_t count, const std::function<void(std::size_t)>& fn) {
-  if (count == 0) return;
-  if (workers_.empty() || count == 1) {
-    for (std::size_t i = 0; i < count; ++i) fn(i);
-    return;
-  }
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    fn_ = &fn;
-    count_ = count;
-    next_.store(0);
-    error_ = nullptr;
-    busy_ = int(workers_.size());
-    ++generation_;
-  }
-  start_.notify_all();
-  drain();
-  std::unique_lock<std::mutex> lock(mutex_);
-  finished_.wait(lock, [&] { return busy_ == 0; });
-  fn_ = nullptr;
-  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
-}
-
-// ---------------------------------------------------------------------------------------
 // DevicePageCache
 
 DevicePageCache::DevicePageCache(PageIndex page_count, std::uint32_t page_size,
@@ -256,7 +188,7 @@ DevicePageCache::DevicePageCache(PageIndex page_count, std::uint32_t page_size,
     throw Error("device page cache: staging threads must be 1..256, got " +
                 std::to_string(settings.staging_threads));
   if (settings.staging_threads > 1)
-    workers_ = std::make_unique<StagingWorkers>(settings.staging_threads);
+    workers_ = std::make_unique<WorkerPool>(settings.staging_threads);
 }
 
 DevicePageCache::~DevicePageCache() {

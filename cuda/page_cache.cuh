@@ -11,16 +11,10 @@
 // waits for that render with an event (reader_enqueued). No device-wide synchronisation.
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
-#include <exception>
-#include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "cuda/gpu_memory.cuh"
@@ -28,6 +22,7 @@
 #include "vtklfc/core/cache/page_cache.h"
 #include "vtklfc/core/cache/page_source.h"
 #include "vtklfc/core/lightfield/page_table.h"
+#include "vtklfc/core/worker_pool.h"
 
 namespace lfc::cuda {
 
@@ -47,33 +42,6 @@ struct DeviceCacheSettings {
   /// only). More than 1 needs a source whose read_page may be called concurrently (page
   /// stores and the synthetic sources may; a renderer that makes pages on demand may not).
   int staging_threads = 1;
-};
-
-/// A fixed pool of threads for the host side of staging: run(n, fn) calls fn(0..n-1)
-/// across the pool and the calling thread and returns when all are done.
-class StagingWorkers {
- public:
-  explicit StagingWorkers(int threads);
-  ~StagingWorkers();
-  StagingWorkers(const StagingWorkers&) = delete;
-  StagingWorkers& operator=(const StagingWorkers&) = delete;
-  int threads() const { return int(workers_.size()) + 1; }
-  /// Rethrows the first exception any call threw (the others still ran).
-  void run(std::size_t count, const std::function<void(std::size_t)>& fn);
-
- private:
-  void work();
-  void drain();
-  std::vector<std::thread> workers_;
-  std::mutex mutex_;
-  std::condition_variable start_, finished_;
-  const std::function<void(std::size_t)>* fn_ = nullptr;
-  std::size_t count_ = 0;
-  std::atomic<std::size_t> next_{0};
-  std::uint64_t generation_ = 0;
-  int busy_ = 0;
-  bool stop_ = false;
-  std::exception_ptr error_;
 };
 
 /// Counters since construction.
@@ -222,8 +190,8 @@ class DevicePageCache : public SlotUploader {
   bool in_upload_ = false;
   std::size_t call_begin_ = 0;
   std::vector<PageIndex> call_flushed_;
-  std::vector<PageIndex> evicted_;  // scratch
-  std::unique_ptr<StagingWorkers> workers_;
+  std::vector<PageIndex> evicted_;             // scratch
+  std::unique_ptr<WorkerPool> workers_;        // host side of staging
   std::vector<std::uint8_t> pending_mark_;     // per page: 1 while staged in pending_
   std::uint64_t run_begin_ = 0, run_end_ = 0;  // ring range of pending_'s texels
   bool run_open_ = false;

@@ -5,6 +5,7 @@ add_library(lfc_core
   error.cpp
   volume.cpp
   view.cpp
+  worker_pool.cpp
 )
 target_include_directories(lfc_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfc_core PUBLIC lfc_glm Threads::Threads PRIVATE lfc_json)

@@ -13,6 +13,7 @@
 
 #include "vtklfc/core/cache/view_page_query.h"
 #include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/worker_pool.h"
 
 namespace lfc {
 
@@ -23,7 +24,6 @@ class LightFieldPageQuery : public ViewPageQuery {
   /// 0 = std::thread::hardware_concurrency() up to kMaxAutoThreads; 1 = no pool.
   LightFieldPageQuery(const LightField& lf, int width, int height, std::uint32_t tile_size = 64,
                       int threads = 0);
-  ~LightFieldPageQuery() override;
 
   const PageLayout& layout() const override { return lf_.layout(); }
   void pages_for_view(const ViewParams& view, std::vector<PageIndex>& out) const override;
@@ -41,13 +41,12 @@ class LightFieldPageQuery : public ViewPageQuery {
   static constexpr int kMaxAutoThreads = 8;
 
  private:
-  class Pool;
   const LightField& lf_;
   int width_, height_;
   std::uint32_t tile_size_;
   int threads_;
   mutable std::mutex pool_mutex_;  // held while a batch uses the pool
-  mutable std::unique_ptr<Pool> pool_;
+  mutable std::unique_ptr<WorkerPool> pool_;
 };
 
 }  // namespace lfc
