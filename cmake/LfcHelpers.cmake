@@ -37,6 +37,11 @@ endfunction()
 function(lfc_add_tests_in_folder area)
   cmake_parse_arguments(T "XVFB" "" "LIBS;EXTRA_SOURCES" ${ARGN})
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  # Tests of benchmark code and of the `lfcvr bench` commands (*bench*_test.cpp) are built
+  # only with the benchmarks.
+  if(NOT LFC_BUILD_BENCHMARKS)
+    list(FILTER test_sources EXCLUDE REGEX "/[^/]*bench[^/]*_test\\.cpp$")
+  endif()
   foreach(src ${test_sources})
     get_filename_component(stem ${src} NAME_WE)
     set(xvfb_flag "")

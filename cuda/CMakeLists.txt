@@ -6,11 +6,9 @@ add_library(lfc_cuda
   gpu_memory.cu
   page_cache.cu
   ray_sampling.cu
-  ray_sampling_fast.cu
   page_testing.cu
   compositor.cu
   ssim.cu
-  bench_gpu.cu
 )
 target_include_directories(lfc_cuda PUBLIC ${PROJECT_SOURCE_DIR})
 # Public: host code of consumers (tests, the CLI) includes cuda_runtime.h through our headers.
@@ -27,7 +25,4 @@ endif()
 # nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
 set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
-# RenderPrecision::Fast: the same kernel source with contraction and approximate division.
-set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
-  COMPILE_OPTIONS "--fmad=true;-prec-div=false;-prec-sqrt=false")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

@@ -4,20 +4,23 @@
 #include <cmath>
 #include <string>
 
+#include "cuda/tile_candidates.cuh"
+
 // Compiled like ray_sampling.cu (CMakeLists.txt): no FMA contraction, IEEE division and
 // square root, so the regions, distances, reaches and footprints are the host's doubles.
+// The launchers of core's bodies: the footprints (rect_footprint, point_footprint), the
+// rectangle tree's rules (lfc::page_tree, page_testing.h) and the candidate-list steps
+// (tile_candidates.cuh, shared with the renderer's device lists).
 
 namespace lfc::cuda {
 
 namespace {
 
+using detail::lanes_below;
 using detail::PtNode;
-
-// The constants of PageTester (core/lightfield/page_testing.h).
-constexpr int kMinSplit = 4;
-constexpr double kSplitSlack = 0.05;
-constexpr std::uint64_t kDensePixels = 16;
-constexpr std::uint32_t kSettled = 0x80000000u;
+using detail::warp_min;
+using page_tree::distance2;
+using page_tree::kSettled;
 
 // Footprints of at most this many pages are marked by one lane (level_kernel).
 constexpr std::uint64_t kLanePages = 16;
@@ -57,20 +60,6 @@ struct Args {
   int width, height;
 };
 
-__device__ inline double warp_min(double v) {
-  for (int o = 16; o > 0; o >>= 1) v = fmin(v, __shfl_xor_sync(0xffffffffu, v, o));
-  return v;
-}
-
-__device__ inline double distance2(const glm::dvec3& a, const glm::dvec3& b) {
-  const glm::dvec3 d = a - b;
-  return glm::dot(d, d);  // as CameraIndex and PageTester
-}
-
-__device__ inline unsigned lanes_below(int lane) {
-  return (1u << lane) - 1u;
-}
-
 __global__ void __launch_bounds__(256) footprint_kernel(const Args a) {
   const std::uint64_t total = std::uint64_t(a.views) * a.N;
   for (std::uint64_t i = std::uint64_t(blockIdx.x) * blockDim.x + threadIdx.x; i < total;
@@ -79,32 +68,6 @@ __global__ void __launch_bounds__(256) footprint_kernel(const Args a) {
     const RenderParams p = a.params[v];
     a.fcams[i] = footprint_camera(a.cams[k], p.camera, double(p.focal_depth));
   }
-}
-
-// CameraIndex's query of build_tile_candidates by brute force with the tree's predicates:
-// every camera when the region is unbounded, else those with |u - q|^2 < reach^2 for the
-// reach of the nearest camera's distance sqrt(min |u - q|^2). Camera order. Warp-wide.
-__device__ std::uint32_t warp_query(const Args& a, double r, const TileRegion& reg,
-                                    std::uint32_t* out, int lane) {
-  if (!reg.bounded) {
-    for (std::uint32_t k = lane; k < a.N; k += 32) out[k] = k;
-    return a.N;
-  }
-  double m2 = 1.0 / 0.0;
-  for (std::uint32_t k = lane; k < a.N; k += 32) m2 = fmin(m2, distance2(a.points[k], reg.q));
-  m2 = warp_min(m2);
-  const double reach = candidate_reach(r, reg, sqrt(m2));
-  if (!(reach > 0.0)) return 0;
-  const double r2 = reach * reach;
-  std::uint32_t cnt = 0;
-  for (std::uint32_t k0 = 0; k0 < a.N; k0 += 32) {
-    const std::uint32_t k = k0 + lane;
-    const bool in = k < a.N && distance2(a.points[k], reg.q) < r2;
-    const unsigned ballot = __ballot_sync(0xffffffffu, in);
-    if (in) out[cnt + __popc(ballot & lanes_below(lane))] = k;
-    cnt += __popc(ballot);
-  }
-  return cnt;
 }
 
 // build_tile_candidates for every (view, tile): one warp each.
@@ -131,103 +94,18 @@ __global__ void __launch_bounds__(kThreads) lists_kernel(const Args a) {
           tile_rays(p.camera, int(bx) * T, int(by) * T, min(W, int(ex) * T), min(H, int(ey) * T)));
       if (breg.rays) {
         std::uint32_t* blist = a.scratch + std::size_t(gw) * a.N;
-        const std::uint32_t bn = warp_query(a, r, breg, blist, lane);
+        const std::uint32_t bn = detail::warp_query(a.points, a.N, r, breg, blist, lane);
         __syncwarp();
         const TileRegion reg = tile_region(a.surface, tile_rays(p.camera, x0, y0, x1, y1));
-        if (reg.rays) {
-          if (!reg.bounded) {
-            for (std::uint32_t i = lane; i < bn; i += 32) out[i] = blist[i];
-            cnt = bn;
-          } else {
-            double dub = 1e300;
-            for (std::uint32_t i = lane; i < bn; i += 32)
-              dub = fmin(dub, glm::length(a.points[blist[i]] - reg.q));
-            dub = warp_min(dub);
-            const double reach = candidate_reach(r, reg, dub);
-            for (std::uint32_t i0 = 0; i0 < bn; i0 += 32) {
-              const std::uint32_t i = i0 + lane;
-              const std::uint32_t k = i < bn ? blist[i] : 0u;
-              const bool in = i < bn && glm::length(a.points[k] - reg.q) < reach;
-              const unsigned ballot = __ballot_sync(0xffffffffu, in);
-              if (in) out[cnt + __popc(ballot & lanes_below(lane))] = k;
-              cnt += __popc(ballot);
-            }
-          }
-        }
+        if (reg.rays) cnt = detail::warp_filter(a.points, blist, bn, r, reg, out, lane);
         __syncwarp();
       }
     } else {
       const TileRegion reg = tile_region(a.surface, tile_rays(p.camera, x0, y0, x1, y1));
-      if (reg.rays) cnt = warp_query(a, r, reg, out, lane);
+      if (reg.rays) cnt = detail::warp_query(a.points, a.N, r, reg, out, lane);
     }
     if (lane == 0) a.counts[item] = cnt;
   }
-}
-
-// rect_footprint(fc, fr, out) for the usual case, in registers: (ax, ay), (bx, ay),
-// (bx, by), (ax, by) are fr's pixel-centre corners (focal_rect) and `error` its error.
-// The general code keeps its polygons in local memory (their vertex counts are not known
-// at compile time); here the four vertices are scalars. The same expressions in the same
-// order as rect_footprint and polygon_footprint (this file is compiled without FMA
-// contraction), so the rectangle is the host's to the bit. Returns false, with `out`
-// untouched, where those would clip (a vertex behind the depth limit or beyond a side of
-// the image, or depth errors swamping the limit, NaNs included): the caller then calls
-// rect_footprint, which decides.
-__device__ inline bool rect_footprint_unclipped(const FootprintCamera& fc, double ax, double bx,
-                                                double ay, double by, double error,
-                                                TexelRect& out) {
-  using lfc::detail::maxd;
-  using lfc::detail::mind;
-  const FootprintFrame& c = fc.frame;
-  const double px[4] = {ax, bx, bx, ax}, py[4] = {ay, ay, by, by};
-  double x[4], y[4], z[4];
-#pragma unroll
-  for (int j = 0; j < 4; ++j) {
-    x[j] = fc.x[0] * px[j] + fc.x[1] * py[j] + fc.x[2];
-    y[j] = fc.y[0] * px[j] + fc.y[1] * py[j] + fc.y[2];
-    z[j] = fc.z[0] * px[j] + fc.z[1] * py[j] + fc.z[2];
-  }
-  const double dv = error + 1e-6 * c.ulen;
-  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
-  const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
-  if (!(z_clip > 0.0)) return false;
-  bool all_front = true;
-#pragma unroll
-  for (int j = 0; j < 4; ++j) all_front = all_front && z[j] >= z_clip;
-  if (!all_front) return false;
-  double ix[4], iy[4];
-  double zmin = 1e300, lmax = 0.0;
-#pragma unroll
-  for (int i = 0; i < 4; ++i) {
-    const double s = h / z[i];
-    ix[i] = (pa + s * x[i]) / tau;
-    iy[i] = (pb + s * y[i]) / tau;
-    zmin = mind(zmin, z[i]);
-    lmax = maxd(lmax, maxd(fabs(x[i]), fabs(y[i])));
-  }
-  const double s_max = h / zmin;
-  const double err =
-      (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(pa) + fabs(pb) + s_max * lmax)) / tau + 1e-3;
-  bool inside = true;
-#pragma unroll
-  for (int i = 0; i < 4; ++i)
-    inside = inside && ix[i] >= -err && ix[i] <= w + err && iy[i] >= -err && iy[i] <= h_img + err;
-  if (!inside) return false;
-  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-#pragma unroll
-  for (int i = 0; i < 4; ++i) {
-    xmin = mind(xmin, ix[i]);
-    xmax = maxd(xmax, ix[i]);
-    ymin = mind(ymin, iy[i]);
-    ymax = maxd(ymax, iy[i]);
-  }
-  const double lx = floor(xmin - err - 0.5), hx = floor(xmax + err - 0.5) + 1.0;
-  const double ly = floor(ymin - err - 0.5), hy = floor(ymax + err - 0.5) + 1.0;
-  out.x0 = std::uint32_t(lfc::detail::clampd(lx, 0.0, w - 1.0));
-  out.x1 = std::uint32_t(lfc::detail::clampd(hx, 0.0, w - 1.0));
-  out.y0 = std::uint32_t(lfc::detail::clampd(ly, 0.0, h_img - 1.0));
-  out.y1 = std::uint32_t(lfc::detail::clampd(hy, 0.0, h_img - 1.0));
-  return true;
 }
 
 __device__ inline void set_page(unsigned long long* bits, PageIndex page) {
@@ -254,7 +132,7 @@ __device__ void warp_mark(const Args& a, unsigned long long* bits, std::uint32_t
   const std::uint32_t nx = px1 - px0 + 1;
   const std::uint64_t pages = std::uint64_t(nx) * (py1 - py0 + 1);
   const std::uint64_t pixels = std::uint64_t(x1 - x0) * std::uint64_t(y1 - y0);
-  if (pages <= 2 * pixels + 4) {
+  if (page_tree::marks_whole_footprint(pages, pixels)) {
     for (std::uint32_t i = lane; i < pages; i += 32)
       set_page(bits, c.first_page + (py0 + i / nx) * c.tiles_x + px0 + i % nx);
     return;
@@ -276,7 +154,6 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
   const std::uint32_t nw = (gridDim.x * blockDim.x) >> 5;
   const unsigned long long items =
       level == 0 ? (unsigned long long)(a.views) * a.tiles : a.counters[level];
-  const int T = int(a.tile_size);
   unsigned long long rects = 0;  // this warp's, added once (not an atomic per rectangle)
   for (unsigned long long item = gw; item < items; item += nw) {
     std::uint32_t v, cnt_in;
@@ -287,10 +164,9 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
       const std::uint32_t t = std::uint32_t(item % a.tiles);
       cnt_in = a.counts[item];
       in = a.lists + std::size_t(item) * a.N;
-      x0 = int(t % a.tiles_x) * T;
-      y0 = int(t / a.tiles_x) * T;
-      x1 = min(a.width, x0 + T);
-      y1 = min(a.height, y0 + T);
+      const page_tree::PixelRect px =
+          page_tree::tile_pixels(t, a.tiles_x, a.tile_size, a.width, a.height);
+      x0 = px.x0, y0 = px.y0, x1 = px.x1, y1 = px.y1;
     } else {
       const PtNode nd = nodes_in[item];
       v = nd.view;
@@ -306,31 +182,25 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
     const TileRegion reg = tile_region(a.surface, rays);
     if (!reg.rays) continue;
     const bool filter = reg.bounded && cnt_in > 1;
+    const int w = x1 - x0, h = y1 - y0;
+    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h);
     double limit2 = 0.0;
     std::uint32_t count = cnt_in;
     bool split = false;
     if (filter) {
-      const double eps = 1e-5 * reg.scale;
       double dub2 = 1e300;
       for (std::uint32_t i = lane; i < cnt_in; i += 32)
         dub2 = fmin(dub2, distance2(a.points[in[i] & ~kSettled], reg.q));
-      dub2 = warp_min(dub2);
-      const double dub = sqrt(dub2) * (1.0 + 1e-12);
-      const double ra = r + eps, rb = dub + reg.radius + eps;
-      const double reach = ra < rb ? rb : ra;  // std::max
-      const double limit = reach + reg.radius;
-      limit2 = limit * limit * (1.0 + 1e-9);
+      const page_tree::ListFilter f = page_tree::list_filter(r, reg, warp_min(dub2));
+      limit2 = f.limit2;
       count = 0;
       for (std::uint32_t i0 = 0; i0 < cnt_in; i0 += 32) {
         const std::uint32_t i = i0 + lane;
         const bool keep = i < cnt_in && distance2(a.points[in[i] & ~kSettled], reg.q) < limit2;
         count += __popc(__ballot_sync(0xffffffffu, keep));
       }
-      split = count > 1 && reg.radius > kSplitSlack * reach;
+      split = page_tree::wants_split(count, reg, f.reach, w, h) && level < last_level;
     }
-    const int w = x1 - x0, h = y1 - y0;
-    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h);
-    split = split && (w >= 2 * kMinSplit || h >= 2 * kMinSplit) && level < last_level;
     // A split rectangle's list (with its settled marks) goes to the pool for its quadrants.
     unsigned long long first = 0;
     if (split) {
@@ -342,9 +212,6 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
       if (first + count > a.pool_capacity) split = false;  // the batch is rerun
     }
     const FocalRect fr = focal_rect(x0, y0, x1, y1, tile_focal_quad(rays, tf));
-    // fr's corners as focal_rect computes them, in registers (rect_footprint_unclipped).
-    const double cx0 = x0 + 0.5, cx1 = x1 - 0.5, cy0 = y0 + 0.5, cy1 = y1 - 0.5;
-    const double fr_error = fr.error;
     const FootprintCamera* fcams = a.fcams + std::size_t(v) * a.N;
     unsigned long long* bits = a.bits + std::size_t(v) * a.words;
     const std::uint32_t P = a.page_size;
@@ -363,11 +230,11 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
       if (keep && !(e & kSettled)) {
         const std::uint32_t k = e;
         const FootprintCamera& fc = fcams[k];
-        if (rect_footprint_unclipped(fc, cx0, cx1, cy0, cy1, fr_error, rect) ||
-            rect_footprint(fc, fr, rect)) {
-          pages = std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
-          const bool dense = kDensePixels * pages <= pixels;
-          act = split && !(dense && glm::length(a.points[k] - reg.q) + reg.radius <= r) ? 1 : 2;
+        if (rect_footprint(fc, fr, rect)) {
+          pages = page_tree::footprint_pages(rect, P);
+          act = page_tree::stays_open(split, pages, pixels, glm::length(a.points[k] - reg.q), reg, r)
+                    ? 1
+                    : 2;
         }
         if (act != 1) e |= kSettled;
       }
@@ -376,7 +243,8 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
       // A footprint of a few pages is marked by its own lane (the lanes' L2 reads in flight
       // together); larger ones, and those marked per pixel, by the whole warp, one at a time.
       // The same pages either way (warp_mark's rectangle case).
-      const bool own = act == 2 && pages <= kLanePages && pages <= 2 * pixels + 4;
+      const bool own =
+          act == 2 && pages <= kLanePages && page_tree::marks_whole_footprint(pages, pixels);
       if (own) mark_rect_serial(bits, a.pages[e & ~kSettled], rect, P);
       unsigned marks = __ballot_sync(0xffffffffu, act == 2 && !own);
       while (marks) {
@@ -388,13 +256,12 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
         rc.y0 = __shfl_sync(0xffffffffu, rect.y0, src);
         rc.x1 = __shfl_sync(0xffffffffu, rect.x1, src);
         rc.y1 = __shfl_sync(0xffffffffu, rect.y1, src);
-        warp_mark(a, bits, k, fcams[k], rc, fr_error, x0, y0, x1, y1, lane);
+        warp_mark(a, bits, k, fcams[k], rc, fr.error, x0, y0, x1, y1, lane);
       }
     }
     if (!split || open == 0) continue;
-    const int mx = w >= 2 * kMinSplit ? x0 + w / 2 : x1;
-    const int my = h >= 2 * kMinSplit ? y0 + h / 2 : y1;
-    const int nc = 1 + (mx < x1) + (my < y1) + (mx < x1 && my < y1);
+    page_tree::PixelRect quads[4];
+    const int nc = page_tree::quadrants({x0, y0, x1, y1}, quads);
     if (lane < nc) {
       unsigned long long base = 0;
       if (lane == 0) base = atomicAdd(a.counters + level + 1, (unsigned long long)nc);
@@ -402,16 +269,8 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
       if (base + nc > node_capacity) {
         if (lane == 0) atomicExch(a.counters + kOverflow, 1ull);
       } else {
-        // The host's quadrants: (x0,y0,mx,my), then (mx,y0,x1,my) if mx < x1, (x0,my,mx,y1)
-        // if my < y1, (mx,my,x1,y1) if both (any order gives the same union).
-        int idx = 0;
-        PtNode kids[4];
-        kids[idx++] = {v, x0, y0, mx, my, count, first};
-        if (mx < x1) kids[idx++] = {v, mx, y0, x1, my, count, first};
-        if (my < y1) kids[idx++] = {v, x0, my, mx, y1, count, first};
-        if (mx < x1 && my < y1) kids[idx++] = {v, mx, my, x1, y1, count, first};
-        const PtNode c = kids[lane];
-        nodes_out[base + lane] = c;
+        const page_tree::PixelRect& q = quads[lane];
+        nodes_out[base + lane] = PtNode{v, q.x0, q.y0, q.x1, q.y1, count, first};
       }
     }
   }
@@ -511,8 +370,7 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   tiles_x_ = (std::uint32_t(width) + tile_size - 1) / tile_size;
   tiles_y_ = (std::uint32_t(height) + tile_size - 1) / tile_size;
   groups_x_ = (tiles_x_ + group_ - 1) / group_;
-  // Levels: a rectangle splits while a side has at least 2 kMinSplit pixels.
-  for (std::uint32_t s = tile_size; s >= 2 * kMinSplit; s -= s / 2) ++levels_;
+  levels_ = page_tree::tree_levels(tile_size);
   LFC_CHECK_MSG(levels_ <= kMaxLevels, "device page tester: tile size " << tile_size);
   int dev = 0;
   LFC_CUDA_CHECK(cudaGetDevice(&dev));

@@ -1,12 +1,13 @@
 // Page testing on the device (mirrors core/lightfield/page_testing.h and
 // light_field_page_query.h): for a batch of views, the same sorted page lists as
-// lfc::PageTester::run at one tile size, from the same LFC_HOST_DEVICE footprint and
-// region maths, compiled without FMA contraction so every double is the host's. The
-// tile candidate lists are built on the device (brute force with the k-d tree's
-// predicates, as the renderer's device lists), then the rectangle tree of every tile is
-// walked level by level: one warp per rectangle filters its candidates (dub / limit),
-// projects each open camera's footprint and marks pages (atomicOr into a per-view bitset)
-// or hands the camera to the rectangle's quadrants. The host's "covered" settle rule only
+// lfc::PageTester::run at one tile size, from the same LFC_HOST_DEVICE bodies (footprints,
+// regions and the rectangle tree's rules, lfc::page_tree in page_testing.h), compiled
+// without FMA contraction so every double is the host's. The tile candidate lists are
+// built on the device (cuda/tile_candidates.cuh, the steps the renderer's device lists
+// use too), then the rectangle tree of every tile is walked level by level: one warp per
+// rectangle filters its candidates (page_tree::list_filter), projects each open camera's
+// footprint and marks pages (atomicOr into a per-view bitset) or hands the camera to the
+// rectangle's quadrants. The host's "covered" settle rule only
 // saves work (a quadrant's footprint lies inside its rectangle's), so it is left out and
 // the page sets are the same. A compaction writes each view's pages in increasing order.
 #pragma once

@@ -4,9 +4,8 @@
 #include <cmath>
 #include <cstring>
 
-#define LFC_RS_VARIANT exact
 #include "cuda/ray_sampling_kernels.cuh"
-#include "cuda/ray_sampling_legacy.cuh"
+#include "cuda/tile_candidates.cuh"
 
 namespace lfc::cuda {
 
@@ -110,27 +109,14 @@ __global__ void popcount_kernel(const unsigned int* bits, std::size_t n, unsigne
   if ((threadIdx.x & 31) == 0 && c) atomicAdd(out, c);
 }
 
-// The first render kernel (cuda/ray_sampling_legacy.cuh), for before/after benchmarks.
-__global__ void __launch_bounds__(kThreads)
-    render_kernel_legacy(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
-                         float* missing, std::uint8_t* lod, double* block_sums) {
-  __shared__ double scratch[2 * kThreads / 32];
-  const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
-  const int w = in.params.camera.width, h = in.params.camera.height;
-  const bool active = x < w && y < h;
-  const PixelSample s = active ? legacy::sample_pixel(in, x, y) : PixelSample{};
-  detail::exact::write_pixel(s, active, x, y, w, colour, missing, lod, block_sums, scratch);
-}
-
 // ---------------------------------------------------------------------------------------
 // Per-frame preparation on the device: the SampleCamera records of every camera and,
 // optionally, the tile candidate lists of build_tile_candidates (T = 16: blocks of 4 x 4
 // tiles), computed with the same LFC_HOST_DEVICE double arithmetic (this file is compiled
 // without FMA contraction, so every region, distance and reach is the host's). The k-d
-// tree's queries become brute force over the cameras with the same predicates:
-// nearest = the smallest |u_k - q|^2, within = |u_k - q|^2 < reach^2, each tile's list =
-// the block's list filtered by |u_k - q| < reach(smallest |u_k - q| over the block's
-// list). One thread block per block of tiles; lists in camera order (warp ballots).
+// tree's queries become brute force with its predicates (cuda/tile_candidates.cuh, shared
+// with the page tester): one thread block per block of tiles queries the block's list
+// with all its warps, then one warp per tile filters it (detail::warp_filter).
 
 constexpr std::uint32_t kListTileSize = 16;
 constexpr std::uint32_t kGroup = 4;  // tile_group_size(16)
@@ -145,15 +131,9 @@ struct FramePrep {
   std::uint32_t tiles_x, tiles_y, groups_x;
 };
 
-__device__ inline double warp_min(double v) {
-  for (int o = 16; o > 0; o >>= 1) v = fmin(v, __shfl_xor_sync(0xffffffffu, v, o));
-  return v;
-}
-
-__device__ inline double distance2(const glm::dvec3& a, const glm::dvec3& b) {
-  const glm::dvec3 d = a - b;
-  return glm::dot(d, d);  // as CameraIndex
-}
+using detail::lanes_below;
+using detail::warp_min;
+using page_tree::distance2;
 
 __global__ void __launch_bounds__(256)
     frame_prep_kernel(const __grid_constant__ FramePrep fp, const LFCamera* cams,
@@ -206,18 +186,16 @@ __global__ void __launch_bounds__(256)
     __syncthreads();
     m2 = s_min[0];
     for (int i = 1; i < 8; ++i) m2 = fmin(m2, s_min[i]);
-    const double reach = candidate_reach(fp.r, breg, sqrt(m2));
-    const double r2 = reach * reach;
-    const bool any = reach > 0.0;
+    const double r2 = detail::query_reach2(fp.r, breg, m2);
     for (std::uint32_t base = 0; base < N; base += 256u) {
       const std::uint32_t k = base + tid;
-      const bool in = any && k < N && distance2(points[k], breg.q) < r2;
+      const bool in = r2 > 0.0 && k < N && distance2(points[k], breg.q) < r2;
       const unsigned ballot = __ballot_sync(0xffffffffu, in);
       if (lane == 0) s_warp_count[warp] = __popc(ballot);
       __syncthreads();
       std::uint32_t before = s_count;
       for (int i = 0; i < warp; ++i) before += s_warp_count[i];
-      if (in) blist[before + __popc(ballot & ((1u << lane) - 1u))] = k;
+      if (in) blist[before + __popc(ballot & lanes_below(lane))] = k;
       __syncthreads();
       if (tid == 0)
         for (int i = 0; i < 8; ++i) s_count += s_warp_count[i];
@@ -230,27 +208,8 @@ __global__ void __launch_bounds__(256)
     const TileRegion reg = regions[j];
     const std::uint32_t t = tile_index(j);
     std::uint32_t* out = lists + std::size_t(t) * N;
-    std::uint32_t cnt = 0;
-    if (reg.rays) {
-      if (!reg.bounded) {
-        for (std::uint32_t i = lane; i < bn; i += 32) out[i] = all ? i : blist[i];
-        cnt = bn;
-      } else {
-        double dub = 1e300;
-        for (std::uint32_t i = lane; i < bn; i += 32)
-          dub = fmin(dub, glm::length(points[all ? i : blist[i]] - reg.q));
-        dub = warp_min(dub);
-        const double reach = candidate_reach(fp.r, reg, dub);
-        for (std::uint32_t i0 = 0; i0 < bn; i0 += 32) {
-          const std::uint32_t i = i0 + lane;
-          const std::uint32_t k = i < bn ? (all ? i : blist[i]) : 0u;
-          const bool in = i < bn && glm::length(points[k] - reg.q) < reach;
-          const unsigned ballot = __ballot_sync(0xffffffffu, in);
-          if (in) out[cnt + __popc(ballot & ((1u << lane) - 1u))] = k;
-          cnt += __popc(ballot);
-        }
-      }
-    }
+    const std::uint32_t cnt =
+        reg.rays ? detail::warp_filter(points, all ? nullptr : blist, bn, fp.r, reg, out, lane) : 0u;
     if (lane == 0) counts[t] = cnt;
   }
 }
@@ -410,21 +369,11 @@ void LightFieldRenderer::prepare(const RenderParams& params, bool build_lists,
 }
 
 void LightFieldRenderer::launch(const RenderParams& params, const PageTableView& d_table,
-                                cudaStream_t stream, RenderPrecision precision) {
+                                cudaStream_t stream) {
   const RaySamplingInputs in = last_inputs(params, d_table);
   const dim3 g = grid_for(frame_.width, frame_.height);
-  if (precision == RenderPrecision::ExactLegacy) {
-    LFC_CHECK_MSG(d_tiles_.counts == nullptr, "the legacy kernel reads host-built lists only");
-    render_kernel_legacy<<<g, dim3(kBlockX, kBlockY), 0, stream>>>(
-        in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(), d_block_sums_.data());
-    LFC_CUDA_CHECK_LAUNCH();
-  } else if (precision == RenderPrecision::Fast) {
-    detail::launch_render_fast(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
-                               d_block_sums_.data(), stream);
-  } else {
-    detail::exact::launch_render(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
-                                 d_block_sums_.data(), stream);
-  }
+  detail::launch_render(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
+                        d_block_sums_.data(), stream);
   frame_sums_kernel<<<1, 256, 0, stream>>>(d_block_sums_.data(), int(g.x * g.y), d_sums_.data());
   LFC_CUDA_CHECK_LAUNCH();
   d_sums_.download(h_sums_.data(), 2, stream);
@@ -433,19 +382,16 @@ void LightFieldRenderer::launch(const RenderParams& params, const PageTableView&
 }
 
 void LightFieldRenderer::render(const RenderParams& params, const TileCandidates& tiles,
-                                const PageTableView& d_table, cudaStream_t stream,
-                                RenderPrecision precision) {
+                                const PageTableView& d_table, cudaStream_t stream) {
   upload_tiles(tiles, stream);
-  if (precision != RenderPrecision::ExactLegacy) prepare(params, false, stream);
-  launch(params, d_table, stream, precision);
+  prepare(params, false, stream);
+  launch(params, d_table, stream);
 }
 
 void LightFieldRenderer::render(const RenderParams& params, const PageTableView& d_table,
-                                cudaStream_t stream, RenderPrecision precision) {
-  LFC_CHECK_MSG(precision != RenderPrecision::ExactLegacy,
-                "the legacy kernel reads host-built lists only");
+                                cudaStream_t stream) {
   prepare(params, true, stream);
-  launch(params, d_table, stream, precision);
+  launch(params, d_table, stream);
 }
 
 void LightFieldRenderer::device_tile_lists(const RenderParams& params, TileCandidates& out,
@@ -565,7 +511,7 @@ void LightFieldRenderer::texels_touched(const RenderParams& params, const TileCa
 
 void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
                         const TileCandidates& tiles, const PageTableView& h_table,
-                        std::uint64_t slot_count, LightFieldFrame& out, RenderPrecision precision) {
+                        std::uint64_t slot_count, LightFieldFrame& out) {
   const LightField& lf = dlf.light_field();
   LFC_CHECK_MSG(h_table.slot_of_page != nullptr, "no page table");
   LFC_CHECK_MSG(h_table.page_size == lf.page_size(), "page table has page size "
@@ -580,7 +526,7 @@ void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
   PageTableView dv{d_table.data(), d_slots.data(), lf.page_size()};
   LightFieldRenderer r(dlf, params.camera.width, params.camera.height);
   r.poison(s);
-  r.render(params, tiles, dv, s, precision);
+  r.render(params, tiles, dv, s);
   r.download(out, s);
 }
 

@@ -23,15 +23,6 @@
 
 namespace lfc::cuda {
 
-/// How the render kernel computes its floats. Exact (the default): no FMA contraction,
-/// IEEE division and square root, so every float is the host reference's (identical page
-/// sets, colours within rounding). Fast: FMA contraction and approximate division and
-/// square root: fewer instructions, floats within a few ulp of the reference, so a tap on
-/// a texel or page boundary may land on the other side (the page test's margins cover it).
-/// ExactLegacy: the first kernel (per-byte texel loads, LFCamera::project per sample, no
-/// shared memory), kept only to benchmark before against after on the same card.
-enum class RenderPrecision { Exact, Fast, ExactLegacy };
-
 /// The parts of a light field that stay on the device: cameras, page grid and the complete
 /// fallback light field. Built once per light field.
 class DeviceLightField {
@@ -80,11 +71,10 @@ class LightFieldRenderer {
   /// ray sampling of every pixel through `d_table` (device memory, e.g.
   /// DevicePageCache::view(); the caller orders `stream` after its uploads).
   void render(const RenderParams& params, const TileCandidates& tiles, const PageTableView& d_table,
-              cudaStream_t stream, RenderPrecision precision = RenderPrecision::Exact);
+              cudaStream_t stream);
   /// The same with the tile candidate lists (T = 16) built on the device: no host work
   /// and no copy per frame. The lists equal build_tile_candidates' (tested).
-  void render(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream,
-              RenderPrecision precision = RenderPrecision::Exact);
+  void render(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream);
   /// The device-built lists of a view (T = 16), downloaded. Synchronous (for tests).
   void device_tile_lists(const RenderParams& params, TileCandidates& out, cudaStream_t stream);
   /// Enqueues only the per-frame preparation (records and device lists), for benchmarks.
@@ -118,8 +108,7 @@ class LightFieldRenderer {
   void upload_tiles(const TileCandidates& tiles, cudaStream_t stream);
   /// Records of every camera; with build_lists also the device tile lists (then used).
   void prepare(const RenderParams& params, bool build_lists, cudaStream_t stream);
-  void launch(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream,
-              RenderPrecision precision);
+  void launch(const RenderParams& params, const PageTableView& d_table, cudaStream_t stream);
   RaySamplingInputs last_inputs(const RenderParams& params, const PageTableView& d_table) const;
 
   const DeviceLightField& dlf_;
@@ -143,7 +132,6 @@ class LightFieldRenderer {
 /// host table and slot texels, renders on the device, downloads into `out`. For tests.
 void render_light_field(const DeviceLightField& dlf, const RenderParams& params,
                         const TileCandidates& tiles, const PageTableView& h_table,
-                        std::uint64_t slot_count, LightFieldFrame& out,
-                        RenderPrecision precision = RenderPrecision::Exact);
+                        std::uint64_t slot_count, LightFieldFrame& out);
 
 }  // namespace lfc::cuda

@@ -1,11 +1,9 @@
-// Internal to lfc_cuda: the per-pixel render kernel and its launcher, compiled twice from
-// this one source: ray_sampling.cu (LFC_RS_VARIANT exact: no FMA contraction, IEEE division
-// and square root, the same floats as the host reference) and ray_sampling_fast.cu
-// (LFC_RS_VARIANT fast: FMA contraction, approximate division and square root). The
-// per-pixel body is lfc::PixelRays (core/lightfield/ray_sampling.h) in both: one block is
-// one 16 x 16 tile, which shares one candidate list, so the block copies its candidates'
-// SampleCamera records into shared memory (64 at a time) and every thread steps through
-// them there; the arithmetic is the host's.
+// Internal to lfc_cuda (included by ray_sampling.cu only): the per-pixel render kernel and
+// its launcher. The per-pixel body is lfc::PixelRays (core/lightfield/ray_sampling.h): one
+// block is one 16 x 16 tile, which shares one candidate list, so the block copies its
+// candidates' SampleCamera records into shared memory (64 at a time) and every thread
+// steps through them there; the arithmetic is the host's (ray_sampling.cu is compiled
+// without FMA contraction, with IEEE division and square root).
 #pragma once
 
 #include <cstdint>
@@ -13,24 +11,18 @@
 #include "cuda/device.cuh"
 #include "vtklfc/core/lightfield/ray_sampling.h"
 
-#ifndef LFC_RS_VARIANT
-#error "define LFC_RS_VARIANT (exact or fast) before including ray_sampling_kernels.cuh"
-#endif
-
 namespace lfc::cuda::detail {
 
 constexpr int kRenderBlockX = 16, kRenderBlockY = 16;  // one 16 x 16 tile per block
 constexpr int kRenderThreads = kRenderBlockX * kRenderBlockY;
 constexpr int kRenderChunk = 64;  // candidate records staged in shared memory at a time
 
-namespace LFC_RS_VARIANT {
-
 namespace {
 constexpr int kBlockX = kRenderBlockX, kBlockY = kRenderBlockY, kThreads = kRenderThreads;
 constexpr int kChunk = kRenderChunk;
-#ifndef LFC_RS_MIN_BLOCKS
-#define LFC_RS_MIN_BLOCKS 4
-#endif
+// Resident blocks per SM render_tile_kernel is compiled for (docs/benchmarks.md, "Render
+// kernel notes": 4 keeps its registers without spills).
+constexpr int kMinBlocks = 4;
 constexpr int kRecordWords = int(sizeof(SampleCamera) / 16);  // uint4 per record
 
 __device__ inline std::uint8_t to_u8(float v) {
@@ -85,7 +77,7 @@ __device__ inline void write_pixel(const PixelSample& s, bool active, int x, int
 // The input struct is a __grid_constant__ parameter: the readers hold a pointer to it
 // without the kernel copying it to local memory. Block (bx, by) is tile (bx, by): the
 // launcher checks tile_size == 16, and in.tiles.sample_cameras holds the frame's records.
-__global__ void __launch_bounds__(kThreads, LFC_RS_MIN_BLOCKS)
+__global__ void __launch_bounds__(kThreads, kMinBlocks)
     render_tile_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
                        float* missing, std::uint8_t* lod, double* block_sums) {
   __shared__ double scratch[2 * kThreads / 32];
@@ -154,11 +146,5 @@ inline void launch_render(const RaySamplingInputs& in, std::uint8_t* colour, flo
                                                                          block_sums);
   LFC_CUDA_CHECK_LAUNCH();
 }
-
-}  // namespace LFC_RS_VARIANT
-
-/// The other variant's launcher (defined in the other translation unit).
-void launch_render_fast(const RaySamplingInputs& in, std::uint8_t* colour, float* missing,
-                        std::uint8_t* lod, double* block_sums, cudaStream_t stream);
 
 }  // namespace lfc::cuda::detail

@@ -1,11 +1,11 @@
-// `lfcvr bench gpu`: benchmarks of the CUDA backend (cuda/bench_gpu.cuh) with the ceilings
+// `lfcvr bench gpu`: benchmarks of the CUDA backend (bench/cuda/bench_gpu.cuh) with the ceilings
 // they are bounded by, measured in the same run. Needs a CUDA device; builds without VTK.
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
-#include "cuda/bench_gpu.cuh"
+#include "bench/cuda/bench_gpu.cuh"
 #include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
 
@@ -13,7 +13,7 @@ namespace lfcvr {
 
 void add_bench_gpu_command(CLI::App& app) {
   struct Args {
-    lfc::cuda::GpuBenchOptions options;
+    lfc::bench::GpuBenchOptions options;
     std::string json;
   };
   auto args = std::make_shared<Args>();
@@ -31,7 +31,7 @@ void add_bench_gpu_command(CLI::App& app) {
   cmd->add_flag("--quick", args->options.quick, "Small buffers, few repeats (smoke test)");
   cmd->add_option("--json", args->json, "Also write the rows as JSON to this file");
   cmd->callback([args] {
-    const lfc::cuda::GpuBenchReport report = lfc::cuda::run_gpu_bench(args->options);
+    const lfc::bench::GpuBenchReport report = lfc::bench::run_gpu_bench(args->options);
     report.print(stdout);
     if (!args->json.empty()) lfc::write_text_file(args->json, report.to_json());
   });

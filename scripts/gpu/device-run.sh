@@ -21,11 +21,11 @@ fi
 t1=$(date +%s)
 # The render kernel's machine code and resource use, for the notes.
 {
-  grep -A3 "Compiling entry.*\(render_tile_kernel\|render_kernel_legacy\|frame_prep_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
+  grep -A3 "Compiling entry.*\(render_tile_kernel\|frame_prep_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
     grep -E "entry|Used|spill" | sed -E 's/.*entry function .(_Z[^ ]*).*/\1/; s/_ZN[0-9A-Za-z_]*_cu_[0-9a-f]*//' || true
   if command -v cuobjdump >/dev/null; then
     cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o >"$OUT/ray_sampling.sass"
-    for k in render_tile_kernel render_kernel_legacy; do
+    for k in render_tile_kernel; do
       awk -v k="$k" '$0 ~ "Function : .*"k {f=1; next} /Function : /{f=0} f' "$OUT/ray_sampling.sass" >"$OUT/$k.sass"
       echo "$k (exact) SASS instructions: $(grep -cE '^ +/\*[0-9a-f]{4}\*/' "$OUT/$k.sass")"
       grep -oE "(LDG|LDL|STL|LDS|STG)[.A-Z0-9]*" "$OUT/$k.sass" | sort | uniq -c | tr '\n' ' '
@@ -48,14 +48,13 @@ timeout 240 ./build-gpu/app/lfcvr bench gpu $quick --json "$OUT/bench.json" >"$O
 bench_rc=$?
 t3=$(date +%s)
 
-# What bounds the render: Nsight Compute on the full-aperture, all-resident frame, the
-# tuned exact kernel through device lists, then the first (legacy) kernel. Launch order of
-# bench_lf_render with --repeats 1 (3 warm-ups + 1 per variant): per aperture the exact
-# render_tile_kernel runs 4x host-all, 4x host-half, 4x device-all, 4x device-half (16),
-# render_kernel_legacy 4x all, 4x half (8); full aperture is the third.
+# What bounds the render: Nsight Compute on the full-aperture, all-resident frame through
+# device lists. Launch order of bench_lf_render with --repeats 1 (3 warm-ups + 1 per
+# variant): per aperture render_tile_kernel runs 4x host-all, 4x host-half, 4x device-all,
+# 4x device-half (16); full aperture is the third.
 : >"$OUT/ncu.txt"
 if command -v ncu >/dev/null && [[ -z "$quick" ]]; then
-  for spec in "5exact.*render_tile_kernel:40" "render_kernel_legacy:16"; do
+  for spec in "render_tile_kernel:40"; do
     echo "=== ${spec%%:*} launch $((${spec##*:} + 1))" >>"$OUT/ncu.txt"
     timeout 120 ncu --kernel-name-base mangled -k "regex:${spec%%:*}" --launch-skip "${spec##*:}" \
       --launch-count 1 --section SpeedOfLight --section Occupancy --section LaunchStats \
@@ -86,7 +85,7 @@ t4=$(date +%s)
 echo "== bench (rc $bench_rc)"
 cat "$OUT/bench.txt"
 echo "== kernels"; cat "$OUT/kernels.txt" | tail -12
-echo "== ncu (full aperture, all resident: tuned exact via device lists, then legacy)"
+echo "== ncu (full aperture, all resident, device lists)"
 grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Registers Per|Block Limit Reg|==ERR" "$OUT/ncu.txt" | head -40
 echo "== sanitizer"
 grep -E "^=== compute|ERROR SUMMARY|memcheck FAILED" "$OUT/tests.log"

@@ -2,7 +2,7 @@
 // on random camera parameters, viewports, apertures and residency patterns, for both
 // parameterizations, with and without a fallback light field: Exact colours bit-identical,
 // per-pixel and frame missing contribution within 1e-5, identical LOD and identical page
-// sets; Fast within 1/255. The tile candidate lists built on the device equal the host's,
+// sets. The tile candidate lists built on the device equal the host's,
 // and renders through them are bit-identical to the CPU's. Outputs are poisoned before
 // each render. Then the whole pipeline: the device page cache driven by the cache state
 // machine with the real page test, renders waiting on its events, against the CPU backend
@@ -90,11 +90,10 @@ Diff compare(const LightFieldFrame& cpu, const LightFieldFrame& gpu) {
   return d;
 }
 
-// weight_rel: relative tolerance of the frame's weight sum. Exact computes the per-pixel
-// float weights bit for bit as the host does (only the double sums' order differs: 1e-9);
-// Fast moves each float weight by a few ulp (2^-24 relative each): 1e-6.
-void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const std::string& what,
-                  double weight_rel = 1e-9) {
+// The kernel computes the per-pixel float weights bit for bit as the host does; only the
+// order of the double sums differs, hence the relative 1e-9 on the frame's weight sum.
+void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const std::string& what) {
+  const double weight_rel = 1e-9;
   const Diff d = compare(cpu, gpu);
   EXPECT_LE(d.colour, 1) << what;
   EXPECT_LE(d.missing, 1e-5) << what;
@@ -237,78 +236,6 @@ TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
       pixels += d.pixels;
     }
     std::printf("    device lists, %s: %zu of %zu pixels bit-identical in colour\n",
-                param ? "two-plane" : "spherical", exact, pixels);
-  }
-}
-
-TEST(CudaRaySampling, LegacyKernelStaysCloseToTheReference) {
-  LFC_REQUIRE_GPU();
-  // The first kernel (kept for before/after benchmarks) computes the projection another
-  // way, so its floats differ in the last bits: compared with every page resident.
-  std::mt19937 rng(5);
-  const RenderedLightField r = rendered(spherical_lf(60, 0.7, 16));
-  const cuda::DeviceLightField dlf(r.lf, &r.fallback);
-  const std::uint64_t page_bytes = std::uint64_t(r.lf.page_size()) * r.lf.page_size() * 4;
-  const std::uint64_t slots = r.store.slot_data().size() / page_bytes;
-  int worst = 0;
-  for (int view = 0; view < 8; ++view) {
-    const ViewCase c = random_case(rng, 0);
-    const std::vector<std::int32_t> table = r.store.slots();
-    const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
-    const RenderParams p = make_render_params(c.view, r.lf, c.w, c.h);
-    TileCandidates tiles;
-    build_tile_candidates(r.lf, p, 16, tiles);
-    LightFieldFrame cpu, gpu;
-    render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
-    cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu,
-                             cuda::RenderPrecision::ExactLegacy);
-    const Diff d = compare(cpu, gpu);
-    EXPECT_LE(d.colour, 2) << "view " << view;
-    EXPECT_EQ(d.lod, 0u) << "view " << view;
-    EXPECT_LE(d.missing, 1e-5) << "view " << view;
-    worst = std::max(worst, d.colour);
-  }
-  std::printf("    legacy kernel: largest channel difference %d\n", worst);
-}
-
-TEST(CudaRaySampling, FastPrecisionStaysCloseToTheReference) {
-  LFC_REQUIRE_GPU();
-  // Fast moves floats by a few ulp, so a bilinear tap on a page boundary may read the
-  // neighbouring page: compared where that cannot change the result, every page resident
-  // or none (fallback everywhere).
-  std::mt19937 rng(99);
-  for (int param = 0; param < 2; ++param) {
-    const RenderedLightField r =
-        rendered(param == 0 ? spherical_lf(60, 0.7, 16) : two_plane_lf(25, 0.6, 16));
-    const cuda::DeviceLightField dlf(r.lf, &r.fallback);
-    const std::uint64_t page_bytes = std::uint64_t(r.lf.page_size()) * r.lf.page_size() * 4;
-    const std::uint64_t slots = r.store.slot_data().size() / page_bytes;
-    std::size_t exact = 0, pixels = 0;
-    for (int view = 0; view < 16; ++view) {
-      ViewParams v = testing::random_view(rng);
-      if (param == 1)
-        v.elevation_deg = 40.0 + 50.0 * std::uniform_real_distribution<double>(0, 1)(rng);
-      const int w = 17 + int(rng() % 100), h = 9 + int(rng() % 80);
-      std::vector<std::int32_t> table = r.store.slots();
-      if (view % 2)
-        for (std::int32_t& s : table)
-          if (s >= 0) s = kNotResident;
-      const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
-      const RenderParams p = make_render_params(v, r.lf, w, h);
-      TileCandidates tiles;
-      build_tile_candidates(r.lf, p, 16, tiles);
-      LightFieldFrame cpu, gpu;
-      render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
-      cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu, cuda::RenderPrecision::Fast);
-      expect_close(cpu, gpu,
-                   (param ? "two-plane" : "spherical") + std::string(" view ") +
-                       std::to_string(view) + (view % 2 ? " fallback only" : " all resident"),
-                   1e-6);
-      const Diff d = compare(cpu, gpu);
-      exact += d.exact;
-      pixels += d.pixels;
-    }
-    std::printf("    fast, %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);
   }
 }

@@ -7,8 +7,10 @@
 // in the clones' ifunc resolvers: add -DLFC_NO_CPU_CLONES to them.
 #pragma once
 
+#include "vtklfc/core/host_device.h"
+
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && \
-    !defined(LFC_NO_CPU_CLONES) && !defined(__CUDACC__)
+    !defined(LFC_NO_CPU_CLONES) && !LFC_CUDA_COMPILER
 #define LFC_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define LFC_CPU_CLONES
@@ -16,7 +18,7 @@
 
 /// Inline every call inside the function (recursively), so that the bodies it calls are
 /// compiled for each LFC_CPU_CLONES target rather than called out of line.
-#if defined(__GNUC__) && !defined(__CUDACC__)
+#if defined(__GNUC__) && !LFC_CUDA_COMPILER
 #define LFC_FLATTEN __attribute__((flatten))
 #else
 #define LFC_FLATTEN

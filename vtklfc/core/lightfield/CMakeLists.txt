@@ -12,9 +12,3 @@ target_sources(lfc_core PRIVATE
   tile_candidates.cpp
 )
 
-if(LFC_BUILD_BENCHMARKS)
-  # Page testing and CPU ray sampling timings at 1280x720 (see the file comment).
-  add_executable(lfc_bench_lightfield bench_lightfield.cpp)
-  target_link_libraries(lfc_bench_lightfield PRIVATE lfc_core)
-  lfc_target_defaults(lfc_bench_lightfield)
-endif()

@@ -8,8 +8,10 @@
 
 namespace lfc {
 
-void PageTester::run(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,
-                     std::vector<PageIndex>& out) {
+using page_tree::kSettled;
+
+PageTester::Run PageTester::begin(const LightField& lf, const RenderParams& params,
+                                  const TileCandidates& tiles) {
   const PinholeCamera& cam = params.camera;
   LFC_CHECK_MSG(
       tiles.offsets.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y + 1 &&
@@ -17,16 +19,11 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
           tiles.tiles_y == (std::uint32_t(cam.height) + tiles.tile_size - 1) / tiles.tile_size,
       "tile candidate lists do not match the view");
   LFC_CHECK_MSG(lf.camera_count() < kSettled, "page testing: " << lf.camera_count() << " cameras");
-  const PageLayout& layout = lf.layout();
-  const std::size_t words = (std::size_t(layout.page_count()) + 63) / 64;
+  const std::size_t words = (std::size_t(lf.layout().page_count()) + 63) / 64;
   if (bits_.size() != words) bits_.assign(words, 0);
   words_.clear();
   stats_ = Stats{};
-  const std::uint32_t P = layout.page_size();
   const double tf = double(params.focal_depth);
-  const double r = double(params.aperture_radius);
-  const CameraIndex& index = lf.index();
-  // This view's footprint records of the listed cameras (page testing projects no other).
   if (fstamp_.size() != lf.camera_count()) {
     fstamp_.assign(lf.camera_count(), 0u);
     fcams_.resize(lf.camera_count());
@@ -41,157 +38,132 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
       fstamp_[k] = run_;
       fcams_[k] = footprint_camera(lf.camera(k), cam, tf);
     }
-  auto dist2 = [](const glm::dvec3& a, const glm::dvec3& b) {
-    const glm::dvec3 d = a - b;
-    return glm::dot(d, d);
-  };
-  // Pages [px0, px1] x [py0, py1] of camera c: all marked already?
-  auto covered = [&](const CameraPages& c, const TexelRect& rect) {
-    for (std::uint32_t py = rect.y0 / P; py <= rect.y1 / P; ++py) {
-      const PageIndex row = c.first_page + py * c.tiles_x;
-      for (std::uint32_t px = rect.x0 / P; px <= rect.x1 / P; ++px) {
-        const PageIndex page = row + px;
-        if (!(bits_[page >> 6] & (std::uint64_t(1) << (page & 63)))) return false;
-      }
-    }
-    return true;
-  };
-  auto mark_rect = [&](const CameraPages& c, const TexelRect& rect) {
-    const std::uint32_t px0 = rect.x0 / P, px1 = rect.x1 / P, py0 = rect.y0 / P, py1 = rect.y1 / P;
-    for (std::uint32_t py = py0; py <= py1; ++py) {
-      const PageIndex row = c.first_page + py * c.tiles_x;
-      for (std::uint32_t px = px0; px <= px1; ++px) {
-        const PageIndex page = row + px;
-        std::uint64_t& word = bits_[page >> 6];
-        if (word == 0) words_.push_back(page >> 6);
-        word |= std::uint64_t(1) << (page & 63);
-      }
-    }
-  };
-  // At least kDensePixels pixels per page of the footprint: no pixel step skips pages.
-  auto dense = [&](const TexelRect& rect, const Job& j) {
-    const std::uint64_t pages =
-        std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
-    return kDensePixels * pages <= std::uint64_t(j.x1 - j.x0) * std::uint64_t(j.y1 - j.y0);
-  };
-  // Marks the pages of camera k's footprint `rect` of pixel rectangle [x0, x1) x [y0, y1).
-  // Where one pixel step jumps pages (a focal plane through the cameras magnifies F onto
-  // S_k without bound), the rectangle's pixels are projected one by one instead: the
-  // same bound for a single ray, so still conservative, and as tight as sampling.
-  auto mark = [&](std::uint32_t k, const TexelRect& rect, const FocalRect& fr, int x0, int y0,
-                  int x1, int y1) {
-    const CameraPages& c = layout.camera(k);
-    const std::uint64_t pages =
-        std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
-    const std::uint64_t pixels = std::uint64_t(x1 - x0) * std::uint64_t(y1 - y0);
-    if (pages <= 2 * pixels + 4) {
-      mark_rect(c, rect);
-      return;
-    }
-    // The rectangle's error bound holds for each of its pixel centres.
-    const FootprintCamera& fc = fcams_[k];
-    TexelRect pr;
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
-        ++stats_.pixel_footprints;
-        if (point_footprint(fc, x + 0.5, y + 0.5, fr.error, pr)) mark_rect(c, pr);
-      }
-  };
-  // A rectangle with the cameras that may serve its pixels (a superset of what each
-  // pixel needs). When the region's ball is loose against the reach of the aperture or
-  // nearest-camera test, the rectangle is split and the cameras filtered again, with
-  // the same test as the candidate lists (README "Page testing"; tile_candidates.h).
-  // Only cameras whose pages a split can still save go down: a camera is settled on a
-  // rectangle when its footprint reads nothing or every page of it is marked already
-  // (the sub-rectangles' footprints lie inside it, so they could add none), or -- then
-  // it is marked for the whole rectangle -- when the ball lies inside its aperture and
-  // the footprint is dense (every pixel may read it, and the sub-rectangles' boxes
-  // would cover about the same pages).
-  scratch_.clear();
-  std::vector<Job>& jobs = jobs_;  // depth-first, so scratch_ only grows within a tile
   const bool have_regions = tiles.regions.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y;
-  for (std::uint32_t ty = 0; ty < tiles.tiles_y; ++ty)
-    for (std::uint32_t tx = 0; tx < tiles.tiles_x; ++tx) {
-      const std::uint32_t t = ty * tiles.tiles_x + tx;
-      const std::uint32_t begin = tiles.offsets[t], end = tiles.offsets[t + 1];
-      if (begin == end) continue;
-      const int x0 = int(tx * tiles.tile_size), y0 = int(ty * tiles.tile_size);
-      const int x1 = std::min(cam.width, x0 + int(tiles.tile_size));
-      const int y1 = std::min(cam.height, y0 + int(tiles.tile_size));
-      scratch_.assign(tiles.cameras.begin() + begin, tiles.cameras.begin() + end);
-      jobs.clear();
-      jobs.push_back({x0, y0, x1, y1, 0, end - begin});
-      bool top = true;
-      while (!jobs.empty()) {
-        const Job j = jobs.back();
-        jobs.pop_back();
-        ++stats_.rects;
-        const TileRays rays = tile_rays(cam, j.x0, j.y0, j.x1, j.y1);
-        std::uint32_t first = j.first, count = j.count;
-        bool split = false;
-        // The tile's own region was found with its list; sub-rectangles compute theirs.
-        const TileRegion reg =
-            top && have_regions ? tiles.regions[t] : tile_region(lf.surface(), rays);
-        top = false;
-        if (!reg.rays) continue;
-        if (reg.bounded && count > 1) {
-          // Settled entries stay in the list: the smallest distance over it bounds dmin.
-          // Squared distances; the test keeps a relative 1e-9 more than limit, far below
-          // the eps of the region, so rounding cannot drop a camera the exact test keeps.
-          const double eps = 1e-5 * reg.scale;
-          double dub2 = 1e300;
-          for (std::uint32_t i = 0; i < count; ++i)
-            dub2 = std::min(dub2, dist2(index.point(scratch_[first + i] & ~kSettled), reg.q));
-          const double dub = std::sqrt(dub2) * (1.0 + 1e-12);
-          const double reach = std::max(r + eps, dub + reg.radius + eps);
-          const double limit = reach + reg.radius;
-          const double limit2 = limit * limit * (1.0 + 1e-9);
-          const std::uint32_t out_first = std::uint32_t(scratch_.size());
-          for (std::uint32_t i = 0; i < count; ++i) {
-            const std::uint32_t e = scratch_[first + i];
-            if (dist2(index.point(e & ~kSettled), reg.q) < limit2) scratch_.push_back(e);
-          }
-          first = out_first;
-          count = std::uint32_t(scratch_.size()) - out_first;
-          split = count > 1 && reg.radius > kSplitSlack * reach;
-        } else {
-          // Settling below marks this rectangle's entries; its siblings share the parent's.
-          const std::uint32_t out_first = std::uint32_t(scratch_.size());
-          for (std::uint32_t i = 0; i < count; ++i) scratch_.push_back(scratch_[first + i]);
-          first = out_first;
-        }
-        const int w = j.x1 - j.x0, h = j.y1 - j.y0;
-        split = split && (w >= 2 * kMinSplit || h >= 2 * kMinSplit);
-        const FocalRect fr = focal_rect(j.x0, j.y0, j.x1, j.y1, tile_focal_quad(rays, tf));
-        std::uint32_t open = 0;
-        for (std::uint32_t i = 0; i < count; ++i) {
-          std::uint32_t& e = scratch_[first + i];
-          if (e & kSettled) continue;
-          const std::uint32_t k = e;
-          TexelRect rect;
-          ++stats_.footprints;
-          if (rect_footprint(fcams_[k], fr, rect)) {
-            if (covered(layout.camera(k), rect)) {
-              ++stats_.covered;
-            } else if (split &&
-                       !(dense(rect, j) && glm::length(index.point(k) - reg.q) + reg.radius <= r)) {
-              ++open;  // its sub-rectangles may need fewer pages
-              continue;
-            } else {
-              mark(k, rect, fr, j.x0, j.y0, j.x1, j.y1);
-            }
-          }
-          e |= kSettled;
-        }
-        if (open == 0) continue;
-        const int mx = w >= 2 * kMinSplit ? j.x0 + w / 2 : j.x1;
-        const int my = h >= 2 * kMinSplit ? j.y0 + h / 2 : j.y1;
-        jobs.push_back({j.x0, j.y0, mx, my, first, count});
-        if (mx < j.x1) jobs.push_back({mx, j.y0, j.x1, my, first, count});
-        if (my < j.y1) jobs.push_back({j.x0, my, mx, j.y1, first, count});
-        if (mx < j.x1 && my < j.y1) jobs.push_back({mx, my, j.x1, j.y1, first, count});
+  return {&lf, &params, &tiles, lf.layout().page_size(), tf, double(params.aperture_radius),
+          have_regions};
+}
+
+bool PageTester::covered(const CameraPages& c, const TexelRect& rect, std::uint32_t P) const {
+  for (std::uint32_t py = rect.y0 / P; py <= rect.y1 / P; ++py) {
+    const PageIndex row = c.first_page + py * c.tiles_x;
+    for (std::uint32_t px = rect.x0 / P; px <= rect.x1 / P; ++px) {
+      const PageIndex page = row + px;
+      if (!(bits_[page >> 6] & (std::uint64_t(1) << (page & 63)))) return false;
+    }
+  }
+  return true;
+}
+
+void PageTester::mark_rect(const CameraPages& c, const TexelRect& rect, std::uint32_t P) {
+  for (std::uint32_t py = rect.y0 / P; py <= rect.y1 / P; ++py) {
+    const PageIndex row = c.first_page + py * c.tiles_x;
+    for (std::uint32_t px = rect.x0 / P; px <= rect.x1 / P; ++px) {
+      const PageIndex page = row + px;
+      std::uint64_t& word = bits_[page >> 6];
+      if (word == 0) words_.push_back(page >> 6);
+      word |= std::uint64_t(1) << (page & 63);
+    }
+  }
+}
+
+void PageTester::mark(const Run& run, std::uint32_t k, const TexelRect& rect, const FocalRect& fr,
+                      const page_tree::PixelRect& px) {
+  const CameraPages& c = run.lf->layout().camera(k);
+  const std::uint64_t pixels = std::uint64_t(px.x1 - px.x0) * std::uint64_t(px.y1 - px.y0);
+  if (page_tree::marks_whole_footprint(page_tree::footprint_pages(rect, run.page_size), pixels)) {
+    mark_rect(c, rect, run.page_size);
+    return;
+  }
+  // The rectangle's error bound holds for each of its pixel centres.
+  const FootprintCamera& fc = fcams_[k];
+  TexelRect pr;
+  for (int y = px.y0; y < px.y1; ++y)
+    for (int x = px.x0; x < px.x1; ++x) {
+      ++stats_.pixel_footprints;
+      if (point_footprint(fc, x + 0.5, y + 0.5, fr.error, pr)) mark_rect(c, pr, run.page_size);
+    }
+}
+
+void PageTester::test_rect(const Run& run, const Job& j, const TileRegion& reg) {
+  const CameraIndex& index = run.lf->index();
+  const page_tree::PixelRect& px = j.px;
+  const int w = px.x1 - px.x0, h = px.y1 - px.y0;
+  // The rectangle's own list, after scratch_'s end: settling marks this rectangle's
+  // entries, and its siblings share the parent's.
+  const std::uint32_t first = std::uint32_t(scratch_.size());
+  bool split = false;
+  if (reg.bounded && j.count > 1) {
+    double dub2 = 1e300;
+    for (std::uint32_t i = 0; i < j.count; ++i)
+      dub2 = std::min(dub2,
+                      page_tree::distance2(index.point(scratch_[j.first + i] & ~kSettled), reg.q));
+    const page_tree::ListFilter f = page_tree::list_filter(run.aperture_radius, reg, dub2);
+    for (std::uint32_t i = 0; i < j.count; ++i) {
+      const std::uint32_t e = scratch_[j.first + i];
+      if (page_tree::distance2(index.point(e & ~kSettled), reg.q) < f.limit2) scratch_.push_back(e);
+    }
+    split = page_tree::wants_split(std::uint32_t(scratch_.size()) - first, reg, f.reach, w, h);
+  } else {
+    for (std::uint32_t i = 0; i < j.count; ++i) scratch_.push_back(scratch_[j.first + i]);
+  }
+  const std::uint32_t count = std::uint32_t(scratch_.size()) - first;
+  const TileRays rays = tile_rays(run.params->camera, px.x0, px.y0, px.x1, px.y1);
+  const FocalRect fr = focal_rect(px.x0, px.y0, px.x1, px.y1, tile_focal_quad(rays, run.focal_depth));
+  const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h);
+  std::uint32_t open = 0;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    std::uint32_t& e = scratch_[first + i];
+    if (e & kSettled) continue;
+    const std::uint32_t k = e;
+    TexelRect rect;
+    ++stats_.footprints;
+    if (rect_footprint(fcams_[k], fr, rect)) {
+      const CameraPages& c = run.lf->layout().camera(k);
+      if (covered(c, rect, run.page_size)) {
+        ++stats_.covered;
+      } else if (page_tree::stays_open(split, page_tree::footprint_pages(rect, run.page_size),
+                                       pixels, glm::length(index.point(k) - reg.q), reg,
+                                       run.aperture_radius)) {
+        ++open;  // its quadrants may need fewer pages
+        continue;
+      } else {
+        mark(run, k, rect, fr, px);
       }
     }
+    e |= kSettled;
+  }
+  if (open == 0) return;
+  page_tree::PixelRect quads[4];
+  const int n = page_tree::quadrants(px, quads);
+  for (int q = 0; q < n; ++q) jobs_.push_back({quads[q], first, count});
+}
+
+void PageTester::test_tile(const Run& run, std::uint32_t t) {
+  const TileCandidates& tiles = *run.tiles;
+  const std::uint32_t begin = tiles.offsets[t], end = tiles.offsets[t + 1];
+  if (begin == end) return;
+  const PinholeCamera& cam = run.params->camera;
+  scratch_.assign(tiles.cameras.begin() + begin, tiles.cameras.begin() + end);
+  jobs_.clear();
+  jobs_.push_back(
+      {page_tree::tile_pixels(t, tiles.tiles_x, tiles.tile_size, cam.width, cam.height), 0,
+       end - begin});
+  bool top = true;
+  while (!jobs_.empty()) {
+    const Job j = jobs_.back();
+    jobs_.pop_back();
+    ++stats_.rects;
+    // The tile's own region was found with its list; sub-rectangles compute theirs.
+    const TileRegion reg =
+        top && run.have_regions
+            ? tiles.regions[t]
+            : tile_region(run.lf->surface(), tile_rays(cam, j.px.x0, j.px.y0, j.px.x1, j.px.y1));
+    top = false;
+    if (reg.rays) test_rect(run, j, reg);
+  }
+}
+
+void PageTester::collect(std::vector<PageIndex>& out) {
   std::sort(words_.begin(), words_.end());
   out.clear();
   for (const std::uint32_t wi : words_) {
@@ -203,6 +175,13 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
     }
     bits_[wi] = 0;
   }
+}
+
+void PageTester::run(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,
+                     std::vector<PageIndex>& out) {
+  const Run r = begin(lf, params, tiles);
+  for (std::uint32_t t = 0; t < tiles.tiles_x * tiles.tiles_y; ++t) test_tile(r, t);
+  collect(out);
 }
 
 void PageTester::run(const LightField& lf, const RenderParams& params, std::uint32_t tile_size,

@@ -143,6 +143,28 @@ LFC_HOST_DEVICE inline double maxd(double a, double b) {
 LFC_HOST_DEVICE inline double mind(double a, double b) {
   return (a < b || b != b) ? a : b;
 }
+
+/// How far float ray sampling's image coordinates may stray from the exact projection, in
+/// texels, for points whose depth is at least zmin (s_max = h / zmin), frame coordinates
+/// at most lmax and error dv.
+LFC_HOST_DEVICE inline double projection_error(const FootprintFrame& c, double s_max, double zmin,
+                                               double lmax, double dv) {
+  return (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(c.pa) + fabs(c.pb) + s_max * lmax)) /
+             c.tau +
+         1e-3;
+}
+
+/// The texels the bilinear taps of image points in [xmin, xmax] x [ymin, ymax], each off
+/// by up to err, may read: taps of x are floor(x - 0.5) and floor(x - 0.5) + 1, clamped.
+LFC_HOST_DEVICE inline void tap_rect(const FootprintFrame& c, double xmin, double xmax,
+                                     double ymin, double ymax, double err, TexelRect& out) {
+  const double lx = floor(xmin - err - 0.5), hx = floor(xmax + err - 0.5) + 1.0;
+  const double ly = floor(ymin - err - 0.5), hy = floor(ymax + err - 0.5) + 1.0;
+  out.x0 = std::uint32_t(clampd(lx, 0.0, c.w - 1.0));
+  out.x1 = std::uint32_t(clampd(hx, 0.0, c.w - 1.0));
+  out.y0 = std::uint32_t(clampd(ly, 0.0, c.h_img - 1.0));
+  out.y1 = std::uint32_t(clampd(hy, 0.0, c.h_img - 1.0));
+}
 }  // namespace detail
 
 /// The texels of a camera that bilinear ray sampling may read for focal-plane points in
@@ -184,9 +206,7 @@ LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const det
     zmin = mind(zmin, front.z[i]);
     lmax = maxd(lmax, maxd(fabs(front.x[i]), fabs(front.y[i])));
   }
-  const double s_max = h / zmin;
-  const double err =
-      (s_max * dv * (1.0 + lmax / zmin) + 1e-6 * (fabs(pa) + fabs(pb) + s_max * lmax)) / tau + 1e-3;
+  const double err = detail::projection_error(c, h / zmin, zmin, lmax, dv);
   // Samples outside [0, W] x [0, H] are transparent and read nothing. Clip against the
   // sides some vertex lies beyond (the others keep every vertex); all vertices beyond
   // one side: nothing is read.
@@ -223,13 +243,7 @@ LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const det
     ymin = mind(ymin, poly->y[i]);
     ymax = maxd(ymax, poly->y[i]);
   }
-  // Bilinear taps of x: floor(x - 0.5) and floor(x - 0.5) + 1, clamped to the image.
-  const double lx = floor(xmin - err - 0.5), hx = floor(xmax + err - 0.5) + 1.0;
-  const double ly = floor(ymin - err - 0.5), hy = floor(ymax + err - 0.5) + 1.0;
-  out.x0 = std::uint32_t(detail::clampd(lx, 0.0, w - 1.0));
-  out.x1 = std::uint32_t(detail::clampd(hx, 0.0, w - 1.0));
-  out.y0 = std::uint32_t(detail::clampd(ly, 0.0, h_img - 1.0));
-  out.y1 = std::uint32_t(detail::clampd(hy, 0.0, h_img - 1.0));
+  detail::tap_rect(c, xmin, xmax, ymin, ymax, err, out);
   return true;
 }
 
@@ -309,9 +323,59 @@ LFC_HOST_DEVICE inline FocalRect focal_rect(int x0, int y0, int x1, int y1,
   return r;
 }
 
-/// tile_footprint of the rectangle (or pixel) for camera `fc`.
-LFC_HOST_DEVICE inline bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
-                                           TexelRect& out) {
+/// rect_footprint of a four-corner rectangle in the usual case, with every vertex scalar
+/// (the general polygon code keeps its vertices in arrays: local memory on the GPU): the
+/// same expressions in the same order as polygon_footprint, so the same bits. False, with
+/// `out` untouched, where polygon_footprint would clip (a vertex behind the depth limit or
+/// beyond a side of the image, depth errors swamping the limit, NaNs): it then decides.
+LFC_HOST_DEVICE LFC_INLINE bool rect_footprint_unclipped(const FootprintCamera& fc,
+                                                         const FocalRect& r, TexelRect& out) {
+  using detail::maxd;
+  using detail::mind;
+  const FootprintFrame& c = fc.frame;
+  double x[4], y[4], z[4];
+  for (int j = 0; j < 4; ++j) {
+    x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
+    y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
+    z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
+  }
+  const double dv = r.error + 1e-6 * c.ulen;
+  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
+  const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
+  if (!(z_clip > 0.0)) return false;
+  bool all_front = true;
+  for (int j = 0; j < 4; ++j) all_front = all_front && z[j] >= z_clip;
+  if (!all_front) return false;
+  double ix[4], iy[4];
+  double zmin = 1e300, lmax = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double s = h / z[i];
+    ix[i] = (pa + s * x[i]) / tau;
+    iy[i] = (pb + s * y[i]) / tau;
+    zmin = mind(zmin, z[i]);
+    lmax = maxd(lmax, maxd(fabs(x[i]), fabs(y[i])));
+  }
+  const double err = detail::projection_error(c, h / zmin, zmin, lmax, dv);
+  bool inside = true;
+  for (int i = 0; i < 4; ++i)
+    inside = inside && ix[i] >= -err && ix[i] <= w + err && iy[i] >= -err && iy[i] <= h_img + err;
+  if (!inside) return false;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (int i = 0; i < 4; ++i) {
+    xmin = mind(xmin, ix[i]);
+    xmax = maxd(xmax, ix[i]);
+    ymin = mind(ymin, iy[i]);
+    ymax = maxd(ymax, iy[i]);
+  }
+  detail::tap_rect(c, xmin, xmax, ymin, ymax, err, out);
+  return true;
+}
+
+/// tile_footprint of the rectangle (or pixel) for camera `fc`: the scalar path where no
+/// clipping is needed, else the polygon.
+LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
+                                               TexelRect& out) {
+  if (r.n == 4 && rect_footprint_unclipped(fc, r, out)) return true;
   detail::Poly p;
   p.n = r.n;
   for (int j = 0; j < r.n; ++j) {
@@ -341,17 +405,129 @@ LFC_HOST_DEVICE inline bool point_footprint(const FootprintCamera& fc, double px
   const double s = c.h / z;
   const double ix = (c.pa + s * x) / c.tau, iy = (c.pb + s * y) / c.tau;
   const double lmax = detail::maxd(fabs(x), fabs(y));
-  const double err =
-      (s * dv * (1.0 + lmax / z) + 1e-6 * (fabs(c.pa) + fabs(c.pb) + s * lmax)) / c.tau + 1e-3;
+  const double err = detail::projection_error(c, s, z, lmax, dv);
   if (!(ix >= -err && ix <= c.w + err && iy >= -err && iy <= c.h_img + err)) return false;
-  const double lx = floor(ix - err - 0.5), hx = floor(ix + err - 0.5) + 1.0;
-  const double ly = floor(iy - err - 0.5), hy = floor(iy + err - 0.5) + 1.0;
-  out.x0 = std::uint32_t(detail::clampd(lx, 0.0, c.w - 1.0));
-  out.x1 = std::uint32_t(detail::clampd(hx, 0.0, c.w - 1.0));
-  out.y0 = std::uint32_t(detail::clampd(ly, 0.0, c.h_img - 1.0));
-  out.y1 = std::uint32_t(detail::clampd(hy, 0.0, c.h_img - 1.0));
+  detail::tap_rect(c, ix, ix, iy, iy, err, out);
   return true;
 }
+
+/// The rectangle tree of page testing (README "Page testing"), one rectangle at a time:
+/// the rules PageTester::run (CPU, depth first) and cuda::DevicePageTester (one warp per
+/// rectangle, level by level) share, so both take the same decisions on the same doubles.
+/// A rectangle with the cameras that may serve its pixels (a superset of what each pixel
+/// needs) filters its list with its own region (list_filter); when the region's ball is
+/// loose against the reach of the aperture or nearest-camera test it is split
+/// (wants_split) and the cameras whose pages a split can still save go down (stays_open);
+/// the others are settled: marked with their footprint (whole, or per pixel where a pixel
+/// step may jump pages: marks_whole_footprint) or reading nothing.
+namespace page_tree {
+
+/// Smallest side of a sub-rectangle that page testing splits a tile into.
+constexpr int kMinSplit = 4;
+/// A rectangle is split when its p_i ball radius exceeds this fraction of the reach of
+/// its aperture / nearest-camera test (the ball's slack then dominates the test).
+constexpr double kSplitSlack = 0.05;
+/// A camera whose aperture holds a rectangle's whole ball is marked with the rectangle's
+/// footprint, not split further, when the footprint has at least this many pixels per
+/// page (sparser ones may need the per-pixel path).
+constexpr std::uint64_t kDensePixels = 16;
+/// Candidate list entries with this bit are settled: their pages are marked (or they
+/// read none) for the whole rectangle; they stay in the list for the dmin bound only.
+constexpr std::uint32_t kSettled = 0x80000000u;
+
+/// Pixels [x0, x1) x [y0, y1) of the view.
+struct PixelRect {
+  int x0, y0, x1, y1;
+};
+
+/// Tile t's pixels at tile size T in a W x H view.
+LFC_HOST_DEVICE inline PixelRect tile_pixels(std::uint32_t t, std::uint32_t tiles_x,
+                                             std::uint32_t T, int W, int H) {
+  const int x0 = int(t % tiles_x * T), y0 = int(t / tiles_x * T);
+  const int x1 = x0 + int(T) < W ? x0 + int(T) : W, y1 = y0 + int(T) < H ? y0 + int(T) : H;
+  return {x0, y0, x1, y1};
+}
+
+/// |a - b|^2, as CameraIndex computes it.
+LFC_HOST_DEVICE inline double distance2(const glm::dvec3& a, const glm::dvec3& b) {
+  const glm::dvec3 d = a - b;
+  return glm::dot(d, d);
+}
+
+/// A rectangle's list filter: camera k stays when distance2(u_k, q) < limit2. `dub2` is
+/// the smallest distance2 over the incoming list (settled entries included: it bounds
+/// dmin). Squared distances; the test keeps a relative 1e-9 more than limit, far below
+/// the eps of the region, so rounding cannot drop a camera the exact test keeps.
+struct ListFilter {
+  double reach;   ///< of the aperture / nearest-camera test
+  double limit2;  ///< (reach + ball radius)^2, widened
+};
+LFC_HOST_DEVICE inline ListFilter list_filter(double aperture_radius, const TileRegion& reg,
+                                              double dub2) {
+  const double eps = 1e-5 * reg.scale;
+  const double dub = sqrt(dub2) * (1.0 + 1e-12);
+  const double a = aperture_radius + eps, b = dub + reg.radius + eps;
+  ListFilter f;
+  f.reach = a < b ? b : a;
+  const double limit = f.reach + reg.radius;
+  f.limit2 = limit * limit * (1.0 + 1e-9);
+  return f;
+}
+
+/// Whether a filtered rectangle of w x h pixels keeping `count` cameras is split.
+LFC_HOST_DEVICE inline bool wants_split(std::uint32_t count, const TileRegion& reg, double reach,
+                                        int w, int h) {
+  return count > 1 && reg.radius > kSplitSlack * reach &&
+         (w >= 2 * kMinSplit || h >= 2 * kMinSplit);
+}
+
+/// Pages of footprint `rect` at page size P.
+LFC_HOST_DEVICE inline std::uint64_t footprint_pages(const TexelRect& rect, std::uint32_t P) {
+  return std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
+}
+
+/// Whether camera k, whose footprint on a rectangle of `pixels` pixels has `pages` pages,
+/// goes down to the quadrants of a split rectangle (else it is marked now): unless its
+/// aperture holds the rectangle's whole ball (`distance` = |u_k - q|) and the footprint is
+/// dense (every pixel may read it, and the quadrants' boxes would cover about the same).
+LFC_HOST_DEVICE inline bool stays_open(bool split, std::uint64_t pages, std::uint64_t pixels,
+                                       double distance, const TileRegion& reg,
+                                       double aperture_radius) {
+  const bool dense = kDensePixels * pages <= pixels;
+  return split && !(dense && distance + reg.radius <= aperture_radius);
+}
+
+/// Whether a settled camera's pages are its footprint's rectangle; otherwise one pixel
+/// step may jump pages (a focal plane through the cameras magnifies F onto S_k without
+/// bound) and the rectangle's pixels are projected one by one (point_footprint: the same
+/// bound for a single ray, so still conservative, and as tight as sampling).
+LFC_HOST_DEVICE inline bool marks_whole_footprint(std::uint64_t pages, std::uint64_t pixels) {
+  return pages <= 2 * pixels + 4;
+}
+
+/// The quadrants of a split rectangle (sides halved where at least 2 kMinSplit), in the
+/// host's order; returns how many (1 to 4).
+LFC_HOST_DEVICE inline int quadrants(const PixelRect& r, PixelRect out[4]) {
+  const int w = r.x1 - r.x0, h = r.y1 - r.y0;
+  const int mx = w >= 2 * kMinSplit ? r.x0 + w / 2 : r.x1;
+  const int my = h >= 2 * kMinSplit ? r.y0 + h / 2 : r.y1;
+  int n = 0;
+  out[n++] = {r.x0, r.y0, mx, my};
+  if (mx < r.x1) out[n++] = {mx, r.y0, r.x1, my};
+  if (my < r.y1) out[n++] = {r.x0, my, mx, r.y1};
+  if (mx < r.x1 && my < r.y1) out[n++] = {mx, my, r.x1, r.y1};
+  return n;
+}
+
+/// Levels of the tree of a T x T tile, the tile (level 0) included: a side splits while
+/// it has at least 2 kMinSplit pixels (5 levels at T = 64: sides 64, 32, 16, 8, 4).
+LFC_HOST_DEVICE inline int tree_levels(std::uint32_t tile_size) {
+  int levels = 1;
+  for (std::uint32_t s = tile_size; s >= 2 * kMinSplit; s -= s / 2) ++levels;
+  return levels;
+}
+
+}  // namespace page_tree
 
 class LightField;
 
@@ -377,22 +553,36 @@ class PageTester {
   const Stats& stats() const { return stats_; }
 
  private:
-  /// Smallest side of a sub-rectangle that page testing splits a tile into.
-  static constexpr int kMinSplit = 4;
-  /// A rectangle is split when its p_i ball radius exceeds this fraction of the reach of
-  /// its aperture / nearest-camera test (the ball's slack then dominates the test).
-  static constexpr double kSplitSlack = 0.05;
-  /// A camera whose aperture holds a rectangle's whole ball is marked with the rectangle's
-  /// footprint, not split further, when the footprint has at least this many pixels per
-  /// page (sparser ones may need the per-pixel path below).
-  static constexpr std::uint64_t kDensePixels = 16;
-  /// Candidate list entries with this bit are settled: their pages are marked (or they
-  /// read none) for the whole rectangle; they stay in the list for the dmin bound only.
-  static constexpr std::uint32_t kSettled = 0x80000000u;
   struct Job {
-    int x0, y0, x1, y1;
-    std::uint32_t first, count;
+    page_tree::PixelRect px;
+    std::uint32_t first, count;  ///< its candidate list in scratch_
   };
+  /// What every step of one run reads.
+  struct Run {
+    const LightField* lf;
+    const RenderParams* params;
+    const TileCandidates* tiles;
+    std::uint32_t page_size;
+    double focal_depth, aperture_radius;
+    bool have_regions;  ///< tiles carry their regions (build_tile_candidates)
+  };
+  /// Checks the lists against the view, clears the bitset, computes this view's footprint
+  /// records of the listed cameras (page testing projects no other).
+  Run begin(const LightField& lf, const RenderParams& params, const TileCandidates& tiles);
+  /// The rectangle tree of tile t, depth first (scratch_ only grows within a tile).
+  void test_tile(const Run& run, std::uint32_t t);
+  /// One rectangle: filter its list, settle or open each camera, push its quadrants.
+  void test_rect(const Run& run, const Job& j, const TileRegion& reg);
+  /// Marks camera k's pages for footprint `rect` of the rectangle (or per pixel).
+  void mark(const Run& run, std::uint32_t k, const TexelRect& rect, const FocalRect& fr,
+            const page_tree::PixelRect& px);
+  void mark_rect(const CameraPages& c, const TexelRect& rect, std::uint32_t P);
+  /// Whether every page of the footprint is marked already (the CPU's extra settle rule:
+  /// the quadrants' footprints lie inside it, so they could add none).
+  bool covered(const CameraPages& c, const TexelRect& rect, std::uint32_t P) const;
+  /// The marked pages in increasing order; clears the bitset.
+  void collect(std::vector<PageIndex>& out);
+
   std::vector<std::uint64_t> bits_;
   std::vector<std::uint32_t> words_;
   std::vector<std::uint32_t> scratch_;

@@ -35,7 +35,7 @@ namespace lfc {
 /// device (FFMA, even where contraction is off), so the body may use it and stay the
 /// reference bit for bit.
 LFC_HOST_DEVICE inline float fma_f(float a, float b, float c) {
-#ifdef __CUDA_ARCH__
+#if LFC_GPU_CODE
   return __fmaf_rn(a, b, c);
 #else
   return std::fma(a, b, c);
@@ -90,11 +90,6 @@ LFC_HOST_DEVICE inline BilinearTaps bilinear_taps(float x, float y, std::uint32_
   return t;
 }
 
-/// (The per-byte form of the first kernel; the body now uses load_rgba8 / rgba8_bytes.)
-LFC_HOST_DEVICE inline glm::vec4 unpack_rgba8(const std::uint8_t* t) {
-  return glm::vec4(float(t[0]), float(t[1]), float(t[2]), float(t[3])) * (1.f / 255.f);
-}
-
 LFC_HOST_DEVICE inline glm::vec4 bilerp(const glm::vec4& a, const glm::vec4& b, const glm::vec4& c,
                                         const glm::vec4& d, float fx, float fy) {
   return (a * (1.f - fx) + b * fx) * (1.f - fy) + (c * (1.f - fx) + d * fx) * fy;
@@ -102,7 +97,7 @@ LFC_HOST_DEVICE inline glm::vec4 bilerp(const glm::vec4& a, const glm::vec4& b, 
 
 /// One RGBA8 texel as a 32-bit word (byte 0 = R in the low bits; texels are 4-byte aligned).
 LFC_HOST_DEVICE inline std::uint32_t load_rgba8(const std::uint8_t* t) {
-#ifdef __CUDA_ARCH__
+#if LFC_GPU_CODE
   return *reinterpret_cast<const std::uint32_t*>(t);
 #else
   std::uint32_t v;
@@ -115,7 +110,7 @@ LFC_HOST_DEVICE inline std::uint32_t load_rgba8(const std::uint8_t* t) {
 /// byte permute into the mantissa of 2^23 and one subtraction (exact), avoiding the
 /// conversion unit; the values equal the host's float(byte).
 LFC_HOST_DEVICE inline glm::vec4 rgba8_bytes(std::uint32_t v) {
-#ifdef __CUDA_ARCH__
+#if LFC_GPU_CODE
   const float m = 8388608.f;
   return glm::vec4(__uint_as_float(__byte_perm(v, 0x4b000000u, 0x7540u)) - m,
                    __uint_as_float(__byte_perm(v, 0x4b000000u, 0x7541u)) - m,

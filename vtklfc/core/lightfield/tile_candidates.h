@@ -327,9 +327,11 @@ struct TileCandidatesView {
   }
   /// Tile t's list: `n` camera indices from `list`.
   LFC_HOST_DEVICE void list(std::uint32_t t, const std::uint32_t*& list, std::uint32_t& n) const {
+    LFC_DCHECK(t < tiles_x * tiles_y);
     if (counts) {
       list = cameras + std::uint64_t(t) * stride;
       n = counts[t];
+      LFC_DCHECK(n <= stride);
     } else {
       list = cameras + offsets[t];
       n = offsets[t + 1] - offsets[t];

@@ -1,4 +1,4 @@
-#include "cuda/bench_gpu.cuh"
+#include "bench/cuda/bench_gpu.cuh"
 
 #include <algorithm>
 #include <chrono>
@@ -16,15 +16,18 @@
 #include "cuda/page_testing.cuh"
 #include "cuda/ray_sampling.cuh"
 #include "cuda/ssim.cuh"
-#include "cuda/timing.cuh"
+#include "bench/cuda/timing.cuh"
 #include "vtklfc/core/cache/bench_light_field.h"
 #include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/render_params.h"
+#include "vtklfc/core/stats.h"
 #include "vtklfc/core/trace/trace_generate.h"
 
-namespace lfc::cuda {
+namespace lfc::bench {
+
+using namespace lfc::cuda;
 
 void GpuBenchReport::add(const std::string& group, const std::string& name, double value,
                          const std::string& unit, const std::string& note) {
@@ -189,11 +192,6 @@ double now_ms() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-double median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -435,38 +433,28 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
     report.add("render", std::string("tile candidates (GPU) ") + a.name, gpu_lists_ms, "ms",
                "records + lists on the device (frame_prep_kernel), " +
                    fmt(median(cpu_ms) / gpu_lists_ms, 0) + "x faster than the host build");
-    // Variants, in this order (scripts/gpu/device-run.sh counts launches of the exact
-    // render_tile_kernel and of render_kernel_legacy to profile the full-aperture frames):
-    //   0 exact, host lists, all   1 exact, host lists, half   2 fast, host lists, all
-    //   3 legacy, host lists, all  4 legacy, host lists, half
-    //   5 exact, device lists, all 6 fast, device lists, all   7 exact, device lists, half
-    double floor_all_ms = 0.0, floor_half_ms = 0.0, exact_all_ms = 0.0, legacy_all_ms = 0.0,
-           legacy_half_ms = 0.0;
-    for (int variant = 0; variant < 8; ++variant) {
-      const bool half = variant == 1 || variant == 4 || variant == 7;
-      const bool device_lists = variant >= 5;
-      const RenderPrecision prec =
-          (variant == 2 || variant == 6)
-              ? RenderPrecision::Fast
-              : ((variant == 3 || variant == 4) ? RenderPrecision::ExactLegacy
-                                                : RenderPrecision::Exact);
+    // Variants, in this order (scripts/gpu/device-run.sh counts launches of
+    // render_tile_kernel to profile the full-aperture frames):
+    //   0 host lists, all   1 host lists, half   2 device lists, all   3 device lists, half
+    // (the first kernel and the Fast build, measured until 1495e42, are in docs/benchmarks.md)
+    double floor_all_ms = 0.0, floor_half_ms = 0.0;
+    for (int variant = 0; variant < 4; ++variant) {
+      const bool half = variant == 1 || variant == 3;
+      const bool device_lists = variant >= 2;
       const PageTableView& table = half ? t_partial : t_all;
       const double ms = time_median_ms(stream, 3, reps(options, 40), [&] {
         if (device_lists)
-          r.render(params, table, stream, prec);
+          r.render(params, table, stream);
         else
-          r.render(params, tiles, table, stream, prec);
+          r.render(params, tiles, table, stream);
       });
       double req = 0.0, miss = 0.0;
       r.frame_sums(req, miss);
-      const char* kernel = prec == RenderPrecision::Fast
-                               ? "Fast"
-                               : (prec == RenderPrecision::ExactLegacy ? "legacy" : "exact");
-      const std::string what = std::string("LF ") + a.name + ", " + kernel +
+      const std::string what = std::string("LF ") + a.name + ", exact" +
                                (device_lists ? ", GPU lists, " : ", host lists, ") +
                                (half ? "half " : "all ") + res;
       const double floor_ms = half ? floor_half_ms : floor_all_ms;
-      if (variant <= 1) {
+      if (!device_lists) {
         std::uint64_t full = 0, fbt = 0;
         r.texels_touched(params, tiles, table, full, fbt, stream);
         const double px = double(options.width) * options.height;
@@ -474,7 +462,6 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
                              double(r.tile_bytes()) + 4.0 * double(read.size());
         const double f = bytes / (report.d2d_gbps * 1e6);
         (half ? floor_half_ms : floor_all_ms) = f;
-        if (!half) exact_all_ms = ms;
         report.add("render", what, ms, "ms",
                    "floor " + fmt(f * 1e3, 1) + " us = " + fmt(bytes / 1e6, 1) + " MB (" +
                        fmt(4.0 * full / 1e6, 1) + " MB full texels, " + fmt(4.0 * fbt / 1e6, 1) +
@@ -484,16 +471,8 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
                        std::to_string(read.size()) + " pages read");
         continue;
       }
-      if (variant == 3) legacy_all_ms = ms;
-      if (variant == 4) legacy_half_ms = ms;
-      std::string note = fmt(ms / floor_ms, 1) + "x floor";
-      if (variant == 3)
-        note += "; the first kernel, " + fmt(ms / exact_all_ms, 2) + "x the tuned one (host lists)";
-      if (device_lists && prec == RenderPrecision::Exact)
-        note += "; includes the device list build; frame total vs legacy + host build: " +
-                fmt((median(cpu_ms) + (half ? legacy_half_ms : legacy_all_ms)) / ms, 1) + "x";
-      if (prec == RenderPrecision::Fast) note += "; FMA + approximate division";
-      report.add("render", what, ms, "ms", note);
+      report.add("render", what, ms, "ms",
+                 fmt(ms / floor_ms, 1) + "x floor; includes the device list build");
     }
   }
 }
@@ -694,4 +673,4 @@ GpuBenchReport run_gpu_bench(const GpuBenchOptions& options) {
   return report;
 }
 
-}  // namespace lfc::cuda
+}  // namespace lfc::bench

@@ -1,5 +1,5 @@
 // `lfcvr bench gpu`: timings of the CUDA backend on the device it runs on, each next to the
-// ceiling it is bounded by, measured in the same run (METHOD.md: the floor first). Rows:
+// ceiling it is bounded by, measured in the same run (the floor first). Rows:
 // copy ceilings (device-to-device, pinned host-to-device), page uploads through the device
 // page cache against plain cudaMemcpyAsync of the same bytes, light-field render at
 // 1280 x 720 for three apertures (all pages resident and partly resident) with its bytes
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace lfc::cuda {
+namespace lfc::bench {
 
 struct GpuBenchOptions {
   int width = 1280;
@@ -68,4 +68,4 @@ void bench_strategy_gpu_page_test(const GpuBenchOptions& options, GpuBenchReport
 void bench_ssim(const GpuBenchOptions& options, GpuBenchReport& report);
 void bench_compositor(const GpuBenchOptions& options, GpuBenchReport& report);
 
-}  // namespace lfc::cuda
+}  // namespace lfc::bench
