@@ -28,6 +28,9 @@ if(LFC_WITH_IO)
 endif()
 
 # One find_package(VTK) with every component: a second call would replace VTK_LIBRARIES.
+# The adapter (vtklfc) links LFC_VTK_LIBRARIES, the components it uses, and never
+# GUISupportQt: Qt belongs to the viewer target alone (README "Architecture"), so the CLI
+# and the tests link no Qt (tests/arch checks lfcvr with ldd).
 if(LFC_WITH_QT AND NOT LFC_WITH_VTK)
   message(FATAL_ERROR "LFC_WITH_QT needs LFC_WITH_VTK")
 endif()
@@ -38,11 +41,20 @@ if(LFC_WITH_VTK)
   set(lfc_vtk_components
     CommonCore CommonDataModel CommonMath CommonTransforms RenderingCore RenderingOpenGL2
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle IOImage ImagingCore)
+  set(lfc_vtk_find ${lfc_vtk_components})
   if(LFC_WITH_QT)
-    list(APPEND lfc_vtk_components GUISupportQt)
+    list(APPEND lfc_vtk_find GUISupportQt)
     find_package(Qt5 REQUIRED COMPONENTS Widgets)
   endif()
-  find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_components})
+  find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_find})
+  set(LFC_VTK_LIBRARIES "")
+  foreach(c ${lfc_vtk_components})
+    list(APPEND LFC_VTK_LIBRARIES VTK::${c})
+  endforeach()
+  # For the viewer target: VTK's Qt widget and Qt itself.
+  if(LFC_WITH_QT)
+    set(LFC_VTK_QT_LIBRARIES VTK::GUISupportQt Qt5::Widgets)
+  endif()
 endif()
 
 # CUDA: detected, never required unless asked for. CMAKE_CUDA_ARCHITECTURES must be set

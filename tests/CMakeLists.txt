@@ -14,3 +14,5 @@ endif()
 if(LFC_HAVE_CUDA)
   add_subdirectory(cuda)
 endif()
+# Architecture checks (README "Architecture"): includes, link lines, Qt, benchmarks.
+add_subdirectory(arch)

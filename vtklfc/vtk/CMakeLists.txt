@@ -1,5 +1,5 @@
 # vtklfc: VTK adapter (volume scene, full-resolution and preview rendering, page
-# rendering, idle-time filler). Depends on lfc_core and VTK; no Qt. VTK is a public
+# rendering, light-field builds). Depends on lfc_core and VTK; never on Qt. VTK is a public
 # dependency: the scene hands out vtkImageData and vtkVolumeProperty (the viewer uses them).
 find_package(X11 REQUIRED)
 add_library(vtklfc
@@ -9,8 +9,8 @@ add_library(vtklfc
   x_display.cpp
 )
 target_include_directories(vtklfc PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vtklfc PUBLIC lfc_core ${VTK_LIBRARIES} PRIVATE X11::X11)
+target_link_libraries(vtklfc PUBLIC lfc_core ${LFC_VTK_LIBRARIES} PRIVATE X11::X11)
 lfc_target_defaults(vtklfc)
-vtk_module_autoinit(TARGETS vtklfc MODULES ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS vtklfc MODULES ${LFC_VTK_LIBRARIES})
 # Light-field pages through the VTK scene, complete builds, the SSIM-vs-cameras curve.
 target_sources(vtklfc PRIVATE page_renderer.cpp lightfield_build.cpp lightfield_views.cpp)
