@@ -259,6 +259,58 @@ TEST(PageTesting, CandidateListsHoldTheNearestCameraOfEveryPixel) {
   EXPECT_GT(checked, 5000);
 }
 
+// rect_footprint takes a scalar path where nothing needs clipping (the GPU keeps it in
+// registers); it must give the polygon path's rectangle to the bit, clipped and NaN cases
+// included, or CPU and GPU page lists would depend on which path ran.
+TEST(PageTesting, ScalarFootprintEqualsThePolygonPath) {
+  std::mt19937 rng(31);
+  std::uniform_int_distribution<int> side(1, 64);
+  std::uint64_t cases = 0, scalar = 0;
+  for (int kind = 0; kind < 2; ++kind) {
+    const LightField lf = make_lf(kind ? Parameterization::TwoPlane : Parameterization::Spherical,
+                                  kind ? 25u : 60u, 0.7, 16);
+    for (int i = 0; i < 60 / kViewDivisor; ++i) {
+      ViewParams v = testing::random_view(rng);
+      const int w = 16 + side(rng) * 2, h = 16 + side(rng);
+      const RenderParams p = make_render_params(v, lf, w, h);
+      for (int r = 0; r < 40; ++r) {
+        const int x0 = int(rng() % std::uint32_t(w)), y0 = int(rng() % std::uint32_t(h));
+        const int x1 = std::min(w, x0 + side(rng)), y1 = std::min(h, y0 + side(rng));
+        const TileRays rays = tile_rays(p.camera, x0, y0, x1, y1);
+        const FocalRect fr =
+            focal_rect(x0, y0, x1, y1, tile_focal_quad(rays, double(p.focal_depth)));
+        for (std::uint32_t k = 0; k < lf.camera_count(); k += 3) {
+          const FootprintCamera fc = footprint_camera(lf.camera(k), p.camera, p.focal_depth);
+          detail::Poly poly;
+          poly.n = fr.n;
+          for (int j = 0; j < fr.n; ++j) {
+            poly.x[j] = fc.x[0] * fr.px[j] + fc.x[1] * fr.py[j] + fc.x[2];
+            poly.y[j] = fc.y[0] * fr.px[j] + fc.y[1] * fr.py[j] + fc.y[2];
+            poly.z[j] = fc.z[0] * fr.px[j] + fc.z[1] * fr.py[j] + fc.z[2];
+          }
+          TexelRect a{1, 2, 3, 4}, b{1, 2, 3, 4}, c{5, 6, 7, 8};
+          const bool ra = rect_footprint(fc, fr, a);
+          const bool rb = polygon_footprint(fc.frame, poly, fr.error + 1e-6 * fc.frame.ulen, b);
+          scalar += rect_footprint_unclipped(fc, fr, c);
+          ++cases;
+          ASSERT_EQ(ra, rb) << "view " << i << " camera " << k;
+          if (ra) {
+            ASSERT_TRUE(a.x0 == b.x0 && a.x1 == b.x1 && a.y0 == b.y0 && a.y1 == b.y1)
+                << "view " << i << " camera " << k << ": " << a.x0 << ".." << a.x1 << " x "
+                << a.y0 << ".." << a.y1 << " against " << b.x0 << ".." << b.x1 << " x " << b.y0
+                << ".." << b.y1;
+          }
+        }
+      }
+    }
+  }
+  // Both paths must have run often for the comparison to mean anything.
+  EXPECT_GT(scalar, cases / 10);
+  EXPECT_LT(scalar, cases);
+  std::printf("    %llu (rectangle, camera) cases, %llu on the scalar path\n",
+              (unsigned long long)cases, (unsigned long long)scalar);
+}
+
 TEST(PageTesting, FootprintOfATileAtTheCameraIsItsImageRegion) {
   // The rendering camera at light-field camera k, focal plane = S_k: a tile's footprint
   // is the tile's own image region (plus the bilinear reach).
