@@ -151,16 +151,7 @@ Taps make_taps() {
 }  // namespace
 
 void SsimKernel::prepare(int w, int h, const SsimOptions& options) {
-  if (w < kSsimWindow || h < kSsimWindow)
-    throw Error("SSIM (CUDA) needs images of at least " + std::to_string(kSsimWindow) + "x" +
-                std::to_string(kSsimWindow) + " pixels, got " + std::to_string(w) + "x" +
-                std::to_string(h));
-  if (!(options.data_range > 0.0) || !std::isfinite(options.data_range))
-    throw Error("SSIM data range must be positive and finite, got " +
-                std::to_string(options.data_range));
-  if (!(options.k1 > 0.0) || !(options.k2 > 0.0) || !std::isfinite(options.k1) ||
-      !std::isfinite(options.k2))
-    throw Error("SSIM constants K1, K2 must be positive and finite");
+  check_ssim_inputs("SSIM (CUDA)", w, h, w, h, options);
   const int bx = (w + kTile - 1) / kTile, by = (h + kTile - 1) / kTile;
   blocks_ = bx * by;
   if (d_block_sums_.size() < std::size_t(blocks_)) d_block_sums_.resize(blocks_, "SSIM block sums");
@@ -213,19 +204,9 @@ double SsimKernel::result() {
   return m;
 }
 
-namespace {
-template <typename Img>
-void check_same_size(const Img& a, const Img& b) {
-  if (a.width != b.width || a.height != b.height)
-    throw Error("SSIM of images of different sizes: " + std::to_string(a.width) + "x" +
-                std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
-                std::to_string(b.height));
-}
-}  // namespace
-
 SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& background,
                 const SsimOptions& options) {
-  check_same_size(a, b);
+  check_ssim_inputs("SSIM (CUDA)", a.width, a.height, b.width, b.height, options);
   Stream stream;
   DeviceBuffer<std::uint8_t> d_a(a.pixels.size(), "SSIM image a"),
       d_b(b.pixels.size(), "SSIM image b");
@@ -247,7 +228,7 @@ SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& backg
 }
 
 SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
-  check_same_size(a, b);
+  check_ssim_inputs("SSIM (CUDA)", a.width, a.height, b.width, b.height, options);
   Stream stream;
   DeviceBuffer<float> d_a(a.pixels.size(), "SSIM image a"), d_b(b.pixels.size(), "SSIM image b");
   d_a.upload(a.pixels.data(), a.pixels.size(), stream);

@@ -8,6 +8,14 @@
 
 namespace lfc {
 
+double wrap_degrees(double deg) {
+  if (!std::isfinite(deg)) return deg;
+  double w = std::fmod(deg, 360.0);  // (-360, 360)
+  if (w > 180.0) w -= 360.0;
+  if (w <= -180.0) w += 360.0;
+  return w;
+}
+
 double ViewParams::get(int i) const {
   switch (i) {
     case 0: return azimuth_deg;

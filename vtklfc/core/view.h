@@ -55,6 +55,10 @@ struct PinholeCamera {
   }
 };
 
+/// Wraps degrees into (-180, 180] (non-finite values are returned as they are); the
+/// azimuth's one wrap: |wrap_degrees(a - b)| is the angle between azimuths a and b.
+double wrap_degrees(double deg);
+
 /// Unit orbit direction from the centre towards the eye.
 glm::dvec3 orbit_direction(double azimuth_deg, double elevation_deg);
 

@@ -285,19 +285,42 @@ std::uint64_t parse_hex64(const std::string& s, const std::string& file, const c
   return std::stoull(s, nullptr, 16);
 }
 
+// The checks both binary files get before their contents are read: the size the
+// manifest promised, the magic, the format version; then their index (header included)
+// against the manifest's checksum.
+template <class Header>
+Header read_header(Reader& r, const std::string& path, const json& m, const std::string& mpath,
+                   const char* magic, const char* what) {
+  if (r.size() != count(m, "bytes", mpath))
+    fail(path, "is " + std::to_string(r.size()) + " bytes, the manifest says " +
+                   std::to_string(count(m, "bytes", mpath)) + " (truncated or replaced)");
+  Header h;
+  r.read(&h, sizeof h, "the header");
+  if (std::memcmp(h.magic, magic, 8) != 0) fail(path, std::string("is not a ") + what);
+  if (h.version != std::uint32_t(kLightFieldStoreVersion))
+    fail(path, "has format version " + std::to_string(h.version) + ", this build reads " +
+                   std::to_string(kLightFieldStoreVersion));
+  return h;
+}
+
+template <class Header>
+std::vector<std::uint8_t> read_checked_index(Reader& r, const Header& h, std::uint64_t meta_bytes,
+                                             const std::string& path, const json& m,
+                                             const std::string& mpath, const char* what) {
+  std::vector<std::uint8_t> meta(meta_bytes);
+  std::memcpy(meta.data(), &h, sizeof h);
+  r.read(meta.data() + sizeof h, meta_bytes - sizeof h, (std::string("the ") + what).c_str());
+  if (checksum64(meta.data(), meta.size()) !=
+      parse_hex64(text(m, "index_checksum", mpath), mpath, "index_checksum"))
+    fail(path, std::string(what) + " checksum mismatch (corrupt)");
+  return meta;
+}
+
 void read_pages(const std::string& path, const json& m, const std::string& mpath,
                 PageStore& store) {
   const PageLayout& layout = store.layout();
   Reader r(path);
-  if (r.size() != count(m, "bytes", mpath))
-    fail(path, "is " + std::to_string(r.size()) + " bytes, the manifest says " +
-                   std::to_string(count(m, "bytes", mpath)) + " (truncated or replaced)");
-  PagesHeader h;
-  r.read(&h, sizeof h, "the header");
-  if (std::memcmp(h.magic, kPagesMagic, 8) != 0) fail(path, "is not a light-field page file");
-  if (h.version != std::uint32_t(kLightFieldStoreVersion))
-    fail(path, "has format version " + std::to_string(h.version) + ", this build reads " +
-                   std::to_string(kLightFieldStoreVersion));
+  const auto h = read_header<PagesHeader>(r, path, m, mpath, kPagesMagic, "light-field page file");
   if (h.page_size != layout.page_size() || h.page_count != layout.page_count())
     fail(path, "holds " + std::to_string(h.page_count) + " pages of " +
                    std::to_string(h.page_size) + " texels, the manifest's cameras make " +
@@ -309,12 +332,8 @@ void read_pages(const std::string& path, const json& m, const std::string& mpath
   if (h.data_offset != meta_bytes || h.stored > h.page_count ||
       r.size() != meta_bytes + std::uint64_t(h.stored) * page_bytes)
     fail(path, "header does not match the file size (truncated or corrupt)");
-  std::vector<std::uint8_t> meta(meta_bytes);
-  std::memcpy(meta.data(), &h, sizeof h);
-  r.read(meta.data() + sizeof h, meta_bytes - sizeof h, "the page index");
-  if (checksum64(meta.data(), meta.size()) !=
-      parse_hex64(text(m, "index_checksum", mpath), mpath, "index_checksum"))
-    fail(path, "page index checksum mismatch (corrupt)");
+  const std::vector<std::uint8_t> meta =
+      read_checked_index(r, h, meta_bytes, path, m, mpath, "page index");
   std::vector<std::int32_t> index(h.page_count);
   std::memcpy(index.data(), meta.data() + sizeof h, std::size_t(h.page_count) * 4u);
   std::vector<std::uint64_t> sums(h.stored);
@@ -358,16 +377,8 @@ void read_pages(const std::string& path, const json& m, const std::string& mpath
 void read_fallback(const std::string& path, const json& m, const std::string& mpath,
                    FallbackLightField& fb) {
   Reader r(path);
-  if (r.size() != count(m, "bytes", mpath))
-    fail(path, "is " + std::to_string(r.size()) + " bytes, the manifest says " +
-                   std::to_string(count(m, "bytes", mpath)) + " (truncated or replaced)");
-  FallbackHeader h;
-  r.read(&h, sizeof h, "the header");
-  if (std::memcmp(h.magic, kFallbackMagic, 8) != 0)
-    fail(path, "is not a fallback light-field file");
-  if (h.version != std::uint32_t(kLightFieldStoreVersion))
-    fail(path, "has format version " + std::to_string(h.version) + ", this build reads " +
-                   std::to_string(kLightFieldStoreVersion));
+  const auto h =
+      read_header<FallbackHeader>(r, path, m, mpath, kFallbackMagic, "fallback light-field file");
   if (h.camera_count != fb.camera_count() || h.factor != fb.factor())
     fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
                    std::to_string(h.factor) + ", the manifest says " +
@@ -375,12 +386,8 @@ void read_fallback(const std::string& path, const json& m, const std::string& mp
   const std::uint64_t meta_bytes = sizeof h + std::uint64_t(h.camera_count) * sizeof(FallbackEntry);
   if (h.data_offset != meta_bytes || r.size() != meta_bytes + fb.bytes())
     fail(path, "header does not match the file size (truncated or corrupt)");
-  std::vector<std::uint8_t> meta(meta_bytes);
-  std::memcpy(meta.data(), &h, sizeof h);
-  r.read(meta.data() + sizeof h, meta_bytes - sizeof h, "the image table");
-  if (checksum64(meta.data(), meta.size()) !=
-      parse_hex64(text(m, "index_checksum", mpath), mpath, "index_checksum"))
-    fail(path, "image table checksum mismatch (corrupt)");
+  const std::vector<std::uint8_t> meta =
+      read_checked_index(r, h, meta_bytes, path, m, mpath, "image table");
   std::vector<FallbackEntry> entries(h.camera_count);
   std::memcpy(entries.data(), meta.data() + sizeof h, entries.size() * sizeof(FallbackEntry));
   for (std::uint32_t k = 0; k < h.camera_count; ++k) {

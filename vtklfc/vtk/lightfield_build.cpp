@@ -10,6 +10,7 @@
 #include "vtklfc/core/lightfield/camera_layout.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 #include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/stats.h"
 #include "vtklfc/vtk/lightfield_views.h"
 
 namespace lfc::scene {
@@ -63,11 +64,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::uint32_t median(std::vector<std::uint32_t> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 bool same_view(const ViewParams& a, const ViewParams& b) {

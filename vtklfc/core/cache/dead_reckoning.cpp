@@ -10,14 +10,6 @@ void ViewHistory::push(double time_s, const ViewParams& view) {
   frames_.push_back({time_s, view});
 }
 
-double wrap_degrees(double deg) {
-  if (!std::isfinite(deg)) return deg;
-  double w = std::fmod(deg, 360.0);  // (-360, 360)
-  if (w > 180.0) w -= 360.0;
-  if (w <= -180.0) w += 360.0;
-  return w;
-}
-
 void clamp_view(ViewParams& v) {
   v.azimuth_deg = wrap_degrees(v.azimuth_deg);
   v.elevation_deg = std::clamp(v.elevation_deg, -90.0, 90.0);

@@ -36,8 +36,6 @@ struct ParamMotion {
   double acceleration = 0.0;
 };
 
-/// Wraps degrees into (-180, 180].
-double wrap_degrees(double deg);
 /// True for parameters on a circle (the azimuth).
 inline bool is_periodic_param(int i) {
   return i == 0;

@@ -25,11 +25,8 @@ SourceLods make_source_lods(double fallback_factor, double preview_factor) {
 
 bool same_view(const ViewParams& rendered, const ViewParams& current, double tolerance) {
   for (int i = 0; i < ViewParams::kCount; ++i) {
-    double d = std::fabs(rendered.get(i) - current.get(i));
-    if (i == 0) {  // azimuth wraps
-      d = std::fmod(d, 360.0);
-      d = std::fmin(d, 360.0 - d);
-    }
+    const double diff = rendered.get(i) - current.get(i);
+    const double d = std::fabs(i == 0 ? wrap_degrees(diff) : diff);  // the azimuth wraps
     if (!(d <= tolerance)) return false;
   }
   return true;

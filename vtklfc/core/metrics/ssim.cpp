@@ -159,26 +159,33 @@ double sum_pixels(const ImageF& img) {
   return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
 }
 
-std::string size_text(const ImageF& img) {
-  return std::to_string(img.width) + "x" + std::to_string(img.height);
+std::string size_text(int w, int h) {
+  return std::to_string(w) + "x" + std::to_string(h);
 }
 
 }  // namespace
 
-SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
-  if (a.width != b.width || a.height != b.height)
-    throw Error("SSIM of images of different sizes: " + size_text(a) + " and " + size_text(b));
-  if (a.width < kSsimWindow || a.height < kSsimWindow)
-    throw Error("SSIM needs images of at least " + std::to_string(kSsimWindow) + "x" +
-                std::to_string(kSsimWindow) + " pixels, got " + size_text(a));
-  LFC_CHECK(a.pixels.size() == std::size_t(a.width) * a.height &&
-            b.pixels.size() == a.pixels.size());
+void check_ssim_inputs(const char* who, int wa, int ha, int wb, int hb,
+                       const SsimOptions& options) {
+  const std::string name(who);
+  if (wa != wb || ha != hb)
+    throw Error(name + " of images of different sizes: " + size_text(wa, ha) + " and " +
+                size_text(wb, hb));
+  if (wa < kSsimWindow || ha < kSsimWindow)
+    throw Error(name + " needs images of at least " + size_text(kSsimWindow, kSsimWindow) +
+                " pixels, got " + size_text(wa, ha));
   if (!(options.data_range > 0.0) || !std::isfinite(options.data_range))
-    throw Error("SSIM data range must be positive and finite, got " +
+    throw Error(name + ": the data range must be positive and finite, got " +
                 std::to_string(options.data_range));
   if (!(options.k1 > 0.0) || !(options.k2 > 0.0) || !std::isfinite(options.k1) ||
       !std::isfinite(options.k2))
-    throw Error("SSIM constants K1, K2 must be positive and finite");
+    throw Error(name + ": the constants K1, K2 must be positive and finite");
+}
+
+SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
+  check_ssim_inputs("SSIM", a.width, a.height, b.width, b.height, options);
+  LFC_CHECK(a.pixels.size() == std::size_t(a.width) * a.height &&
+            b.pixels.size() == a.pixels.size());
 
   // The common mean of both images: subtracting it keeps the squares small, so that the
   // float window sums lose little to E[x^2] - E[x]^2. The sum also detects NaN and inf.

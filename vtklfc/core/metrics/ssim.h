@@ -36,6 +36,11 @@ struct SsimResult {
   ImageF map;         ///< per-pixel SSIM when SsimOptions::full_map, else empty
 };
 
+/// The checks every SSIM implementation (this one, cuda::SsimKernel) makes before it
+/// reads a pixel: both images w x h alike, at least 11 x 11 pixels, a positive finite data
+/// range and constants. Throws lfc::Error naming `who` and the problem.
+void check_ssim_inputs(const char* who, int wa, int ha, int wb, int hb, const SsimOptions& options);
+
 /// SSIM of two luminance images of the same size, at least 11 x 11 pixels. Throws
 /// lfc::Error on a size mismatch, too small images, non-finite pixels or a data range
 /// that is not positive.
