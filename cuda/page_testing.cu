@@ -232,9 +232,7 @@ __global__ void __launch_bounds__(kThreads, kLevelBlocks)
         const FootprintCamera& fc = fcams[k];
         if (rect_footprint(fc, fr, rect)) {
           pages = page_tree::footprint_pages(rect, P);
-          act = page_tree::stays_open(split, pages, pixels, glm::length(a.points[k] - reg.q), reg, r)
-                    ? 1
-                    : 2;
+          act = page_tree::stays_open(split, rect, P, pixels, a.points[k], reg, r) ? 1 : 2;
         }
         if (act != 1) e |= kSettled;
       }

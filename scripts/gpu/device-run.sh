@@ -21,7 +21,7 @@ fi
 t1=$(date +%s)
 # The render kernel's machine code and resource use, for the notes.
 {
-  grep -A3 "Compiling entry.*\(render_tile_kernel\|frame_prep_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
+  grep -A3 "Compiling entry.*\(render_tile_kernel\|frame_prep_kernel\|level_kernel\|lists_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
     grep -E "entry|Used|spill" | sed -E 's/.*entry function .(_Z[^ ]*).*/\1/; s/_ZN[0-9A-Za-z_]*_cu_[0-9a-f]*//' || true
   if command -v cuobjdump >/dev/null; then
     cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o >"$OUT/ray_sampling.sass"
@@ -84,7 +84,7 @@ t4=$(date +%s)
 # The table last-but-one and the test summary last (the reply carries only the tail).
 echo "== bench (rc $bench_rc)"
 cat "$OUT/bench.txt"
-echo "== kernels"; cat "$OUT/kernels.txt" | tail -12
+echo "== kernels"; cat "$OUT/kernels.txt" | tail -16
 echo "== ncu (full aperture, all resident, device lists)"
 grep -E "^=== |Duration|Executed Ipc A|Issue Slots Busy|Memory Throughput|L1/TEX Hit|Achieved Occupancy|Theoretical Occupancy|Executed Instructions  |Registers Per|Block Limit Reg|==ERR" "$OUT/ncu.txt" | head -40
 echo "== sanitizer"

@@ -259,13 +259,13 @@ TEST(PageTesting, CandidateListsHoldTheNearestCameraOfEveryPixel) {
   EXPECT_GT(checked, 5000);
 }
 
-// rect_footprint takes a scalar path where nothing needs clipping (the GPU keeps it in
-// registers); it must give the polygon path's rectangle to the bit, clipped and NaN cases
-// included, or CPU and GPU page lists would depend on which path ran.
+// rect_footprint projects a rectangle in front of the camera with scalar vertices (the
+// GPU keeps them in registers) and clips only what needs it; it must give the polygon
+// path's rectangle to the bit, clipped cases included.
 TEST(PageTesting, ScalarFootprintEqualsThePolygonPath) {
   std::mt19937 rng(31);
   std::uniform_int_distribution<int> side(1, 64);
-  std::uint64_t cases = 0, scalar = 0;
+  std::uint64_t cases = 0, reading = 0;
   for (int kind = 0; kind < 2; ++kind) {
     const LightField lf = make_lf(kind ? Parameterization::TwoPlane : Parameterization::Spherical,
                                   kind ? 25u : 60u, 0.7, 16);
@@ -282,16 +282,11 @@ TEST(PageTesting, ScalarFootprintEqualsThePolygonPath) {
         for (std::uint32_t k = 0; k < lf.camera_count(); k += 3) {
           const FootprintCamera fc = footprint_camera(lf.camera(k), p.camera, p.focal_depth);
           detail::Poly poly;
-          poly.n = fr.n;
-          for (int j = 0; j < fr.n; ++j) {
-            poly.x[j] = fc.x[0] * fr.px[j] + fc.x[1] * fr.py[j] + fc.x[2];
-            poly.y[j] = fc.y[0] * fr.px[j] + fc.y[1] * fr.py[j] + fc.y[2];
-            poly.z[j] = fc.z[0] * fr.px[j] + fc.z[1] * fr.py[j] + fc.z[2];
-          }
-          TexelRect a{1, 2, 3, 4}, b{1, 2, 3, 4}, c{5, 6, 7, 8};
+          const double dv = rect_polygon(fc, fr, poly);
+          TexelRect a{1, 2, 3, 4}, b{1, 2, 3, 4};
           const bool ra = rect_footprint(fc, fr, a);
-          const bool rb = polygon_footprint(fc.frame, poly, fr.error + 1e-6 * fc.frame.ulen, b);
-          scalar += rect_footprint_unclipped(fc, fr, c);
+          const bool rb = polygon_footprint(fc.frame, poly, dv, b);
+          reading += ra;
           ++cases;
           ASSERT_EQ(ra, rb) << "view " << i << " camera " << k;
           if (ra) {
@@ -304,11 +299,11 @@ TEST(PageTesting, ScalarFootprintEqualsThePolygonPath) {
       }
     }
   }
-  // Both paths must have run often for the comparison to mean anything.
-  EXPECT_GT(scalar, cases / 10);
-  EXPECT_LT(scalar, cases);
-  std::printf("    %llu (rectangle, camera) cases, %llu on the scalar path\n",
-              (unsigned long long)cases, (unsigned long long)scalar);
+  // Footprints that read texels and ones that read none must both be common.
+  EXPECT_GT(reading, cases / 10);
+  EXPECT_LT(reading, cases - cases / 10);
+  std::printf("    %llu (rectangle, camera) cases, %llu reading texels\n",
+              (unsigned long long)cases, (unsigned long long)reading);
 }
 
 TEST(PageTesting, FootprintOfATileAtTheCameraIsItsImageRegion) {

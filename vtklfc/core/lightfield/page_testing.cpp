@@ -121,8 +121,7 @@ void PageTester::test_rect(const Run& run, const Job& j, const TileRegion& reg) 
       const CameraPages& c = run.lf->layout().camera(k);
       if (covered(c, rect, run.page_size)) {
         ++stats_.covered;
-      } else if (page_tree::stays_open(split, page_tree::footprint_pages(rect, run.page_size),
-                                       pixels, glm::length(index.point(k) - reg.q), reg,
+      } else if (page_tree::stays_open(split, rect, run.page_size, pixels, index.point(k), reg,
                                        run.aperture_radius)) {
         ++open;  // its quadrants may need fewer pages
         continue;

@@ -167,6 +167,54 @@ LFC_HOST_DEVICE inline void tap_rect(const FootprintFrame& c, double xmin, doubl
 }
 }  // namespace detail
 
+namespace detail {
+/// The texels bilinear ray sampling may read for image points in the convex polygon `img`
+/// (projected vertices, each off by up to `err` texels). Samples outside [0, W] x [0, H]
+/// are transparent and read nothing: `img` is clipped (in place) against the sides some
+/// vertex lies beyond (the others keep every vertex); all vertices beyond one side:
+/// nothing is read (false).
+LFC_HOST_DEVICE inline bool window_footprint(const FootprintFrame& c, Poly2& img, double err,
+                                             TexelRect& out) {
+  const double w = c.w, h_img = c.h_img;
+  int beyond[4] = {0, 0, 0, 0};
+  for (int i = 0; i < img.n; ++i) {
+    beyond[0] += !(img.x[i] >= -err);
+    beyond[1] += !(img.x[i] <= w + err);
+    beyond[2] += !(img.y[i] >= -err);
+    beyond[3] += !(img.y[i] <= h_img + err);
+  }
+  const Poly2* poly = &img;
+  Poly2 tmp;
+  if (beyond[0] | beyond[1] | beyond[2] | beyond[3]) {
+    for (int side = 0; side < 4; ++side)
+      if (beyond[side] == img.n) return false;
+    Poly2* a = &img;
+    Poly2* b = &tmp;
+    for (int side = 0; side < 4; ++side) {
+      if (!beyond[side]) continue;
+      if (side < 2)
+        clip_axis<false>(*a, side == 1, side == 1 ? w + err : err, *b);
+      else
+        clip_axis<true>(*a, side == 3, side == 3 ? h_img + err : err, *b);
+      Poly2* t = a;
+      a = b;
+      b = t;
+    }
+    if (a->n == 0) return false;
+    poly = a;
+  }
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (int i = 0; i < poly->n; ++i) {
+    xmin = mind(xmin, poly->x[i]);
+    xmax = maxd(xmax, poly->x[i]);
+    ymin = mind(ymin, poly->y[i]);
+    ymax = maxd(ymax, poly->y[i]);
+  }
+  tap_rect(c, xmin, xmax, ymin, ymax, err, out);
+  return true;
+}
+}  // namespace detail
+
 /// The texels of a camera that bilinear ray sampling may read for focal-plane points in
 /// the convex polygon `p` (1 to 4 vertices, as f - u_k in the camera frame (ex, ey, n)),
 /// whose coordinates float ray sampling may get wrong by up to `dv` (clamped to the
@@ -175,7 +223,7 @@ LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const det
                                               double dv, TexelRect& out) {
   using detail::maxd;
   using detail::mind;
-  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
+  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau;
   detail::Poly q;
   // Ray sampling accepts float depth > 1e-4 h; keep every exact point it may accept.
   const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
@@ -196,7 +244,7 @@ LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const det
   }
   const detail::Poly& front = all_front ? p : q;
   // Project; bound the projection error of float ray sampling.
-  detail::Poly2 img, tmp;
+  detail::Poly2 img;
   img.n = front.n;
   double zmin = 1e300, lmax = 0.0;
   for (int i = 0; i < front.n; ++i) {
@@ -206,45 +254,8 @@ LFC_HOST_DEVICE inline bool polygon_footprint(const FootprintFrame& c, const det
     zmin = mind(zmin, front.z[i]);
     lmax = maxd(lmax, maxd(fabs(front.x[i]), fabs(front.y[i])));
   }
-  const double err = detail::projection_error(c, h / zmin, zmin, lmax, dv);
-  // Samples outside [0, W] x [0, H] are transparent and read nothing. Clip against the
-  // sides some vertex lies beyond (the others keep every vertex); all vertices beyond
-  // one side: nothing is read.
-  int beyond[4] = {0, 0, 0, 0};
-  for (int i = 0; i < img.n; ++i) {
-    beyond[0] += !(img.x[i] >= -err);
-    beyond[1] += !(img.x[i] <= w + err);
-    beyond[2] += !(img.y[i] >= -err);
-    beyond[3] += !(img.y[i] <= h_img + err);
-  }
-  const detail::Poly2* poly = &img;
-  if (beyond[0] | beyond[1] | beyond[2] | beyond[3]) {
-    for (int side = 0; side < 4; ++side)
-      if (beyond[side] == img.n) return false;
-    detail::Poly2* a = &img;
-    detail::Poly2* b = &tmp;
-    for (int side = 0; side < 4; ++side) {
-      if (!beyond[side]) continue;
-      if (side < 2)
-        detail::clip_axis<false>(*a, side == 1, side == 1 ? w + err : err, *b);
-      else
-        detail::clip_axis<true>(*a, side == 3, side == 3 ? h_img + err : err, *b);
-      detail::Poly2* t = a;
-      a = b;
-      b = t;
-    }
-    if (a->n == 0) return false;
-    poly = a;
-  }
-  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-  for (int i = 0; i < poly->n; ++i) {
-    xmin = mind(xmin, poly->x[i]);
-    xmax = maxd(xmax, poly->x[i]);
-    ymin = mind(ymin, poly->y[i]);
-    ymax = maxd(ymax, poly->y[i]);
-  }
-  detail::tap_rect(c, xmin, xmax, ymin, ymax, err, out);
-  return true;
+  return detail::window_footprint(c, img, detail::projection_error(c, h / zmin, zmin, lmax, dv),
+                                   out);
 }
 
 /// The texels of camera `cam` that bilinear ray sampling of any pixel of the tile may read
@@ -323,43 +334,68 @@ LFC_HOST_DEVICE inline FocalRect focal_rect(int x0, int y0, int x1, int y1,
   return r;
 }
 
-/// rect_footprint of a four-corner rectangle in the usual case, with every vertex scalar
-/// (the general polygon code keeps its vertices in arrays: local memory on the GPU): the
-/// same expressions in the same order as polygon_footprint, so the same bits. False, with
-/// `out` untouched, where polygon_footprint would clip (a vertex behind the depth limit or
-/// beyond a side of the image, depth errors swamping the limit, NaNs): it then decides.
-LFC_HOST_DEVICE LFC_INLINE bool rect_footprint_unclipped(const FootprintCamera& fc,
-                                                         const FocalRect& r, TexelRect& out) {
+/// The rectangle's (or pixel's) focal-plane polygon in camera `fc`'s frame, as
+/// polygon_footprint takes it; returns its error bound dv.
+LFC_HOST_DEVICE inline double rect_polygon(const FootprintCamera& fc, const FocalRect& r,
+                                           detail::Poly& p) {
+  p.n = r.n;
+  for (int j = 0; j < r.n; ++j) {
+    p.x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
+    p.y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
+    p.z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
+  }
+  return r.error + 1e-6 * fc.frame.ulen;
+}
+
+/// tile_footprint of the rectangle (or pixel) for camera `fc`. A four-corner rectangle
+/// wholly in front of the camera, the usual case, is projected with scalar vertices (the
+/// general polygon code keeps its vertices in arrays: local memory on the GPU), the same
+/// expressions in the same order as polygon_footprint, so the same bits; only a rectangle
+/// beyond a side of the image goes on to window_footprint's clipping, and only one that
+/// needs clipping in depth (or has NaNs) to polygon_footprint.
+LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
+                                               TexelRect& out) {
   using detail::maxd;
   using detail::mind;
   const FootprintFrame& c = fc.frame;
+  const double dv = r.error + 1e-6 * c.ulen;
+  const double z_clip = double(LFCamera::kMinDepthFraction) * c.h * (1.0 - 1e-5) - 2.0 * dv;
   double x[4], y[4], z[4];
-  for (int j = 0; j < 4; ++j) {
+  bool all_front = r.n == 4 && z_clip > 0.0;
+  for (int j = 0; j < 4 && all_front; ++j) {
     x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
     y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
     z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
+    all_front = z[j] >= z_clip;
   }
-  const double dv = r.error + 1e-6 * c.ulen;
-  const double h = c.h, pa = c.pa, pb = c.pb, tau = c.tau, w = c.w, h_img = c.h_img;
-  const double z_clip = double(LFCamera::kMinDepthFraction) * h * (1.0 - 1e-5) - 2.0 * dv;
-  if (!(z_clip > 0.0)) return false;
-  bool all_front = true;
-  for (int j = 0; j < 4; ++j) all_front = all_front && z[j] >= z_clip;
-  if (!all_front) return false;
+  if (!all_front) {
+    detail::Poly p;
+    const double pdv = rect_polygon(fc, r, p);
+    return polygon_footprint(c, p, pdv, out);
+  }
   double ix[4], iy[4];
   double zmin = 1e300, lmax = 0.0;
   for (int i = 0; i < 4; ++i) {
-    const double s = h / z[i];
-    ix[i] = (pa + s * x[i]) / tau;
-    iy[i] = (pb + s * y[i]) / tau;
+    const double s = c.h / z[i];
+    ix[i] = (c.pa + s * x[i]) / c.tau;
+    iy[i] = (c.pb + s * y[i]) / c.tau;
     zmin = mind(zmin, z[i]);
     lmax = maxd(lmax, maxd(fabs(x[i]), fabs(y[i])));
   }
-  const double err = detail::projection_error(c, h / zmin, zmin, lmax, dv);
+  const double err = detail::projection_error(c, c.h / zmin, zmin, lmax, dv);
   bool inside = true;
   for (int i = 0; i < 4; ++i)
-    inside = inside && ix[i] >= -err && ix[i] <= w + err && iy[i] >= -err && iy[i] <= h_img + err;
-  if (!inside) return false;
+    inside = inside && ix[i] >= -err && ix[i] <= c.w + err && iy[i] >= -err &&
+             iy[i] <= c.h_img + err;
+  if (!inside) {
+    detail::Poly2 img;
+    img.n = 4;
+    for (int i = 0; i < 4; ++i) {
+      img.x[i] = ix[i];
+      img.y[i] = iy[i];
+    }
+    return detail::window_footprint(c, img, err, out);
+  }
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (int i = 0; i < 4; ++i) {
     xmin = mind(xmin, ix[i]);
@@ -369,21 +405,6 @@ LFC_HOST_DEVICE LFC_INLINE bool rect_footprint_unclipped(const FootprintCamera& 
   }
   detail::tap_rect(c, xmin, xmax, ymin, ymax, err, out);
   return true;
-}
-
-/// tile_footprint of the rectangle (or pixel) for camera `fc`: the scalar path where no
-/// clipping is needed, else the polygon.
-LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
-                                               TexelRect& out) {
-  if (r.n == 4 && rect_footprint_unclipped(fc, r, out)) return true;
-  detail::Poly p;
-  p.n = r.n;
-  for (int j = 0; j < r.n; ++j) {
-    p.x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
-    p.y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
-    p.z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
-  }
-  return polygon_footprint(fc.frame, p, r.error + 1e-6 * fc.frame.ulen, out);
 }
 
 /// rect_footprint of the single pixel centre (px, py), with the error bound of a
@@ -486,15 +507,16 @@ LFC_HOST_DEVICE inline std::uint64_t footprint_pages(const TexelRect& rect, std:
   return std::uint64_t(rect.x1 / P - rect.x0 / P + 1) * (rect.y1 / P - rect.y0 / P + 1);
 }
 
-/// Whether camera k, whose footprint on a rectangle of `pixels` pixels has `pages` pages,
-/// goes down to the quadrants of a split rectangle (else it is marked now): unless its
-/// aperture holds the rectangle's whole ball (`distance` = |u_k - q|) and the footprint is
-/// dense (every pixel may read it, and the quadrants' boxes would cover about the same).
-LFC_HOST_DEVICE inline bool stays_open(bool split, std::uint64_t pages, std::uint64_t pixels,
-                                       double distance, const TileRegion& reg,
-                                       double aperture_radius) {
-  const bool dense = kDensePixels * pages <= pixels;
-  return split && !(dense && distance + reg.radius <= aperture_radius);
+/// Whether camera k (centre u), whose footprint on a rectangle of `pixels` pixels is
+/// `rect`, goes down to the quadrants of a split rectangle (else it is marked now): unless
+/// its aperture holds the rectangle's whole ball and the footprint is dense (every pixel
+/// may read it, and the quadrants' boxes would cover about the same pages).
+LFC_HOST_DEVICE inline bool stays_open(bool split, const TexelRect& rect, std::uint32_t P,
+                                       std::uint64_t pixels, const glm::dvec3& u,
+                                       const TileRegion& reg, double aperture_radius) {
+  if (!split) return false;
+  const bool dense = kDensePixels * footprint_pages(rect, P) <= pixels;
+  return !(dense && glm::length(u - reg.q) + reg.radius <= aperture_radius);
 }
 
 /// Whether a settled camera's pages are its footprint's rectangle; otherwise one pixel
