@@ -5,6 +5,8 @@
 //   LFC_CUDA_COMPILER  1 whenever nvcc compiles the file (its host and device passes), else 0
 //   LFC_GPU_CODE       1 in nvcc's device pass only: `#if LFC_GPU_CODE` picks a device
 //                      intrinsic inside an LFC_HOST_DEVICE body (never test __CUDA_ARCH__)
+//   LFC_UNROLL         before a loop of constant trip count whose arrays must stay in
+//                      registers on the device (nvcc's #pragma unroll; nothing for g++)
 //   LFC_DCHECK(expr)   a debug check for shared bodies: on the host it throws lfc::Error
 //                      (file, line, expression), on the device it prints them and traps;
 //                      compiled only when LFC_DCHECKS is 1 (default: builds without
@@ -15,10 +17,12 @@
 #define LFC_CUDA_COMPILER 1
 #define LFC_HOST_DEVICE __host__ __device__
 #define LFC_INLINE __forceinline__
+#define LFC_UNROLL _Pragma("unroll")
 #else
 #define LFC_CUDA_COMPILER 0
 #define LFC_HOST_DEVICE
 #define LFC_INLINE inline
+#define LFC_UNROLL
 #endif
 
 #if defined(__CUDA_ARCH__)

@@ -360,22 +360,24 @@ LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const 
   const FootprintFrame& c = fc.frame;
   const double dv = r.error + 1e-6 * c.ulen;
   const double z_clip = double(LFCamera::kMinDepthFraction) * c.h * (1.0 - 1e-5) - 2.0 * dv;
-  double x[4], y[4], z[4];
-  bool all_front = r.n == 4 && z_clip > 0.0;
-  for (int j = 0; j < 4 && all_front; ++j) {
-    x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
-    y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
-    z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
-    all_front = z[j] >= z_clip;
-  }
-  if (!all_front) {
+  auto polygon = [&] {
     detail::Poly p;
     const double pdv = rect_polygon(fc, r, p);
     return polygon_footprint(c, p, pdv, out);
+  };
+  if (!(r.n == 4 && z_clip > 0.0)) return polygon();
+  double x[4], y[4], z[4];
+  bool all_front = true;
+  LFC_UNROLL for (int j = 0; j < 4; ++j) {
+    x[j] = fc.x[0] * r.px[j] + fc.x[1] * r.py[j] + fc.x[2];
+    y[j] = fc.y[0] * r.px[j] + fc.y[1] * r.py[j] + fc.y[2];
+    z[j] = fc.z[0] * r.px[j] + fc.z[1] * r.py[j] + fc.z[2];
+    all_front = all_front && z[j] >= z_clip;
   }
+  if (!all_front) return polygon();
   double ix[4], iy[4];
   double zmin = 1e300, lmax = 0.0;
-  for (int i = 0; i < 4; ++i) {
+  LFC_UNROLL for (int i = 0; i < 4; ++i) {
     const double s = c.h / z[i];
     ix[i] = (c.pa + s * x[i]) / c.tau;
     iy[i] = (c.pb + s * y[i]) / c.tau;
@@ -384,20 +386,20 @@ LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const 
   }
   const double err = detail::projection_error(c, c.h / zmin, zmin, lmax, dv);
   bool inside = true;
-  for (int i = 0; i < 4; ++i)
+  LFC_UNROLL for (int i = 0; i < 4; ++i)
     inside = inside && ix[i] >= -err && ix[i] <= c.w + err && iy[i] >= -err &&
              iy[i] <= c.h_img + err;
   if (!inside) {
     detail::Poly2 img;
     img.n = 4;
-    for (int i = 0; i < 4; ++i) {
+    LFC_UNROLL for (int i = 0; i < 4; ++i) {
       img.x[i] = ix[i];
       img.y[i] = iy[i];
     }
     return detail::window_footprint(c, img, err, out);
   }
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-  for (int i = 0; i < 4; ++i) {
+  LFC_UNROLL for (int i = 0; i < 4; ++i) {
     xmin = mind(xmin, ix[i]);
     xmax = maxd(xmax, ix[i]);
     ymin = mind(ymin, iy[i]);
