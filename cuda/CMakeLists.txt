@@ -31,3 +31,8 @@ set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc
 set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=true;-prec-div=false;-prec-sqrt=false")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+
+# The engine's CUDA backend (cuda/engine mirrors vtklfc/engine): the engine picks it by name.
+target_sources(lfc_cuda PRIVATE engine/lf_backend.cu)
+target_link_libraries(lfc_engine PRIVATE lfc_cuda)
+target_compile_definitions(lfc_engine PRIVATE LFC_ENGINE_HAVE_CUDA=1)

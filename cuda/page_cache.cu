@@ -25,9 +25,10 @@ constexpr int kScatterThreads = 256;
 // page keep all multiprocessors busy even for a handful of large pages.
 constexpr std::uint64_t kScatterChunk = std::uint64_t(kScatterThreads) * 16u * 8u;
 
-__global__ void evict_entries(std::int32_t* table, const std::uint32_t* pages, std::uint32_t n) {
+__global__ void set_entries(std::int32_t* table, const std::uint32_t* pages, std::uint32_t n,
+                            std::int32_t value) {
   const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i < n) table[pages[i]] = kNotResident;
+  if (i < n) table[pages[i]] = value;
 }
 
 struct ScatterDesc {
@@ -411,7 +412,12 @@ void DevicePageCache::flush() {
   }
 }
 
-void DevicePageCache::enqueue_clears(const PageIndex* pages, std::size_t count) {
+void DevicePageCache::mark_empty(const PageIndex* pages, std::size_t count) {
+  enqueue_clears(pages, count, kEmptyPage);
+}
+
+void DevicePageCache::enqueue_clears(const PageIndex* pages, std::size_t count,
+                                     std::int32_t value) {
   // In chunks that fit the descriptor ring: page numbers, then a kernel that clears them.
   const std::size_t chunk = std::size_t(descs_.capacity() / 2 / sizeof(std::uint32_t));
   for (std::size_t b = 0; b < count; b += chunk) {
@@ -421,8 +427,8 @@ void DevicePageCache::enqueue_clears(const PageIndex* pages, std::size_t count) 
     for (std::uint32_t i = 0; i < n; ++i) h[i] = pages[b + i];
     LFC_CUDA_CHECK(cudaMemcpyAsync(descs_.device(off), h, n * sizeof(std::uint32_t),
                                    cudaMemcpyHostToDevice, stream_));
-    evict_entries<<<(n + 255) / 256, 256, 0, stream_>>>(
-        d_table_.data(), reinterpret_cast<const std::uint32_t*>(descs_.device(off)), n);
+    set_entries<<<(n + 255) / 256, 256, 0, stream_>>>(
+        d_table_.data(), reinterpret_cast<const std::uint32_t*>(descs_.device(off)), n, value);
     LFC_CUDA_CHECK_LAUNCH();
     descs_.retire(off, off + n * sizeof(std::uint32_t), stream_);
   }

@@ -128,6 +128,9 @@ class DevicePageCache : public SlotUploader {
   /// since the last flush (on-demand's evict_all may have no upload after it), then marks
   /// the frame ready. The device table equals cache.index_table() once ready.
   void publish();
+  /// Pages found EMPTY after attach (rendered later): their device entries become
+  /// kEmptyPage on the upload stream (the host cache marked them with mark_empty).
+  void mark_empty(const PageIndex* pages, std::size_t count);
   /// Makes `stream` wait (on the device) for the last published frame. Every kernel that
   /// reads view() must be enqueued after this.
   void wait_ready(cudaStream_t stream) const;
@@ -155,8 +158,9 @@ class DevicePageCache : public SlotUploader {
   void stage(const SlotAssignment* uploads, std::size_t count);
   void read_pending();
   void flush();
-  /// Enqueues table[page] = kNotResident for `pages` (descriptor copy + kernel).
-  void enqueue_clears(const PageIndex* pages, std::size_t count);
+  /// Enqueues table[page] = value (kNotResident: evicted) for `pages` (descriptor copy +
+  /// kernel).
+  void enqueue_clears(const PageIndex* pages, std::size_t count, std::int32_t value = kNotResident);
   /// As enqueue_clears, after waiting for renders in flight that read those pages.
   void clear_entries(const PageIndex* pages, std::size_t count);
   void wait_for_readers_of(PageIndex page);

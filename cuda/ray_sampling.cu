@@ -292,6 +292,17 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
   s.synchronize();
 }
 
+void DeviceLightField::update_fallback_image(const FallbackLightField& fallback, std::uint32_t k,
+                                             cudaStream_t stream) {
+  if (!has_fallback() || fallback.bytes() != d_fallback_texels_.bytes() ||
+      k >= fallback.camera_count())
+    throw Error("device light field: fallback image " + std::to_string(k) +
+                " does not belong to this light field's fallback");
+  const FallbackImageInfo& im = fallback.info(k);
+  d_fallback_texels_.upload(fallback.image(k), std::size_t(im.width) * im.height * 4u, stream,
+                            im.offset);
+}
+
 RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const PageTableView& d_table,
                                            const TileCandidatesView& d_tiles) const {
   RaySamplingInputs in;

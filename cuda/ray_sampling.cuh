@@ -45,6 +45,10 @@ class DeviceLightField {
   RaySamplingInputs inputs(const RenderParams& params, const PageTableView& d_table,
                            const TileCandidatesView& d_tiles) const;
   std::uint64_t fallback_bytes() const { return d_fallback_texels_.bytes(); }
+  /// Copies camera k's image of `fallback` (the light field's, as given at construction) to
+  /// the device, on `stream`: the engine renders the fallback progressively.
+  void update_fallback_image(const FallbackLightField& fallback, std::uint32_t k,
+                             cudaStream_t stream);
   bool has_fallback() const { return !d_fallback_texels_.empty(); }
   const LFCamera* cameras() const { return d_cameras_.data(); }
   const CameraPages* pages() const { return d_pages_.data(); }

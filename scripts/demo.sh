@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # README command 1: installs dependencies, builds lfcvr, makes the default synthetic stack
-# (out/sample_stack.tif, kept if it exists) and renders it at full resolution and as the
-# fast preview from four orbit angles with both VTK ray casters into out/demo/, then prints
-# a table of the images with their render times. Rendering needs an X display (VTK here is
-# built for X only): without DISPLAY the script runs its own Xvfb. Safe to run repeatedly.
+# (out/sample_stack.tif, kept if it exists) and runs the LFCVR loop on it headless
+# (`lfcvr session`): from nothing but the stack, a 10-second orbit with two 2-second rests
+# is replayed through the engine (fallback light field first, pages rendered at idle time
+# by probability into the cache, every frame composed per pixel from full volume, cached
+# light field, fallback and preview), then every frame is scored by SSIM against VTK's
+# full-resolution frame. Results under out/demo/session/ (frames.csv, summary.md/json,
+# and the PNGs of every 25th frame); the table is printed last. Rendering needs an X
+# display (VTK here is built for X only): without DISPLAY the script runs its own Xvfb.
+# Safe to run repeatedly.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
@@ -39,39 +44,9 @@ if [ -z "${DISPLAY:-}" ]; then
   echo "demo: rendering on a private Xvfb, DISPLAY=$DISPLAY"
 fi
 
-size=512x512
-rows=()
-for mapper in gpu cpu; do
-  for az in 30 120 210 300; do
-    for quality in full preview; do
-      name=$(printf "%s_%s_az%03d.png" "$quality" "$mapper" "$az")
-      # Three frames: the first also uploads the volume and compiles shaders; the warm
-      # time is the mean of the other two.
-      log=$("$lfcvr" render --stack "$stack" --out "out/demo/$name" --size "$size" \
-        --azimuth "$az" --elevation 25 --distance 2.6 --quality "$quality" --mapper "$mapper" --repeat 3 --quiet)
-      first=$(sed -n 's/.*first frame \([0-9.]*\) s.*/\1/p' <<<"$log")
-      warm=$(sed -n 's/.*then \([0-9.]*\) s mean.*/\1/p' <<<"$log")
-      rows+=("$name|$mapper|$quality|$az|$first|$warm")
-      echo "demo: out/demo/$name  ($mapper, $quality, warm ${warm} s)"
-    done
-  done
-done
-
+# The viewer (issue 15) is not built yet: the demo runs its headless session.
+"$lfcvr" session --stack "$stack" --size 480x270 --cameras 256 --frames 150 \
+  --idle 50% --out out/demo/session --images-every 25
 echo
-echo "Renders of $stack ($size, elevation 25, distance 2.6 R; Mesa llvmpipe unless a GPU is present):"
-printf "  %-26s %-6s %-8s %8s %12s %10s %9s\n" file mapper quality azimuth "first [s]" "warm [s]" speedup
-declare -A full_warm
-for r in "${rows[@]}"; do
-  IFS='|' read -r name mapper quality az first warm <<<"$r"
-  [ "$quality" = full ] && full_warm["$mapper$az"]=$warm
-done
-for r in "${rows[@]}"; do
-  IFS='|' read -r name mapper quality az first warm <<<"$r"
-  speed=""
-  if [ "$quality" = preview ]; then
-    speed=$(awk -v f="${full_warm[$mapper$az]}" -v p="$warm" 'BEGIN { if (p > 0) printf "%.1fx", f / p }')
-  fi
-  printf "  %-26s %-6s %-8s %8s %12s %10s %9s\n" "$name" "$mapper" "$quality" "$az" "$first" "$warm" "$speed"
-done
-echo
-echo "demo: the images are in $(pwd)/out/demo/"
+echo "demo: out/demo/session/summary.md, frames.csv and images/ (composed, source-colour and"
+echo "      full-resolution PNGs of every 25th frame) are in $(pwd)/out/demo/session/"

@@ -2,6 +2,7 @@
 # executable <area>_<module>_test, linked against that area's library. Test names follow
 # `TEST(Module, Behaviour)` and every TEST is its own ctest case.
 add_subdirectory(core)
+add_subdirectory(engine)
 if(LFC_WITH_IO)
   add_subdirectory(io)
 endif()

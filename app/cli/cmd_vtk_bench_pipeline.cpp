@@ -2,8 +2,9 @@
 // z-stack is loaded, its light field built through VTK (or read from a store), and every
 // frame of a navigation trace is rendered three ways: the VTK full-resolution frame (the
 // reference), the VTK fast preview at several levels of detail, and the light-field frame at
-// several apertures, with every stored page resident (CUDA LightFieldRenderer when the
-// binary has the CUDA backend and a device is present, else the CPU renderer). Each frame's
+// several apertures, through the engine's light-field backend (vtklfc/engine: CUDA when the
+// binary has it and a device is present, else the CPU) with a cache that holds every stored
+// page, each loaded the first time a view reads it (outside the timed render). Each frame's
 // preview and light-field renderings are scored by SSIM against the full-resolution frame
 // of the same view. Output: frames.csv (one row per frame and setting), summary.md and
 // summary.json (per setting: median / p95 time, mean / min SSIM, speed-up over full
@@ -12,8 +13,8 @@
 // Timing: all settings of a frame are rendered one after the other (side by side), each
 // setting `--repeat` times with the frame's median kept, after `--warmup` untimed renders
 // of every setting; VTK times are Render() plus the RGBA read-back (which waits for the
-// GPU), light-field times the frame until it is in host memory, and on the GPU also the
-// render between CUDA events. Summaries are over the trace's frames.
+// GPU), light-field times the ray sampling plus the composition until the frame is in host
+// memory. Summaries are over the trace's frames.
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -28,7 +29,6 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "app/cli/bench_pipeline.h"
 #include "app/cli/commands.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/atomic_file.h"
@@ -40,6 +40,7 @@
 #include "vtklfc/core/trace/trace_generate.h"
 #include "vtklfc/core/trace/trace_json.h"
 #include "vtklfc/core/view.h"
+#include "vtklfc/engine/engine.h"
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
@@ -48,6 +49,7 @@
 #include "vtklfc/vtk/lightfield_views.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/page_renderer.h"
+#include "vtklfc/vtk/vtk_volume_renderer.h"
 
 namespace lfcvr {
 
@@ -55,45 +57,6 @@ namespace {
 
 using namespace vtkcli;
 namespace fs = std::filesystem;
-
-// ------------------------------------------------------------------ CPU backend
-
-/// Light-field frames by the CPU ray sampling of core, SSIM by the CPU SSIM.
-class CpuLfBackend final : public pipeline::LfBackend {
- public:
-  CpuLfBackend(const pipeline::LfInputs& in, std::string why) : in_(in), why_(std::move(why)) {
-    options_.threads = in.threads;
-  }
-  std::string name() const override { return "cpu"; }
-  std::string description() const override {
-    const unsigned t =
-        in_.threads > 0 ? unsigned(in_.threads) : std::thread::hardware_concurrency();
-    return "CPU ray sampling (render_view_cpu, " + std::to_string(t) + " threads; " + why_ +
-           "); all " + std::to_string(in_.pages->stored_count()) +
-           " stored pages resident in host memory; SSIM on the CPU";
-  }
-  pipeline::LfFrameTimes render(const lfc::ViewParams& view, lfc::LightFieldFrame& out) override {
-    const auto t0 = Clock::now();
-    lfc::render_view_cpu(*in_.lf, view, in_.width, in_.height, in_.pages->table_view(),
-                         in_.fallback->view(), out, 16, options_);
-    pipeline::LfFrameTimes t;
-    t.host_ms = 1e3 * since(t0);
-    return t;
-  }
-  void set_reference(const lfc::ImageRGBA8& reference) override { reference_ = reference; }
-  double ssim_vs_reference(const lfc::ImageRGBA8& image) override {
-    return lfc::ssim(image, reference_, in_.background).mean;
-  }
-  double ssim_last_frame(const lfc::LightFieldFrame& last) override {
-    return ssim_vs_reference(last.colour);
-  }
-
- private:
-  pipeline::LfInputs in_;
-  std::string why_;
-  lfc::CpuRenderOptions options_;
-  lfc::ImageRGBA8 reference_;
-};
 
 // ------------------------------------------------------------------ arguments
 
@@ -345,8 +308,11 @@ void run_pipeline(PipelineArgs& a) {
   if (!a.save_lf.empty() && !a.lf_dir.empty())
     throw lfc::Error("--save-lf writes a light field this run builds; it cannot be used with --lf");
 
-  if (a.lf_renderer == "cuda" && !pipeline::cuda_backend_factory())
-    throw lfc::Error("--lf-renderer cuda: this lfcvr is built without CUDA");
+  {
+    const auto names = lfc::engine::backend_names();
+    if (a.lf_renderer == "cuda" && std::find(names.begin(), names.end(), "cuda") == names.end())
+      throw lfc::Error("--lf-renderer cuda: this lfcvr is built without CUDA");
+  }
 
   auto scene = load_scene(a.stack);
   lfc::scene::OffscreenRenderer vtk(scene, mapper);
@@ -430,30 +396,37 @@ void run_pipeline(PipelineArgs& a) {
   print_shape(lf, pages.stored_count(), pages.empty_count(), pages.missing_count(),
               fallback.bytes(), scene->volume().grid().unit);
 
-  // 2. The light-field renderer: CUDA when built in and a device answers, else the CPU.
-  pipeline::LfInputs inputs;
-  inputs.lf = &lf;
-  inputs.pages = &pages;
-  inputs.fallback = &fallback;
-  inputs.width = w;
-  inputs.height = h;
-  inputs.threads = a.threads;
-  inputs.background = background;
-  std::unique_ptr<pipeline::LfBackend> backend;
-  std::string why_cpu = "asked for with --lf-renderer cpu";
-  if (a.lf_renderer != "cpu") {
-    if (pipeline::cuda_backend_factory()) {
-      std::string why;
-      backend = pipeline::cuda_backend_factory()(inputs, why);
-      if (!backend) why_cpu = why;
-    } else {
-      why_cpu = "this lfcvr is built without CUDA";
-    }
-    if (!backend && a.lf_renderer == "cuda") throw lfc::Error("--lf-renderer cuda: " + why_cpu);
-    if (!backend) std::printf("light field on the CPU: %s\n", why_cpu.c_str());
-  }
-  if (!backend) backend = std::make_unique<CpuLfBackend>(inputs, why_cpu);
-  std::printf("light-field frames: %s\n", backend->description().c_str());
+  // 2. The light-field renderer: the engine's backend (CUDA when built in and a device
+  // answers, else the CPU), seeded with the store and a cache that holds all of it; no
+  // preview, no idle rendering: every pixel is the light field's.
+  lfc::engine::EngineSettings es;
+  es.width = w;
+  es.height = h;
+  es.backend = a.lf_renderer;
+  es.threads = a.threads;
+  es.strategy = "lru";
+  es.preview = lfc::engine::PreviewMode::Never;
+  const std::uint64_t page_bytes = std::uint64_t(lf.page_size()) * lf.page_size() * 4u;
+  es.cache_bytes = std::max<std::uint64_t>(page_bytes, pages.stored_count() * page_bytes);
+  es.upload_budget = lfc::Budget::pages(double(lf.layout().page_count()));
+  const std::uint32_t stored_pages = pages.stored_count();
+  const std::size_t stored_bytes = pages.stored_bytes();  // the engine takes the store
+  lfc::scene::VtkVolumeRenderer engine_vr(scene, lf, mapper);  // unused: nothing to render
+  lfc::engine::Engine engine(lf, engine_vr, es, &pages, &fallback);
+  if (!engine.backend_note().empty())
+    std::printf("light field on the CPU: %s\n", engine.backend_note().c_str());
+  const std::string lf_desc = engine.backend().description() + "; all " +
+                              std::to_string(stored_pages) +
+                              " stored pages in the cache, each loaded the first time a view "
+                              "reads it (not timed)";
+  std::printf("light-field frames: %s\n", lf_desc.c_str());
+  double engine_time = 0.0;
+  // One light-field frame: the cache step (loads, not timed), then render + compose.
+  const auto lf_frame = [&](const lfc::ViewParams& v) {
+    engine_time += 1e-3;
+    const lfc::engine::FrameResult& r = engine.frame(v, engine_time);
+    return r;
+  };
 
   // 3. The trace and its views.
   const std::string views = a.views.empty() ? (a.trace.empty() ? "between" : "as-is") : a.views;
@@ -485,11 +458,10 @@ void run_pipeline(PipelineArgs& a) {
   // Warm-up: volume upload, shader compilation, downsampled copies, device buffers.
   {
     const lfc::PinholeCamera pin = lfc::make_pinhole(fviews[0].view, scene->bounds(), w, h);
-    lfc::LightFieldFrame frame;
     for (int i = 0; i < a.warmup; ++i) {
       vtk.render(pin, lfc::scene::RenderQuality::full());
       for (double lod : a.lods) vtk.render(pin, lfc::scene::RenderQuality::preview(lod));
-      for (double ap : a.apertures) backend->render(with_aperture(fviews[0].view, ap), frame);
+      for (double ap : a.apertures) lf_frame(with_aperture(fviews[0].view, ap));
     }
   }
 
@@ -497,7 +469,6 @@ void run_pipeline(PipelineArgs& a) {
                          "eye_to_nearest_spacings", "method", "setting", "lod_or_aperture", "ms",
                          "device_ms", "ssim", "missing_fraction", "backend"});
   InterruptGuard interrupt;
-  nlohmann::json ssim_check = nlohmann::json::array();
   for (std::size_t f = 0; f < fviews.size(); ++f) {
     if (g_interrupted) throw lfc::Cancelled();
     const lfc::ViewParams& view = fviews[f].view;
@@ -536,7 +507,6 @@ void run_pipeline(PipelineArgs& a) {
       s.ssim.push_back(1.0);
       add_row(s, s.ms.back(), -1, 1.0, 0.0, "vtk");
       line += "full " + fmt(s.ms.back(), 2) + " ms";
-      backend->set_reference(reference);
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_vtk_full.png",
                            lfc::scene::over_background(reference, 0, 0, 0));
@@ -549,46 +519,35 @@ void run_pipeline(PipelineArgs& a) {
         img = vtk.render(pin, lfc::scene::RenderQuality::preview(lod));
         t.push_back(1e3 * vtk.last_render_seconds());
       }
-      const double q = backend->ssim_vs_reference(img);
+      const double q = lfc::ssim(img, reference, background).mean;
       s.ms.push_back(median(t));
       s.ssim.push_back(q);
       add_row(s, s.ms.back(), -1, q, 0.0, "vtk");
       line += "; lod " + fmt_g(lod) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q, 3) + ")";
-      if (f == 0 && backend->name() == "cuda") {
-        const double host = lfc::ssim(img, reference, background).mean;
-        ssim_check.push_back({{"what", "vtk preview " + s.setting}, {"cuda", q}, {"cpu", host}});
-      }
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_vtk_lod" + fmt_g(lod) + ".png",
                            lfc::scene::over_background(img, 0, 0, 0));
     }
     for (double ap : a.apertures) {
       Setting& s = settings[si++];
-      std::vector<double> t, td;
-      lfc::LightFieldFrame frame;
+      std::vector<double> t;
       const lfc::ViewParams v = with_aperture(view, ap);
+      double missing = 0.0;
       for (int r = 0; r < a.repeat; ++r) {
-        const pipeline::LfFrameTimes ft = backend->render(v, frame);
-        t.push_back(ft.host_ms);
-        if (ft.device_ms >= 0) td.push_back(ft.device_ms);
+        const lfc::engine::FrameResult& fr = lf_frame(v);
+        t.push_back(fr.light_field_ms + fr.compose_ms);
+        missing = fr.missing_fraction;
       }
-      const double q = backend->ssim_last_frame(frame);
+      const lfc::ImageRGBA8& colour = engine.composed().colour;
+      const double q = lfc::ssim(colour, reference, background).mean;
       s.ms.push_back(median(t));
-      if (!td.empty()) s.device_ms.push_back(median(td));
       s.ssim.push_back(q);
-      s.missing.push_back(frame.missing_fraction());
-      add_row(s, s.ms.back(), td.empty() ? -1.0 : s.device_ms.back(), q, s.missing.back(),
-              backend->name());
-      line += "; LF a" + fmt_g(ap) + " " + fmt(s.ms.back(), 2) + " ms";
-      if (!td.empty()) line += " (GPU " + fmt(s.device_ms.back(), 3) + ")";
-      line += " (" + fmt(q, 3) + ")";
-      if (f == 0 && backend->name() == "cuda") {
-        const double host = lfc::ssim(frame.colour, reference, background).mean;
-        ssim_check.push_back({{"what", "light field " + s.setting}, {"cuda", q}, {"cpu", host}});
-      }
+      s.missing.push_back(missing);
+      add_row(s, s.ms.back(), -1.0, q, s.missing.back(), engine.backend().name());
+      line += "; LF a" + fmt_g(ap) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q, 3) + ")";
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_lf_a" + fmt_g(ap) + ".png",
-                           lfc::scene::over_background(frame.colour, 0, 0, 0));
+                           lfc::scene::over_background(colour, 0, 0, 0));
     }
     if (!a.stack.quiet)
       std::printf("frame %zu/%zu az %.1f el %.1f: %s\n", f + 1, fviews.size(), view.azimuth_deg,
@@ -611,13 +570,13 @@ void run_pipeline(PipelineArgs& a) {
   j["stack"] = {{"path", a.stack.stack}, {"shape", shape}};
   j["frame_size"] = {{"width", w}, {"height", h}};
   j["vtk"] = vtk_desc;
-  j["light_field_renderer"] = backend->description();
+  j["light_field_renderer"] = lf_desc;
   j["light_field"] = {{"cameras", lf.camera_count()},
                       {"pages", lf.layout().page_count()},
-                      {"stored_pages", pages.stored_count()},
+                      {"stored_pages", stored_pages},
                       {"page_size", lf.page_size()},
                       {"texel", lf.texel_size()},
-                      {"stored_mib", double(pages.stored_bytes()) / (1 << 20)},
+                      {"stored_mib", double(stored_bytes) / (1 << 20)},
                       {"build", build_json}};
   j["trace"] = {{"name", trace.name},
                 {"frames", fviews.size()},
@@ -627,10 +586,9 @@ void run_pipeline(PipelineArgs& a) {
                  {"warmup", a.warmup},
                  {"note",
                   "per frame: median of repeat renders; summary: over the frames; VTK: Render() + "
-                  "RGBA read-back; light field: until the frame is in host memory (device_ms: "
-                  "CUDA events around the render)"}};
+                  "RGBA read-back; light field: ray sampling and composition until the frame is "
+                  "in host memory"}};
   j["ssim"] = lfc::ssim_variant({}, background);
-  if (!ssim_check.empty()) j["ssim_cuda_vs_cpu_frame0"] = ssim_check;
   nlohmann::json rows = nlohmann::json::array();
   for (std::size_t i = 0; i < settings.size(); ++i) {
     const Summary& m = sums[i];
@@ -651,15 +609,15 @@ void run_pipeline(PipelineArgs& a) {
   md << "# lfcvr bench pipeline: " << stack_name << "\n\n";
   md << "- stack: `" << a.stack.stack << "` (" << shape << "), frames " << w << " x " << h << "\n";
   md << "- VTK frames: " << vtk_desc << "\n";
-  md << "- light field: " << lf.camera_count() << " cameras, " << pages.stored_count()
+  md << "- light field: " << lf.camera_count() << " cameras, " << stored_pages
      << " stored pages of " << lf.page_size() << " x " << lf.page_size() << " ("
-     << fmt(double(pages.stored_bytes()) / (1 << 20), 1) << " MiB); "
+     << fmt(double(stored_bytes) / (1 << 20), 1) << " MiB); "
      << (a.lf_dir.empty()
              ? "built in " + fmt(build_json["total_seconds"].get<double>(), 2) + " s (" +
                    fmt(build_json["ms_per_camera_image"].get<double>(), 2) + " ms per camera image)"
              : "read from " + a.lf_dir)
      << "\n";
-  md << "- light-field frames: " << backend->description() << "\n";
+  md << "- light-field frames: " << lf_desc << "\n";
   md << "- trace: " << trace.name << ", " << fviews.size() << " frames, views " << views
      << " (eye to nearest camera: " << fmt(nearest_mean, 2) << " spacings on average)\n";
   md << "- timing: per frame the median of " << a.repeat << " renders after " << a.warmup
@@ -688,10 +646,6 @@ void run_pipeline(PipelineArgs& a) {
                                std::to_string(fviews.size()) + " frames"));
   std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png, trace.json%s\n",
               out.c_str(), a.images ? ", images/" : "");
-  for (const auto& c : ssim_check)
-    std::printf("SSIM check, frame 0, %s: CUDA %.6f, CPU %.6f\n",
-                c["what"].get<std::string>().c_str(), c["cuda"].get<double>(),
-                c["cpu"].get<double>());
 
   // The table last.
   std::printf("\n%-12s %-13s %10s %10s %10s %9s %9s %9s\n", "method", "setting", "median_ms",

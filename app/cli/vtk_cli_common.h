@@ -24,9 +24,9 @@
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/view.h"
-#include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/page_renderer.h"
+#include "vtklfc/vtk/stack_scene.h"
 #include "vtklfc/vtk/x_display.h"
 
 namespace lfcvr::vtkcli {
@@ -157,21 +157,15 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
 
 inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
   lfc::scene::require_x_display();  // before a possibly long load
-  lfc::io::ReadOptions opt;
-  opt.channel = a.channel;
-  opt.time = a.time;
-  const auto t0 = Clock::now();
-  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
-  const lfc::VolumeGrid& g = volume->grid();
-  const auto tf =
-      lfc::scene::default_transfer_function(*volume, lfc::scene::parse_preset(a.preset));
-  auto scene = std::make_shared<lfc::scene::VolumeScene>(volume, tf);
+  double seconds = 0.0;
+  auto scene = lfc::scene::load_stack_scene({a.stack, a.channel, a.time, a.preset}, &seconds);
+  const lfc::VolumeGrid& g = scene->volume().grid();
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
                 " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",
-                a.stack.c_str(), g.nx, g.ny, g.nz, lfc::to_string(volume->type()), g.spacing.x,
-                g.spacing.y, g.spacing.z, g.unit.c_str(), since(t0),
-                lfc::scene::describe(tf).c_str());
+                a.stack.c_str(), g.nx, g.ny, g.nz, lfc::to_string(scene->volume().type()),
+                g.spacing.x, g.spacing.y, g.spacing.z, g.unit.c_str(), seconds,
+                lfc::scene::describe(scene->transfer_function()).c_str());
   return scene;
 }
 

@@ -14,3 +14,11 @@ lfc_target_defaults(vtklfc)
 vtk_module_autoinit(TARGETS vtklfc MODULES ${VTK_LIBRARIES})
 # Light-field pages through the VTK scene, complete builds, the SSIM-vs-cameras curve.
 target_sources(vtklfc PRIVATE page_renderer.cpp lightfield_build.cpp lightfield_views.cpp)
+# The engine's volume renderer (engine/volume_renderer.h) through VTK.
+target_sources(vtklfc PRIVATE vtk_volume_renderer.cpp)
+target_link_libraries(vtklfc PUBLIC lfc_engine)
+# Opening a stack (lfc_io's reader) into a scene.
+if(LFC_WITH_IO)
+  target_sources(vtklfc PRIVATE stack_scene.cpp)
+  target_link_libraries(vtklfc PUBLIC lfc_io)
+endif()

@@ -40,11 +40,58 @@ CacheFrameDriver::CacheFrameDriver(PageCache& cache, const ViewPageQuery& query,
 
 std::size_t CacheFrameDriver::max_loads_hint() const {
   const std::size_t slots = std::size_t(cache_.slot_count());
-  if (budget_.deterministic()) return std::min(budget_.page_limit(cache_.page_bytes()), slots);
-  // Wall clock: plan a margin beyond what the measured copy rate lets the frame upload.
-  if (ms_per_page_ <= 0.0) return slots;
-  const double est = budget_.amount / ms_per_page_ * 1.5 + 64.0;
-  return est >= double(slots) ? slots : std::size_t(est);
+  std::size_t loads = slots;
+  if (budget_.deterministic()) {
+    loads = std::min(budget_.page_limit(cache_.page_bytes()), slots);
+  } else if (ms_per_page_ > 0.0) {
+    // Wall clock: plan a margin beyond what the measured copy rate lets the frame upload.
+    const double est = budget_.amount / ms_per_page_ * 1.5 + 64.0;
+    loads = est >= double(slots) ? slots : std::size_t(est);
+  }
+  // The idle-time renderer's queue comes from the same ranking, past this frame's loads.
+  return loads + extra_plan_;
+}
+
+void CacheFrameDriver::set_render_source(const PageSource* source, std::size_t extra_plan) {
+  render_source_ = source;
+  extra_plan_ = source ? extra_plan : 0;
+}
+
+void CacheFrameDriver::page_rendered_empty(PageIndex page) {
+  if (cache_.state(page) == CacheState::NotResident) cache_.mark_empty(page);
+}
+
+std::size_t CacheFrameDriver::load_outside_frame(const PageIndex* pages, std::size_t count) {
+  std::size_t loaded = 0;
+  batch_.clear();
+  for (std::size_t i = 0; i < count; ++i) {
+    const PageIndex p = pages[i];
+    if (cache_.state(p) != CacheState::NotResident) continue;
+    if (render_source_ && !render_source_->page_rendered(p)) continue;
+    std::int32_t slot = cache_.start_load(p, 0.f);
+    while (slot < 0 && idle_victim_ < plan_.evictions.size()) {
+      const PageIndex v = plan_.evictions[idle_victim_++];
+      if (cache_.state(v) != CacheState::Resident) continue;
+      if (std::binary_search(current_.begin(), current_.end(), v)) continue;
+      cache_.evict(v);
+      slot = cache_.start_load(p, 0.f);
+    }
+    if (slot < 0) break;
+    batch_.push_back({p, slot});
+  }
+  if (uploader_ && !batch_.empty()) {
+    try {
+      uploader_->upload(batch_.data(), batch_.size());
+    } catch (...) {
+      for (const SlotAssignment& a : batch_) cache_.abort_load(a.page);
+      throw;
+    }
+  }
+  for (const SlotAssignment& a : batch_) {
+    cache_.commit_load(a.page);
+    ++loaded;
+  }
+  return loaded;
 }
 
 const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view) {
@@ -83,7 +130,17 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
 
   // 3. Evictions and loads under the budget.
   if (plan_.evict_all) cache_.evict_all();
-  for (std::size_t i = 0; i < plan_.loads.size(); ++i) cache_.enqueue(plan_.loads[i]);
+  unrendered_.clear();
+  idle_victim_ = 0;
+  for (std::size_t i = 0; i < plan_.loads.size(); ++i) {
+    const PageIndex p = plan_.loads[i];
+    if (render_source_ && !render_source_->page_rendered(p)) {
+      unrendered_.push_back(p);
+      continue;
+    }
+    cache_.enqueue(p);
+  }
+  report_.not_rendered = std::uint32_t(unrendered_.size());
   const std::size_t limit = budget_.page_limit(cache_.page_bytes());
   const bool clocked = !budget_.deterministic();
   const Clock::time_point deadline =

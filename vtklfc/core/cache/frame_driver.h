@@ -10,6 +10,7 @@
 
 #include "vtklfc/core/cache/budget.h"
 #include "vtklfc/core/cache/cpu_slot_pool.h"
+#include "vtklfc/core/cache/page_source.h"
 #include "vtklfc/core/cache/strategy.h"
 
 namespace lfc {
@@ -29,6 +30,9 @@ struct FrameReport {
   double integrate_ms = 0.0;     ///< strategy: probability integration (summing, normalizing)
   double select_ms = 0.0;        ///< strategy: everything else (ranking, partial selection, plan)
   double upload_ms = 0.0;        ///< evictions, texel copies and commits
+  /// Planned loads skipped because their page has not been rendered yet (they are handed
+  /// to the idle-time renderer: unrendered_ranked()).
+  std::uint32_t not_rendered = 0;
 
   std::uint32_t required_nonempty() const { return required - required_empty; }
   /// Fraction of required non-empty pages served by the cache without an upload this frame
@@ -58,6 +62,23 @@ class CacheFrameDriver {
   const std::vector<PageIndex>& current_pages() const { return current_; }
   const ViewHistory& history() const { return history_; }
 
+  // -- pages that do not exist yet (the engine renders them at idle time).
+  /// Loads are checked against `source->page_rendered()`: a planned page that has not been
+  /// rendered is not loaded (it costs no budget) but collected, in plan order, for the
+  /// idle-time renderer. `extra_plan` is added to the strategy's max_loads, so that its
+  /// ranking reaches beyond what this frame can upload (the idle renderer's queue).
+  /// Null source: every page exists (the default).
+  void set_render_source(const PageSource* source, std::size_t extra_plan);
+  /// The last frame's planned pages that have not been rendered, highest rank first.
+  const std::vector<PageIndex>& unrendered_ranked() const { return unrendered_; }
+  /// A page rendered (outside a frame) turned out EMPTY: NOT_RESIDENT -> EMPTY.
+  void page_rendered_empty(PageIndex page);
+  /// Loads rendered pages outside a frame's budget (idle time pays for them), into free
+  /// slots first, then in place of the last plan's eviction candidates that are still
+  /// resident and not read by the last frame. Returns the pages loaded; the rest stay
+  /// NOT_RESIDENT (the next frames' plans decide). Pages not NOT_RESIDENT are skipped.
+  std::size_t load_outside_frame(const PageIndex* pages, std::size_t count);
+
  private:
   std::size_t max_loads_hint() const;
 
@@ -74,6 +95,10 @@ class CacheFrameDriver {
   std::uint64_t frame_ = 0;
   double ms_per_page_ = 0.0;  // running estimate for wall-clock budgets
   std::vector<SlotAssignment> batch_;
+  const PageSource* render_source_ = nullptr;
+  std::size_t extra_plan_ = 0;
+  std::vector<PageIndex> unrendered_;
+  std::size_t idle_victim_ = 0;  // next of plan_.evictions that load_outside_frame may take
 };
 
 }  // namespace lfc

@@ -18,6 +18,14 @@ class PageSource {
   /// Writes the page's P*P premultiplied RGBA8 texels, row-major, to dst (P*P*4 bytes);
   /// texels outside the camera image are zero. Throws lfc::Error when it cannot.
   virtual void read_page(PageIndex page, std::uint8_t* dst) const = 0;
+  /// False while the page has not been rendered yet (the engine renders pages at idle
+  /// time): such a page cannot be loaded, the renderer reads the fallback for it, and the
+  /// frame driver hands it to the idle-time renderer instead. Sources that hold every page
+  /// keep the default.
+  virtual bool page_rendered(PageIndex page) const {
+    (void)page;
+    return true;
+  }
 };
 
 }  // namespace lfc

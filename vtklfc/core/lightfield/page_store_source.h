@@ -1,6 +1,6 @@
 // The cache's PageSource (core/cache/page_source.h) over a host PageStore: what the cache
-// loads into its slots when the light field lives in host memory (rendered by the idle
-// filler or read from a store folder).
+// loads into its slots when the light field lives in host memory (rendered at idle time
+// by the engine or read from a store folder).
 #pragma once
 
 #include <cstring>
@@ -20,6 +20,9 @@ class PageStoreSource : public PageSource {
   const PageLayout& layout() const override { return store_.layout(); }
   bool page_is_empty(PageIndex page) const override {
     return store_.state(page) == PageState::Empty;
+  }
+  bool page_rendered(PageIndex page) const override {
+    return store_.state(page) != PageState::Missing;
   }
   /// Copies a stored page; an EMPTY page reads as zeros; a page not rendered yet is an
   /// error (the caller asked for texels that do not exist).

@@ -1,0 +1,71 @@
+// The engine's CUDA backend against its CPU backend: the same session (analytic scene,
+// model clock, pages rendered at idle time, the full frame at rest) gives the same frames,
+// pixel for pixel, and the same sources and reports.
+#include <gtest/gtest.h>
+
+#include "tests/cuda/gpu_test_support.h"
+#include "tests/engine/analytic_renderer.h"
+#include "vtklfc/engine/engine.h"
+#include "vtklfc/engine/session.h"
+
+namespace lfc::testing {
+namespace {
+
+struct Frames {
+  std::vector<ImageRGBA8> colour;
+  std::vector<ImageGray8> sources;
+  std::vector<double> missing;
+  std::vector<std::uint32_t> loaded;
+};
+
+Frames run(const std::string& backend, double aperture) {
+  const LightField lf = cube_light_field(Parameterization::Spherical, 64, 0.5, 16);
+  DiscScene scene;
+  scene.centre = lf.bounds().center();
+  scene.radius = 12.0;
+  scene.period = 6.0;
+  AnalyticRenderer renderer(lf, scene);
+  engine::EngineSettings s;
+  s.width = 96;
+  s.height = 64;
+  s.backend = backend;
+  s.threads = 1;
+  s.cache_bytes = 300ull * 16 * 16 * 4;  // small: evictions happen
+  s.upload_budget = Budget::pages(24);
+  engine::Engine e(lf, renderer, s);
+  EXPECT_EQ(e.backend().name(), backend);
+  Trace trace = engine::default_session_trace(45, 25.0, 0.4);
+  for (TraceFrame& f : trace.frames) f.view.aperture = aperture;
+  engine::ModelClock clock(256.0, 0.0);
+  Frames out;
+  for (std::size_t i = 0; i < trace.frames.size(); ++i) {
+    const engine::FrameResult& r = e.frame(trace.frames[i].view, trace.frames[i].time_s);
+    out.colour.push_back(e.composed().colour);
+    out.sources.push_back(e.composed().sources);
+    out.missing.push_back(r.missing_fraction);
+    out.loaded.push_back(r.cache.loaded);
+    const bool rest = i + 1 < trace.frames.size() &&
+                      same_view(trace.frames[i + 1].view, trace.frames[i].view);
+    e.idle(clock, clock.now_ms() + 20.0, rest);
+  }
+  return out;
+}
+
+TEST(EngineBackend, CudaFramesEqualCpuFrames) {
+  LFC_REQUIRE_GPU();
+  for (double aperture : {0.0, 1.5}) {
+    const Frames cpu = run("cpu", aperture), gpu = run("cuda", aperture);
+    ASSERT_EQ(cpu.colour.size(), gpu.colour.size());
+    for (std::size_t i = 0; i < cpu.colour.size(); ++i) {
+      EXPECT_EQ(cpu.loaded[i], gpu.loaded[i]) << "frame " << i;
+      EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << "frame " << i;
+      EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << "frame " << i;
+      // The exact kernel computes the host's floats: colours agree to the last bit.
+      EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << "frame " << i << " aperture "
+                                                            << aperture;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace lfc::testing

@@ -1,0 +1,1 @@
+lfc_add_tests_in_folder(engine LIBS lfc_engine)

@@ -1,0 +1,90 @@
+// A VolumeRenderer for the engine tests without VTK: every image is ray-cast from an
+// analytic scene (tests/core/lf_test_scene.h), so pages, fallback images, the full frame
+// and the preview are exact and cheap. The preview is cast at every second pixel and
+// repeated, so it differs from the full frame as a real preview does. Counts every call.
+#pragma once
+
+#include <cstring>
+#include <map>
+
+#include "tests/core/lf_test_scene.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/engine/volume_renderer.h"
+
+namespace lfc::testing {
+
+class AnalyticRenderer final : public engine::VolumeRenderer {
+ public:
+  AnalyticRenderer(const LightField& lf, const Scene& scene) : lf_(lf), scene_(scene) {}
+
+  std::string description() const override { return "analytic ray caster (tests)"; }
+
+  ImageRGBA8 render_full(const ViewParams& view, int w, int h) override {
+    ++full_frames;
+    return cast(view, w, h, 1);
+  }
+  ImageRGBA8 render_preview(const ViewParams& view, int w, int h, double lod) override {
+    ++previews;
+    return cast(view, w, h, int(lod));
+  }
+  engine::RenderWork render_pages(const PageIndex* pages, std::size_t n, PageStore& store) override {
+    engine::RenderWork w;
+    const PageLayout& layout = lf_.layout();
+    const std::uint32_t P = layout.page_size();
+    std::vector<std::uint8_t> page(std::size_t(P) * P * 4);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t k = layout.camera_of(pages[i]);
+      const ImageRGBA8& img = camera_image(k);
+      std::uint32_t x0, y0, x1, y1;
+      layout.texel_rect(pages[i], x0, y0, x1, y1);
+      std::memset(page.data(), 0, page.size());
+      for (std::uint32_t y = y0; y < y1; ++y)
+        std::memcpy(page.data() + std::size_t(y - y0) * P * 4, img.at(int(x0), int(y)),
+                    std::size_t(x1 - x0) * 4);
+      store.put(pages[i], page.data());
+      ++w.pages;
+      (store.state(pages[i]) == PageState::Empty ? w.empty : w.stored)++;
+      w.texels += std::uint64_t(P) * P;
+      ++w.renders;
+      rendered_pages.push_back(pages[i]);
+    }
+    return w;
+  }
+  engine::RenderWork render_fallback_image(std::uint32_t k, FallbackLightField& fb) override {
+    fb.set_image(k, render_camera(lf_.fallback_camera(k), scene_));
+    engine::RenderWork w;
+    w.pages = 1;
+    w.renders = 1;
+    w.texels = std::uint64_t(lf_.fallback_width(k)) * lf_.fallback_height(k);
+    ++fallback_images;
+    return w;
+  }
+
+  int full_frames = 0, previews = 0, fallback_images = 0;
+  std::vector<PageIndex> rendered_pages;
+
+ private:
+  const ImageRGBA8& camera_image(std::uint32_t k) {
+    auto it = images_.find(k);
+    if (it == images_.end()) it = images_.emplace(k, render_camera(lf_.camera(k), scene_)).first;
+    return it->second;
+  }
+  ImageRGBA8 cast(const ViewParams& view, int w, int h, int step) const {
+    const PinholeCamera cam = make_pinhole(view, lf_.bounds(), w, h);
+    ImageRGBA8 img(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const int sx = x - x % step, sy = y - y % step;
+        const glm::dvec3 d = glm::normalize(glm::dvec3(cam.pixel_direction(sx, sy)));
+        const glm::dvec4 c = scene_.trace(glm::dvec3(cam.eye), d);
+        for (int i = 0; i < 4; ++i) img.at(x, y)[i] = to_u8(c[i]);
+      }
+    return img;
+  }
+
+  const LightField& lf_;
+  const Scene& scene_;
+  std::map<std::uint32_t, ImageRGBA8> images_;
+};
+
+}  // namespace lfc::testing

@@ -1,0 +1,242 @@
+// The LFCVR loop on an analytic scene: page states, idle-time deadlines, the fallback
+// first, cold start, the full-resolution frame at rest, bad input.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "tests/engine/analytic_renderer.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/engine/engine.h"
+
+namespace lfc::testing {
+namespace {
+
+using engine::Engine;
+using engine::EngineSettings;
+using engine::ModelClock;
+
+struct Fixture {
+  LightField lf = cube_light_field(Parameterization::Spherical, 48, 0.5, 16);
+  DiscScene scene;
+  AnalyticRenderer renderer{lf, scene};
+  EngineSettings settings;
+  Fixture(std::uint64_t cache_bytes = 64ull << 20) {
+    scene.centre = lf.bounds().center();
+    scene.radius = 12.0;
+    scene.period = 6.0;
+    settings.width = 64;
+    settings.height = 48;
+    settings.backend = "cpu";
+    settings.threads = 1;
+    settings.cache_bytes = cache_bytes;
+    settings.upload_budget = Budget::pages(64);
+  }
+};
+
+ViewParams view_at(double az) {
+  ViewParams v;
+  v.azimuth_deg = az;
+  v.elevation_deg = 25.0;
+  v.distance = 3.0;
+  v.fov_deg = 40.0;
+  return v;
+}
+
+// One page of texels per model-clock unit.
+ModelClock page_clock(const LightField& lf) {
+  return ModelClock(double(lf.page_size()) * lf.page_size(), 0.0);
+}
+
+TEST(Engine, ColdStartGivesEveryPixelASource) {
+  Fixture f;
+  Engine e(f.lf, f.renderer, f.settings);
+  const engine::FrameResult& r = e.frame(view_at(30), 0.0);
+  EXPECT_GT(r.cache.required, 0u);
+  EXPECT_EQ(r.cache.loaded, 0u);  // nothing rendered yet: nothing to load
+  EXPECT_EQ(r.cache.not_rendered, r.cache.planned);
+  EXPECT_TRUE(r.preview_rendered);
+  EXPECT_EQ(r.counts[CompositorSource::None], 0u);
+  EXPECT_EQ(r.counts.total(), std::uint64_t(64 * 48));
+  EXPECT_GT(r.counts[CompositorSource::Preview], 0u);
+  EXPECT_DOUBLE_EQ(r.missing_fraction, 1.0);
+  EXPECT_EQ(e.store().missing_count(), f.lf.layout().page_count());
+}
+
+TEST(Engine, FallbackIsRenderedBeforeAnyPage) {
+  Fixture f;
+  Engine e(f.lf, f.renderer, f.settings);
+  e.frame(view_at(30), 0.0);
+  ModelClock clock = page_clock(f.lf);
+  // Far less time than the fallback needs: only fallback images, nearest cameras first.
+  const engine::IdleResult r = e.idle(clock, clock.now_ms() + 3.0, false);
+  EXPECT_GT(r.fallback_images, 0u);
+  EXPECT_LT(r.fallback_images, f.lf.camera_count());
+  EXPECT_EQ(r.pages_rendered, 0u);
+  EXPECT_FALSE(e.fallback().complete());
+  const engine::IdleResult r2 = e.idle(clock, clock.now_ms() + 1e6, false);
+  EXPECT_TRUE(e.fallback().complete());
+  EXPECT_EQ(r.fallback_images + r2.fallback_images, f.lf.camera_count());
+  EXPECT_GT(r2.pages_rendered, 0u);
+}
+
+TEST(Engine, PageStatesFollowTheStateDiagram) {
+  // A cache of 40 slots: rendered pages beyond it stay stored, not resident.
+  Fixture f(40ull * 16 * 16 * 4);
+  Engine e(f.lf, f.renderer, f.settings);
+  const PageIndex n = f.lf.layout().page_count();
+  for (PageIndex p = 0; p < n; ++p) {
+    ASSERT_EQ(e.store().state(p), PageState::Missing);
+    ASSERT_EQ(e.cache().state(p), CacheState::NotResident);
+  }
+  // Frames around the stack with idle time between them: more pages are rendered than the
+  // cache holds.
+  ModelClock clock = page_clock(f.lf);
+  engine::IdleResult total;
+  for (int i = 0; i < 30; ++i) {
+    e.frame(view_at(30 + 6 * i), 0.04 * i);
+    const engine::IdleResult r = e.idle(clock, clock.now_ms() + 1e6, false);
+    EXPECT_EQ(r.pages_rendered, r.pages_stored + r.pages_empty);
+    total += r;
+    EXPECT_NO_THROW(e.cache().check_invariants());
+  }
+  ASSERT_GT(total.pages_loaded, 0u);  // some went straight into the cache
+  std::uint64_t resident = 0, stored_not_resident = 0, empty = 0;
+  for (PageIndex p = 0; p < n; ++p) {
+    const PageState s = e.store().state(p);
+    const CacheState c = e.cache().state(p);
+    if (s == PageState::Missing) {
+      EXPECT_EQ(c, CacheState::NotResident) << p;  // not rendered: reads the fallback
+    } else if (s == PageState::Empty) {
+      EXPECT_EQ(c, CacheState::Empty) << p;  // rendered, all alpha 0: never a slot
+      ++empty;
+    } else {
+      EXPECT_TRUE(c == CacheState::Resident || c == CacheState::NotResident) << p;
+      (c == CacheState::Resident ? resident : stored_not_resident)++;
+    }
+  }
+  EXPECT_EQ(resident, 40u);  // the cache is full
+  EXPECT_GT(stored_not_resident, 0u);  // stored, evicted or never loaded
+  EXPECT_GT(empty, 0u);
+  EXPECT_EQ(empty, e.store().empty_count());
+
+  // Going back: stored pages are loaded again without being rendered again.
+  const std::size_t renders_before = f.renderer.rendered_pages.size();
+  std::uint32_t reloaded = 0;
+  for (int i = 0; i < 10; ++i) reloaded += e.frame(view_at(30 + 6 * i), 2.0 + 0.04 * i).cache.loaded;
+  EXPECT_EQ(f.renderer.rendered_pages.size(), renders_before);
+  EXPECT_GT(reloaded, 0u);
+  EXPECT_NO_THROW(e.cache().check_invariants());
+  // Each page was rendered at most once.
+  std::vector<PageIndex> pages = f.renderer.rendered_pages;
+  std::sort(pages.begin(), pages.end());
+  EXPECT_EQ(std::adjacent_find(pages.begin(), pages.end()), pages.end());
+}
+
+TEST(Engine, IdleRenderingKeepsItsDeadlineOnTheModelClock) {
+  Fixture f;
+  Engine e(f.lf, f.renderer, f.settings);
+  e.frame(view_at(30), 0.0);
+  ModelClock clock = page_clock(f.lf);
+  while (!e.fallback().complete()) e.idle(clock, clock.now_ms() + 1.0, false);
+  for (int i = 0; i < 5; ++i) {
+    const double deadline = clock.now_ms() + 10.0;
+    const engine::IdleResult r = e.idle(clock, deadline, false);
+    EXPECT_LE(clock.now_ms(), deadline + 1e-9);
+    EXPECT_EQ(r.pages_rendered, 10u);  // one unit per page: the time is used, not more
+  }
+}
+
+// Pages that take real time: the deadline holds on the wall clock within one render.
+class SlowRenderer final : public engine::VolumeRenderer {
+ public:
+  explicit SlowRenderer(AnalyticRenderer& inner) : inner_(inner) {}
+  std::string description() const override { return "slow"; }
+  ImageRGBA8 render_full(const ViewParams& v, int w, int h) override {
+    return inner_.render_full(v, w, h);
+  }
+  ImageRGBA8 render_preview(const ViewParams& v, int w, int h, double lod) override {
+    return inner_.render_preview(v, w, h, lod);
+  }
+  engine::RenderWork render_pages(const PageIndex* p, std::size_t n, PageStore& s) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::this_thread::sleep_for(std::chrono::microseconds(500) * n);
+    engine::RenderWork w = inner_.render_pages(p, n, s);
+    w.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return w;
+  }
+  engine::RenderWork render_fallback_image(std::uint32_t k, FallbackLightField& fb) override {
+    return inner_.render_fallback_image(k, fb);
+  }
+
+ private:
+  AnalyticRenderer& inner_;
+};
+
+TEST(Engine, IdleRenderingKeepsItsDeadlineOnTheWallClock) {
+  Fixture f;
+  SlowRenderer slow(f.renderer);
+  Engine e(f.lf, slow, f.settings);
+  e.frame(view_at(30), 0.0);
+  engine::WallClock clock;
+  e.idle(clock, clock.now_ms() + 1e5, false);  // fallback + a first measured rate
+  e.frame(view_at(60), 0.04);
+  double worst_overrun = 0.0;
+  std::uint64_t rendered = 0;
+  for (int i = 0; i < 5; ++i) {
+    const double deadline = clock.now_ms() + 20.0;
+    rendered += e.idle(clock, deadline, false).pages_rendered;
+    worst_overrun = std::max(worst_overrun, clock.now_ms() - deadline);
+  }
+  EXPECT_GT(rendered, 0u);
+  // A run is capped from the measured rate (0.5 ms a page): the overrun stays far below the
+  // 32 ms an uncapped run of 64 pages would take.
+  EXPECT_LT(worst_overrun, 15.0);
+}
+
+TEST(Engine, PauseShowsTheFullFrameAndMakesTheViewResident) {
+  Fixture f;
+  Engine e(f.lf, f.renderer, f.settings);
+  const ViewParams v = view_at(30);
+  e.frame(v, 0.0);
+  ModelClock clock = page_clock(f.lf);
+  const engine::IdleResult r = e.idle(clock, clock.now_ms() + 5000.0, true);
+  EXPECT_TRUE(r.full_frame_rendered);
+  EXPECT_TRUE(e.fallback().complete());
+  const engine::FrameResult& rest = e.frame(v, 2.0);
+  EXPECT_TRUE(rest.full_volume_used);
+  EXPECT_EQ(rest.cache.missing, 0u);  // every page the view reads is resident
+  EXPECT_EQ(rest.counts[CompositorSource::FullVolume], std::uint64_t(64 * 48));
+  EXPECT_EQ(e.composed().colour.pixels, f.renderer.render_full(v, 64, 48).pixels);
+  // Moving on: the frame comes from resident pages, not the preview, near the rest view.
+  const engine::FrameResult& moved = e.frame(view_at(30.5), 2.04);
+  EXPECT_FALSE(moved.full_volume_used);
+  EXPECT_LT(moved.missing_fraction, 0.05);
+  EXPECT_GT(moved.source_fraction(CompositorSource::FullLightField), 0.9);
+}
+
+TEST(Engine, RefusesWhatItCannotServe) {
+  Fixture f;
+  {
+    EngineSettings s = f.settings;
+    s.width = 0;
+    EXPECT_THROW(Engine(f.lf, f.renderer, s), Error);
+  }
+  Engine e(f.lf, f.renderer, f.settings);
+  ViewParams inside = view_at(30);
+  inside.distance = 0.2;
+  EXPECT_THROW(e.frame(inside, 0.0), Error);
+  ViewParams nan = view_at(30);
+  nan.azimuth_deg = std::nan("");
+  EXPECT_THROW(e.frame(nan, 0.0), Error);
+  e.frame(view_at(30), 1.0);
+  EXPECT_THROW(e.frame(view_at(31), 1.0), Error);  // the clock must advance
+  EXPECT_THROW(e.frame(view_at(31), 0.5), Error);
+  EXPECT_NO_THROW(e.frame(view_at(31), 1.04));
+  EngineSettings bad = f.settings;
+  bad.backend = "opencl";
+  EXPECT_THROW(Engine(f.lf, f.renderer, bad), Error);
+}
+
+}  // namespace
+}  // namespace lfc::testing

@@ -1,0 +1,132 @@
+// `lfcvr session` end to end under Xvfb: the LFCVR loop on the golgi stack from nothing
+// but the stack, 200 frames with rests, pages rendered at idle time, the full frame at
+// rest, and bad input answered by one clear line and no output files.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/cli_run.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using lfc::testing::contains;
+using lfc::testing::run_lfcvr;
+
+const std::string kGolgi =
+    std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_calibrated_16bit__golgi_bfa.tif";
+
+class CliSession : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("lfcvr_cli_session_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+std::vector<std::vector<std::string>> read_csv(const std::string& file) {
+  std::ifstream in(file);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
+  if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  const std::string out = path("run");
+  const auto r = run_lfcvr("session --stack " + kGolgi +
+                           " --size 96x64 --cameras 48 --frames 100 --idle 16pages --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto rows = read_csv(out + "/frames.csv");
+  ASSERT_EQ(rows.size(), 201u) << "header + 200 frames";
+  const std::vector<std::string>& head = rows[0];
+  auto col = [&](const char* name) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    EXPECT_NE(it, head.end()) << name;
+    return std::size_t(it - head.begin());
+  };
+  const std::size_t resting = col("resting"), ssim = col("ssim"), none = col("none_pixels"),
+                    full = col("full_volume"), fb_done = col("fallback_complete"),
+                    rendered = col("idle_pages_rendered"), view_az = col("azimuth");
+  // Every pixel has a source from the first frame on.
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][none], "0") << "frame " << i;
+  EXPECT_EQ(rows[20][fb_done], "1") << "the fallback is complete within the first frames";
+  // At rest: after the first resting idle the full-resolution frame is every pixel, SSIM 1.
+  int rest_frames = 0;
+  for (std::size_t i = 2; i < rows.size(); ++i) {
+    if (rows[i][view_az] != rows[i - 1][view_az] || rows[i - 1][resting] != "1") continue;
+    EXPECT_DOUBLE_EQ(std::stod(rows[i][full]), 1.0) << "frame " << i;
+    EXPECT_DOUBLE_EQ(std::stod(rows[i][ssim]), 1.0) << "frame " << i;
+    ++rest_frames;
+  }
+  EXPECT_EQ(rest_frames, 100);
+  std::uint64_t pages = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) pages += std::stoull(rows[i][rendered]);
+  EXPECT_GT(pages, 100u);
+
+  std::ifstream js(out + "/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  EXPECT_EQ(j["summary"]["frames"].get<int>(), 200);
+  EXPECT_GT(j["summary"]["mean_ssim"].get<double>(), 0.95);
+  EXPECT_GT(j["summary"]["pages_rendered_idle"].get<int>(), 100);
+  EXPECT_TRUE(fs::exists(out + "/summary.md"));
+  EXPECT_TRUE(fs::exists(out + "/trace.json"));
+  EXPECT_TRUE(contains(r.output, "mean composed SSIM")) << r.output;
+}
+
+TEST_F(CliSession, RefusesBadInputWithOneLineAndNoOutput) {
+  if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  // A trace whose clock runs backwards, and one whose eye is inside the volume.
+  const std::string back = path("back.json"), inside = path("inside.json");
+  auto frame = [](double t, double az, double distance) {
+    return "{\"time\": " + std::to_string(t) + ", \"azimuth\": " + std::to_string(az) +
+           ", \"elevation\": 20, \"distance\": " + std::to_string(distance) +
+           ", \"fov\": 30, \"focus\": 0, \"aperture\": 0}";
+  };
+  std::ofstream(back) << "{\"name\": \"back\", \"frame_rate\": 25, \"frames\": [" +
+                             frame(0.0, 0, 3) + ", " + frame(0.04, 1, 3) + ", " +
+                             frame(0.02, 2, 3) + "]}";
+  std::ofstream(inside) << "{\"name\": \"inside\", \"frame_rate\": 25, \"frames\": [" +
+                               frame(0.0, 0, 0.2) + "]}";
+  struct Case {
+    std::string args, expect;
+  } cases[] = {
+      {"--trace " + back, "back.json"},
+      {"--trace " + inside, "inside the volume"},
+      {"--size 0x64", "width and height"},
+      {"--budget lots", "lots"},
+      {"--idle 0x10pages", "idle budget"},
+      {"--strategy best", "best"},
+      {"--cache-size 12XB", "12XB"},
+  };
+  for (const Case& c : cases) {
+    const std::string out = path("out_bad");
+    const auto r =
+        run_lfcvr("session --stack " + kGolgi + " --size 96x64 --cameras 12 " + c.args + " --out " + out);
+    EXPECT_NE(r.status, 0) << c.args << "\n" << r.output;
+    EXPECT_TRUE(contains(r.output, c.expect)) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out + "/frames.csv")) << c.args;
+    EXPECT_FALSE(fs::exists(out + "/summary.json")) << c.args;
+  }
+}
+
+}  // namespace

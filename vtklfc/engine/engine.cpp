@@ -1,0 +1,310 @@
+#include "vtklfc/engine/engine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/render_params.h"
+#include "vtklfc/engine/view_check.h"
+
+namespace lfc::engine {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+}  // namespace
+
+const char* to_string(PreviewMode m) {
+  switch (m) {
+    case PreviewMode::Auto:
+      return "auto";
+    case PreviewMode::Always:
+      return "always";
+    case PreviewMode::Never:
+      return "never";
+  }
+  return "?";
+}
+
+PreviewMode parse_preview_mode(const std::string& s) {
+  if (s == "auto") return PreviewMode::Auto;
+  if (s == "always") return PreviewMode::Always;
+  if (s == "never") return PreviewMode::Never;
+  throw Error("preview mode must be auto, always or never, got '" + s + "'");
+}
+
+double FrameResult::source_fraction(CompositorSource s) const {
+  const std::uint64_t shown = counts.total() - counts[CompositorSource::None];
+  return shown ? double(counts[s]) / double(shown) : 0.0;
+}
+
+IdleResult& IdleResult::operator+=(const IdleResult& o) {
+  fallback_images += o.fallback_images;
+  pages_rendered += o.pages_rendered;
+  pages_stored += o.pages_stored;
+  pages_empty += o.pages_empty;
+  pages_loaded += o.pages_loaded;
+  renders += o.renders;
+  full_frame_rendered = full_frame_rendered || o.full_frame_rendered;
+  clock_ms += o.clock_ms;
+  wall_ms += o.wall_ms;
+  return *this;
+}
+
+Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& settings,
+               PageStore* seed, FallbackLightField* seed_fallback)
+    : lf_(std::move(lf)), renderer_(renderer), settings_(settings), source_(store_) {
+  if (settings_.width < 1 || settings_.height < 1)
+    throw Error("engine: the viewport must be at least 1 x 1 pixels, got " +
+                std::to_string(settings_.width) + " x " + std::to_string(settings_.height));
+  if (!(settings_.frame_rate > 0.0) || !std::isfinite(settings_.frame_rate))
+    throw Error("engine: the frame rate must be a positive number");
+  if (!(settings_.preview_lod >= 1.0) || settings_.preview_lod > 16.0)
+    throw Error("engine: the preview level of detail must be 1 to 16");
+  if (settings_.max_batch_pages < 1) settings_.max_batch_pages = 1;
+  store_ = PageStore(lf_.layout());
+  if (seed) {
+    if (seed->layout().page_count() != lf_.layout().page_count() ||
+        seed->page_size() != lf_.page_size())
+      throw Error("engine: the seed page store does not match the light field's pages");
+    store_ = std::move(*seed);
+  }
+  fallback_ = FallbackLightField(lf_);
+  if (seed_fallback) {
+    if (seed_fallback->camera_count() != lf_.camera_count() ||
+        seed_fallback->factor() != lf_.fallback_factor())
+      throw Error("engine: the seed fallback light field does not match the light field");
+    fallback_ = std::move(*seed_fallback);
+  }
+  backend_ = make_backend(settings_.backend, lf_, fallback_, settings_, &backend_note_);
+  const std::uint64_t page_bytes = std::uint64_t(lf_.page_size()) * lf_.page_size() * 4u;
+  const std::uint64_t all_pages = page_bytes * lf_.layout().page_count();
+  const std::uint64_t want = std::min(settings_.cache_bytes, all_pages);
+  cache_ = std::make_unique<PageCache>(lf_.layout().page_count(), lf_.page_size(),
+                                       backend_->cache_capacity(want));
+  backend_->attach(*cache_, source_);
+  query_ = backend_->make_page_query(settings_.width, settings_.height, settings_.page_test_tile,
+                                     settings_.threads);
+  strategy_ = make_strategy(settings_.strategy, settings_.strategy_settings);
+  driver_ = std::make_unique<CacheFrameDriver>(*cache_, *query_, *strategy_,
+                                               settings_.upload_budget, settings_.frame_rate,
+                                               &backend_->uploader());
+  driver_->set_render_source(&source_, settings_.idle_queue);
+  lods_ = make_source_lods(double(lf_.fallback_factor()), settings_.preview_lod);
+}
+
+Engine::~Engine() = default;
+
+bool Engine::full_frame_valid_for(const ViewParams& view) const {
+  return have_full_frame_ && same_view(full_frame_view_, view);
+}
+
+const FrameResult& Engine::frame(const ViewParams& view, double time_s) {
+  const Clock::time_point t0 = Clock::now();
+  if (!std::isfinite(time_s) || (have_view_ && !(time_s > last_time_)))
+    throw Error("engine: frame times must be finite and increase (got " + std::to_string(time_s) +
+                " s after " + std::to_string(last_time_) + " s)");
+  check_view(lf_, view);
+  result_ = FrameResult{};
+  result_.index = stats_.frames++;
+  result_.time_s = time_s;
+  result_.view = view;
+
+  // 1. Cache work under the upload budget (page test, plan, loads), the only writer.
+  result_.cache = driver_->step(time_s, view);
+  backend_->cache_step_done();
+  result_.cache_ms = ms_since(t0);
+  have_view_ = true;
+  last_view_ = view;
+  last_time_ = time_s;
+
+  const int w = settings_.width, h = settings_.height;
+  const bool full_valid = full_frame_valid_for(view);
+  if (full_valid) {
+    // The resting frame wins every pixel: nothing else needs rendering.
+    const Clock::time_point tc = Clock::now();
+    backend_->compose(&full_frame_, true, nullptr, lods_, composed_);
+    result_.compose_ms = ms_since(tc);
+    result_.full_volume_used = true;
+    result_.counts = composed_.counts;
+    result_.total_ms = ms_since(t0);
+    return result_;
+  }
+
+  // 2. The light field from the resident pages and the fallback.
+  const Clock::time_point tl = Clock::now();
+  const LightFieldSummary lfs = backend_->render(view, w, h, driver_->current_pages());
+  result_.light_field_ms = ms_since(tl);
+  result_.light_field_rendered = true;
+  result_.missing_fraction = lfs.missing_fraction();
+
+  // 3. The preview where the light field has no full-resolution page for a pixel.
+  const bool need_preview =
+      settings_.preview == PreviewMode::Always ||
+      (settings_.preview == PreviewMode::Auto && lfs.weight_missing > 0.0);
+  if (need_preview) {
+    const Clock::time_point tp = Clock::now();
+    preview_ = renderer_.render_preview(view, w, h, settings_.preview_lod);
+    result_.preview_ms = ms_since(tp);
+    result_.preview_rendered = true;
+  }
+
+  // 4. Per pixel, the source of highest level of detail.
+  const Clock::time_point tc = Clock::now();
+  backend_->compose(nullptr, false, need_preview ? &preview_ : nullptr, lods_, composed_);
+  result_.compose_ms = ms_since(tc);
+  result_.counts = composed_.counts;
+  result_.total_ms = ms_since(t0);
+  return result_;
+}
+
+void Engine::note_rate(const RenderWork& w) {
+  if (w.texels == 0 || !(w.seconds > 0.0)) return;
+  const double rate = double(w.texels) / (1e3 * w.seconds);
+  texels_per_ms_ = texels_per_ms_ > 0.0 ? 0.7 * texels_per_ms_ + 0.3 * rate : rate;
+  const double per_render = 1e3 * w.seconds / double(std::max<std::uint64_t>(1, w.renders));
+  ms_per_render_ = ms_per_render_ > 0.0 ? 0.7 * ms_per_render_ + 0.3 * per_render : per_render;
+}
+
+std::size_t Engine::run_cap(WorkClock& clock, double remaining_ms) const {
+  // Pages one render call may take so that it ends by the deadline, at the rate of the
+  // clock the deadline is on (the model's rate, else the measured one).
+  const double page_texels = double(lf_.page_size()) * lf_.page_size();
+  double rate = texels_per_ms_;
+  double fixed = 0.0;
+  if (const auto* model = dynamic_cast<const ModelClock*>(&clock)) {
+    rate = model->texels_per_ms();
+    fixed = model->ms_per_render();
+  }
+  if (!(rate > 0.0)) return 1;  // nothing measured yet: one page, then we know
+  const double pages = (remaining_ms - fixed) * rate / page_texels;
+  if (!(pages >= 1.0)) return 1;
+  return std::min(settings_.max_batch_pages, std::size_t(pages));
+}
+
+bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  if (fallback_.complete()) return true;
+  // Nearest cameras to the current view first: they are what the next frames read.
+  if (fallback_order_.empty()) {
+    fallback_order_.resize(lf_.camera_count());
+    for (std::uint32_t k = 0; k < lf_.camera_count(); ++k) fallback_order_[k] = k;
+    if (have_view_) {
+      const glm::dvec3 dir = orbit_direction(last_view_.azimuth_deg, last_view_.elevation_deg);
+      const glm::dvec3 c = lf_.bounds().center();
+      std::stable_sort(fallback_order_.begin(), fallback_order_.end(),
+                       [&](std::uint32_t a, std::uint32_t b) {
+                         const glm::dvec3 da = glm::normalize(glm::dvec3(lf_.camera(a).centre) - c);
+                         const glm::dvec3 db = glm::normalize(glm::dvec3(lf_.camera(b).centre) - c);
+                         return glm::dot(da, dir) > glm::dot(db, dir);
+                       });
+    }
+  }
+  for (std::uint32_t k : fallback_order_) {
+    if (fallback_.filled(k)) continue;
+    if (clock.now_ms() >= deadline_ms) return false;
+    const RenderWork w = renderer_.render_fallback_image(k, fallback_);
+    clock.charge(w.renders, w.texels);
+    backend_->fallback_image_updated(fallback_, k);
+    ++r.fallback_images;
+    r.renders += w.renders;
+  }
+  return fallback_.complete();
+}
+
+void Engine::after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r) {
+  std::vector<PageIndex> stored;
+  for (PageIndex p : pages) {
+    const PageState s = store_.state(p);
+    if (s == PageState::Empty) {
+      if (cache_->state(p) == CacheState::NotResident) {
+        driver_->page_rendered_empty(p);
+        backend_->page_marked_empty(p);
+      }
+      ++r.pages_empty;
+    } else if (s == PageState::Stored) {
+      stored.push_back(p);
+      ++r.pages_stored;
+    }
+  }
+  // Ranked by the last plan, so they go straight in while there is room for them.
+  if (!stored.empty()) {
+    r.pages_loaded += driver_->load_outside_frame(stored.data(), stored.size());
+    backend_->cache_step_done();
+  }
+}
+
+void Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  const std::vector<PageIndex>& ranked = driver_->unrendered_ranked();
+  std::vector<std::uint8_t> taken(ranked.size(), 0);
+  std::vector<PageIndex> run;
+  for (std::size_t i = 0; i < ranked.size(); ++i) {
+    if (taken[i]) continue;
+    if (clock.now_ms() >= deadline_ms) return;
+    if (store_.state(ranked[i]) != PageState::Missing) {
+      taken[i] = 1;
+      continue;
+    }
+    // A run: this page and the next-ranked missing pages of the same camera, capped so the
+    // render ends by the deadline.
+    const std::uint32_t camera = lf_.layout().camera_of(ranked[i]);
+    const std::size_t cap = run_cap(clock, deadline_ms - clock.now_ms());
+    run.clear();
+    for (std::size_t j = i; j < ranked.size() && run.size() < cap; ++j) {
+      if (taken[j] || lf_.layout().camera_of(ranked[j]) != camera) continue;
+      taken[j] = 1;
+      if (store_.state(ranked[j]) == PageState::Missing) run.push_back(ranked[j]);
+    }
+    std::sort(run.begin(), run.end());  // page order inside a camera: rectangles
+    const RenderWork w = renderer_.render_pages(run.data(), run.size(), store_);
+    clock.charge(w.renders, w.texels);
+    note_rate(w);
+    r.pages_rendered += w.pages;
+    r.renders += w.renders;
+    after_pages_rendered(run, r);
+  }
+}
+
+IdleResult Engine::idle(WorkClock& clock, double deadline_ms, bool resting) {
+  const Clock::time_point t0 = Clock::now();
+  const double c0 = clock.now_ms();
+  IdleResult r;
+  if (render_fallback(clock, deadline_ms, r)) {
+    if (resting && have_view_ && !full_frame_valid_for(last_view_) &&
+        clock.now_ms() < deadline_ms) {
+      const Clock::time_point tf = Clock::now();
+      full_frame_ = renderer_.render_full(last_view_, settings_.width, settings_.height);
+      const double s = 1e-3 * ms_since(tf);
+      full_frame_view_ = last_view_;
+      have_full_frame_ = true;
+      r.full_frame_rendered = true;
+      ++r.renders;
+      ++stats_.full_frames;
+      const std::uint64_t texels = std::uint64_t(settings_.width) * settings_.height;
+      clock.charge(1, texels);
+      note_rate({0, 0, 0, 1, texels, s});
+    }
+    render_page_runs(clock, deadline_ms, r);
+  }
+  r.clock_ms = clock.now_ms() - c0;
+  r.wall_ms = ms_since(t0);
+  stats_.pages_rendered += r.pages_rendered;
+  stats_.pages_stored += r.pages_stored;
+  stats_.pages_empty += r.pages_empty;
+  stats_.pages_loaded_idle += r.pages_loaded;
+  stats_.fallback_images += r.fallback_images;
+  stats_.renders += r.renders;
+  stats_.idle_wall_ms += r.wall_ms;
+  return r;
+}
+
+std::vector<PageIndex> Engine::idle_queue() const {
+  std::vector<PageIndex> out;
+  for (PageIndex p : driver_->unrendered_ranked())
+    if (store_.state(p) == PageState::Missing) out.push_back(p);
+  return out;
+}
+
+}  // namespace lfc::engine

@@ -1,0 +1,186 @@
+// The LFCVR loop (DESIGN.md §3, paper sec. 3 and 5.1), free of VTK and Qt: one Engine per
+// open stack owns the host page store, the cache (CPU slot pool or CUDA device cache) with
+// its frame driver and strategy, the fallback light field, the light-field backend and the
+// compositor. A viewer calls frame(view, time) for every frame it shows and idle(deadline)
+// whenever it has time to spare; the engine reaches the volume renderer through
+// VolumeRenderer (vtklfc/vtk implements it). README.md draws the loop and the page states.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vtklfc/core/cache/budget.h"
+#include "vtklfc/core/cache/frame_driver.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/compositor/compositor_cpu.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/light_field_page_query.h"
+#include "vtklfc/core/lightfield/page_store.h"
+#include "vtklfc/core/lightfield/page_store_source.h"
+#include "vtklfc/engine/lf_backend.h"
+#include "vtklfc/engine/volume_renderer.h"
+#include "vtklfc/engine/work_clock.h"
+
+namespace lfc::engine {
+
+/// When the preview is rendered in a frame.
+enum class PreviewMode {
+  Auto,    ///< when some pixel is not served by resident full-resolution pages
+  Always,  ///< every frame the full volume frame does not cover
+  Never,   ///< never (pixels without a full page show the fallback light field)
+};
+const char* to_string(PreviewMode m);
+PreviewMode parse_preview_mode(const std::string& s);
+
+struct EngineSettings {
+  int width = 1280, height = 720;   ///< the viewport: part of the view
+  std::string backend = "auto";  ///< light-field backend: auto, cpu, cuda
+  std::string strategy = "probability";
+  StrategySettings strategy_settings;
+  Budget upload_budget = Budget::pages(64);  ///< per frame: loads into the cache
+  double frame_rate = 25.0;                   ///< the prediction's frame spacing
+  std::uint64_t cache_bytes = 256ull << 20;   ///< requested slot pool
+  double preview_lod = 2.0;
+  PreviewMode preview = PreviewMode::Auto;
+  std::uint32_t render_tile = 16;      ///< ray-sampling candidate tiles (16: exact lists)
+  std::uint32_t page_test_tile = 64;   ///< the strategy's page testing tiles
+  int threads = 0;                     ///< CPU renderer and page-test threads (0: all)
+  /// Pages the strategy ranks beyond the frame's loads, for the idle-time renderer.
+  std::size_t idle_queue = 1024;
+  /// Largest page run of one camera per render call (the deadline check is between calls).
+  std::size_t max_batch_pages = 64;
+};
+
+/// What one frame did and cost.
+struct FrameResult {
+  std::uint64_t index = 0;
+  double time_s = 0.0;
+  ViewParams view;
+  FrameReport cache;               ///< the frame driver's report
+  double missing_fraction = 0.0;   ///< missing ray contribution of the light-field render
+  bool light_field_rendered = false;
+  bool preview_rendered = false;
+  bool full_volume_used = false;   ///< the resting frame covered it
+  CompositorCounts counts;         ///< pixels per source
+  double cache_ms = 0, light_field_ms = 0, preview_ms = 0, compose_ms = 0, total_ms = 0;
+  /// Fraction of the frame's non-transparent pixels from source s.
+  double source_fraction(CompositorSource s) const;
+};
+
+/// What one idle call did.
+struct IdleResult {
+  std::uint64_t fallback_images = 0;
+  std::uint64_t pages_rendered = 0;
+  std::uint64_t pages_stored = 0, pages_empty = 0;
+  std::uint64_t pages_loaded = 0;  ///< rendered pages that went straight into the cache
+  std::uint64_t renders = 0;
+  bool full_frame_rendered = false;
+  double clock_ms = 0.0;           ///< spent on the idle clock
+  double wall_ms = 0.0;
+  IdleResult& operator+=(const IdleResult& o);
+};
+
+/// Running totals.
+struct EngineStats {
+  std::uint64_t frames = 0;
+  std::uint64_t pages_rendered = 0, pages_stored = 0, pages_empty = 0, pages_loaded_idle = 0;
+  std::uint64_t fallback_images = 0, full_frames = 0, renders = 0;
+  double idle_wall_ms = 0.0;
+};
+
+class Engine {
+ public:
+  /// `lf` is the light field's geometry (build_light_field); `seed`, when given, holds
+  /// pages rendered earlier (a store read from disk) and `seed_fallback` a complete
+  /// fallback light field (both are moved from). The renderer must outlive the engine.
+  /// The backend is settings.backend (make_backend).
+  Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& settings,
+         PageStore* seed = nullptr, FallbackLightField* seed_fallback = nullptr);
+  ~Engine();
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  /// Composes the frame for `view` shown at `time_s` (strictly increasing): the cache step
+  /// (page test, plan, uploads under the budget), the light-field render, the preview when
+  /// needed, the per-pixel compositor. Throws lfc::Error for a view it cannot serve.
+  const FrameResult& frame(const ViewParams& view, double time_s);
+  /// The last frame's images.
+  const ComposedFrame& composed() const { return composed_; }
+  const ImageRGBA8& last_preview() const { return preview_; }
+
+  /// Idle time until `deadline_ms` on `clock`: the fallback light field first (what a
+  /// frame needs to be complete), then, when `resting`, the full-resolution frame of the
+  /// last view (it overruns the deadline by at most that one render), then pages in the
+  /// strategy's ranking, each run of one camera capped from the measured texel rate so
+  /// that no call overruns the deadline by more than one render. Rendered pages go into
+  /// the store and, while slots are free or the last plan names lower-ranked pages to
+  /// evict, straight into the cache.
+  IdleResult idle(WorkClock& clock, double deadline_ms, bool resting);
+
+  const LightField& light_field() const { return lf_; }
+  const PageStore& store() const { return store_; }
+  const FallbackLightField& fallback() const { return fallback_; }
+  const PageCache& cache() const { return *cache_; }
+  const LightFieldBackend& backend() const { return *backend_; }
+  /// Why "auto" chose the CPU backend (empty otherwise).
+  const std::string& backend_note() const { return backend_note_; }
+  const EngineSettings& settings() const { return settings_; }
+  const EngineStats& stats() const { return stats_; }
+  /// The full-resolution frame rendered at rest is valid for this view (and viewport).
+  bool full_frame_valid_for(const ViewParams& view) const;
+  /// Measured full-quality render rate (texels per wall millisecond; 0 before any render).
+  double texels_per_ms() const { return texels_per_ms_; }
+  /// Pages rendered at idle time not yet known to the cache (checks and tests).
+  std::vector<PageIndex> idle_queue() const;
+
+ private:
+  bool render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r);
+  void render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r);
+  void after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r);
+  void note_rate(const RenderWork& w);
+  std::size_t run_cap(WorkClock& clock, double remaining_ms) const;
+
+  LightField lf_;
+  VolumeRenderer& renderer_;
+  std::unique_ptr<LightFieldBackend> backend_;
+  EngineSettings settings_;
+  PageStore store_;
+  FallbackLightField fallback_;
+  PageStoreSource source_;
+  std::unique_ptr<PageCache> cache_;
+  std::unique_ptr<ViewPageQuery> query_;
+  std::unique_ptr<CacheStrategy> strategy_;
+  std::unique_ptr<CacheFrameDriver> driver_;
+  SourceLods lods_;
+  std::string backend_note_;
+
+  FrameResult result_;
+  ComposedFrame composed_;
+  ImageRGBA8 preview_;
+  bool have_view_ = false;
+  ViewParams last_view_;
+  double last_time_ = 0.0;
+  // The full-resolution frame rendered at rest, and the view it is valid for.
+  ImageRGBA8 full_frame_;
+  bool have_full_frame_ = false;
+  ViewParams full_frame_view_;
+  std::vector<std::uint32_t> fallback_order_;  // cameras by distance to the last view
+  double texels_per_ms_ = 0.0;
+  double ms_per_render_ = 0.0;
+  EngineStats stats_;
+};
+
+/// The light-field backend of this name: "cpu", "cuda" (when lfc_cuda is built and a
+/// device answers) or "auto" (CUDA when possible, else CPU); `note` receives why the CPU
+/// was chosen under "auto". Throws lfc::Error when "cuda" cannot be had.
+std::unique_ptr<LightFieldBackend> make_backend(const std::string& name, const LightField& lf,
+                                                const FallbackLightField& fallback,
+                                                const EngineSettings& settings,
+                                                std::string* note = nullptr);
+
+/// The backend names this build offers ("cpu", and "cuda" with lfc_cuda).
+std::vector<std::string> backend_names();
+
+}  // namespace lfc::engine

@@ -1,0 +1,54 @@
+// What the engine needs of a volume renderer, and nothing more: a full-resolution frame,
+// a fast preview frame, light-field pages and fallback images rendered into host storage.
+// vtklfc/vtk implements it with VTK (VtkVolumeRenderer); tests implement it with analytic
+// images. The engine never sees VTK, Qt or a display.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "vtklfc/core/image.h"
+#include "vtklfc/core/lightfield/page_layout.h"
+#include "vtklfc/core/lightfield/page_store.h"
+#include "vtklfc/core/view.h"
+
+namespace lfc::engine {
+
+/// What one call that renders pages or fallback images did.
+struct RenderWork {
+  std::uint64_t pages = 0;    ///< pages (or fallback images) finished
+  std::uint64_t stored = 0;   ///< of those: non-empty pages now stored
+  std::uint64_t empty = 0;    ///< of those: EMPTY pages
+  std::uint64_t renders = 0;  ///< volume renders
+  std::uint64_t texels = 0;   ///< texels rendered (including ones not asked for)
+  double seconds = 0.0;       ///< wall time of the call
+  RenderWork& operator+=(const RenderWork& o) {
+    pages += o.pages;
+    stored += o.stored;
+    empty += o.empty;
+    renders += o.renders;
+    texels += o.texels;
+    seconds += o.seconds;
+    return *this;
+  }
+};
+
+class VolumeRenderer {
+ public:
+  virtual ~VolumeRenderer() = default;
+  /// One line for logs and reports: the ray caster and where it runs.
+  virtual std::string description() const = 0;
+  /// The full-resolution frame of `view`, width x height, premultiplied RGBA, row 0 at top.
+  virtual ImageRGBA8 render_full(const ViewParams& view, int width, int height) = 0;
+  /// The fast preview at level of detail `lod` (>= 1: a ray every lod pixels), same size.
+  virtual ImageRGBA8 render_preview(const ViewParams& view, int width, int height,
+                                    double lod) = 0;
+  /// Renders `pages` of the light field (global page indices, given in this order; the
+  /// engine passes pages of one camera) into `store`: one render per page-aligned rectangle.
+  virtual RenderWork render_pages(const PageIndex* pages, std::size_t count, PageStore& store) = 0;
+  /// Renders fallback image `camera` into `fallback` and marks it filled.
+  virtual RenderWork render_fallback_image(std::uint32_t camera, FallbackLightField& fallback) = 0;
+};
+
+}  // namespace lfc::engine

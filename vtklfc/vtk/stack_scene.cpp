@@ -1,0 +1,21 @@
+#include "vtklfc/vtk/stack_scene.h"
+
+#include <chrono>
+
+#include "vtklfc/io/zstack_reader.h"
+
+namespace lfc::scene {
+
+std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options, double* seconds) {
+  io::ReadOptions opt;
+  opt.channel = options.channel;
+  opt.time = options.time;
+  const auto t0 = std::chrono::steady_clock::now();
+  VolumePtr volume = io::read_stack(options.path, opt);
+  if (seconds)
+    *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const TransferFunction tf = default_transfer_function(*volume, parse_preset(options.preset));
+  return std::make_shared<VolumeScene>(volume, tf);
+}
+
+}  // namespace lfc::scene

@@ -1,0 +1,26 @@
+// Opening a microscope stack for rendering: read it (lfc_io's z-stack reader: a multi-page
+// TIFF or a folder of slices), pick the transfer function preset and wrap it in a
+// VolumeScene. What the command line, the session and the viewer all do first.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "vtklfc/vtk/volume_scene.h"
+
+namespace lfc::scene {
+
+struct StackSceneOptions {
+  std::string path;             ///< multi-page TIFF or folder of single-slice TIFFs
+  std::int64_t channel = 0;     ///< hyperstack channel
+  std::int64_t time = 0;        ///< hyperstack time point
+  std::string preset = "green";  ///< transfer function preset (preset_names())
+};
+
+/// Reads the stack and builds its scene; `seconds` receives the read time. Throws
+/// lfc::Error naming the file and the problem.
+std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options,
+                                              double* seconds = nullptr);
+
+}  // namespace lfc::scene

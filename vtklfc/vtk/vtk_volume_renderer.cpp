@@ -1,0 +1,59 @@
+#include "vtklfc/vtk/vtk_volume_renderer.h"
+
+#include <chrono>
+#include <vector>
+
+namespace lfc::scene {
+
+namespace {
+engine::RenderWork to_work(const PageRenderResult& r) {
+  engine::RenderWork w;
+  w.pages = r.pages;
+  w.stored = r.stored;
+  w.empty = r.empty;
+  w.renders = r.renders;
+  w.texels = r.texels;
+  w.seconds = r.seconds;
+  return w;
+}
+}  // namespace
+
+VtkVolumeRenderer::VtkVolumeRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
+                                     MapperKind mapper, const PageRenderOptions& options)
+    : scene_(scene), pages_(scene, lf, mapper, options) {
+  const std::string gl = pages_.renderer().opengl_renderer();
+  description_ = mapper == MapperKind::Gpu
+                     ? "vtkGPUVolumeRayCastMapper (OpenGL: " + (gl.empty() ? "unknown" : gl) + ")"
+                     : "vtkFixedPointVolumeRayCastMapper (CPU)";
+}
+
+ImageRGBA8 VtkVolumeRenderer::render_full(const ViewParams& view, int width, int height) {
+  return pages_.renderer().render(make_pinhole(view, scene_->bounds(), width, height),
+                                  RenderQuality::full());
+}
+
+ImageRGBA8 VtkVolumeRenderer::render_preview(const ViewParams& view, int width, int height,
+                                             double lod) {
+  return pages_.renderer().render(make_pinhole(view, scene_->bounds(), width, height),
+                                  RenderQuality::preview(lod));
+}
+
+engine::RenderWork VtkVolumeRenderer::render_pages(const PageIndex* pages, std::size_t count,
+                                                   PageStore& store) {
+  return to_work(pages_.render_pages(std::vector<PageIndex>(pages, pages + count), store));
+}
+
+engine::RenderWork VtkVolumeRenderer::render_fallback_image(std::uint32_t camera,
+                                                            FallbackLightField& fallback) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ImageRGBA8 img = pages_.render_fallback_image(camera);
+  fallback.set_image(camera, img);
+  engine::RenderWork w;
+  w.pages = 1;
+  w.renders = 1;
+  w.texels = std::uint64_t(img.width) * std::uint64_t(img.height);
+  w.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return w;
+}
+
+}  // namespace lfc::scene

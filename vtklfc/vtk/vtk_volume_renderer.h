@@ -1,0 +1,38 @@
+// The engine's volume renderer (engine/volume_renderer.h) through VTK: one offscreen
+// render window (PageRenderer's) renders the full-resolution and preview frames of the
+// viewer's camera and the light field's pages and fallback images, so the volume's
+// textures exist once on the GPU.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "vtklfc/engine/volume_renderer.h"
+#include "vtklfc/vtk/page_renderer.h"
+
+namespace lfc::scene {
+
+class VtkVolumeRenderer final : public engine::VolumeRenderer {
+ public:
+  /// The light field must outlive the renderer.
+  VtkVolumeRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
+                    MapperKind mapper = MapperKind::Gpu, const PageRenderOptions& options = {});
+
+  std::string description() const override { return description_; }
+  ImageRGBA8 render_full(const ViewParams& view, int width, int height) override;
+  ImageRGBA8 render_preview(const ViewParams& view, int width, int height, double lod) override;
+  engine::RenderWork render_pages(const PageIndex* pages, std::size_t count,
+                                  PageStore& store) override;
+  engine::RenderWork render_fallback_image(std::uint32_t camera,
+                                           FallbackLightField& fallback) override;
+
+  PageRenderer& page_renderer() { return pages_; }
+  VolumeScene& scene() { return *scene_; }
+
+ private:
+  std::shared_ptr<VolumeScene> scene_;
+  PageRenderer pages_;
+  std::string description_;
+};
+
+}  // namespace lfc::scene
