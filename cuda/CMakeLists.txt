@@ -26,3 +26,8 @@ endif()
 set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+
+# The engine's CUDA backend (cuda/engine mirrors vtklfc/engine): the engine picks it by name.
+target_sources(lfc_cuda PRIVATE engine/lf_backend.cu)
+target_link_libraries(lfc_engine PRIVATE lfc_cuda)
+target_compile_definitions(lfc_engine PRIVATE LFC_ENGINE_HAVE_CUDA=1)

@@ -109,6 +109,24 @@ def allowed(row, module, used, path=None):
     return "not in its 'may use'"
 
 
+def project_tops(modules):
+    """The top-level folders that hold modules (vtklfc, cuda, bench, app)."""
+    return {row["folder"].split("/")[0] for row in modules.values()}
+
+
+def check_coverage(source_dir, modules):
+    """Every source file under a module's top-level folder belongs to some module."""
+    problems = []
+    for top in sorted(project_tops(modules)):
+        for root, dirs, files in os.walk(os.path.join(source_dir, top)):
+            dirs.sort()
+            for fn in sorted(files):
+                rel = os.path.relpath(os.path.join(root, fn), source_dir)
+                if fn.endswith(SOURCE_EXTENSIONS) and module_of_path(rel, modules) is None:
+                    problems.append(f"{rel}: belongs to no module of the map (add a row)")
+    return problems
+
+
 def check_includes(source_dir, modules):
     problems = []
     for name, row in modules.items():
@@ -131,8 +149,12 @@ def check_includes(source_dir, modules):
                         if kind == '"':
                             used = module_of_path(inc, modules)
                             if used is None:
+                                top = inc.split("/")[0]
                                 if inc.startswith("tests/"):
                                     problems.append(f"{rel}:{lineno}: {name} includes test code {inc}")
+                                elif "/" in inc and top in project_tops(modules):
+                                    problems.append(f"{rel}:{lineno}: {name} includes {inc}, "
+                                                    "which belongs to no module of the map")
                                 continue  # a file beside it
                         else:
                             used = external_of_include(inc)
@@ -201,7 +223,7 @@ def main():
     ap.add_argument("--link-lines")
     args = ap.parse_args()
     modules = read_map(os.path.join(args.source_dir, "README.md"))
-    problems = check_includes(args.source_dir, modules)
+    problems = check_coverage(args.source_dir, modules) + check_includes(args.source_dir, modules)
     if args.link_lines:
         problems += check_links(args.link_lines, modules)
     for p in problems:
