@@ -1,41 +1,56 @@
 #!/usr/bin/env bash
-# The ONE command of a before/after device call: builds an older tree (OLD_DIR, a plain
-# copy, e.g. `git archive REV | tar -x -C .wt/old`, carried with the call) the way
+# The ONE command of a before/after device call: builds older trees (each a plain copy,
+# e.g. `git archive REV | tar -x -C .wt/NAME`, carried with the call) the way
 # device-build.sh builds this one, runs this tree's full device-run.sh (build, GPU tests,
-# memcheck, bench, profile), then `lfcvr bench gpu` of old and new alternately (twice
-# each) on the same card, and prints a row-by-row table (the mean of each row's two runs).
-#   bash scripts/gpu/device-compare.sh OLD_DIR
+# memcheck, bench, profile), then `lfcvr bench gpu` of every tree in turn, twice, on the
+# same card, and prints a row-by-row table (the mean of each row's two runs).
+#   bash scripts/gpu/device-compare.sh OLD_DIR [OLD_DIR...]
 set -uo pipefail
 cd "$(dirname "$0")/../.."
-old=$(cd "$1" && pwd)
 OUT=${OUT:-$PWD/out}
 mkdir -p "$OUT"
-ln -sfn "$PWD/.devdeps" "$old/.devdeps"
-(cd "$old" && bash scripts/gpu/device-build.sh) >"$OUT/build-old.log" 2>&1 || {
-  tail -20 "$OUT/build-old.log"
-  echo "device-compare: OLD BUILD FAILED"
-}
+olds=()
+for d in "$@"; do
+  d=$(cd "$d" && pwd)
+  olds+=("$d")
+  ln -sfn "$PWD/.devdeps" "$d/.devdeps"
+  (cd "$d" && bash scripts/gpu/device-build.sh) >"$OUT/build-$(basename "$d").log" 2>&1 || {
+    tail -20 "$OUT/build-$(basename "$d").log"
+    echo "device-compare: BUILD FAILED in $d"
+  }
+done
 bash scripts/gpu/device-run.sh >"$OUT/device-run.txt" 2>&1
 run_rc=$?
+names=()
+for d in "${olds[@]}"; do names+=("$(basename "$d")"); done
+names+=(new)
 for i in 1 2; do
-  timeout 150 "$old/build-gpu/app/lfcvr" bench gpu --json "$OUT/bench-old-$i.json" >/dev/null 2>&1
-  timeout 150 ./build-gpu/app/lfcvr bench gpu --json "$OUT/bench-new-$i.json" >/dev/null 2>&1
-done
-# name<TAB>value per row of each JSON file (one row per line), then old/new side by side.
-rows() { sed -nE 's/.*"group": "([^"]*)", "name": "([^"]*)", "value": ([^,]*), "unit": "([^"]*)".*/\1: \2 [\4]\t\3/p' "$@"; }
-{
-  for f in old new; do
-    for i in 1 2; do rows "$OUT/bench-$f-$i.json" | sed "s/^/$f\t/"; done
+  for n in "${names[@]}"; do
+    exe=./build-gpu/app/lfcvr
+    for d in "${olds[@]}"; do [[ $(basename "$d") == "$n" ]] && exe="$d/build-gpu/app/lfcvr"; done
+    timeout 150 "$exe" bench gpu --json "$OUT/bench-$n-$i.json" >/dev/null 2>&1
   done
-} | awk -F'\t' '
+done
+# "tree<TAB>group: name [unit]<TAB>value" per row of each JSON file (one row per line).
+rows() { sed -nE 's/.*"group": "([^"]*)", "name": "([^"]*)", "value": ([^,]*), "unit": "([^"]*)".*/\1: \2 [\4]\t\3/p' "$1"; }
+for n in "${names[@]}"; do
+  for i in 1 2; do [[ -f "$OUT/bench-$n-$i.json" ]] && rows "$OUT/bench-$n-$i.json" | sed "s/^/$n\t/"; done
+done | awk -F'\t' -v trees="${names[*]}" '
+  BEGIN { nt = split(trees, t, " ") }
   { sum[$1 FS $2] += $3; cnt[$1 FS $2]++; if (!seen[$2]++) order[n++] = $2 }
   END {
-    printf "%-72s %12s %12s %8s\n", "row (mean of 2 runs each)", "old", "new", "new/old"
+    printf "%-66s", "row (mean of 2 runs)"
+    for (j = 1; j <= nt; ++j) printf " %11s", t[j]
+    printf " %9s %9s\n", "new/" t[1], (nt > 2 ? "new/" t[nt - 1] : "")
     for (i = 0; i < n; ++i) {
-      k = order[i]; o = cnt["old" FS k] ? sum["old" FS k] / cnt["old" FS k] : ""
-      w = cnt["new" FS k] ? sum["new" FS k] / cnt["new" FS k] : ""
-      printf "%-72s %12s %12s %8s\n", substr(k, 1, 72), o == "" ? "-" : sprintf("%.4g", o),
-             w == "" ? "-" : sprintf("%.4g", w), (o == "" || w == "" || o == 0) ? "" : sprintf("%.3f", w / o)
+      k = order[i]; printf "%-66s", substr(k, 1, 66)
+      for (j = 1; j <= nt; ++j) {
+        c = cnt[t[j] FS k]; v[j] = c ? sum[t[j] FS k] / c : ""
+        printf " %11s", c ? sprintf("%.4g", v[j]) : "-"
+      }
+      r1 = (v[1] == "" || v[nt] == "" || v[1] == 0) ? "" : sprintf("%.3f", v[nt] / v[1])
+      r2 = (nt < 3 || v[nt - 1] == "" || v[nt] == "" || v[nt - 1] == 0) ? "" : sprintf("%.3f", v[nt] / v[nt - 1])
+      printf " %9s %9s\n", r1, r2
     }
   }' >"$OUT/compare.txt"
 cat "$OUT/compare.txt"
