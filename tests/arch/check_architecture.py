@@ -70,7 +70,7 @@ def read_map(readme):
             split = lambda c: [x.strip().strip("`") for x in c.split(",") if x.strip()]
             module = cells[0]
             rows[module] = {
-                "folder": cells[1].strip("`"),
+                "folders": split(cells[1]),
                 "target": cells[2].strip("`"),
                 "may": set(split(cells[3])),
                 "never": set(split(cells[4])),
@@ -84,9 +84,10 @@ def module_of_path(path, modules):
     """The module whose folder holds `path` (the longest folder that does), or None."""
     best, best_len = None, -1
     for name, row in modules.items():
-        folder = row["folder"].rstrip("/") + "/"
-        if path.startswith(folder) and len(folder) > best_len:
-            best, best_len = name, len(folder)
+        for folder in row["folders"]:
+            folder = folder.rstrip("/") + "/"
+            if path.startswith(folder) and len(folder) > best_len:
+                best, best_len = name, len(folder)
     return best
 
 
@@ -111,7 +112,7 @@ def allowed(row, module, used, path=None):
 
 def project_tops(modules):
     """The top-level folders that hold modules (vtklfc, cuda, bench, app)."""
-    return {row["folder"].split("/")[0] for row in modules.values()}
+    return {folder.split("/")[0] for row in modules.values() for folder in row["folders"]}
 
 
 def check_coverage(source_dir, modules):
@@ -127,42 +128,47 @@ def check_coverage(source_dir, modules):
     return problems
 
 
+def module_files(source_dir, name, row, modules):
+    """(full path, path relative to source_dir) of every source file of module `name`."""
+    for folder in row["folders"]:
+        for root, dirs, files in os.walk(os.path.join(source_dir, folder)):
+            dirs.sort()
+            for fn in sorted(files):
+                full = os.path.join(root, fn)
+                rel = os.path.relpath(full, source_dir)
+                # A subfolder with its own row is that row's.
+                if fn.endswith(SOURCE_EXTENSIONS) and module_of_path(rel, modules) == name:
+                    yield full, rel
+
+
+def include_problem(name, row, inc, kind, modules):
+    """Why module `name` may not include `inc` (kind '"' or '<'), or None."""
+    if kind == '"':
+        used = module_of_path(inc, modules)
+        if used is None:
+            if inc.startswith("tests/"):
+                return "test code"
+            if "/" in inc and inc.split("/")[0] in project_tops(modules):
+                return "belongs to no module of the map"
+            return None  # a file beside it
+    else:
+        used = external_of_include(inc)
+        if used is None:
+            return None  # system or standard header
+    why = allowed(row, name, used, inc)
+    return f"{used}: {why}" if why else None
+
+
 def check_includes(source_dir, modules):
     problems = []
     for name, row in modules.items():
-        folder = os.path.join(source_dir, row["folder"])
-        for root, dirs, files in os.walk(folder):
-            dirs.sort()
-            for fn in sorted(files):
-                if not fn.endswith(SOURCE_EXTENSIONS):
-                    continue
-                full = os.path.join(root, fn)
-                rel = os.path.relpath(full, source_dir)
-                if module_of_path(rel, modules) != name:
-                    continue  # a subfolder with its own row
-                with open(full, encoding="utf-8", errors="replace") as f:
-                    for lineno, line in enumerate(f, 1):
-                        m = INCLUDE_RE.match(line)
-                        if not m:
-                            continue
-                        kind, inc = m.groups()
-                        if kind == '"':
-                            used = module_of_path(inc, modules)
-                            if used is None:
-                                top = inc.split("/")[0]
-                                if inc.startswith("tests/"):
-                                    problems.append(f"{rel}:{lineno}: {name} includes test code {inc}")
-                                elif "/" in inc and top in project_tops(modules):
-                                    problems.append(f"{rel}:{lineno}: {name} includes {inc}, "
-                                                    "which belongs to no module of the map")
-                                continue  # a file beside it
-                        else:
-                            used = external_of_include(inc)
-                            if used is None:
-                                continue  # system or standard header
-                        why = allowed(row, name, used, inc)
-                        if why:
-                            problems.append(f"{rel}:{lineno}: {name} includes {inc} ({used}): {why}")
+        for full, rel in module_files(source_dir, name, row, modules):
+            with open(full, encoding="utf-8", errors="replace") as f:
+                for lineno, line in enumerate(f, 1):
+                    m = INCLUDE_RE.match(line)
+                    why = m and include_problem(name, row, m.group(2), m.group(1), modules)
+                    if why:
+                        problems.append(f"{rel}:{lineno}: {name} includes {m.group(2)} ({why})")
     return problems
 
 
