@@ -1,14 +1,16 @@
 # lfc_cuda: device page cache, light-field render, compositor and SSIM kernels. Shares its
-# per-pixel maths with lfc_core through LFC_HOST_DEVICE headers. Optional.
+# per-pixel maths with lfc_core through LFC_HOST_DEVICE headers. Optional. Each file
+# mirrors the core file whose body it launches by path: vtklfc/core/<part>/foo.h <->
+# cuda/<part>/foo.cuh (namespace lfc::cuda); device.cuh and gpu_memory.cuh are its own.
 find_package(CUDAToolkit REQUIRED)
 add_library(lfc_cuda
   device.cu
   gpu_memory.cu
-  page_cache.cu
-  ray_sampling.cu
-  page_testing.cu
-  compositor.cu
-  ssim.cu
+  cache/page_cache.cu
+  lightfield/ray_sampling.cu
+  lightfield/page_testing.cu
+  compositor/compositor.cu
+  metrics/ssim.cu
 )
 target_include_directories(lfc_cuda PUBLIC ${PROJECT_SOURCE_DIR})
 # Public: host code of consumers (tests, the CLI) includes cuda_runtime.h through our headers.
@@ -23,7 +25,7 @@ if(LFC_CUDA_RESOURCE_REPORT)
 endif()
 # Ray sampling and page testing compute the same floats as the host reference (g++ on x86-64 contracts
 # nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
-set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
+set_source_files_properties(lightfield/ray_sampling.cu lightfield/page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
 

@@ -9,13 +9,13 @@
 #include <sstream>
 #include <thread>
 
-#include "cuda/compositor.cuh"
+#include "cuda/compositor/compositor.cuh"
 #include "cuda/device.cuh"
 #include "cuda/gpu_memory.cuh"
-#include "cuda/page_cache.cuh"
-#include "cuda/page_testing.cuh"
-#include "cuda/ray_sampling.cuh"
-#include "cuda/ssim.cuh"
+#include "cuda/cache/page_cache.cuh"
+#include "cuda/lightfield/page_testing.cuh"
+#include "cuda/lightfield/ray_sampling.cuh"
+#include "cuda/metrics/ssim.cuh"
 #include "bench/cuda/timing.cuh"
 #include "vtklfc/core/cache/bench_light_field.h"
 #include "vtklfc/core/cache/strategy_bench.h"

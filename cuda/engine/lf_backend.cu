@@ -2,12 +2,12 @@
 
 #include <algorithm>
 
-#include "cuda/compositor.cuh"
+#include "cuda/compositor/compositor.cuh"
 #include "cuda/device.cuh"
 #include "cuda/gpu_memory.cuh"
-#include "cuda/page_cache.cuh"
-#include "cuda/page_testing.cuh"
-#include "cuda/ray_sampling.cuh"
+#include "cuda/cache/page_cache.cuh"
+#include "cuda/lightfield/page_testing.cuh"
+#include "cuda/lightfield/ray_sampling.cuh"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/render_params.h"
 

@@ -24,7 +24,7 @@ t1=$(date +%s)
   grep -A3 "Compiling entry.*\(render_tile_kernel\|frame_prep_kernel\|level_kernel\|lists_kernel\|ssim_tiles\|scatter_pages\|composite_kernel\)" "$OUT/build.log" |
     grep -E "entry|Used|spill" | sed -E 's/.*entry function .(_Z[^ ]*).*/\1/; s/_ZN[0-9A-Za-z_]*_cu_[0-9a-f]*//' || true
   if command -v cuobjdump >/dev/null; then
-    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/ray_sampling.cu.o >"$OUT/ray_sampling.sass"
+    cuobjdump -sass build-gpu/cuda/CMakeFiles/lfc_cuda.dir/lightfield/ray_sampling.cu.o >"$OUT/ray_sampling.sass"
     for k in render_tile_kernel; do
       awk -v k="$k" '$0 ~ "Function : .*"k {f=1; next} /Function : /{f=0} f' "$OUT/ray_sampling.sass" >"$OUT/$k.sass"
       echo "$k (exact) SASS instructions: $(grep -cE '^ +/\*[0-9a-f]{4}\*/' "$OUT/$k.sass")"

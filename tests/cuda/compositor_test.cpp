@@ -1,7 +1,7 @@
 // The CUDA compositor kernel against the CPU launcher on random sources, LOD maps and
 // settings: identical colour, source map, source-colour view and counts (outputs are
 // poisoned before the kernel runs, so unwritten pixels fail).
-#include "cuda/compositor.cuh"
+#include "cuda/compositor/compositor.cuh"
 
 #include <random>
 

@@ -5,7 +5,7 @@
 // synchronisation between frames (waiting only on the cache's events) must see exactly the
 // frame's pages: its checksums over the frame's page set equal the CPU's. Slot texels are
 // compared at the end. Also: out-of-memory at start-up gives a smaller cache and a message.
-#include "cuda/page_cache.cuh"
+#include "cuda/cache/page_cache.cuh"
 
 #include <atomic>
 #include <cstdio>

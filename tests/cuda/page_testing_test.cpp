@@ -1,10 +1,10 @@
-// Page testing on the device (cuda/page_testing.cuh) against the host PageTester: the same
+// Page testing on the device (cuda/lightfield/page_testing.cuh) against the host PageTester: the same
 // sorted page lists, element for element, on many random views of both parameterizations
 // (apertures 0..3, focus offsets, fields of view 5-90 degrees, the eye inside and outside
 // U, zoomed far in and out), at tile sizes 16 (grouped lists) and 64, in batches and one
 // by one; and the probability strategy makes the same plans over a trace with
 // DevicePageQuery as with LightFieldPageQuery.
-#include "cuda/page_testing.cuh"
+#include "cuda/lightfield/page_testing.cuh"
 
 #include <chrono>
 #include <cmath>

@@ -7,7 +7,7 @@
 // each render. Then the whole pipeline: the device page cache driven by the cache state
 // machine with the real page test, renders waiting on its events, against the CPU backend
 // frame by frame.
-#include "cuda/ray_sampling.cuh"
+#include "cuda/lightfield/ray_sampling.cuh"
 
 #include <cmath>
 #include <cstdio>
@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "cuda/page_cache.cuh"
+#include "cuda/cache/page_cache.cuh"
 #include "tests/core/lf_test_scene.h"
 #include "tests/cuda/gpu_test_support.h"
 #include "vtklfc/core/cache/frame_driver.h"

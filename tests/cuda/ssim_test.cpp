@@ -2,7 +2,7 @@
 // with scikit-image): same mean and map on random structured frames of several sizes
 // (tile-aligned and not, the 11 x 11 minimum), RGBA8 and luminance inputs, and the
 // symmetry and identity properties.
-#include "cuda/ssim.cuh"
+#include "cuda/metrics/ssim.cuh"
 
 #include <cmath>
 

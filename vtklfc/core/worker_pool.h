@@ -1,6 +1,6 @@
 // A fixed pool of threads that runs one batch at a time: run(n, fn) calls fn(0..n-1)
 // across the workers and the calling thread and returns when all calls are done. Used for
-// the host side of page staging (cuda/page_cache.cuh) and for a frame's page tests
+// the host side of page staging (cuda/cache/page_cache.cuh) and for a frame's page tests
 // (lightfield/light_field_page_query.h). One batch at a time: run() must not be called
 // from two threads at once.
 #pragma once

@@ -4,7 +4,7 @@
 // camera it was rendered for), the cached full-resolution light field, the fallback light
 // field and the volume renderer's fast preview; the source-colour view shows the choice.
 // Header-only LFC_HOST_DEVICE code without STL, so the CPU launcher (compositor_cpu.h) and
-// the CUDA kernel (cuda/compositor.cuh) run this one body. Depends on host_device.h and
+// the CUDA kernel (cuda/compositor/compositor.cuh) run this one body. Depends on host_device.h and
 // lightfield/ray_sampling's PixelLod values (restated here as plain constants).
 #pragma once
 

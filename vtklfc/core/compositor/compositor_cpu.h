@@ -1,6 +1,6 @@
 // CPU launcher of the per-pixel compositor (compositor.h): composes a frame from host
 // images, fills the per-pixel source map and the source-colour view, and counts pixels per
-// source. The reference the CUDA kernel (cuda/compositor.cuh) is tested against.
+// source. The reference the CUDA kernel (cuda/compositor/compositor.cuh) is tested against.
 #pragma once
 
 #include <array>

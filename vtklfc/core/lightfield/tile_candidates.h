@@ -14,7 +14,7 @@
 //
 // Every step is LFC_HOST_DEVICE double arithmetic with +, -, *, / and sqrt only (no acos,
 // cos or sin, whose last bits differ between libm and CUDA), so the CUDA builder
-// (cuda/ray_sampling.cu) computes the same regions, reaches and lists as the host.
+// (cuda/lightfield/ray_sampling.cu) computes the same regions, reaches and lists as the host.
 // The lists also carry the frame's SampleCamera records: what ray sampling needs of each
 // listed camera for this view, precomputed once per frame (see SampleCamera).
 #pragma once

@@ -1,10 +1,10 @@
-#include "cuda/page_testing.cuh"
+#include "cuda/lightfield/page_testing.cuh"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "cuda/tile_candidates.cuh"
+#include "cuda/lightfield/tile_candidates.cuh"
 
 // Compiled like ray_sampling.cu (CMakeLists.txt): no FMA contraction, IEEE division and
 // square root, so the regions, distances, reaches and footprints are the host's doubles.

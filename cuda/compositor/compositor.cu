@@ -1,4 +1,4 @@
-#include "cuda/compositor.cuh"
+#include "cuda/compositor/compositor.cuh"
 
 namespace lfc::cuda {
 

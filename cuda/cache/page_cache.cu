@@ -1,4 +1,4 @@
-#include "cuda/page_cache.cuh"
+#include "cuda/cache/page_cache.cuh"
 
 #include <algorithm>
 #include <cstring>

@@ -3,7 +3,7 @@
 // lfc::PageTester::run at one tile size, from the same LFC_HOST_DEVICE bodies (footprints,
 // regions and the rectangle tree's rules, lfc::page_tree in page_testing.h), compiled
 // without FMA contraction so every double is the host's. The tile candidate lists are
-// built on the device (cuda/tile_candidates.cuh, the steps the renderer's device lists
+// built on the device (cuda/lightfield/tile_candidates.cuh, the steps the renderer's device lists
 // use too), then the rectangle tree of every tile is walked level by level: one warp per
 // rectangle filters its candidates (page_tree::list_filter), projects each open camera's
 // footprint and marks pages (atomicOr into a per-view bitset) or hands the camera to the

@@ -1,4 +1,4 @@
-#include "cuda/ssim.cuh"
+#include "cuda/metrics/ssim.cuh"
 
 #include <cmath>
 #include <string>

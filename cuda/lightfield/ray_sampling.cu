@@ -1,11 +1,11 @@
-#include "cuda/ray_sampling.cuh"
+#include "cuda/lightfield/ray_sampling.cuh"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
-#include "cuda/ray_sampling_kernels.cuh"
-#include "cuda/tile_candidates.cuh"
+#include "cuda/lightfield/ray_sampling_kernels.cuh"
+#include "cuda/lightfield/tile_candidates.cuh"
 
 namespace lfc::cuda {
 
@@ -114,7 +114,7 @@ __global__ void popcount_kernel(const unsigned int* bits, std::size_t n, unsigne
 // optionally, the tile candidate lists of build_tile_candidates (T = 16: blocks of 4 x 4
 // tiles), computed with the same LFC_HOST_DEVICE double arithmetic (this file is compiled
 // without FMA contraction, so every region, distance and reach is the host's). The k-d
-// tree's queries become brute force with its predicates (cuda/tile_candidates.cuh, shared
+// tree's queries become brute force with its predicates (cuda/lightfield/tile_candidates.cuh, shared
 // with the page tester): one thread block per block of tiles queries the block's list
 // with all its warps, then one warp per tile filters it (detail::warp_filter).
 
