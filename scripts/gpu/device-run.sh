@@ -53,7 +53,8 @@ t3=$(date +%s)
 # variant): per aperture render_tile_kernel runs 4x host-all, 4x host-half, 4x device-all,
 # 4x device-half (16); full aperture is the third.
 : >"$OUT/ncu.txt"
-if command -v ncu >/dev/null && [[ -z "$quick" ]]; then
+# LFC_SKIP_NCU=1 leaves the profile out (a short call: tests, memcheck and bench only).
+if command -v ncu >/dev/null && [[ -z "$quick" && -z "${LFC_SKIP_NCU:-}" ]]; then
   for spec in "render_tile_kernel:40"; do
     echo "=== ${spec%%:*} launch $((${spec##*:} + 1))" >>"$OUT/ncu.txt"
     timeout 120 ncu --kernel-name-base mangled -k "regex:${spec%%:*}" --launch-skip "${spec##*:}" \
