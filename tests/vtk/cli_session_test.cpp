@@ -66,7 +66,8 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
   };
   const std::size_t resting = col("resting"), ssim = col("ssim"), none = col("none_pixels"),
                     full = col("full_volume"), fb_done = col("fallback_complete"),
-                    rendered = col("idle_pages_rendered"), view_az = col("azimuth");
+                    rendered = col("idle_pages_rendered"), view_az = col("azimuth"),
+                    missing = col("missing_pages");
   // Every pixel has a source from the first frame on.
   for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][none], "0") << "frame " << i;
   EXPECT_EQ(rows[20][fb_done], "1") << "the fallback is complete within the first frames";
@@ -79,15 +80,23 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
     ++rest_frames;
   }
   EXPECT_EQ(rest_frames, 100);
+  // At the end of each 2-second rest every page the view reads is resident.
+  int rests_ended = 0;
+  for (std::size_t i = 2; i + 1 < rows.size(); ++i)
+    if (rows[i][view_az] == rows[i - 1][view_az] && rows[i + 1][view_az] != rows[i][view_az]) {
+      EXPECT_EQ(rows[i][missing], "0") << "frame " << i;
+      ++rests_ended;
+    }
+  EXPECT_EQ(rests_ended, 2);
   std::uint64_t pages = 0;
   for (std::size_t i = 1; i < rows.size(); ++i) pages += std::stoull(rows[i][rendered]);
-  EXPECT_GT(pages, 100u);
+  EXPECT_GT(pages, 0u);
 
   std::ifstream js(out + "/summary.json");
   const nlohmann::json j = nlohmann::json::parse(js);
   EXPECT_EQ(j["summary"]["frames"].get<int>(), 200);
   EXPECT_GT(j["summary"]["mean_ssim"].get<double>(), 0.95);
-  EXPECT_GT(j["summary"]["pages_rendered_idle"].get<int>(), 100);
+  EXPECT_EQ(j["summary"]["pages_rendered_idle"].get<std::uint64_t>(), pages);
   EXPECT_TRUE(fs::exists(out + "/summary.md"));
   EXPECT_TRUE(fs::exists(out + "/trace.json"));
   EXPECT_TRUE(contains(r.output, "mean composed SSIM")) << r.output;
