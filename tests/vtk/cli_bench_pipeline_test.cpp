@@ -91,7 +91,7 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
   ASSERT_EQ(r.status, 0) << r.output;
   std::printf("%s", r.output.c_str());
   for (const char* what :
-       {"light-field frames: CPU ray sampling", "build (cpu mapper): total", "per camera image",
+       {"light-field frames: CPU: slots in host memory", "build (cpu mapper): total", "per camera image",
         "views moved between light-field cameras", "vtk-full", "light-field", "aperture 1.5"})
     EXPECT_TRUE(contains(r.output, what)) << what;
   for (const char* f :
