@@ -174,6 +174,12 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
                   {"median_frame_ms", s.median_frame_ms},
                   {"p95_frame_ms", s.p95_frame_ms},
                   {"max_frame_ms", s.max_frame_ms},
+                  {"median_cache_ms", s.median_cache_ms},
+                  {"median_light_field_ms", s.median_light_field_ms},
+                  {"median_compose_ms", s.median_compose_ms},
+                  {"median_preview_ms", s.median_preview_ms},
+                  {"preview_frames", s.preview_frames},
+                  {"median_vtk_full_ms", s.median_reference_ms},
                   {"mean_missing_fraction", s.mean_missing},
                   {"source_full_volume", s.fraction[int(lfc::CompositorSource::FullVolume)]},
                   {"source_full_light_field", s.fraction[int(lfc::CompositorSource::FullLightField)]},
@@ -204,6 +210,11 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
      << fmt(s.worst_below_preview, 4) << ") |\n";
   md << "| frame ms median / p95 / max | " << fmt(s.median_frame_ms, 2) << " / "
      << fmt(s.p95_frame_ms, 2) << " / " << fmt(s.max_frame_ms, 2) << " |\n";
+  md << "| median ms: cache step / light field / compose / preview (" << s.preview_frames
+     << " frames) | " << fmt(s.median_cache_ms, 3) << " / " << fmt(s.median_light_field_ms, 3)
+     << " / " << fmt(s.median_compose_ms, 3) << " / " << fmt(s.median_preview_ms, 3) << " |\n";
+  md << "| VTK full-resolution frame, same views (median ms) | " << fmt(s.median_reference_ms, 2)
+     << " |\n";
   md << "| mean missing ray contribution | " << fmt(100.0 * s.mean_missing, 2) << " % |\n";
   md << "| sources: full volume / light field / fallback / preview | "
      << fmt(100 * s.fraction[1], 1) << " / " << fmt(100 * s.fraction[2], 1) << " / "
@@ -237,6 +248,10 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
               s.below_preview, s.after_fallback, s.worst_below_preview);
   std::printf("%-34s %.2f / %.2f / %.2f\n", "frame ms median / p95 / max", s.median_frame_ms,
               s.p95_frame_ms, s.max_frame_ms);
+  std::printf("%-34s %.3f / %.3f / %.3f / %.3f\n", "median ms cache/LF/compose/preview",
+              s.median_cache_ms, s.median_light_field_ms, s.median_compose_ms,
+              s.median_preview_ms);
+  std::printf("%-34s %.2f\n", "VTK full-res frame, median ms", s.median_reference_ms);
   std::printf("%-34s %.1f / %.1f / %.1f / %.1f %%\n", "full vol / LF / fallback / preview",
               100 * s.fraction[1], 100 * s.fraction[2], 100 * s.fraction[3], 100 * s.fraction[4]);
   std::printf("%-34s %" PRIu64 " / %" PRIu64 "\n", "pages rendered idle / uploaded",

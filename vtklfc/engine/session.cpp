@@ -175,10 +175,15 @@ SessionResult run_session(Engine& engine, VolumeRenderer& renderer, const Trace&
 SessionSummary summarize(const SessionResult& r) {
   SessionSummary s;
   s.frames = r.frames.size();
-  std::vector<double> ms;
+  std::vector<double> ms, cache, lf, compose, preview, reference;
   s.min_ssim = 1.0;
   for (const SessionFrame& f : r.frames) {
     ms.push_back(f.frame.total_ms);
+    cache.push_back(f.frame.cache_ms);
+    if (f.frame.light_field_rendered) lf.push_back(f.frame.light_field_ms);
+    compose.push_back(f.frame.compose_ms);
+    if (f.frame.preview_rendered) preview.push_back(f.frame.preview_ms);
+    if (f.ssim >= 0) reference.push_back(f.reference_ms);
     s.mean_missing += f.frame.missing_fraction;
     for (int k = 0; k < kCompositorSourceCount; ++k)
       s.fraction[k] += f.frame.source_fraction(CompositorSource(k));
@@ -210,6 +215,12 @@ SessionSummary summarize(const SessionResult& r) {
     s.min_ssim = 0.0;
   }
   s.median_frame_ms = percentile(ms, 0.5);
+  s.median_cache_ms = percentile(cache, 0.5);
+  s.median_light_field_ms = percentile(lf, 0.5);
+  s.median_compose_ms = percentile(compose, 0.5);
+  s.median_preview_ms = percentile(preview, 0.5);
+  s.preview_frames = preview.size();
+  s.median_reference_ms = percentile(reference, 0.5);
   s.p95_frame_ms = percentile(ms, 0.95);
   s.max_frame_ms = ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end());
   return s;

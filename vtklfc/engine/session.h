@@ -76,6 +76,13 @@ struct SessionSummary {
   std::size_t below_preview = 0, after_fallback = 0;
   double worst_below_preview = 0;  ///< largest preview_ssim - ssim after the fallback
   double median_frame_ms = 0, p95_frame_ms = 0, max_frame_ms = 0;
+  /// Medians of the frame's parts over the frames that had them (moving frames).
+  double median_cache_ms = 0, median_light_field_ms = 0, median_compose_ms = 0;
+  double median_preview_ms = 0;  ///< over frames that rendered the preview
+  std::size_t preview_frames = 0;
+  /// The full-resolution VTK frame of the same views (scoring), median: the frame time of
+  /// plain volume rendering on this machine, beside the engine's.
+  double median_reference_ms = 0;
   double mean_missing = 0;
   double fraction[kCompositorSourceCount] = {};  ///< mean over frames
   std::uint64_t pages_rendered = 0, pages_uploaded = 0, full_frames = 0;
