@@ -9,14 +9,19 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(arch_includes_and_links_follow_the_readme_map PROPERTIES LABELS arch)
 endif()
 
-# The command line links no Qt (the viewer target, when there is one, is a separate program).
+# The command line and the VTK tests link no Qt (the viewer target, when there is one, is
+# a separate program). Both targets are defined before this folder is added.
 find_program(LFC_LDD ldd)
-if(LFC_LDD AND TARGET lfcvr)
-  add_test(NAME arch_lfcvr_links_no_qt
-           COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:lfcvr> -P
-                   ${CMAKE_CURRENT_SOURCE_DIR}/check_no_qt.cmake)
-  set_tests_properties(arch_lfcvr_links_no_qt PROPERTIES LABELS arch)
-endif()
+foreach(target lfcvr vtk_offscreen_renderer_test)
+  if(LFC_LDD AND TARGET ${target})
+    add_test(NAME arch_${target}_links_no_qt
+             COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:${target}> -DTARGET=${target}
+                     -DBUILD_DIR=${CMAKE_BINARY_DIR} "-DGENERATOR=${CMAKE_GENERATOR}"
+                     -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM} -P
+                     ${CMAKE_CURRENT_SOURCE_DIR}/check_no_qt.cmake)
+    set_tests_properties(arch_${target}_links_no_qt PROPERTIES LABELS arch)
+  endif()
+endforeach()
 
 # A configure without benchmarks, with this build's component options (seconds: no build).
 set(component_options
@@ -29,8 +34,16 @@ foreach(var LFC_GLM_INCLUDE_DIR LFC_JSON_INCLUDE_DIR LFC_CLI11_INCLUDE_DIR LFC_G
   endif()
 endforeach()
 string(REPLACE ";" "\\;" component_options "${component_options}")
+# Benchmark code still compiled into lfc_core until its move (issue 11, vtklfc/bench) lands:
+# reported on every run, and the test fails once a file here is no longer compiled, so
+# this list cannot outlive the move.
+set(pending_benchmark_moves
+  vtklfc/core/cache/bench_light_field.cpp
+  vtklfc/core/cache/strategy_bench.cpp)
+string(REPLACE ";" "," pending_benchmark_moves "${pending_benchmark_moves}")
 add_test(NAME arch_no_benchmark_code_without_benchmarks
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 "-DPENDING=${pending_benchmark_moves}"
                  -DBUILD_DIR=${CMAKE_BINARY_DIR}/arch-no-benchmarks "-DGENERATOR=${CMAKE_GENERATOR}"
                  "-DOPTIONS=${component_options}" -P
                  ${CMAKE_CURRENT_SOURCE_DIR}/check_no_benchmarks.cmake)

@@ -1,6 +1,34 @@
-# cmake -DBINARY=path -P check_no_qt.cmake: fails if the program's dynamic dependencies
-# (ldd) include Qt or VTK's Qt widget module. The CLI and the tests link no Qt; only the
-# viewer target may (README "Architecture").
+# cmake -DBINARY=path -DTARGET=name -DBUILD_DIR=dir -DGENERATOR=gen -DMAKE_PROGRAM=prog
+#       -P check_no_qt.cmake
+# Fails if the target's link command or the built program's dynamic dependencies (ldd)
+# name Qt or VTK's Qt widget module. The CLI and the tests link no Qt; only the viewer
+# target may (README "Architecture"). Both are checked: the linker drops shared libraries
+# nothing references (so ldd alone missed the Qt that ${VTK_LIBRARIES} put on lfcvr's
+# link line), and a link line alone would miss a library pulled in by another.
+set(link "")
+if(GENERATOR MATCHES "Ninja")
+  execute_process(COMMAND ${MAKE_PROGRAM} -C ${BUILD_DIR} -t commands ${TARGET}
+                  OUTPUT_VARIABLE commands RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${MAKE_PROGRAM} -t commands ${TARGET} failed (${rc})")
+  endif()
+  string(REGEX MATCH "[^\n]*-o [^\n]*${TARGET}[^\n]*\n?$" link "${commands}")
+else()
+  file(GLOB_RECURSE link_files ${BUILD_DIR}/*/CMakeFiles/${TARGET}.dir/link.txt)
+  foreach(f ${link_files})
+    file(READ ${f} text)
+    string(APPEND link "${text}")
+  endforeach()
+endif()
+if(link STREQUAL "")
+  message(FATAL_ERROR "found no link command of ${TARGET}: nothing was checked")
+endif()
+string(REGEX MATCHALL "[^ ]*(Qt5|Qt6|GUISupportQt)[^ ]*" qt_link "${link}")
+if(qt_link)
+  list(REMOVE_DUPLICATES qt_link)
+  list(JOIN qt_link "\n  " qt_link)
+  message(FATAL_ERROR "${TARGET}'s link command names Qt:\n  ${qt_link}")
+endif()
 execute_process(COMMAND ldd ${BINARY} OUTPUT_VARIABLE deps ERROR_VARIABLE err RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "ldd ${BINARY} failed (${rc}): ${err}")
@@ -11,4 +39,4 @@ if(qt)
 endif()
 string(REGEX MATCHALL "\n" lines "${deps}")
 list(LENGTH lines n)
-message(STATUS "${BINARY}: ${n} shared libraries, none of them Qt")
+message(STATUS "${TARGET}: link command and ${n} shared libraries, none of them Qt")
