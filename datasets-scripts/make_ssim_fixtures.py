@@ -11,7 +11,9 @@ premultiplied, composited over the background (RGB in 0..1, scaled to 0..255):
 colour = rgb + (255 - alpha) / 255 * background, then Rec. 601 luma
 0.299 R + 0.587 G + 0.114 B, in float64. The reference is
 skimage.metrics.structural_similarity(la, lb, gaussian_weights=True, sigma=1.5,
-use_sample_covariance=False, data_range=D, full=True).
+use_sample_covariance=False, data_range=D, full=True). The object SSIM is the mean of
+that full map over the object's footprint (object_footprint below: alpha > 0 in either
+image, dilated by the 11 x 11 window) within the interior that skimage's mean covers.
 Deterministic: the noise comes from a seeded generator, so rerunning rewrites the same files.
 """
 import argparse
@@ -41,6 +43,23 @@ def luminance(rgba, background):
     bg = np.asarray(background, dtype=np.float64) * 255.0
     rgb = rgba[..., :3] + t[..., None] * bg
     return LUMA[0] * rgb[..., 0] + LUMA[1] * rgb[..., 1] + LUMA[2] * rgb[..., 2]
+
+
+def object_footprint(rgba_a, rgba_b, radius=5):
+    """Pixels whose (2 radius + 1)^2 window, clipped to the image, holds a pixel with
+    alpha > 0 in either image: the object dilated by the SSIM window radius."""
+    obj = (rgba_a[..., 3] > 0) | (rgba_b[..., 3] > 0)
+    return ndi.maximum_filter(obj.astype(np.uint8), size=2 * radius + 1, mode="constant",
+                              cval=0) > 0
+
+
+def object_ssim(smap, footprint, radius=5):
+    """Mean of skimage's full SSIM map over the footprint inside the interior (skimage's
+    mean crops `radius` pixels from every border); (mean, pixel count)."""
+    inner = (slice(radius, -radius), slice(radius, -radius))
+    sel = footprint[inner]
+    n = int(sel.sum())
+    return (float(smap[inner][sel].mean()) if n else None), n
 
 
 def as_rgba(img):
@@ -105,6 +124,14 @@ def main():
     small_b = blurred[:11, :11]
     thin_a = em_crop[20:32, 3:20]                     # 12 x 17
     thin_b = noisy[20:32, 3:20]
+    # A small object on a transparent background, as a rendering of golgi is (3 % of the
+    # pixels have alpha > 0): the frame SSIM is mostly background, the object SSIM is not.
+    golgi_full_a, golgi_full_b = to_u8(golgi[12]), to_u8(golgi[13])
+    sparse = []
+    for g in (golgi_full_a, golgi_full_b):
+        alpha = np.where(g > 30, g, 0).astype(np.uint8)
+        rgb = np.stack([g, np.round(0.8 * g), np.round(0.5 * g)], axis=-1).astype(np.uint8)
+        sparse.append(premultiply(rgb, alpha))
 
     images = {
         "em.png": em_crop, "em_next.png": em_next_crop, "em_blur.png": blurred,
@@ -112,7 +139,8 @@ def main():
         "envelope.png": env, "envelope_shift.png": shifted, "bright_a.png": bright_a,
         "bright_b.png": bright_b, "render_a.png": rgba_a, "render_b.png": rgba_b,
         "em_11x11.png": small_a, "em_blur_11x11.png": small_b, "em_12x17.png": thin_a,
-        "em_noise_12x17.png": thin_b,
+        "em_noise_12x17.png": thin_b, "golgi_sparse_z12.png": sparse[0],
+        "golgi_sparse_z13.png": sparse[1],
     }
     pixels = {}
     for name, img in images.items():
@@ -134,6 +162,11 @@ def main():
         ("render_over_grey_blue", "render_a.png", "render_b.png", grey_blue, 255.0),
         ("smallest_11x11", "em_11x11.png", "em_blur_11x11.png", black, 255.0),
         ("thin_12x17", "em_12x17.png", "em_noise_12x17.png", black, 255.0),
+        # Appended last so that the random map samples of the cases above stay the same.
+        ("small_object_over_black", "golgi_sparse_z12.png", "golgi_sparse_z13.png", black,
+         255.0),
+        ("small_object_over_grey_blue", "golgi_sparse_z12.png", "golgi_sparse_z13.png",
+         grey_blue, 255.0),
     ]
     out_cases = []
     for name, fa, fb, bg, data_range in cases:
@@ -142,15 +175,18 @@ def main():
                                            use_sample_covariance=False,
                                            data_range=data_range, full=True)
         h, w = la.shape
+        obj_mean, obj_pixels = object_ssim(smap, object_footprint(pixels[fa], pixels[fb]))
         picks = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (5, 5), (w // 2, h // 2),
                  (1, h // 3), (w - 2, 2 * h // 3)]
         picks += [(int(rng.integers(w)), int(rng.integers(h))) for _ in range(4)]
         out_cases.append({
             "name": name, "a": fa, "b": fb, "background": list(bg), "data_range": data_range,
             "width": w, "height": h, "mean": float(mean),
+            "object_mean": obj_mean if obj_pixels else float(mean), "object_pixels": obj_pixels,
             "map_samples": [[x, y, float(smap[y, x])] for x, y in picks],
         })
-        print(f"{name:24s} {w:4d}x{h:<4d} skimage SSIM {mean:.9f}")
+        print(f"{name:28s} {w:4d}x{h:<4d} skimage SSIM {mean:.9f}, object {out_cases[-1]['object_mean']:.9f}"
+              f" over {obj_pixels} px")
     doc = {
         "generator": "datasets-scripts/make_ssim_fixtures.py",
         "skimage_version": skimage.__version__,
@@ -158,6 +194,8 @@ def main():
                      "sigma=1.5, use_sample_covariance=False, data_range=D, full=True)",
         "luminance": "Rec. 601 luma of premultiplied RGBA composited over background "
                      "(background RGB in 0..1 times 255)",
+        "object": "object_mean: mean of the full map over the interior pixels whose 11x11 "
+                  "window holds alpha > 0 in either image (object_pixels of them)",
         "cases": out_cases,
     }
     with open(os.path.join(args.out, "ssim_skimage.json"), "w") as f:

@@ -324,10 +324,146 @@ TEST(Ssim, RgbaFramesOverBackground) {
   EXPECT_THROW(ssim(a, ImageRGBA8(16, 17), glm::vec3(0.f)), Error);
 }
 
+namespace {
+
+// A small premultiplied object (a textured disc) on a transparent background, as a volume
+// rendering of a small specimen gives; `shift` moves the disc, `seed` changes its texture.
+ImageRGBA8 small_object(int w, int h, int cx, int cy, int radius, unsigned seed) {
+  ImageRGBA8 img(w, h);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> u(60, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if ((x - cx) * (x - cx) + (y - cy) * (y - cy) > radius * radius) continue;
+      std::uint8_t* p = img.at(x, y);
+      const int alpha = u(rng);
+      p[0] = std::uint8_t(alpha * 3 / 4);
+      p[1] = std::uint8_t(alpha / 2);
+      p[2] = std::uint8_t(alpha / 4);
+      p[3] = std::uint8_t(alpha);
+    }
+  return img;
+}
+
+// The footprint by its definition: some pixel of the clipped 11 x 11 window has alpha > 0.
+bool window_sees_object(const ImageRGBA8& a, const ImageRGBA8& b, int x, int y) {
+  for (int j = std::max(0, y - kSsimRadius); j <= std::min(a.height - 1, y + kSsimRadius); ++j)
+    for (int i = std::max(0, x - kSsimRadius); i <= std::min(a.width - 1, x + kSsimRadius); ++i)
+      if (a.at(i, j)[3] > 0 || b.at(i, j)[3] > 0) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(Ssim, FootprintIsTheObjectDilatedByTheWindowRadius) {
+  const int w = 60, h = 45;
+  ImageRGBA8 a(w, h), b(w, h);
+  a.at(20, 15)[3] = 1;   // alpha alone counts, whatever the colour
+  b.at(2, 40)[3] = 255;  // near a corner: the window is clipped
+  b.at(2, 40)[0] = 255;
+  const ImageGray8 fp = ssim_object_footprint(a, b);
+  ASSERT_EQ(fp.width, w);
+  ASSERT_EQ(fp.height, h);
+  int marked = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      ASSERT_EQ(fp.at(x, y)[0] != 0, window_sees_object(a, b, x, y)) << x << "," << y;
+      marked += fp.at(x, y)[0] != 0;
+    }
+  EXPECT_EQ(marked, 11 * 11 + 8 * 10);  // a full square and one clipped at x < 0, y >= 45
+  EXPECT_EQ(ssim_object_footprint(b, a).pixels, fp.pixels);
+  // A random object: the dilation against the definition everywhere.
+  const ImageRGBA8 c = small_object(37, 29, 10, 20, 4, 3), d = small_object(37, 29, 30, 5, 2, 4);
+  const ImageGray8 fcd = ssim_object_footprint(c, d);
+  for (int y = 0; y < c.height; ++y)
+    for (int x = 0; x < c.width; ++x)
+      ASSERT_EQ(fcd.at(x, y)[0] != 0, window_sees_object(c, d, x, y)) << x << "," << y;
+  EXPECT_THROW(ssim_object_footprint(a, ImageRGBA8(w, h + 1)), Error);
+}
+
+TEST(Ssim, ObjectMeanIsTheMaskedMeanOfTheMap) {
+  // The second frame's disc is shifted and retextured: the object differs, the background
+  // is identical (SSIM 1 there), so the frame mean flatters and the object mean does not.
+  const int w = 160, h = 120;
+  const ImageRGBA8 a = small_object(w, h, 70, 60, 12, 1), b = small_object(w, h, 72, 59, 12, 2);
+  for (bool single : {false, true}) {
+    const SsimResult r = ssim(a, b, glm::vec3(0.f), with_map(single));
+    const ImageGray8 fp = ssim_object_footprint(a, b);
+    double sum = 0.0;
+    std::int64_t n = 0;
+    for (int y = kSsimRadius; y < h - kSsimRadius; ++y)
+      for (int x = kSsimRadius; x < w - kSsimRadius; ++x)
+        if (fp.at(x, y)[0]) {
+          sum += r.map.at(x, y)[0];
+          ++n;
+        }
+    ASSERT_GT(n, 0);
+    EXPECT_EQ(r.object_pixels, n);
+    EXPECT_EQ(r.interior_pixels, std::int64_t(w - 2 * kSsimRadius) * (h - 2 * kSsimRadius));
+    // The map is stored in float; the sums are not.
+    EXPECT_NEAR(r.object_mean, sum / double(n), 1e-6);
+    EXPECT_LT(r.object_mean, r.mean - 0.1) << "the background flatters the frame mean";
+    // Outside the footprint both frames are the same background: SSIM exactly 1 there.
+    for (int y = kSsimRadius; y < h - kSsimRadius; ++y)
+      for (int x = kSsimRadius; x < w - kSsimRadius; ++x)
+        if (!fp.at(x, y)[0]) {
+          ASSERT_EQ(r.map.at(x, y)[0], 1.f) << x << "," << y;
+        }
+    // The frame mean is the object's pixels and the perfect rest, weighted by their share.
+    const double rest = double(r.interior_pixels - n);
+    EXPECT_NEAR(r.mean, (r.object_mean * double(n) + rest) / double(r.interior_pixels), 1e-9);
+  }
+}
+
+TEST(Ssim, OpaqueFramesAndLuminanceHaveTheFrameMeanAsObjectMean) {
+  ImageRGBA8 a = small_object(50, 40, 25, 20, 30, 5), b = small_object(50, 40, 25, 20, 30, 6);
+  for (std::size_t i = 3; i < a.pixels.size(); i += 4) a.pixels[i] = 255;  // all object
+  const SsimResult r = ssim(a, b, glm::vec3(0.3f));
+  EXPECT_EQ(r.object_pixels, r.interior_pixels);
+  EXPECT_EQ(r.object_mean, r.mean);  // the same sums, bit for bit
+  EXPECT_LT(r.mean, 1.0);
+  const ImageF la = texture(40, 31, 5), lb = texture(40, 31, 6);
+  for (bool single : {false, true}) {
+    SsimOptions o;
+    o.single_precision = single;
+    const SsimResult l = ssim(la, lb, o);
+    EXPECT_EQ(l.object_mean, l.mean);
+    EXPECT_EQ(l.object_pixels, std::int64_t(30 * 21));
+    EXPECT_EQ(l.object_pixels, l.interior_pixels);
+    // An all-ones footprint is the same as none.
+    const SsimResult f = ssim(la, lb, ImageGray8(40, 31, 1), o);
+    EXPECT_EQ(f.object_mean, l.mean);
+    EXPECT_EQ(f.mean, l.mean);
+  }
+}
+
+TEST(Ssim, NoObjectInEitherFrameGivesTheFrameMeanOverNoPixels) {
+  const ImageRGBA8 empty(30, 20);
+  const SsimResult r = ssim(empty, empty, glm::vec3(0.5f));
+  EXPECT_EQ(r.object_pixels, 0);
+  EXPECT_EQ(r.mean, 1.0);
+  EXPECT_EQ(r.object_mean, r.mean);
+  // A black frame against the object scores the object alone, not the empty background.
+  const ImageRGBA8 obj = small_object(30, 20, 15, 10, 3, 9);
+  const SsimResult black = ssim(empty, obj, glm::vec3(0.f));
+  EXPECT_GT(black.object_pixels, 0);
+  EXPECT_LT(black.object_mean, black.mean);
+}
+
+TEST(Ssim, FootprintOfTheWrongSizeIsRefused) {
+  const ImageF a = texture(20, 20, 1), b = texture(20, 20, 2);
+  try {
+    ssim(a, b, ImageGray8(20, 21, 1));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("20x21"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Ssim, VariantNamesTheParameters) {
   const std::string v = ssim_variant(SsimOptions{}, glm::vec3(0.f, 0.f, 0.f));
-  for (const char* part :
-       {"11x11", "sigma 1.5", "K1 0.01", "K2 0.03", "population", "Rec. 601", "data range 255"})
+  for (const char* part : {"11x11", "sigma 1.5", "K1 0.01", "K2 0.03", "population", "Rec. 601",
+                           "data range 255", "object SSIM", "alpha > 0"})
     EXPECT_NE(v.find(part), std::string::npos) << part << " in " << v;
 }
 

@@ -1,7 +1,10 @@
 // SSIM against scikit-image on real image pairs: the PNG pairs and skimage's results in
 // tests/io/fixtures/ssim (made by datasets-scripts/make_ssim_fixtures.py from the shared
-// test stacks). The means and sampled map values must agree within 1e-4 (DESIGN.md §3).
+// test stacks). The means, object means (the masked mean of skimage's full map over the
+// object's footprint) and sampled map values must agree within 1e-4 (DESIGN.md §3); the
+// footprint's pixel count exactly.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -30,7 +33,7 @@ TEST(SsimSkimage, AgreesWithScikitImageOnRealImagePairs) {
   const nlohmann::json doc = load_fixture();
   ASSERT_GE(doc["cases"].size(), 10u);
   for (bool single : {false, true}) {
-    double worst_mean = 0.0, worst_map = 0.0;
+    double worst_mean = 0.0, worst_map = 0.0, worst_object = 0.0;
     for (const auto& c : doc["cases"]) {
       const std::string name = c["name"];
       const ImageRGBA8 a = io::read_png(kFixtures + c["a"].get<std::string>());
@@ -47,6 +50,10 @@ TEST(SsimSkimage, AgreesWithScikitImageOnRealImagePairs) {
       const double expected = c["mean"];
       EXPECT_NEAR(r.mean, expected, 1e-4) << name;
       worst_mean = std::max(worst_mean, std::abs(r.mean - expected));
+      const double expected_object = c["object_mean"];
+      EXPECT_NEAR(r.object_mean, expected_object, 1e-4) << name;
+      EXPECT_EQ(r.object_pixels, c["object_pixels"].get<std::int64_t>()) << name;
+      worst_object = std::max(worst_object, std::abs(r.object_mean - expected_object));
       for (const auto& s : c["map_samples"]) {
         const int x = s[0], y = s[1];
         const double v = s[2];
@@ -54,9 +61,11 @@ TEST(SsimSkimage, AgreesWithScikitImageOnRealImagePairs) {
         worst_map = std::max(worst_map, std::abs(double(r.map.at(x, y)[0]) - v));
       }
     }
-    std::printf("SSIM vs skimage %s (%zu pairs): worst |mean diff| %.3g, worst |map diff| %.3g\n",
-                single ? "single precision" : "double precision", doc["cases"].size(), worst_mean,
-                worst_map);
+    std::printf(
+        "SSIM vs skimage %s (%zu pairs): worst |mean diff| %.3g, |object mean diff| %.3g, "
+        "|map diff| %.3g\n",
+        single ? "single precision" : "double precision", doc["cases"].size(), worst_mean,
+        worst_object, worst_map);
     RecordProperty(single ? "worst_mean_diff_single" : "worst_mean_diff_double",
                    std::to_string(worst_mean));
   }
@@ -70,6 +79,18 @@ TEST(SsimSkimage, FixturePairsAreDistinctAndNonTrivial) {
     EXPECT_GT(c["mean"].get<double>(), 0.05) << c["name"];
     EXPECT_LT(c["mean"].get<double>(), 0.999) << c["name"];
   }
+  // At least one pair is a small object on a transparent background, where the object
+  // SSIM and the frame SSIM differ clearly.
+  int small_objects = 0;
+  for (const auto& c : doc["cases"]) {
+    const double gap = c["mean"].get<double>() - c["object_mean"].get<double>();
+    if (gap > 0.05) {
+      ++small_objects;
+      EXPECT_LT(c["object_pixels"].get<double>(),
+                0.5 * c["width"].get<double>() * c["height"].get<double>());
+    }
+  }
+  EXPECT_GE(small_objects, 1);
 }
 
 }  // namespace lfc

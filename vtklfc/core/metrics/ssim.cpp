@@ -2,7 +2,9 @@
 
 #include "vtklfc/core/cpu_dispatch.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <sstream>
 #include <vector>
@@ -39,10 +41,18 @@ constexpr int kChannels = 5;  // E[x], E[y], E[x^2], E[y^2], E[xy] of the shifte
 // padded buffers, reflected at the left and right) are then filtered horizontally and
 // turned into the SSIM row. The working set is 11 rows of each image plus a few row
 // buffers, which stays in cache for 1280-wide frames; nothing is allocated per pixel.
-// Returns the mean SSIM over the interior; fills map (w * h floats) when not null.
+// Returns the sums of SSIM over the interior and over its pixels marked in footprint (w * h
+// bytes; null: every pixel); fills map (w * h floats) when not null.
+struct InteriorSums {
+  double all = 0.0;
+  double object = 0.0;
+  std::int64_t object_pixels = 0;
+};
+
 template <typename T>
-LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w, int h, T shift,
-                                          T c1, T c2, float* map) {
+LFC_SSIM_ALWAYS_INLINE InteriorSums ssim_kernel(const float* a, const float* b, int w, int h,
+                                                T shift, T c1, T c2, const std::uint8_t* footprint,
+                                                float* map) {
   T taps[kSsimWindow];
   ssim_gaussian_taps(kSsimSigma, R, taps);
   const T t0 = taps[0], t1 = taps[1], t2 = taps[2], t3 = taps[3], t4 = taps[4], t5 = taps[5];
@@ -58,7 +68,7 @@ LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w,
   }
   T* row_ssim = buffer.data() + kChannels * padded + kChannels * std::size_t(w);
 
-  double interior_sum = 0.0;
+  InteriorSums sums;
   for (int y = 0; y < h; ++y) {
     // Vertical window sums of x, y, x^2, y^2, xy of the shifted values.
     const float* ra[kSsimWindow];
@@ -131,20 +141,60 @@ LFC_SSIM_ALWAYS_INLINE double ssim_kernel(const float* a, const float* b, int w,
       for (; i + 4 <= w - R; i += 4)
         for (int k = 0; k < 4; ++k) s4[k] += double(row_ssim[i + k]);
       for (; i < w - R; ++i) s4[0] += double(row_ssim[i]);
-      interior_sum += (s4[0] + s4[1]) + (s4[2] + s4[3]);
+      sums.all += (s4[0] + s4[1]) + (s4[2] + s4[3]);
+      if (footprint) {
+        // The same partial sums with the unmarked pixels as exact zeros, so that a full
+        // footprint gives exactly the frame sum.
+        const std::uint8_t* fp = footprint + std::size_t(y) * w;
+        double o4[4] = {0.0, 0.0, 0.0, 0.0};
+        std::int64_t count = 0;
+        i = R;
+        for (; i + 4 <= w - R; i += 4)
+          for (int k = 0; k < 4; ++k) {
+            const bool in = fp[i + k] != 0;
+            o4[k] += in ? double(row_ssim[i + k]) : 0.0;
+            count += in;
+          }
+        for (; i < w - R; ++i) {
+          const bool in = fp[i] != 0;
+          o4[0] += in ? double(row_ssim[i]) : 0.0;
+          count += in;
+        }
+        sums.object += (o4[0] + o4[1]) + (o4[2] + o4[3]);
+        sums.object_pixels += count;
+      }
     }
   }
-  return interior_sum / (double(w - 2 * R) * double(h - 2 * R));
+  if (!footprint) {
+    sums.object = sums.all;
+    sums.object_pixels = std::int64_t(w - 2 * R) * std::int64_t(h - 2 * R);
+  }
+  return sums;
 }
 
-LFC_CPU_CLONES double ssim_kernel_double(const float* a, const float* b, int w, int h, double shift,
-                                         double c1, double c2, float* map) {
-  return ssim_kernel<double>(a, b, w, h, shift, c1, c2, map);
+LFC_CPU_CLONES InteriorSums ssim_kernel_double(const float* a, const float* b, int w, int h,
+                                               double shift, double c1, double c2,
+                                               const std::uint8_t* footprint, float* map) {
+  return ssim_kernel<double>(a, b, w, h, shift, c1, c2, footprint, map);
 }
 
-LFC_CPU_CLONES double ssim_kernel_float(const float* a, const float* b, int w, int h, float shift,
-                                        float c1, float c2, float* map) {
-  return ssim_kernel<float>(a, b, w, h, shift, c1, c2, map);
+LFC_CPU_CLONES InteriorSums ssim_kernel_float(const float* a, const float* b, int w, int h,
+                                              float shift, float c1, float c2,
+                                              const std::uint8_t* footprint, float* map) {
+  return ssim_kernel<float>(a, b, w, h, shift, c1, c2, footprint, map);
+}
+
+// One dimension of the square dilation: out[i] = 1 when in[j] != 0 for some j with
+// |i - j| <= R (clipped to [0, n)), for n values `stride` apart. A running count of the
+// marked values in the window, so the cost does not depend on R.
+void dilate_line(const std::uint8_t* in, std::uint8_t* out, int n, std::size_t stride) {
+  int count = 0;
+  for (int j = 0; j < std::min(R, n); ++j) count += in[j * stride] != 0;
+  for (int i = 0; i < n; ++i) {
+    if (i + R < n) count += in[(i + R) * stride] != 0;
+    if (i - R - 1 >= 0) count -= in[(i - R - 1) * stride] != 0;
+    out[i * stride] = count > 0 ? 1 : 0;
+  }
 }
 
 // Sum in double with eight independent partial sums (one chain would be latency-bound).
@@ -165,7 +215,10 @@ std::string size_text(const ImageF& img) {
 
 }  // namespace
 
-SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
+namespace {
+
+SsimResult ssim_impl(const ImageF& a, const ImageF& b, const std::uint8_t* footprint,
+                     const SsimOptions& options) {
   if (a.width != b.width || a.height != b.height)
     throw Error("SSIM of images of different sizes: " + size_text(a) + " and " + size_text(b));
   if (a.width < kSsimWindow || a.height < kSsimWindow)
@@ -195,15 +248,58 @@ SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
     result.map = ImageF(a.width, a.height);
     map = result.map.pixels.data();
   }
-  if (options.single_precision)
-    result.mean = ssim_kernel_float(a.pixels.data(), b.pixels.data(), a.width, a.height,
-                                    float(shift), float(c.c1), float(c.c2), map);
-  else
-    result.mean = ssim_kernel_double(a.pixels.data(), b.pixels.data(), a.width, a.height, shift,
-                                     c.c1, c.c2, map);
-  if (!std::isfinite(result.mean))
+  const InteriorSums sums =
+      options.single_precision
+          ? ssim_kernel_float(a.pixels.data(), b.pixels.data(), a.width, a.height, float(shift),
+                              float(c.c1), float(c.c2), footprint, map)
+          : ssim_kernel_double(a.pixels.data(), b.pixels.data(), a.width, a.height, shift, c.c1,
+                               c.c2, footprint, map);
+  result.interior_pixels = std::int64_t(a.width - 2 * R) * std::int64_t(a.height - 2 * R);
+  result.mean = sums.all / double(result.interior_pixels);
+  result.object_pixels = sums.object_pixels;
+  result.object_mean =
+      sums.object_pixels > 0 ? sums.object / double(sums.object_pixels) : result.mean;
+  if (!std::isfinite(result.mean) || !std::isfinite(result.object_mean))
     throw Error("SSIM is not finite (pixel values too large for the data range?)");
   return result;
+}
+
+}  // namespace
+
+SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options) {
+  return ssim_impl(a, b, nullptr, options);
+}
+
+SsimResult ssim(const ImageF& a, const ImageF& b, const ImageGray8& footprint,
+                const SsimOptions& options) {
+  if (footprint.width != a.width || footprint.height != a.height)
+    throw Error("SSIM footprint is " + std::to_string(footprint.width) + "x" +
+                std::to_string(footprint.height) + ", the images " + size_text(a));
+  LFC_CHECK(footprint.pixels.size() == std::size_t(a.width) * a.height);
+  return ssim_impl(a, b, footprint.pixels.data(), options);
+}
+
+ImageGray8 ssim_object_footprint(const ImageGray8& object) {
+  LFC_CHECK(object.pixels.size() == std::size_t(object.width) * object.height);
+  ImageGray8 rows(object.width, object.height), out(object.width, object.height);
+  for (int y = 0; y < object.height; ++y)
+    dilate_line(object.pixels.data() + std::size_t(y) * object.width,
+                rows.pixels.data() + std::size_t(y) * object.width, object.width, 1);
+  for (int x = 0; x < object.width; ++x)
+    dilate_line(rows.pixels.data() + x, out.pixels.data() + x, object.height,
+                std::size_t(object.width));
+  return out;
+}
+
+ImageGray8 ssim_object_footprint(const ImageRGBA8& a, const ImageRGBA8& b) {
+  if (a.width != b.width || a.height != b.height)
+    throw Error("SSIM footprint of images of different sizes: " + std::to_string(a.width) + "x" +
+                std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
+                std::to_string(b.height));
+  ImageGray8 object(a.width, a.height);
+  for (std::size_t i = 0; i < object.pixels.size(); ++i)
+    object.pixels[i] = (a.pixels[4 * i + 3] | b.pixels[4 * i + 3]) != 0;
+  return ssim_object_footprint(object);
 }
 
 ImageF luminance(const ImageRGBA8& premultiplied, const glm::vec3& background) {
@@ -235,7 +331,8 @@ SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& backg
     throw Error("SSIM of images of different sizes: " + std::to_string(a.width) + "x" +
                 std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
                 std::to_string(b.height));
-  return ssim(luminance(a, background), luminance(b, background), options);
+  return ssim(luminance(a, background), luminance(b, background), ssim_object_footprint(a, b),
+              options);
 }
 
 std::string ssim_variant(const SsimOptions& options, const glm::vec3& background) {
@@ -246,7 +343,9 @@ std::string ssim_variant(const SsimOptions& options, const glm::vec3& background
       << " px border excluded); Rec. 601 luma of RGB composited over background (" << background.r
       << ", " << background.g << ", " << background.b << "); data range " << options.data_range
       << "; as skimage structural_similarity(gaussian_weights=True, sigma=1.5, "
-         "use_sample_covariance=False)";
+         "use_sample_covariance=False); object SSIM: the mean over the interior pixels whose "
+      << kSsimWindow << "x" << kSsimWindow
+      << " window holds a pixel with alpha > 0 in either image";
   return out.str();
 }
 

@@ -5,9 +5,13 @@
 // structural_similarity(gaussian_weights=True, sigma=1.5, use_sample_covariance=False,
 // data_range=...) to better than 1e-4 (tests/io/ssim_skimage_test.cpp). Luminance is
 // Rec. 601 luma of the premultiplied RGBA composited over the viewer's background.
-// The per-pixel maths lives in ssim_math.h for the CUDA kernels.
+// Beside the frame mean, the mean over the object's footprint (DESIGN.md §3): a small
+// object on a transparent background compresses the frame mean towards 1 (golgi fills
+// 2.4 % of a default frame), so reports give both. The per-pixel maths lives in
+// ssim_math.h for the CUDA kernels.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <glm/vec3.hpp>
@@ -33,13 +37,34 @@ struct SsimOptions {
 
 struct SsimResult {
   double mean = 0.0;  ///< mean SSIM over the interior (1 for identical images)
-  ImageF map;         ///< per-pixel SSIM when SsimOptions::full_map, else empty
+  /// Mean SSIM over the object's footprint: the interior pixels marked in the footprint
+  /// (ssim_object_footprint: the 11 x 11 window holds a pixel with alpha > 0 in either
+  /// image). Equals `mean` when every interior pixel is marked, and also when none is
+  /// (object_pixels == 0: no object in either image, nothing else to score).
+  double object_mean = 0.0;
+  /// Interior pixels in the footprint (the object mean's denominator).
+  std::int64_t object_pixels = 0;
+  /// Interior pixels of the frame (the frame mean's denominator).
+  std::int64_t interior_pixels = 0;
+  ImageF map;  ///< per-pixel SSIM when SsimOptions::full_map, else empty
 };
 
-/// SSIM of two luminance images of the same size, at least 11 x 11 pixels. Throws
-/// lfc::Error on a size mismatch, too small images, non-finite pixels or a data range
-/// that is not positive.
+/// SSIM of two luminance images of the same size, at least 11 x 11 pixels. Luminance has
+/// no alpha, so every pixel is object: object_mean == mean. Throws lfc::Error on a size
+/// mismatch, too small images, non-finite pixels or a data range that is not positive.
 SsimResult ssim(const ImageF& a, const ImageF& b, const SsimOptions& options = {});
+/// As above, with the object mean over the pixels where `footprint` (same size) is
+/// non-zero; throws lfc::Error when its size differs.
+SsimResult ssim(const ImageF& a, const ImageF& b, const ImageGray8& footprint,
+                const SsimOptions& options = {});
+
+/// The object's footprint of two premultiplied RGBA8 frames of the same size: 1 where the
+/// pixel's 11 x 11 SSIM window (clipped to the image) holds a pixel with alpha > 0 in
+/// either frame, i.e. the object dilated by the window radius, else 0. Every pixel whose
+/// SSIM sees the object is in it, and no pixel whose window is pure background.
+ImageGray8 ssim_object_footprint(const ImageRGBA8& a, const ImageRGBA8& b);
+/// The same dilation of a given object mask (non-zero = object).
+ImageGray8 ssim_object_footprint(const ImageGray8& object);
 
 /// Rec. 601 luma (0..255) of a premultiplied RGBA8 image composited over `background`
 /// (RGB in 0..1, as VTK's renderer background).
@@ -48,12 +73,13 @@ ImageF luminance(const ImageRGBA8& premultiplied, const glm::vec3& background);
 /// the default data range applies to both.
 ImageF luminance(const ImageRGBAF& premultiplied, const glm::vec3& background);
 
-/// SSIM of two premultiplied RGBA8 frames, each composited over `background`.
+/// SSIM of two premultiplied RGBA8 frames, each composited over `background`; the object
+/// mean is over ssim_object_footprint(a, b).
 SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& background,
                 const SsimOptions& options = {});
 
 /// One line naming the variant, for reports: window, sigma, constants, covariance,
-/// luminance, background and data range.
+/// luminance, background, data range and the object footprint.
 std::string ssim_variant(const SsimOptions& options, const glm::vec3& background);
 
 /// An SSIM map (values in [-1, 1]) as an 8-bit grey image: 0 for SSIM <= 0, 255 for 1.
