@@ -619,7 +619,8 @@ void bench_ssim(const GpuBenchOptions& options, GpuBenchReport& report) {
   report.add("ssim", "fused SSIM " + res, ms, "ms",
              "floor " + fmt(floor_ms * 1e3, 1) + " us (" + fmt(bytes / 1e6, 1) + " MB), " +
                  fmt(ms / floor_ms, 1) +
-                 "x floor; includes the block-sum pass and the 8-byte result copy");
+                 "x floor; includes the block-sum pass (frame, object sum, object count) and the "
+                 "24-byte result copy");
   const double floor_map = (bytes + 4.0 * double(n)) / (report.d2d_gbps * 1e6);
   report.add("ssim", "fused SSIM + map " + res, ms_map, "ms",
              "floor " + fmt(floor_map * 1e3, 1) + " us, " + fmt(ms_map / floor_map, 1) + "x floor");
