@@ -10,6 +10,7 @@ target_sources(lfc_core PRIVATE
   ray_sampling_cpu.cpp
   render_params.cpp
   tile_candidates.cpp
+  view_check.cpp
 )
 
 if(LFC_BUILD_BENCHMARKS)

@@ -153,7 +153,10 @@ std::uint32_t choose_page_size(std::uint32_t typical_image_side) {
 LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec) {
   LFC_CHECK_MSG(grid.nx > 0 && grid.ny > 0 && grid.nz > 0,
                 "volume grid " << grid.nx << " x " << grid.ny << " x " << grid.nz);
-  LFC_CHECK_MSG(spec.camera_count > 0, "light field with 0 cameras");
+  if (spec.camera_count < 3)
+    throw Error("a light field needs at least 3 cameras, got " + std::to_string(spec.camera_count) +
+                ": with fewer there is no camera spacing (the unit of the aperture is 0) and no "
+                "view lies between cameras");
   LFC_CHECK_MSG(spec.camera_count <= 1000000,
                 "light field with " << spec.camera_count << " cameras");
   const Box box = grid.bounds();
