@@ -450,6 +450,31 @@ TEST(Ssim, NoObjectInEitherFrameGivesTheFrameMeanOverNoPixels) {
   EXPECT_LT(black.object_mean, black.mean);
 }
 
+TEST(Ssim, FootprintOfOpaqueFramesIsWhereTheyDifferFromTheBackground) {
+  // The frames composited over a background as a PNG writer does: the footprint of the
+  // colour that differs from the background equals the alpha footprint of the originals.
+  const ImageRGBA8 a = small_object(70, 50, 30, 25, 6, 11), b = small_object(70, 50, 36, 22, 5, 12);
+  for (const glm::vec3 bg : {glm::vec3(0.f), glm::vec3(0.1f, 0.2f, 0.3f)}) {
+    auto over = [&](const ImageRGBA8& img) {
+      ImageRGBA8 out = img;
+      for (std::size_t i = 0; i < img.pixels.size(); i += 4) {
+        const double t = 1.0 - img.pixels[i + 3] / 255.0;
+        for (int c = 0; c < 3; ++c)
+          out.pixels[i + c] = std::uint8_t(std::lround(img.pixels[i + c] + t * 255.0 * bg[c]));
+        out.pixels[i + 3] = 255;
+      }
+      return out;
+    };
+    EXPECT_EQ(ssim_object_footprint_over(over(a), over(b), bg).pixels,
+              ssim_object_footprint(a, b).pixels);
+  }
+  // Opaque everywhere, so the alpha footprint is the whole frame.
+  const ImageRGBA8 grey(20, 20, 255);
+  EXPECT_EQ(ssim_object_footprint_over(grey, grey, glm::vec3(1.f)).pixels,
+            std::vector<std::uint8_t>(400, 0));
+  EXPECT_THROW(ssim_object_footprint_over(grey, ImageRGBA8(20, 21), glm::vec3(0.f)), Error);
+}
+
 TEST(Ssim, FootprintOfTheWrongSizeIsRefused) {
   const ImageF a = texture(20, 20, 1), b = texture(20, 20, 2);
   try {

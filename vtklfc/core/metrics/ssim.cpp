@@ -302,6 +302,28 @@ ImageGray8 ssim_object_footprint(const ImageRGBA8& a, const ImageRGBA8& b) {
   return ssim_object_footprint(object);
 }
 
+ImageGray8 ssim_object_footprint_over(const ImageRGBA8& a, const ImageRGBA8& b,
+                                      const glm::vec3& background) {
+  if (a.width != b.width || a.height != b.height)
+    throw Error("SSIM footprint of images of different sizes: " + std::to_string(a.width) + "x" +
+                std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
+                std::to_string(b.height));
+  // More than one 8-bit step from the background: a transparent pixel composited and
+  // rounded either way (76.5 -> 76 or 77) stays background.
+  double bg[3];
+  for (int c = 0; c < 3; ++c) bg[c] = 255.0 * std::clamp(double(background[c]), 0.0, 1.0);
+  ImageGray8 object(a.width, a.height);
+  for (std::size_t i = 0; i < object.pixels.size(); ++i) {
+    const std::uint8_t* pa = &a.pixels[4 * i];
+    const std::uint8_t* pb = &b.pixels[4 * i];
+    bool differs = false;
+    for (int c = 0; c < 3; ++c)
+      differs = differs || std::abs(pa[c] - bg[c]) > 1.0 || std::abs(pb[c] - bg[c]) > 1.0;
+    object.pixels[i] = differs;
+  }
+  return ssim_object_footprint(object);
+}
+
 ImageF luminance(const ImageRGBA8& premultiplied, const glm::vec3& background) {
   ImageF out(premultiplied.width, premultiplied.height);
   const float br = background.r * 255.f, bg = background.g * 255.f, bb = background.b * 255.f;

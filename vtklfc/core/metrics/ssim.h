@@ -65,6 +65,13 @@ SsimResult ssim(const ImageF& a, const ImageF& b, const ImageGray8& footprint,
 ImageGray8 ssim_object_footprint(const ImageRGBA8& a, const ImageRGBA8& b);
 /// The same dilation of a given object mask (non-zero = object).
 ImageGray8 ssim_object_footprint(const ImageGray8& object);
+/// For frames already composited over `background` (RGB in 0..1; opaque PNGs such as
+/// lfcvr writes): the object is where either frame's RGB differs from the background by
+/// more than one 8-bit step in some channel (a transparent pixel stays background however
+/// the compositing rounded it), dilated as above. It misses object pixels within one step
+/// of the background colour (faint ones over black).
+ImageGray8 ssim_object_footprint_over(const ImageRGBA8& a, const ImageRGBA8& b,
+                                      const glm::vec3& background);
 
 /// Rec. 601 luma (0..255) of a premultiplied RGBA8 image composited over `background`
 /// (RGB in 0..1, as VTK's renderer background).
