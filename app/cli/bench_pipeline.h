@@ -16,6 +16,7 @@
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+#include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/core/view.h"
 
 namespace lfcvr::pipeline {
@@ -52,11 +53,12 @@ class LfBackend {
   virtual LfFrameTimes render(const lfc::ViewParams& view, lfc::LightFieldFrame& out) = 0;
   /// The full-resolution frame that the following SSIM calls compare against.
   virtual void set_reference(const lfc::ImageRGBA8& reference) = 0;
-  /// SSIM (DESIGN.md §3 variant) of a host image against the reference.
-  virtual double ssim_vs_reference(const lfc::ImageRGBA8& image) = 0;
+  /// SSIM (DESIGN.md §3 variant: frame and object means, no map) of a host image against
+  /// the reference.
+  virtual lfc::SsimResult ssim_vs_reference(const lfc::ImageRGBA8& image) = 0;
   /// SSIM of the last rendered light-field frame against the reference (the GPU backend
   /// reads the frame where it was rendered).
-  virtual double ssim_last_frame(const lfc::LightFieldFrame& last) = 0;
+  virtual lfc::SsimResult ssim_last_frame(const lfc::LightFieldFrame& last) = 0;
 };
 
 /// Makes the CUDA backend; returns null with the reason in `why_not` when there is no

@@ -6,8 +6,9 @@
 // binary has the CUDA backend and a device is present, else the CPU renderer). Each frame's
 // preview and light-field renderings are scored by SSIM against the full-resolution frame
 // of the same view. Output: frames.csv (one row per frame and setting), summary.md and
-// summary.json (per setting: median / p95 time, mean / min SSIM, speed-up over full
-// resolution) and speed_vs_accuracy.png (DESIGN.md §4: time per frame against mean SSIM).
+// summary.json (per setting: median / p95 time, mean / min SSIM, mean object SSIM over the
+// object's footprint, speed-up over full resolution) and speed_vs_accuracy.png (DESIGN.md §4: time
+// per frame against mean SSIM).
 //
 // Timing: all settings of a frame are rendered one after the other (side by side), each
 // setting `--repeat` times with the frame's median kept, after `--warmup` untimed renders
@@ -81,10 +82,10 @@ class CpuLfBackend final : public pipeline::LfBackend {
     return t;
   }
   void set_reference(const lfc::ImageRGBA8& reference) override { reference_ = reference; }
-  double ssim_vs_reference(const lfc::ImageRGBA8& image) override {
-    return lfc::ssim(image, reference_, in_.background).mean;
+  lfc::SsimResult ssim_vs_reference(const lfc::ImageRGBA8& image) override {
+    return lfc::ssim(image, reference_, in_.background);
   }
-  double ssim_last_frame(const lfc::LightFieldFrame& last) override {
+  lfc::SsimResult ssim_last_frame(const lfc::LightFieldFrame& last) override {
     return ssim_vs_reference(last.colour);
   }
 
@@ -218,7 +219,7 @@ struct Setting {
   std::string method;   ///< "vtk-full", "vtk-preview", "light-field"
   std::string setting;  ///< "full", "lod 2", "aperture 1.5"
   double value = 0.0;   ///< lod or aperture (0 for full)
-  std::vector<double> ms, device_ms, ssim, missing;
+  std::vector<double> ms, device_ms, ssim, ssim_object, missing;
 };
 
 double p95(std::vector<double> v) {
@@ -255,7 +256,7 @@ std::string short_name(const Setting& s) {
 struct Summary {
   std::string label;
   double median_ms = 0, p95_ms = 0, median_device_ms = -1, speedup = 0, device_speedup = 0;
-  double mean_ssim = 0, min_ssim = 0, mean_missing = 0;
+  double mean_ssim = 0, min_ssim = 0, mean_ssim_object = 0, mean_missing = 0;
 };
 
 std::vector<Summary> summarize(const std::vector<Setting>& settings) {
@@ -273,6 +274,7 @@ std::vector<Summary> summarize(const std::vector<Setting>& settings) {
     m.speedup = m.median_ms > 0 ? full / m.median_ms : 0.0;
     m.mean_ssim = mean(s.ssim);
     m.min_ssim = minimum(s.ssim);
+    m.mean_ssim_object = mean(s.ssim_object);
     m.mean_missing = mean(s.missing);
     out.push_back(m);
   }
@@ -470,13 +472,23 @@ void run_pipeline(PipelineArgs& a) {
   lfc::write_trace(a.out + "/trace.json", trace);
   std::printf("trace: %s, %zu frames; views %s\n", trace.name.c_str(), fviews.size(),
               views == "between" ? "moved between light-field cameras" : "as recorded");
+  {
+    ServableViews servable(lf);  // refuses before the first frame, warns once per kind
+    for (std::size_t f = 0; f < fviews.size(); ++f)
+      for (double ap : a.apertures) {
+        lfc::ViewParams v = fviews[f].view;
+        v.aperture = ap;
+        servable.check(v, "frame " + std::to_string(f) + ", aperture " + fmt_g(ap));
+      }
+    servable.print_warnings();
+  }
 
   std::vector<Setting> settings;
-  settings.push_back({"vtk-full", "full", 0.0, {}, {}, {}, {}});
+  settings.push_back({"vtk-full", "full", 0.0, {}, {}, {}, {}, {}});
   for (double lod : a.lods)
-    settings.push_back({"vtk-preview", "lod " + fmt_g(lod), lod, {}, {}, {}, {}});
+    settings.push_back({"vtk-preview", "lod " + fmt_g(lod), lod, {}, {}, {}, {}, {}});
   for (double ap : a.apertures)
-    settings.push_back({"light-field", "aperture " + fmt_g(ap), ap, {}, {}, {}, {}});
+    settings.push_back({"light-field", "aperture " + fmt_g(ap), ap, {}, {}, {}, {}, {}});
 
   const auto with_aperture = [](lfc::ViewParams v, double ap) {
     v.aperture = ap;
@@ -495,7 +507,7 @@ void run_pipeline(PipelineArgs& a) {
 
   lfc::io::CsvTable csv({"frame", "time_s", "azimuth", "elevation", "distance", "fov",
                          "eye_to_nearest_spacings", "method", "setting", "lod_or_aperture", "ms",
-                         "device_ms", "ssim", "missing_fraction", "backend"});
+                         "device_ms", "ssim", "ssim_object", "missing_fraction", "backend"});
   InterruptGuard interrupt;
   nlohmann::json ssim_check = nlohmann::json::array();
   for (std::size_t f = 0; f < fviews.size(); ++f) {
@@ -503,8 +515,8 @@ void run_pipeline(PipelineArgs& a) {
     const lfc::ViewParams& view = fviews[f].view;
     const lfc::PinholeCamera pin = lfc::make_pinhole(view, scene->bounds(), w, h);
     std::string line;
-    const auto add_row = [&](const Setting& s, double ms, double dev_ms, double ssim, double miss,
-                             const std::string& who) {
+    const auto add_row = [&](const Setting& s, double ms, double dev_ms, double ssim,
+                             double ssim_object, double miss, const std::string& who) {
       csv.row()
           .add(std::uint64_t(f))
           .add(trace.frames[f].time_s)
@@ -519,6 +531,7 @@ void run_pipeline(PipelineArgs& a) {
           .add(ms)
           .add(dev_ms >= 0 ? lfc::io::csv_number(dev_ms) : std::string())
           .add(ssim)
+          .add(ssim_object)
           .add(miss)
           .add(who);
     };
@@ -534,7 +547,8 @@ void run_pipeline(PipelineArgs& a) {
       }
       s.ms.push_back(median(t));
       s.ssim.push_back(1.0);
-      add_row(s, s.ms.back(), -1, 1.0, 0.0, "vtk");
+      s.ssim_object.push_back(1.0);
+      add_row(s, s.ms.back(), -1, 1.0, 1.0, 0.0, "vtk");
       line += "full " + fmt(s.ms.back(), 2) + " ms";
       backend->set_reference(reference);
       if (a.images && f == 0)
@@ -549,14 +563,20 @@ void run_pipeline(PipelineArgs& a) {
         img = vtk.render(pin, lfc::scene::RenderQuality::preview(lod));
         t.push_back(1e3 * vtk.last_render_seconds());
       }
-      const double q = backend->ssim_vs_reference(img);
+      const lfc::SsimResult q = backend->ssim_vs_reference(img);
       s.ms.push_back(median(t));
-      s.ssim.push_back(q);
-      add_row(s, s.ms.back(), -1, q, 0.0, "vtk");
-      line += "; lod " + fmt_g(lod) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q, 3) + ")";
+      s.ssim.push_back(q.mean);
+      s.ssim_object.push_back(q.object_mean);
+      add_row(s, s.ms.back(), -1, q.mean, q.object_mean, 0.0, "vtk");
+      line += "; lod " + fmt_g(lod) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q.mean, 3) + "/" +
+              fmt(q.object_mean, 3) + ")";
       if (f == 0 && backend->name() == "cuda") {
-        const double host = lfc::ssim(img, reference, background).mean;
-        ssim_check.push_back({{"what", "vtk preview " + s.setting}, {"cuda", q}, {"cpu", host}});
+        const lfc::SsimResult host = lfc::ssim(img, reference, background);
+        ssim_check.push_back({{"what", "vtk preview " + s.setting},
+                              {"cuda", q.mean},
+                              {"cpu", host.mean},
+                              {"cuda_object", q.object_mean},
+                              {"cpu_object", host.object_mean}});
       }
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_vtk_lod" + fmt_g(lod) + ".png",
@@ -572,19 +592,24 @@ void run_pipeline(PipelineArgs& a) {
         t.push_back(ft.host_ms);
         if (ft.device_ms >= 0) td.push_back(ft.device_ms);
       }
-      const double q = backend->ssim_last_frame(frame);
+      const lfc::SsimResult q = backend->ssim_last_frame(frame);
       s.ms.push_back(median(t));
       if (!td.empty()) s.device_ms.push_back(median(td));
-      s.ssim.push_back(q);
+      s.ssim.push_back(q.mean);
+      s.ssim_object.push_back(q.object_mean);
       s.missing.push_back(frame.missing_fraction());
-      add_row(s, s.ms.back(), td.empty() ? -1.0 : s.device_ms.back(), q, s.missing.back(),
-              backend->name());
+      add_row(s, s.ms.back(), td.empty() ? -1.0 : s.device_ms.back(), q.mean, q.object_mean,
+              s.missing.back(), backend->name());
       line += "; LF a" + fmt_g(ap) + " " + fmt(s.ms.back(), 2) + " ms";
       if (!td.empty()) line += " (GPU " + fmt(s.device_ms.back(), 3) + ")";
-      line += " (" + fmt(q, 3) + ")";
+      line += " (" + fmt(q.mean, 3) + "/" + fmt(q.object_mean, 3) + ")";
       if (f == 0 && backend->name() == "cuda") {
-        const double host = lfc::ssim(frame.colour, reference, background).mean;
-        ssim_check.push_back({{"what", "light field " + s.setting}, {"cuda", q}, {"cpu", host}});
+        const lfc::SsimResult host = lfc::ssim(frame.colour, reference, background);
+        ssim_check.push_back({{"what", "light field " + s.setting},
+                              {"cuda", q.mean},
+                              {"cpu", host.mean},
+                              {"cuda_object", q.object_mean},
+                              {"cpu_object", host.object_mean}});
       }
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_lf_a" + fmt_g(ap) + ".png",
@@ -637,7 +662,7 @@ void run_pipeline(PipelineArgs& a) {
     nlohmann::json r = {{"method", settings[i].method}, {"setting", settings[i].setting},
                         {"median_ms", m.median_ms},     {"p95_ms", m.p95_ms},
                         {"speedup_vs_full", m.speedup}, {"mean_ssim", m.mean_ssim},
-                        {"min_ssim", m.min_ssim}};
+                        {"min_ssim", m.min_ssim},       {"mean_ssim_object", m.mean_ssim_object}};
     if (m.median_device_ms >= 0) {
       r["median_device_ms"] = m.median_device_ms;
       r["device_speedup_vs_full"] = m.device_speedup;
@@ -666,7 +691,7 @@ void run_pipeline(PipelineArgs& a) {
      << " warm-up renders of every setting; below, over the frames\n";
   md << "- SSIM: " << lfc::ssim_variant({}, background) << "\n\n";
   md << "| method | setting | median ms | p95 ms | GPU ms (events) | speed-up vs full | mean "
-        "SSIM | min SSIM |\n|---|---|---|---|---|---|---|---|\n";
+        "SSIM | min SSIM | mean object SSIM |\n|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < settings.size(); ++i) {
     const Summary& m = sums[i];
     md << "| " << settings[i].method << " | " << settings[i].setting << " | " << fmt(m.median_ms, 3)
@@ -674,7 +699,8 @@ void run_pipeline(PipelineArgs& a) {
        << (m.median_device_ms >= 0 ? fmt(m.median_device_ms, 3) : std::string("")) << " | "
        << fmt(m.speedup, 1) << "x"
        << (m.median_device_ms >= 0 ? " (" + fmt(m.device_speedup, 1) + "x)" : std::string(""))
-       << " | " << fmt(m.mean_ssim, 4) << " | " << fmt(m.min_ssim, 4) << " |\n";
+       << " | " << fmt(m.mean_ssim, 4) << " | " << fmt(m.min_ssim, 4) << " | "
+       << fmt(m.mean_ssim_object, 4) << " |\n";
   }
 
   const std::string out = a.out + "/";
@@ -689,19 +715,20 @@ void run_pipeline(PipelineArgs& a) {
   std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png, trace.json%s\n",
               out.c_str(), a.images ? ", images/" : "");
   for (const auto& c : ssim_check)
-    std::printf("SSIM check, frame 0, %s: CUDA %.6f, CPU %.6f\n",
+    std::printf("SSIM check, frame 0, %s: CUDA %.6f, CPU %.6f; object CUDA %.6f, CPU %.6f\n",
                 c["what"].get<std::string>().c_str(), c["cuda"].get<double>(),
-                c["cpu"].get<double>());
+                c["cpu"].get<double>(), c["cuda_object"].get<double>(),
+                c["cpu_object"].get<double>());
 
   // The table last.
-  std::printf("\n%-12s %-13s %10s %10s %10s %9s %9s %9s\n", "method", "setting", "median_ms",
-              "p95_ms", "gpu_ms", "speedup", "mean_ssim", "min_ssim");
+  std::printf("\n%-12s %-13s %10s %10s %10s %9s %9s %9s %9s\n", "method", "setting", "median_ms",
+              "p95_ms", "gpu_ms", "speedup", "mean_ssim", "min_ssim", "obj_ssim");
   for (std::size_t i = 0; i < settings.size(); ++i) {
     const Summary& m = sums[i];
-    std::printf("%-12s %-13s %10.3f %10.3f %10s %8.1fx %9.4f %9.4f\n", settings[i].method.c_str(),
-                settings[i].setting.c_str(), m.median_ms, m.p95_ms,
+    std::printf("%-12s %-13s %10.3f %10.3f %10s %8.1fx %9.4f %9.4f %9.4f\n",
+                settings[i].method.c_str(), settings[i].setting.c_str(), m.median_ms, m.p95_ms,
                 m.median_device_ms >= 0 ? fmt(m.median_device_ms, 3).c_str() : "-", m.speedup,
-                m.mean_ssim, m.min_ssim);
+                m.mean_ssim, m.min_ssim, m.mean_ssim_object);
   }
 }
 
@@ -736,9 +763,10 @@ void add_bench_pipeline_command(CLI::App& app) {
   cmd->add_option("--size", a->size, "frame size WxH (also the light field's resolution choice)")
       ->check(size_validator(16))
       ->capture_default_str();
-  cmd->add_option("--apertures", a->apertures, "light-field apertures, mean camera spacings")
+  cmd->add_option("--apertures", a->apertures,
+                  "light-field apertures, mean camera spacings (full is 3)")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
   cmd->add_option("--lods", a->lods, "VTK preview levels of detail (1 to 16)")
       ->delimiter(',')

@@ -79,18 +79,18 @@ class CudaLfBackend final : public LfBackend {
     stream_.synchronize();  // the host image may go away
   }
 
-  double ssim_vs_reference(const lfc::ImageRGBA8& image) override {
+  lfc::SsimResult ssim_vs_reference(const lfc::ImageRGBA8& image) override {
     check_size(image);
     d_image_.upload(image.pixels.data(), image.pixels.size(), stream_);
     ssim_.run_rgba8(d_image_.data(), d_reference_.data(), in_.width, in_.height, in_.background, {},
                     stream_);
-    return ssim_.result();
+    return ssim_.scores();
   }
 
-  double ssim_last_frame(const lfc::LightFieldFrame&) override {
+  lfc::SsimResult ssim_last_frame(const lfc::LightFieldFrame&) override {
     ssim_.run_rgba8(renderer_.frame().colour.data(), d_reference_.data(), in_.width, in_.height,
                     in_.background, {}, stream_);
-    return ssim_.result();
+    return ssim_.scores();
   }
 
  private:

@@ -1,7 +1,8 @@
 // Pieces that the VTK-area commands share (`lfcvr lightfield ...`, `lfcvr bench pipeline`):
 // argument parsing and validators (sizes, colours, residency, PNG and output paths, view
 // options), loading a stack into a VolumeScene with the usual options, Ctrl-C as a clean
-// cancel, page-rendering progress lines and the printed shape of a light field. Header
+// cancel, page-rendering progress lines, the printed shape of a light field and the check of
+// the views a command will render (lfc::check_view_servable). Header
 // only, because the command files are the only translation units of their area.
 #pragma once
 
@@ -23,6 +24,7 @@
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/view_check.h"
 #include "vtklfc/core/view.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
@@ -272,6 +274,49 @@ inline void print_shape(const lfc::LightField& lf, std::uint64_t stored, std::ui
       st.uniformity(), lf.covering_radius_bound(),
       st.mean_spacing > 0 ? lf.covering_radius_bound() / st.mean_spacing : 0.0);
 }
+
+// ------------------------------------------------------------------ servable views
+
+/// The views of one command checked with lfc::check_view_servable: the first error is
+/// thrown as lfc::Error("<where>: <reason>") (so nothing is rendered), each kind of
+/// warning is printed to stderr once, with the number of views it concerns.
+class ServableViews {
+ public:
+  /// `lf` must outlive this object.
+  explicit ServableViews(const lfc::LightField& lf) : lf_(lf) {}
+  ServableViews(lfc::LightField&&) = delete;  // a temporary would dangle
+
+  void check(const lfc::ViewParams& view, const std::string& where) {
+    ++views_;
+    for (const lfc::ViewProblem& p :
+         lfc::require_servable(lfc::check_view_servable(lf_, view), where)) {
+      auto it = std::find_if(warnings_.begin(), warnings_.end(),
+                             [&](const Seen& s) { return s.kind == p.kind; });
+      if (it == warnings_.end())
+        warnings_.push_back({p.kind, where + ": " + p.message, 1});
+      else
+        ++it->count;
+    }
+  }
+  /// Prints the warnings (stderr, "lfcvr: warning: ..."); returns how many kinds there were.
+  std::size_t print_warnings() const {
+    for (const Seen& s : warnings_) {
+      std::fprintf(stderr, "lfcvr: warning: %s", s.first.c_str());
+      if (views_ > 1) std::fprintf(stderr, " (%d of %d views)", s.count, views_);
+      std::fprintf(stderr, "\n");
+    }
+    return warnings_.size();
+  }
+
+ private:
+  struct Seen {
+    std::string kind, first;
+    int count = 0;
+  };
+  const lfc::LightField& lf_;
+  std::vector<Seen> warnings_;
+  int views_ = 0;
+};
 
 inline double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

@@ -109,6 +109,15 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
   for (const auto& row : rows) {
     const std::string key = row.at("method") + " " + row.at("setting");
     ssim[key].push_back(std::stod(row.at("ssim")));
+    // Golgi covers a small part of the frame: over its footprint alone SSIM is lower than
+    // over the frame, whose background matches exactly (1 for the reference itself).
+    const double object = std::stod(row.at("ssim_object"));
+    if (row.at("method") == "vtk-full")
+      EXPECT_EQ(object, 1.0);
+    else {
+      EXPECT_LT(object, std::stod(row.at("ssim"))) << key;
+      EXPECT_GT(object, 0.3) << key;
+    }
     EXPECT_GT(std::stod(row.at("ms")), 0.0) << key;
     EXPECT_TRUE(row.at("device_ms").empty()) << "the CPU path has no device time";
     // Views between cameras: a Voronoi vertex is far from every camera (about 0.6-0.8
@@ -146,11 +155,13 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
   EXPECT_EQ(chart.width, 1100);
   const std::string md = read_text(fs::path(o) / "summary.md");
   for (const char* what :
-       {"| vtk-preview | lod 4 |", "| light-field | aperture 0 |", "speed-up vs full", "SSIM: "})
+       {"| vtk-preview | lod 4 |", "| light-field | aperture 0 |", "speed-up vs full",
+        "SSIM: ", "mean object SSIM", "object SSIM: the mean over"})
     EXPECT_TRUE(contains(md, what)) << what << "\n" << md;
   const std::string json = read_text(fs::path(o) / "summary.json");
-  for (const char* what : {"\"median_ms\"", "\"p95_ms\"", "\"mean_ssim\"", "\"min_ssim\"",
-                           "\"speedup_vs_full\"", "\"ms_per_camera_image\""})
+  for (const char* what :
+       {"\"median_ms\"", "\"p95_ms\"", "\"mean_ssim\"", "\"min_ssim\"", "\"mean_ssim_object\"",
+        "\"speedup_vs_full\"", "\"ms_per_camera_image\""})
     EXPECT_TRUE(contains(json, what)) << what;
 
   // The same light field read back from the store and a trace file played as recorded.
