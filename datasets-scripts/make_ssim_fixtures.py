@@ -53,6 +53,25 @@ def object_footprint(rgba_a, rgba_b, radius=5):
                               cval=0) > 0
 
 
+def object_footprint_over(rgba_a, rgba_b, background, radius=5):
+    """For images already composited over `background` (opaque PNGs): the object is where
+    either image's RGB differs from the background by more than one 8-bit step in some
+    channel (as lfc's ssim_object_footprint_over), dilated as above."""
+    bg = np.asarray(background, dtype=np.float32).astype(np.float64) * 255.0
+    obj = (np.any(np.abs(rgba_a[..., :3] - bg) > 1.0, axis=-1)
+           | np.any(np.abs(rgba_b[..., :3] - bg) > 1.0, axis=-1))
+    return ndi.maximum_filter(obj.astype(np.uint8), size=2 * radius + 1, mode="constant",
+                              cval=0) > 0
+
+
+def over_background(rgba, background):
+    """Premultiplied RGBA8 composited over an opaque background (0..1), rounded."""
+    t = (255.0 - rgba[..., 3:4].astype(np.float64)) / 255.0
+    rgb = rgba[..., :3].astype(np.float64) + t * np.asarray(background) * 255.0
+    alpha = np.full(rgba.shape[:2] + (1,), 255.0)
+    return np.clip(np.round(np.concatenate([rgb, alpha], axis=-1)), 0, 255).astype(np.uint8)
+
+
 def object_ssim(smap, footprint, radius=5):
     """Mean of skimage's full SSIM map over the footprint inside the interior (skimage's
     mean crops `radius` pixels from every border); (mean, pixel count)."""
@@ -141,6 +160,9 @@ def main():
         "em_11x11.png": small_a, "em_blur_11x11.png": small_b, "em_12x17.png": thin_a,
         "em_noise_12x17.png": thin_b, "golgi_sparse_z12.png": sparse[0],
         "golgi_sparse_z13.png": sparse[1],
+        # The same pair as opaque PNGs (composited over grey-blue, as lfcvr writes them).
+        "golgi_opaque_z12.png": over_background(sparse[0], (0.1, 0.2, 0.3)),
+        "golgi_opaque_z13.png": over_background(sparse[1], (0.1, 0.2, 0.3)),
     }
     pixels = {}
     for name, img in images.items():
@@ -167,15 +189,24 @@ def main():
          255.0),
         ("small_object_over_grey_blue", "golgi_sparse_z12.png", "golgi_sparse_z13.png",
          grey_blue, 255.0),
+        # Opaque: the object is where the colour differs from the background.
+        ("small_object_opaque", "golgi_opaque_z12.png", "golgi_opaque_z13.png", grey_blue,
+         255.0),
     ]
     out_cases = []
     for name, fa, fb, bg, data_range in cases:
+        # Footprint as `lfcvr ssim --object auto` takes it: from the colour for two opaque
+        # images, else from alpha.
+        by_colour = bool(np.all(pixels[fa][..., 3] == 255) and np.all(pixels[fb][..., 3] == 255)
+                         and name.endswith("_opaque"))
         la, lb = luminance(pixels[fa], bg), luminance(pixels[fb], bg)
         mean, smap = structural_similarity(la, lb, gaussian_weights=True, sigma=1.5,
                                            use_sample_covariance=False,
                                            data_range=data_range, full=True)
         h, w = la.shape
-        obj_mean, obj_pixels = object_ssim(smap, object_footprint(pixels[fa], pixels[fb]))
+        fp = (object_footprint_over(pixels[fa], pixels[fb], bg) if by_colour
+              else object_footprint(pixels[fa], pixels[fb]))
+        obj_mean, obj_pixels = object_ssim(smap, fp)
         picks = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (5, 5), (w // 2, h // 2),
                  (1, h // 3), (w - 2, 2 * h // 3)]
         picks += [(int(rng.integers(w)), int(rng.integers(h))) for _ in range(4)]
@@ -183,6 +214,7 @@ def main():
             "name": name, "a": fa, "b": fb, "background": list(bg), "data_range": data_range,
             "width": w, "height": h, "mean": float(mean),
             "object_mean": obj_mean if obj_pixels else float(mean), "object_pixels": obj_pixels,
+            "object_footprint": "background" if by_colour else "alpha",
             "map_samples": [[x, y, float(smap[y, x])] for x, y in picks],
         })
         print(f"{name:28s} {w:4d}x{h:<4d} skimage SSIM {mean:.9f}, object {out_cases[-1]['object_mean']:.9f}"
@@ -195,7 +227,9 @@ def main():
         "luminance": "Rec. 601 luma of premultiplied RGBA composited over background "
                      "(background RGB in 0..1 times 255)",
         "object": "object_mean: mean of the full map over the interior pixels whose 11x11 "
-                  "window holds alpha > 0 in either image (object_pixels of them)",
+                  "window holds alpha > 0 in either image (object_footprint alpha), or a "
+                  "colour other than the background (object_footprint background; opaque "
+                  "images) (object_pixels of them)",
         "cases": out_cases,
     }
     with open(os.path.join(args.out, "ssim_skimage.json"), "w") as f:

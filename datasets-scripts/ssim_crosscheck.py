@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """Cross-checks `lfcvr ssim` against scikit-image on full-size slices of the shared test
 stacks (and a 1280x720 frame made from them): blurred, noisy, next-slice and premultiplied
-RGBA pairs, over black and over a grey-blue background, both accumulation precisions.
+RGBA pairs, over black and over a grey-blue background, both accumulation precisions; the
+frame SSIM and the object SSIM (the masked mean of skimage's full map over the object's
+footprint, object_footprint / object_footprint_over of make_ssim_fixtures.py, as
+`lfcvr ssim --object auto` picks them), with its pixel count exactly.
 
     /usr/bin/python3 datasets-scripts/ssim_crosscheck.py --lfcvr build/app/lfcvr \
         [--data /work/shared/data] [--tolerance 1e-4]
@@ -23,7 +26,8 @@ import tifffile
 from PIL import Image
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from make_ssim_fixtures import luminance, premultiply, to_u8  # noqa: E402
+from make_ssim_fixtures import (luminance, object_footprint,  # noqa: E402
+                                object_footprint_over, object_ssim, premultiply, to_u8)
 from skimage.metrics import structural_similarity  # noqa: E402
 
 
@@ -44,8 +48,11 @@ def lfcvr_ssim(lfcvr, a, b, background, single):
            ",".join(repr(255.0 * c) for c in background)]
     if single:
         cmd.append("--single")
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return float(out.split("\n")[0].split()[1])
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split("\n")
+    # "ssim X" then "object_ssim Y over N of M interior pixels (...)"
+    obj = out[1].split()
+    assert obj[0] == "object_ssim", out[1]
+    return float(out[0].split()[1]), float(obj[1]), int(obj[3])
 
 
 def main():
@@ -56,6 +63,7 @@ def main():
     args = ap.parse_args()
     rng = np.random.default_rng(7)
     worst = 0.0
+    failed = False  # an object pixel count differs
     with tempfile.TemporaryDirectory() as tmp:
         pairs = []
         for name, a, nxt in slices(os.path.join(args.data, "stacks")):
@@ -82,18 +90,28 @@ def main():
             rb = np.asarray(Image.open(pb).convert("RGBA"))
             for bg in [(0.0, 0.0, 0.0), (0.1, 0.2, 0.3)]:
                 la, lb = luminance(ra, bg), luminance(rb, bg)
-                ref = structural_similarity(la, lb, gaussian_weights=True, sigma=1.5,
-                                            use_sample_covariance=False, data_range=255.0)
+                ref, smap = structural_similarity(la, lb, gaussian_weights=True, sigma=1.5,
+                                                  use_sample_covariance=False, data_range=255.0,
+                                                  full=True)
+                # As `lfcvr ssim --object auto`: from the colour for two opaque images.
+                opaque = np.all(ra[..., 3] == 255) and np.all(rb[..., 3] == 255)
+                fp = object_footprint_over(ra, rb, bg) if opaque else object_footprint(ra, rb)
+                ref_obj, ref_n = object_ssim(smap, fp)
+                if not ref_n:
+                    ref_obj = ref  # no object in either image: lfcvr reports the frame SSIM
                 for single in (False, True):
-                    got = lfcvr_ssim(args.lfcvr, pa, pb, bg, single)
-                    diff = abs(got - ref)
+                    got, got_obj, got_n = lfcvr_ssim(args.lfcvr, pa, pb, bg, single)
+                    diff = max(abs(got - ref), abs(got_obj - ref_obj))
                     worst = max(worst, diff)
-                    flag = "" if diff <= args.tolerance else "  <-- exceeds tolerance"
+                    bad = diff > args.tolerance or got_n != ref_n
+                    failed = failed or got_n != ref_n
+                    flag = "  <-- exceeds tolerance" if bad else ""
                     print(f"{name:42s} {a.shape[1]:4d}x{a.shape[0]:<4d} bg={bg} "
-                          f"{'float ' if single else 'double'} skimage {ref:.9f} "
-                          f"lfcvr {got:.9f} diff {diff:.2e}{flag}")
+                          f"{'float ' if single else 'double'} skimage {ref:.9f} / object "
+                          f"{ref_obj:.9f} ({ref_n} px) lfcvr {got:.9f} / {got_obj:.9f} "
+                          f"({got_n} px) diff {diff:.2e}{flag}")
     print(f"largest |lfcvr - skimage| = {worst:.3e} over {len(pairs) * 4} comparisons")
-    return 0 if worst <= args.tolerance else 1
+    return 0 if worst <= args.tolerance and not failed else 1
 
 
 if __name__ == "__main__":

@@ -1,7 +1,11 @@
-// `lfcvr ssim A.png B.png`: mean SSIM of two images (DESIGN.md §3 variant), optionally the
-// SSIM map as a grey PNG. PNGs written by lfcvr hold premultiplied colour; others usually
-// hold straight alpha (--alpha straight). Opaque images are the same either way.
+// `lfcvr ssim A.png B.png`: mean SSIM of two images (DESIGN.md §3 variant) and the SSIM over
+// the object's footprint (alpha > 0 in either image, dilated by the window radius; for two
+// opaque images, such as the PNGs lfcvr writes, where either differs from the background),
+// optionally the SSIM map as a grey PNG. PNGs written by lfcvr
+// hold premultiplied colour; others usually hold straight alpha (--alpha straight). Opaque
+// images are the same either way.
 #include <chrono>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +17,7 @@
 #include "app/cli/commands.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/metrics/ssim_math.h"
 #include "vtklfc/io/image_io.h"
 
 namespace lfcvr {
@@ -24,6 +29,7 @@ struct SsimArgs {
   std::vector<double> background{0.0, 0.0, 0.0};
   double data_range = 255.0;
   std::string alpha = "premultiplied";
+  std::string object = "auto";
   bool single = false;
   int repeat = 0;
 };
@@ -53,8 +59,25 @@ void run_ssim(const SsimArgs& args) {
   options.single_precision = args.single;
   options.full_map = !args.map.empty();
   const lfc::ImageF la = luma_of(a, args, bg), lb = luma_of(b, args, bg);
-  const lfc::SsimResult r = lfc::ssim(la, lb, options);
+  const auto opaque = [](const lfc::ImageRGBA8& img) {
+    for (std::size_t i = 3; i < img.pixels.size(); i += 4)
+      if (img.pixels[i] != 255) return false;
+    return true;
+  };
+  const bool by_background =
+      args.object == "background" || (args.object == "auto" && opaque(a) && opaque(b));
+  const lfc::ImageGray8 footprint =
+      by_background ? lfc::ssim_object_footprint_over(a, b, bg) : lfc::ssim_object_footprint(a, b);
+  const lfc::SsimResult r = lfc::ssim(la, lb, footprint, options);
   std::printf("ssim %.9f\n", r.mean);
+  std::printf("object_ssim %.9f over %" PRId64 " of %" PRId64 " interior pixels (%.1f %%%s)\n",
+              r.object_mean, r.object_pixels, r.interior_pixels,
+              100.0 * double(r.object_pixels) / double(r.interior_pixels),
+              r.object_pixels == 0 ? "; no object in either image: the frame SSIM" : "");
+  std::printf("object: %s, dilated by the %d px window radius\n",
+              by_background ? "pixels whose colour differs from the background in either image"
+                            : "pixels with alpha > 0 in either image",
+              lfc::kSsimRadius);
   std::printf("variant: %s; alpha %s%s\n", lfc::ssim_variant(options, bg).c_str(),
               args.alpha.c_str(), args.single ? "; single precision" : "");
   if (!args.map.empty()) {
@@ -100,6 +123,12 @@ void add_ssim_command(CLI::App& app) {
   cmd->add_option("--alpha", args->alpha,
                   "How the PNGs store alpha: premultiplied (lfcvr renders) or straight")
       ->check(CLI::IsMember({"premultiplied", "straight"}));
+  cmd->add_option("--object", args->object,
+                  "The object whose SSIM is reported beside the frame's: alpha (> 0 in either "
+                  "image), background (colour differs from --background) or auto (background "
+                  "when both images are opaque, else alpha)")
+      ->check(CLI::IsMember({"auto", "alpha", "background"}))
+      ->capture_default_str();
   cmd->add_flag("--single", args->single, "Accumulate in float (faster, ~1e-5 less exact)");
   cmd->add_option("--repeat", args->repeat, "Also time N more runs and print frames/s")
       ->check(CLI::Range(1, 100000));

@@ -45,8 +45,12 @@ TEST(SsimSkimage, AgreesWithScikitImageOnRealImagePairs) {
       options.data_range = c["data_range"];
       options.full_map = true;
       options.single_precision = single;
-      const SsimResult r = ssim(
-          a, b, glm::vec3(bg[0].get<float>(), bg[1].get<float>(), bg[2].get<float>()), options);
+      const glm::vec3 background(bg[0].get<float>(), bg[1].get<float>(), bg[2].get<float>());
+      // The footprint from alpha (the RGBA overload), or for opaque images from the colour.
+      const bool by_colour = c["object_footprint"] == "background";
+      const SsimResult r = by_colour ? ssim(luminance(a, background), luminance(b, background),
+                                            ssim_object_footprint_over(a, b, background), options)
+                                     : ssim(a, b, background, options);
       const double expected = c["mean"];
       EXPECT_NEAR(r.mean, expected, 1e-4) << name;
       worst_mean = std::max(worst_mean, std::abs(r.mean - expected));
@@ -90,7 +94,7 @@ TEST(SsimSkimage, FixturePairsAreDistinctAndNonTrivial) {
                 0.5 * c["width"].get<double>() * c["height"].get<double>());
     }
   }
-  EXPECT_GE(small_objects, 1);
+  EXPECT_GE(small_objects, 2);  // alpha and opaque
 }
 
 }  // namespace lfc
