@@ -243,6 +243,9 @@ void run_render(const RenderArgs& a) {
   const lfc::io::StoredLightField d = lfc::io::read_light_field_store(a.lf);
   const double read_s = since(t_read);
   const lfc::LightField& lf = d.light_field;
+  ServableViews servable(lf);
+  servable.check(a.view, "cannot render this view from " + a.lf);
+  servable.print_warnings();
   if (!d.fallback.complete())
     std::fprintf(stderr, "lfcvr: warning: %s: the fallback light field is incomplete\n",
                  a.lf.c_str());
@@ -295,10 +298,11 @@ void add_render(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--aperture", a->view.aperture,
                   "aperture radius in mean camera spacings (0: nearest camera; full is 3)")
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
   cmd->add_option("--focus", a->view.focus,
-                  "focal plane offset from the centre towards the eye, bounding radii")
+                  "focal plane offset from the centre towards the eye, bounding radii (below "
+                  "the distance; between -1 and 1 it cuts the volume)")
       ->check(CLI::Range(-1000.0, 1000.0))
       ->capture_default_str();
   cmd->add_option("--size", a->size, "image size WxH")
@@ -364,9 +368,30 @@ void run_curve(CurveArgs& a) {
   if (!a.images.empty() && !std::filesystem::is_directory(a.images))
     throw lfc::Error(a.images + ": no such folder");
   auto scene = load_scene(a.stack);
+  // Every camera count and aperture checked before the first (long) build; the view's eye
+  // is moved between cameras on U, which changes nothing the check looks at.
+  for (std::uint32_t n : a.cameras) {
+    lfc::LightFieldSpec spec;
+    spec.parameterization = o.parameterization;
+    spec.camera_count = n;
+    spec.viewport_width = o.width;
+    spec.viewport_height = o.height;
+    spec.default_view = o.view;
+    const lfc::LightField geometry = lfc::build_light_field(scene->volume().grid(), spec);
+    ServableViews servable(geometry);
+    for (double ap : a.apertures) {
+      lfc::ViewParams v = o.view;
+      v.aperture = ap;
+      char where[64];
+      std::snprintf(where, sizeof where, "%u cameras, aperture %g", n, ap);
+      servable.check(v, where);
+    }
+    servable.print_warnings();
+  }
   std::printf("%-8s %-11s %-6s %-9s %-10s %-8s", "cameras", "image", "pages", "stored", "spacing",
               "eye/sp");
   for (double ap : a.apertures) std::printf(" ssim@a=%-4g", ap);
+  for (double ap : a.apertures) std::printf(" object@a=%-4g", ap);
   std::printf(" build_s\n");
   InterruptGuard interrupt;
   const auto points = lfc::scene::ssim_curve(scene, o, [&](const lfc::scene::CurvePoint& p) {
@@ -379,6 +404,7 @@ void run_curve(CurveArgs& a) {
     std::printf("%-8u %-11s %-6" PRIu64 " %-9" PRIu64 " %-10s %-8.3f", p.cameras, image, p.pages,
                 p.stored_pages, spacing, p.eye_to_nearest);
     for (double s : p.ssim) std::printf(" %-11.4f", s);
+    for (double s : p.object_ssim) std::printf(" %-13.4f", s);
     std::printf(" %.1f\n", p.build_seconds);
     std::fflush(stdout);
     if (g_interrupted) throw lfc::Cancelled();
@@ -396,10 +422,10 @@ void run_curve(CurveArgs& a) {
       }
   }
   if (!a.csv.empty()) {
-    lfc::io::CsvTable t({"parameterization", "cameras", "aperture", "ssim", "image_w", "image_h",
-                         "page_size", "pages", "stored_pages", "mean_spacing", "mean_spacing_deg",
-                         "eye_to_nearest_spacings", "azimuth", "elevation", "distance",
-                         "build_seconds", "render_seconds"});
+    lfc::io::CsvTable t({"parameterization", "cameras", "aperture", "ssim", "ssim_object",
+                         "object_share", "image_w", "image_h", "page_size", "pages", "stored_pages",
+                         "mean_spacing", "mean_spacing_deg", "eye_to_nearest_spacings", "azimuth",
+                         "elevation", "distance", "build_seconds", "render_seconds"});
     for (const auto& p : points)
       for (std::size_t i = 0; i < p.ssim.size(); ++i)
         t.row()
@@ -407,6 +433,8 @@ void run_curve(CurveArgs& a) {
             .add(std::uint64_t(p.cameras))
             .add(a.apertures[i])
             .add(p.ssim[i])
+            .add(p.object_ssim[i])
+            .add(p.object_share[i])
             .add(std::uint64_t(p.typical_width))
             .add(std::uint64_t(p.typical_height))
             .add(std::uint64_t(p.page_size))
@@ -427,18 +455,26 @@ void run_curve(CurveArgs& a) {
     lfc::io::Chart c;
     c.title = std::string("SSIM vs camera count (") + par + ", " + a.size + ")";
     c.x_label = "cameras (log2)";
-    c.y_label = "SSIM vs VTK full resolution";
+    c.y_label = "SSIM vs VTK full resolution (lines: frame, points: object)";
     for (std::size_t i = 0; i < a.apertures.size(); ++i) {
       lfc::io::ChartSeries s;
       char name[64];
       std::snprintf(name, sizeof name, "aperture %g", a.apertures[i]);
       s.name = name;
       s.style = lfc::io::SeriesStyle::LineAndPoints;
+      lfc::io::ChartSeries obj;
+      obj.name = s.name + ", object";
+      obj.style = lfc::io::SeriesStyle::Points;
+      obj.color = lfc::io::chart_color(int(i));
+      s.color = obj.color;
       for (const auto& p : points) {
         s.x.push_back(std::log2(double(p.cameras)));
         s.y.push_back(p.ssim[i]);
+        obj.x.push_back(s.x.back());
+        obj.y.push_back(p.object_ssim[i]);
       }
       c.series.push_back(std::move(s));
+      c.series.push_back(std::move(obj));
     }
     lfc::io::write_chart_png(a.chart, c);
     std::printf("wrote %s\n", a.chart.c_str());
@@ -466,7 +502,7 @@ void add_curve(CLI::App& lf_cmd) {
   add_view_options(cmd, a->view);
   cmd->add_option("--apertures", a->apertures, "apertures in mean camera spacings, e.g. 0,1,3")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
   cmd->add_option("--mapper", a->mapper, "VTK ray caster for pages and reference: gpu or cpu")
       ->check(CLI::IsMember({"gpu", "cpu"}))
@@ -505,6 +541,17 @@ void run_bench(BenchArgs& a) {
   spec.viewport_width = w;
   spec.viewport_height = h;
   const lfc::LightField geometry = lfc::build_light_field(scene->volume().grid(), spec);
+  {
+    ServableViews servable(geometry);
+    for (double ap : a.apertures) {
+      lfc::ViewParams v = a.view;
+      v.aperture = ap;
+      char where[32];
+      std::snprintf(where, sizeof where, "aperture %g", ap);
+      servable.check(v, where);
+    }
+    servable.print_warnings();
+  }
   std::printf("light field: %u cameras, %u pages of %u x %u, texel %.4g (viewport %s)\n",
               geometry.camera_count(), geometry.layout().page_count(), geometry.page_size(),
               geometry.page_size(), geometry.texel_size(), a.size.c_str());
@@ -594,9 +641,11 @@ void run_bench(BenchArgs& a) {
     }
     std::printf("  light field on the CPU, aperture %g: %.3f s (median of %d)", ap, median(t),
                 a.repeat);
-    for (const auto& [m, img] : vtk_frames)
-      std::printf("; SSIM vs %s %.4f", m.c_str(),
-                  lfc::ssim(frame.colour, img, glm::vec3(0.f)).mean);
+    for (const auto& [m, img] : vtk_frames) {
+      const lfc::SsimResult s = lfc::ssim(frame.colour, img, glm::vec3(0.f));
+      std::printf("; SSIM vs %s %.4f (object %.4f over %.1f %% of the frame)", m.c_str(), s.mean,
+                  s.object_mean, 100.0 * double(s.object_pixels) / double(s.interior_pixels));
+    }
     std::printf("\n");
     if (!a.images.empty()) {
       char name[128];
@@ -636,7 +685,7 @@ void add_bench(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--apertures", a->apertures, "apertures in mean camera spacings")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
   cmd->add_option("--repeat", a->repeat, "timed frames per measurement")
       ->check(CLI::Range(1, 100))

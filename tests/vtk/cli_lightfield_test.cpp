@@ -90,6 +90,9 @@ TEST_F(CliLightField, RenderWithAllNoneAndHalfOfThePagesResident) {
     ASSERT_NE(at, std::string::npos) << r.output;
     missing[i] = std::stod(r.output.substr(at + 25));
     EXPECT_TRUE(contains(r.output, "rendered 96 x 96 on the CPU in")) << r.output;
+    // 12 cameras are 55 degrees apart: an aperture of one spacing blends into ghosts.
+    EXPECT_TRUE(contains(r.output, "lfcvr: warning: ")) << r.output;
+    EXPECT_TRUE(contains(r.output, "12 cameras are 54.7 degrees apart")) << r.output;
   }
   // EMPTY pages need no slot and always count as resident, so "none" misses exactly the
   // rays that read non-empty pages: most, not all; half of the pages misses about half.
@@ -164,6 +167,14 @@ TEST_F(CliLightField, BadArgumentsAndBadStoresGetAMessageAndAnExitCode) {
       {"lightfield info --lf " + bad, "pages.bin", true},
       {"lightfield render --lf " + bad + png, "pages.bin", true},
       {render + "--aperture -1" + png, "--aperture", true},
+      {render + "--aperture 3.5" + png, "--aperture", true},  // above the full aperture
+      // Views the light field cannot serve: refused with the reason, nothing written.
+      {render + "--focus 2.9" + png, "so near the light-field cameras", true},
+      {render + "--focus 3" + png, "at or behind the eye", true},
+      {render + "--distance 5 --focus 4" + png, "between the eye and the light-field cameras",
+       true},
+      {build + "--cameras 1 --out " + out("b"), "at least 3 cameras", true},
+      {build + "--cameras 2 --out " + out("b"), "at least 3 cameras", true},
       {render + "--resident 1.5" + png, "all, none or a fraction", true},
       {render + "--resident some" + png, "all, none or a fraction", true},
       {render + "--size 0x10" + png, "1 to", true},

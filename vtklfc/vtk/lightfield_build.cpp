@@ -157,7 +157,10 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       render_view_cpu(built.lf, v, o.width, o.height, built.pages.table_view(),
                       built.fallback.view(), frame, 16, cpu);
       pt.render_seconds.push_back(since(t_lf));
-      pt.ssim.push_back(ssim(frame.colour, reference, o.background).mean);
+      const SsimResult score = ssim(frame.colour, reference, o.background);
+      pt.ssim.push_back(score.mean);
+      pt.object_ssim.push_back(score.object_mean);
+      pt.object_share.push_back(double(score.object_pixels) / double(score.interior_pixels));
       if (o.keep_images) pt.frames.push_back(std::move(frame.colour));
     }
     if (log) log(pt);

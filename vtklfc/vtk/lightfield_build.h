@@ -77,6 +77,8 @@ struct CurvePoint {
   ViewParams view;                     ///< the view rendered
   double build_seconds = 0.0;          ///< pages + fallback
   std::vector<double> ssim;            ///< per aperture (CurveOptions::apertures)
+  std::vector<double> object_ssim;     ///< per aperture: over the object's footprint
+  std::vector<double> object_share;    ///< per aperture: footprint / interior pixels
   std::vector<double> render_seconds;  ///< CPU light-field render per aperture
   double reference_seconds = 0.0;      ///< the VTK reference render (0 when reused)
   ImageRGBA8 reference;                ///< when keep_images: the VTK rendering of the view
