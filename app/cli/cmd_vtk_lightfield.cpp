@@ -244,7 +244,7 @@ void run_render(const RenderArgs& a) {
   const double read_s = since(t_read);
   const lfc::LightField& lf = d.light_field;
   ServableViews servable(lf);
-  servable.check(a.view, "cannot render this view from " + a.lf);
+  servable.check(a.view, "the view from " + a.lf);
   servable.print_warnings();
   if (!d.fallback.complete())
     std::fprintf(stderr, "lfcvr: warning: %s: the fallback light field is incomplete\n",
