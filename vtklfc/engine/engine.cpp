@@ -271,23 +271,22 @@ IdleResult Engine::idle(WorkClock& clock, double deadline_ms, bool resting) {
   const Clock::time_point t0 = Clock::now();
   const double c0 = clock.now_ms();
   IdleResult r;
-  if (render_fallback(clock, deadline_ms, r)) {
-    if (resting && have_view_ && !full_frame_valid_for(last_view_) &&
-        clock.now_ms() < deadline_ms) {
-      const Clock::time_point tf = Clock::now();
-      full_frame_ = renderer_.render_full(last_view_, settings_.width, settings_.height);
-      const double s = 1e-3 * ms_since(tf);
-      full_frame_view_ = last_view_;
-      have_full_frame_ = true;
-      r.full_frame_rendered = true;
-      ++r.renders;
-      ++stats_.full_frames;
-      const std::uint64_t texels = std::uint64_t(settings_.width) * settings_.height;
-      clock.charge(1, texels);
-      note_rate({0, 0, 0, 1, texels, s});
-    }
-    render_page_runs(clock, deadline_ms, r);
+  // Resting: the full-resolution frame first, it is what the user looks at (and on a slow
+  // machine the fallback may take many idle slices).
+  if (resting && have_view_ && !full_frame_valid_for(last_view_) && clock.now_ms() < deadline_ms) {
+    const Clock::time_point tf = Clock::now();
+    full_frame_ = renderer_.render_full(last_view_, settings_.width, settings_.height);
+    const double s = 1e-3 * ms_since(tf);
+    full_frame_view_ = last_view_;
+    have_full_frame_ = true;
+    r.full_frame_rendered = true;
+    ++r.renders;
+    ++stats_.full_frames;
+    const std::uint64_t texels = std::uint64_t(settings_.width) * settings_.height;
+    clock.charge(1, texels);
+    note_rate({0, 0, 0, 1, texels, s});
   }
+  if (render_fallback(clock, deadline_ms, r)) render_page_runs(clock, deadline_ms, r);
   r.clock_ms = clock.now_ms() - c0;
   r.wall_ms = ms_since(t0);
   stats_.pages_rendered += r.pages_rendered;

@@ -110,9 +110,10 @@ class Engine {
   const ComposedFrame& composed() const { return composed_; }
   const ImageRGBA8& last_preview() const { return preview_; }
 
-  /// Idle time until `deadline_ms` on `clock`: the fallback light field first (what a
-  /// frame needs to be complete), then, when `resting`, the full-resolution frame of the
-  /// last view (it overruns the deadline by at most that one render), then pages in the
+  /// Idle time until `deadline_ms` on `clock`: when `resting`, the full-resolution frame of
+  /// the last view first (what the user looks at; it overruns the deadline by at most that
+  /// one render), then the fallback light field (what a frame needs to be complete without
+  /// the preview), then pages in the
   /// strategy's ranking, each run of one camera capped from the measured texel rate so
   /// that no call overruns the deadline by more than one render. Rendered pages go into
   /// the store and, while slots are free or the last plan names lower-ranked pages to
