@@ -36,5 +36,5 @@ if(LFC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-message(STATUS "lfcvr: io=${LFC_WITH_IO} vtk=${LFC_WITH_VTK} qt=${LFC_WITH_QT} cuda=${LFC_HAVE_CUDA} "
+message(STATUS "lfcvr: io=${LFC_WITH_IO} vtk=${LFC_WITH_VTK} qt=${LFC_WITH_QT} cuda=${LFC_HAVE_CUDA} mpi=${LFC_HAVE_MPI} "
                "tests=${LFC_BUILD_TESTS} sanitize=${LFC_SANITIZE}")

@@ -45,6 +45,21 @@ if(LFC_WITH_VTK)
   find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_components})
 endif()
 
+# MPI (distributed light-field builds): detected, never required unless asked for; only
+# with VTK, since what it distributes is VTK rendering.
+set(LFC_WITH_MPI "AUTO" CACHE STRING "Build lfc_mpi (mpirun lfcvr lightfield build): AUTO, ON, OFF")
+set(LFC_HAVE_MPI OFF)
+if(LFC_WITH_VTK AND NOT LFC_WITH_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS C QUIET)
+  if(MPI_C_FOUND)
+    set(LFC_HAVE_MPI ON)
+  elseif(LFC_WITH_MPI STREQUAL "ON")
+    message(FATAL_ERROR "LFC_WITH_MPI=ON but no MPI was found (Debian: libopenmpi-dev)")
+  endif()
+elseif(LFC_WITH_MPI STREQUAL "ON")
+  message(FATAL_ERROR "LFC_WITH_MPI=ON needs LFC_WITH_VTK")
+endif()
+
 # CUDA: detected, never required unless asked for. CMAKE_CUDA_ARCHITECTURES must be set
 # before enable_language: unset gives 75, and `native` fails on a machine without a GPU.
 set(LFC_HAVE_CUDA OFF)

@@ -7,6 +7,7 @@ packages=(
   libvtk9-dev libvtk9-qt-dev qtbase5-dev libglm-dev libtiff-dev libpng-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev
   xvfb xauth libgl1-mesa-dri
+  libopenmpi-dev openmpi-bin
   python3-numpy python3-tifffile python3-skimage libtiff-tools
 )
 missing=()

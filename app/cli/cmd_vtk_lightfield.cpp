@@ -1,6 +1,7 @@
 // `lfcvr lightfield build|info|render|curve|bench`: light fields of a z-stack.
 //   build   renders every page and the fallback light field through VTK and writes a
-//           light-field store (vtklfc/io/lightfield_store.h) atomically;
+//           light-field store (vtklfc/io/lightfield_store.h) atomically; under mpirun the
+//           cameras are split over the ranks (vtklfc/distributed, docs/distributed.md);
 //   info    prints a store's shape;
 //   render  renders a view from a store on the CPU (ray sampling), with an optional
 //           partial residency, the source-colour map and the missing-contribution map;
@@ -34,6 +35,11 @@
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 #include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/core/view.h"
+#include "vtklfc/distributed/launch.h"
+#ifdef LFC_HAVE_MPI
+#include "vtklfc/distributed/distributed_build.h"
+#include "vtklfc/distributed/node_volume.h"
+#endif
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
@@ -68,10 +74,9 @@ struct BuildArgs {
   bool force = false;
 };
 
-void run_build(const BuildArgs& a) {
+lfc::LightFieldSpec build_spec(const BuildArgs& a) {
   int w = 0, h = 0;
   parse_size(a.size, w, h);
-  const auto mapper = lfc::scene::parse_mapper(a.mapper);
   lfc::LightFieldSpec spec;
   spec.parameterization = lfc::parse_parameterization(a.parameterization);
   spec.camera_count = a.cameras;
@@ -81,7 +86,11 @@ void run_build(const BuildArgs& a) {
   spec.default_view.fov_deg = a.fov;
   spec.page_size = a.page;
   spec.fallback_factor = a.fallback_factor;
-  // Refuse an unusable target before the (long) build.
+  return spec;
+}
+
+// Refuses an unusable target before the (long) build.
+void check_target(const BuildArgs& a) {
   std::error_code ec;
   if (std::filesystem::exists(a.out, ec)) {
     if (!a.force)
@@ -94,6 +103,48 @@ void run_build(const BuildArgs& a) {
       out_path.has_parent_path() ? out_path.parent_path() : std::filesystem::path(".");
   if (!std::filesystem::is_directory(parent, ec))
     throw lfc::Error(a.out + ": the folder '" + parent.string() + "' does not exist");
+}
+
+// --displays: the node's `node_rank`-th rank renders on entry node_rank mod count.
+void choose_display(const BuildArgs& a, int node_rank) {
+  if (a.displays.empty()) return;
+  const std::string& d = a.displays[std::size_t(node_rank) % a.displays.size()];
+  ::setenv("DISPLAY", d.c_str(), 1);
+}
+
+// Writes the store and prints its shape and the build's times; `ranks` > 1: the VTK
+// share is of all ranks' time.
+void write_store_and_report(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
+                            const lfc::scene::RenderedLightField& built, double build_s,
+                            int ranks) {
+  lfc::io::LightFieldMetadata meta;
+  meta.transfer_function_id = lfc::scene::describe(scene.transfer_function());
+  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene.transfer_function());
+  const auto t_write = Clock::now();
+  lfc::io::write_light_field_store(a.out, built.lf, built.pages, built.fallback, meta, a.force);
+  const double write_s = since(t_write);
+
+  print_shape(built.lf, built.pages.stored_count(), built.pages.empty_count(),
+              built.pages.missing_count(), built.fallback.bytes(), scene.volume().grid().unit);
+  const auto& pr = built.page_result;
+  const auto& fr = built.fallback_result;
+  std::printf("build: %.2f s: fallback %.2f s (%" PRIu64 " renders), pages %.2f s (%" PRIu64
+              " renders; %.4f s per camera image, %.2f ms per page, %.0f pages/s; VTK %.0f %%",
+              build_s, fr.seconds, fr.renders, pr.seconds, pr.renders,
+              pr.seconds / std::max(1u, built.lf.camera_count()),
+              1e3 * pr.seconds / std::max<double>(1.0, double(pr.pages)),
+              double(pr.pages) / std::max(1e-9, pr.seconds),
+              100.0 * (pr.render_seconds + fr.render_seconds) / std::max(1e-9, build_s * ranks));
+  if (ranks > 1) std::printf(" of %d ranks", ranks);
+  std::printf(")\n");
+  std::printf("wrote %s in %.2f s\n", a.out.c_str(), write_s);
+}
+
+void run_build_here(const BuildArgs& a) {
+  const auto mapper = lfc::scene::parse_mapper(a.mapper);
+  const lfc::LightFieldSpec spec = build_spec(a);
+  check_target(a);
+  choose_display(a, 0);
 
   auto scene = load_scene(a.stack);
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
@@ -112,26 +163,93 @@ void run_build(const BuildArgs& a) {
       });
   const double build_s = since(t0);
   if (!built.complete()) throw lfc::Cancelled();
+  write_store_and_report(a, *scene, built, build_s, 1);
+}
 
-  lfc::io::LightFieldMetadata meta;
-  meta.transfer_function_id = lfc::scene::describe(scene->transfer_function());
-  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
-  const auto t_write = Clock::now();
-  lfc::io::write_light_field_store(a.out, built.lf, built.pages, built.fallback, meta, a.force);
-  const double write_s = since(t_write);
+#ifdef LFC_HAVE_MPI
+// One rank of `mpirun -np N lfcvr lightfield build` (vtklfc/distributed, docs/distributed.md):
+// every rank renders its share, rank 0 alone checks the target, writes the store and prints.
+void build_on_ranks(const BuildArgs& a, lfc::dist::MpiSession& mpi) {
+  const bool root = mpi.rank() == 0;
+  const auto mapper = lfc::scene::parse_mapper(a.mapper);
+  const lfc::LightFieldSpec spec = build_spec(a);
+  if (root) check_target(a);
+  choose_display(a, mpi.node_rank());
+  StackArgs stack = a.stack;
+  stack.quiet = a.stack.quiet || !root;
+  auto scene = load_scene(stack, [&mpi](const std::string& path, const lfc::io::ReadOptions& o) {
+    return lfc::dist::read_stack_on_node(mpi, path, o);
+  });
+  lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
+  if (!stack.quiet)
+    std::printf("building %u cameras, %u pages of %u x %u with the %s mapper on %d ranks (%d %s)\n",
+                lf.camera_count(), lf.layout().page_count(), lf.page_size(), lf.page_size(),
+                a.mapper.c_str(), mpi.size(), mpi.node_count(),
+                mpi.node_count() == 1 ? "node" : "nodes");
+  lfc::scene::PageRenderOptions opt;
+  opt.max_render_side = a.max_render;
+  ProgressPrinter printer(stack.quiet);
+  InterruptGuard interrupt;
+  const auto t0 = Clock::now();
+  lfc::dist::DistributedBuild d = lfc::dist::render_light_field_mpi(
+      mpi, scene, std::move(lf), mapper, opt,
+      [&](lfc::scene::BuildStage s, const lfc::scene::PageRenderProgress& p) {
+        return printer(s == lfc::scene::BuildStage::Fallback ? "fallback images (rank 0)"
+                                                             : "pages (all ranks)",
+                       p);
+      });
+  const double build_s = since(t0);
+  if (root) {
+    write_store_and_report(a, *scene, d.built, build_s, mpi.size());
+    std::printf(
+        "ranks: %d on %d %s; cameras split by estimated texels, largest share %.3f x "
+        "the mean; rank 0 waited %.2f s for the others\n",
+        mpi.size(), mpi.node_count(), mpi.node_count() == 1 ? "node" : "nodes", d.split.imbalance(),
+        d.wait_seconds);
+    for (std::size_t r = 0; r < d.ranks.size(); ++r) {
+      const lfc::dist::RankReport& rr = d.ranks[r];
+      std::printf("rank %zu (%s): %u cameras, %.2f Mtexels estimated, %" PRIu64 " pages in %" PRIu64
+                  " renders, VTK %.2f s of %.2f s, peak RSS %s (%s shared)\n",
+                  r, rr.host.c_str(), rr.cameras, 1e-6 * double(rr.cost), rr.pages.pages,
+                  rr.pages.renders + rr.fallback.renders,
+                  rr.pages.render_seconds + rr.fallback.render_seconds, rr.seconds,
+                  mib(double(rr.peak_rss)).c_str(), mib(double(rr.shared_rss)).c_str());
+    }
+    std::printf(
+        "memory: the stack (%s) once per node in shared memory; rank 0 holds the light "
+        "field (%s of pages, %s fallback) for the store\n",
+        mib(double(scene->volume().bytes())).c_str(),
+        mib(double(d.built.pages.stored_bytes())).c_str(),
+        mib(double(d.built.fallback.bytes())).c_str());
+    std::fflush(stdout);
+  }
+  // Every rank waits for the store: a rank that ends first would look like success.
+  lfc::dist::check_mpi(MPI_Barrier(mpi.world()), "waiting for rank 0 to write the store");
+}
+#endif
 
-  print_shape(built.lf, built.pages.stored_count(), built.pages.empty_count(),
-              built.pages.missing_count(), built.fallback.bytes(), scene->volume().grid().unit);
-  const auto& pr = built.page_result;
-  const auto& fr = built.fallback_result;
-  std::printf("build: %.2f s: fallback %.2f s (%" PRIu64 " renders), pages %.2f s (%" PRIu64
-              " renders; %.4f s per camera image, %.2f ms per page, %.0f pages/s; VTK %.0f %%)\n",
-              build_s, fr.seconds, fr.renders, pr.seconds, pr.renders,
-              pr.seconds / std::max(1u, built.lf.camera_count()),
-              1e3 * pr.seconds / std::max<double>(1.0, double(pr.pages)),
-              double(pr.pages) / std::max(1e-9, pr.seconds),
-              100.0 * (pr.render_seconds + fr.render_seconds) / std::max(1e-9, build_s));
-  std::printf("wrote %s in %.2f s\n", a.out.c_str(), write_s);
+void run_build(const BuildArgs& a) {
+#ifdef LFC_HAVE_MPI
+  if (lfc::dist::launched_by_mpi()) {
+    lfc::dist::MpiSession mpi;
+    if (mpi.size() == 1) return run_build_here(a);  // -np 1: the one-process build
+    try {
+      build_on_ranks(a, mpi);
+    } catch (const lfc::Cancelled&) {
+      mpi.abort_job("cancelled", 130);
+    } catch (const std::exception& e) {
+      mpi.abort_job(e.what(), 1);
+    }
+    return;
+  }
+#else
+  if (lfc::dist::launched_world_size() > 1)
+    throw lfc::Error(
+        "this lfcvr was built without MPI (LFC_WITH_MPI): under mpirun every rank "
+        "would build the whole light field; run it once, or rebuild with "
+        "libopenmpi-dev installed");
+#endif
+  run_build_here(a);
 }
 
 void add_build(CLI::App& lf_cmd) {
@@ -174,6 +292,10 @@ void add_build(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--out,-o", a->out, "output folder (the light-field store)")->required();
   cmd->add_flag("--force", a->force, "replace an existing light-field store at --out");
+  cmd->add_option("--displays", a->displays,
+                  "X displays for the ranks of a node, e.g. :0.0,:0.1 (one X screen per GPU): "
+                  "the node's i-th rank renders on entry i mod count (default: $DISPLAY)")
+      ->delimiter(',');
   cmd->callback([a] { run_build(*a); });
 }
 

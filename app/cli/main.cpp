@@ -26,7 +26,7 @@ namespace {
 void add_version_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("version", "Print the version and the built components");
   cmd->callback([] {
-    std::printf("lfcvr 0.1.0 (io:%s vtk:%s cuda:%s)\n",
+    std::printf("lfcvr 0.1.0 (io:%s vtk:%s cuda:%s mpi:%s)\n",
 #ifdef LFC_HAVE_IO
                 "yes",
 #else
@@ -38,6 +38,11 @@ void add_version_command(CLI::App& app) {
                 "no",
 #endif
 #ifdef LFC_HAVE_CUDA
+                "yes",
+#else
+                "no",
+#endif
+#ifdef LFC_HAVE_MPI
                 "yes"
 #else
                 "no"

@@ -13,6 +13,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -155,13 +156,16 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
   cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
 }
 
-inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
+// `read` reads the stack (a distributed build reads it once per node).
+using StackReadFn = std::function<lfc::VolumePtr(const std::string&, const lfc::io::ReadOptions&)>;
+inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a,
+                                                           const StackReadFn& read = {}) {
   lfc::scene::require_x_display();  // before a possibly long load
   lfc::io::ReadOptions opt;
   opt.channel = a.channel;
   opt.time = a.time;
   const auto t0 = Clock::now();
-  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
+  lfc::VolumePtr volume = read ? read(a.stack, opt) : lfc::io::read_stack(a.stack, opt);
   const lfc::VolumeGrid& g = volume->grid();
   const auto tf =
       lfc::scene::default_transfer_function(*volume, lfc::scene::parse_preset(a.preset));

@@ -2,6 +2,8 @@
 
 #include <cstdint>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -45,6 +47,26 @@ TEST(Volume, RefusesEmptyAndOverflowingShapes) {
   EXPECT_THROW(Volume(grid, VoxelType::UInt8), Error);
   grid.nx = grid.ny = grid.nz = std::int64_t(1) << 40;
   EXPECT_THROW(Volume(grid, VoxelType::Float32), Error);
+}
+
+TEST(Volume, WrapsExternalStorageWithoutCopyingIt) {
+  VolumeGrid grid;
+  grid.nx = 4;
+  grid.ny = 3;
+  grid.nz = 2;
+  // Storage owned elsewhere (as an MPI shared-memory window is): the volume reads and
+  // writes it in place and leaves freeing it to its keeper.
+  std::vector<std::uint8_t> owner(24);
+  for (int i = 0; i < 24; ++i) owner[std::size_t(i)] = std::uint8_t(i);
+  std::shared_ptr<std::byte> view(reinterpret_cast<std::byte*>(owner.data()), [](std::byte*) {});
+  Volume v(grid, VoxelType::UInt8, view);
+  EXPECT_EQ(v.data(), static_cast<void*>(owner.data()));
+  EXPECT_EQ(v.value(3, 2, 1), 23.0);
+  EXPECT_EQ(v.slice(1), static_cast<void*>(owner.data() + 12));
+  EXPECT_EQ(v.value_range().max, 23.0);
+  EXPECT_THROW(Volume(grid, VoxelType::UInt8, nullptr), Error);
+  grid.nz = 0;
+  EXPECT_THROW(Volume(grid, VoxelType::UInt8, view), Error);
 }
 
 }  // namespace lfc

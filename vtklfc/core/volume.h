@@ -48,6 +48,14 @@ class Volume {
   /// Allocates nx*ny*nz voxels of `type`, uninitialised. Throws lfc::Error on overflow
   /// or when the allocation fails.
   Volume(const VolumeGrid& grid, VoxelType type);
+  /// Wraps `storage`, which must hold nx*ny*nz voxels of `type` and stays owned by whoever
+  /// holds the shared pointer (e.g. one MPI shared-memory window for all ranks of a node,
+  /// whose keeper frees it). Throws lfc::Error on an empty grid, overflow or null storage.
+  Volume(const VolumeGrid& grid, VoxelType type, std::shared_ptr<std::byte> storage);
+
+  /// Bytes of nx*ny*nz voxels of `type`. Throws lfc::Error on an empty dimension or
+  /// overflow (what the constructors check).
+  static std::size_t bytes_for(const VolumeGrid& grid, VoxelType type);
 
   const VolumeGrid& grid() const { return grid_; }
   VolumeGrid& grid() { return grid_; }
@@ -75,7 +83,7 @@ class Volume {
   VolumeGrid grid_;
   VoxelType type_;
   std::size_t bytes_ = 0;
-  std::unique_ptr<std::byte[]> data_;
+  std::shared_ptr<std::byte> data_;
   mutable Range range_;
   mutable bool range_valid_ = false;
 };

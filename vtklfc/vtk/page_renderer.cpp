@@ -246,12 +246,20 @@ PageRenderResult PageRenderer::render_all_pages(PageStore& store, const PageProg
 
 PageRenderResult PageRenderer::render_fallback(FallbackLightField& fallback,
                                                const PageProgressFn& progress, bool only_missing) {
+  std::vector<std::uint32_t> todo;
+  for (std::uint32_t k = 0; k < std::min(fallback.camera_count(), lf_.camera_count()); ++k)
+    if (!only_missing || !fallback.filled(k)) todo.push_back(k);
+  return render_fallback_images(fallback, todo, progress);
+}
+
+PageRenderResult PageRenderer::render_fallback_images(FallbackLightField& fallback,
+                                                      const std::vector<std::uint32_t>& todo,
+                                                      const PageProgressFn& progress) {
   LFC_CHECK_MSG(
       fallback.camera_count() == lf_.camera_count() && fallback.factor() == lf_.fallback_factor(),
       "page renderer: the fallback light field does not belong to the light field");
-  std::vector<std::uint32_t> todo;
-  for (std::uint32_t k = 0; k < lf_.camera_count(); ++k)
-    if (!only_missing || !fallback.filled(k)) todo.push_back(k);
+  for (std::uint32_t k : todo)
+    LFC_CHECK_MSG(k < lf_.camera_count(), "camera " << k << " of " << lf_.camera_count());
   const auto t0 = Clock::now();
   PageRenderResult res;
   PageRenderProgress prog;

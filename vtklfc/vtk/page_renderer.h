@@ -92,6 +92,11 @@ class PageRenderer {
   /// Renders every fallback image that is not filled yet (all of them by default).
   PageRenderResult render_fallback(FallbackLightField& fallback,
                                    const PageProgressFn& progress = {}, bool only_missing = true);
+  /// Renders the fallback images of `cameras`, in the order given (a rank's share of a
+  /// distributed build).
+  PageRenderResult render_fallback_images(FallbackLightField& fallback,
+                                          const std::vector<std::uint32_t>& cameras,
+                                          const PageProgressFn& progress = {});
 
  private:
   ImageRGBA8 render_rect(const LFCamera& cam, std::uint32_t x0, std::uint32_t y0, std::uint32_t x1,
