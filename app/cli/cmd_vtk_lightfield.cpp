@@ -72,6 +72,7 @@ struct BuildArgs {
   int max_render = 2048;
   std::string out;
   bool force = false;
+  std::vector<std::string> displays;  ///< per local rank (--displays)
 };
 
 lfc::LightFieldSpec build_spec(const BuildArgs& a) {
