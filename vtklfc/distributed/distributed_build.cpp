@@ -218,31 +218,34 @@ DistributedBuild render_light_field_mpi(MpiSession& mpi, std::shared_ptr<scene::
   std::uint64_t pages_received = 0, cameras_received = 0;
   const std::uint64_t cameras_expected = L.camera_count() - cameras.size();
   std::vector<std::byte> msg;
-  auto take = [&](bool block) {
-    while (cameras_received < cameras_expected) {
-      MPI_Status st;
-      int ready = 1;
-      if (block)
-        check_mpi(MPI_Probe(MPI_ANY_SOURCE, kCameraTag, MPI_COMM_WORLD, &st), "waiting for ranks");
-      else
-        check_mpi(MPI_Iprobe(MPI_ANY_SOURCE, kCameraTag, MPI_COMM_WORLD, &ready, &st),
-                  "MPI_Iprobe");
-      if (!ready) return;
-      int n = 0;
-      MPI_Get_count(&st, MPI_BYTE, &n);
-      msg.resize(std::size_t(n));
-      check_mpi(MPI_Recv(msg.data(), n, MPI_BYTE, st.MPI_SOURCE, kCameraTag, MPI_COMM_WORLD,
-                         MPI_STATUS_IGNORE),
-                "receiving a camera");
-      pages_received +=
-          unpack_camera(L, out.split, st.MPI_SOURCE, msg, received, built.pages, built.fallback);
-      ++cameras_received;
+  // Takes one waiting camera (or waits for one when `block`); false when none was waiting.
+  auto take_one = [&](bool block) {
+    MPI_Status st;
+    int ready = 1;
+    if (block)
+      check_mpi(MPI_Probe(MPI_ANY_SOURCE, kCameraTag, MPI_COMM_WORLD, &st), "waiting for ranks");
+    else
+      check_mpi(MPI_Iprobe(MPI_ANY_SOURCE, kCameraTag, MPI_COMM_WORLD, &ready, &st), "MPI_Iprobe");
+    if (!ready) return false;
+    int n = 0;
+    MPI_Get_count(&st, MPI_BYTE, &n);
+    msg.resize(std::size_t(n));
+    check_mpi(MPI_Recv(msg.data(), n, MPI_BYTE, st.MPI_SOURCE, kCameraTag, MPI_COMM_WORLD,
+                       MPI_STATUS_IGNORE),
+              "receiving a camera");
+    pages_received +=
+        unpack_camera(L, out.split, st.MPI_SOURCE, msg, received, built.pages, built.fallback);
+    ++cameras_received;
+    return true;
+  };
+  auto take_waiting = [&] {
+    while (cameras_received < cameras_expected && take_one(false)) {
     }
   };
   CameraSender sender;
   auto between_renders = [&] {
     if (root_rank)
-      take(false);
+      take_waiting();
     else
       sender.poll();
   };
@@ -289,11 +292,10 @@ DistributedBuild render_light_field_mpi(MpiSession& mpi, std::shared_ptr<scene::
   const double own_seconds = since(t0);
   if (root_rank) {
     const auto t_wait = Clock::now();
-    std::uint64_t last_report = pages_received;
     while (cameras_received < cameras_expected) {
-      take(true);
-      if (progress && pages_received != last_report) {
-        last_report = pages_received;
+      take_one(true);
+      take_waiting();
+      if (progress) {
         scene::PageRenderProgress job;
         job.pages_done = pr.pages + pages_received;
         job.pages_total = layout.page_count();
