@@ -31,11 +31,12 @@ std::string read_bytes(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Root may run OpenMPI only when it says so (CI containers run as root).
+// Root may run OpenMPI only when it says so (CI containers run as root). A job that hangs
+// fails its test after 5 minutes instead of stalling the suite.
 std::string mpirun(int ranks) {
   std::string env =
       ::geteuid() == 0 ? "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " : "env ";
-  return env + LFC_MPIRUN + " -np " + std::to_string(ranks) + " --oversubscribe";
+  return "timeout 300 " + env + LFC_MPIRUN + " -np " + std::to_string(ranks) + " --oversubscribe";
 }
 
 class MpiBuild : public ::testing::Test {
