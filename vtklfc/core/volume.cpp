@@ -11,42 +11,30 @@ namespace lfc {
 std::size_t voxel_bytes(VoxelType type) {
   switch (type) {
     case VoxelType::UInt8:
-    case VoxelType::Int8:
-      return 1;
+    case VoxelType::Int8: return 1;
     case VoxelType::UInt16:
-    case VoxelType::Int16:
-      return 2;
+    case VoxelType::Int16: return 2;
     case VoxelType::UInt32:
     case VoxelType::Int32:
-    case VoxelType::Float32:
-      return 4;
+    case VoxelType::Float32: return 4;
   }
   return 0;
 }
 
 const char* to_string(VoxelType type) {
   switch (type) {
-    case VoxelType::UInt8:
-      return "uint8";
-    case VoxelType::Int8:
-      return "int8";
-    case VoxelType::UInt16:
-      return "uint16";
-    case VoxelType::Int16:
-      return "int16";
-    case VoxelType::UInt32:
-      return "uint32";
-    case VoxelType::Int32:
-      return "int32";
-    case VoxelType::Float32:
-      return "float32";
+    case VoxelType::UInt8: return "uint8";
+    case VoxelType::Int8: return "int8";
+    case VoxelType::UInt16: return "uint16";
+    case VoxelType::Int16: return "int16";
+    case VoxelType::UInt32: return "uint32";
+    case VoxelType::Int32: return "int32";
+    case VoxelType::Float32: return "float32";
   }
   return "?";
 }
 
-double Box::radius() const {
-  return 0.5 * std::sqrt(glm::dot(size(), size()));
-}
+double Box::radius() const { return 0.5 * std::sqrt(glm::dot(size(), size())); }
 
 Box VolumeGrid::bounds() const {
   Box box;
@@ -85,9 +73,7 @@ std::size_t Volume::slice_bytes() const {
   return std::size_t(grid_.nx) * std::size_t(grid_.ny) * voxel_bytes(type_);
 }
 
-void* Volume::slice(std::int64_t z) {
-  return data_.get() + std::size_t(z) * slice_bytes();
-}
+void* Volume::slice(std::int64_t z) { return data_.get() + std::size_t(z) * slice_bytes(); }
 const void* Volume::slice(std::int64_t z) const {
   return data_.get() + std::size_t(z) * slice_bytes();
 }
@@ -118,20 +104,13 @@ double Volume::value(std::int64_t x, std::int64_t y, std::int64_t z) const {
   const std::size_t i = std::size_t((z * grid_.ny + y) * grid_.nx + x);
   const std::byte* p = data_.get();
   switch (type_) {
-    case VoxelType::UInt8:
-      return read_as_double<std::uint8_t>(p, i);
-    case VoxelType::Int8:
-      return read_as_double<std::int8_t>(p, i);
-    case VoxelType::UInt16:
-      return read_as_double<std::uint16_t>(p, i);
-    case VoxelType::Int16:
-      return read_as_double<std::int16_t>(p, i);
-    case VoxelType::UInt32:
-      return read_as_double<std::uint32_t>(p, i);
-    case VoxelType::Int32:
-      return read_as_double<std::int32_t>(p, i);
-    case VoxelType::Float32:
-      return read_as_double<float>(p, i);
+    case VoxelType::UInt8: return read_as_double<std::uint8_t>(p, i);
+    case VoxelType::Int8: return read_as_double<std::int8_t>(p, i);
+    case VoxelType::UInt16: return read_as_double<std::uint16_t>(p, i);
+    case VoxelType::Int16: return read_as_double<std::int16_t>(p, i);
+    case VoxelType::UInt32: return read_as_double<std::uint32_t>(p, i);
+    case VoxelType::Int32: return read_as_double<std::int32_t>(p, i);
+    case VoxelType::Float32: return read_as_double<float>(p, i);
   }
   return 0.0;
 }
@@ -141,27 +120,13 @@ Volume::Range Volume::value_range() const {
   const std::size_t n = std::size_t(grid_.voxel_count());
   const std::byte* p = data_.get();
   switch (type_) {
-    case VoxelType::UInt8:
-      range_ = range_of<std::uint8_t>(p, n);
-      break;
-    case VoxelType::Int8:
-      range_ = range_of<std::int8_t>(p, n);
-      break;
-    case VoxelType::UInt16:
-      range_ = range_of<std::uint16_t>(p, n);
-      break;
-    case VoxelType::Int16:
-      range_ = range_of<std::int16_t>(p, n);
-      break;
-    case VoxelType::UInt32:
-      range_ = range_of<std::uint32_t>(p, n);
-      break;
-    case VoxelType::Int32:
-      range_ = range_of<std::int32_t>(p, n);
-      break;
-    case VoxelType::Float32:
-      range_ = range_of<float>(p, n);
-      break;
+    case VoxelType::UInt8: range_ = range_of<std::uint8_t>(p, n); break;
+    case VoxelType::Int8: range_ = range_of<std::int8_t>(p, n); break;
+    case VoxelType::UInt16: range_ = range_of<std::uint16_t>(p, n); break;
+    case VoxelType::Int16: range_ = range_of<std::int16_t>(p, n); break;
+    case VoxelType::UInt32: range_ = range_of<std::uint32_t>(p, n); break;
+    case VoxelType::Int32: range_ = range_of<std::int32_t>(p, n); break;
+    case VoxelType::Float32: range_ = range_of<float>(p, n); break;
   }
   range_valid_ = true;
   return range_;
