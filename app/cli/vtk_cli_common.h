@@ -157,10 +157,12 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
   cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
 }
 
-inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
+// `read`: how the stack is read (empty: lfc::io::read_stack).
+inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
+    const StackArgs& a, const lfc::scene::StackReadFn& read = {}) {
   lfc::scene::require_x_display();  // before a possibly long load
   double seconds = 0.0;
-  auto scene = lfc::scene::load_stack_scene({a.stack, a.channel, a.time, a.preset}, &seconds);
+  auto scene = lfc::scene::load_stack_scene({a.stack, a.channel, a.time, a.preset, read}, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64

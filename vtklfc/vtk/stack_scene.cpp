@@ -11,7 +11,8 @@ std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options, 
   opt.channel = options.channel;
   opt.time = options.time;
   const auto t0 = std::chrono::steady_clock::now();
-  VolumePtr volume = io::read_stack(options.path, opt);
+  VolumePtr volume =
+      options.read ? options.read(options.path, opt) : io::read_stack(options.path, opt);
   if (seconds)
     *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const TransferFunction tf = default_transfer_function(*volume, parse_preset(options.preset));
