@@ -16,3 +16,5 @@ add_subdirectory(distributed)
 if(LFC_HAVE_CUDA)
   add_subdirectory(cuda)
 endif()
+# Architecture checks (README "Architecture"): includes, link lines, Qt, benchmarks.
+add_subdirectory(arch)

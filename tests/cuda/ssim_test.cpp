@@ -3,7 +3,7 @@
 // (tile-aligned and not, the 11 x 11 minimum), RGBA8 and luminance inputs, the object
 // SSIM (footprint formed in the kernel from alpha, exact pixel counts), and the symmetry and
 // identity properties.
-#include "cuda/ssim.cuh"
+#include "cuda/metrics/ssim.cuh"
 
 #include <cmath>
 #include <random>

@@ -14,7 +14,7 @@
 //
 // Every step is LFC_HOST_DEVICE double arithmetic with +, -, *, / and sqrt only (no acos,
 // cos or sin, whose last bits differ between libm and CUDA), so the CUDA builder
-// (cuda/ray_sampling.cu) computes the same regions, reaches and lists as the host.
+// (cuda/lightfield/ray_sampling.cu) computes the same regions, reaches and lists as the host.
 // The lists also carry the frame's SampleCamera records: what ray sampling needs of each
 // listed camera for this view, precomputed once per frame (see SampleCamera).
 #pragma once
@@ -327,9 +327,11 @@ struct TileCandidatesView {
   }
   /// Tile t's list: `n` camera indices from `list`.
   LFC_HOST_DEVICE void list(std::uint32_t t, const std::uint32_t*& list, std::uint32_t& n) const {
+    LFC_DCHECK(t < tiles_x * tiles_y);
     if (counts) {
       list = cameras + std::uint64_t(t) * stride;
       n = counts[t];
+      LFC_DCHECK(n <= stride);
     } else {
       list = cameras + offsets[t];
       n = offsets[t + 1] - offsets[t];

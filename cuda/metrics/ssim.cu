@@ -1,4 +1,4 @@
-#include "cuda/ssim.cuh"
+#include "cuda/metrics/ssim.cuh"
 
 #include <cmath>
 #include <string>
@@ -197,16 +197,7 @@ Taps make_taps() {
 }  // namespace
 
 void SsimKernel::prepare(int w, int h, const SsimOptions& options) {
-  if (w < kSsimWindow || h < kSsimWindow)
-    throw Error("SSIM (CUDA) needs images of at least " + std::to_string(kSsimWindow) + "x" +
-                std::to_string(kSsimWindow) + " pixels, got " + std::to_string(w) + "x" +
-                std::to_string(h));
-  if (!(options.data_range > 0.0) || !std::isfinite(options.data_range))
-    throw Error("SSIM data range must be positive and finite, got " +
-                std::to_string(options.data_range));
-  if (!(options.k1 > 0.0) || !(options.k2 > 0.0) || !std::isfinite(options.k1) ||
-      !std::isfinite(options.k2))
-    throw Error("SSIM constants K1, K2 must be positive and finite");
+  check_ssim_inputs("SSIM (CUDA)", w, h, w, h, options);
   const int bx = (w + kTile - 1) / kTile, by = (h + kTile - 1) / kTile;
   blocks_ = bx * by;
   width_ = w;
@@ -271,19 +262,9 @@ double SsimKernel::result() {
   return scores().mean;
 }
 
-namespace {
-template <typename Img>
-void check_same_size(const Img& a, const Img& b) {
-  if (a.width != b.width || a.height != b.height)
-    throw Error("SSIM of images of different sizes: " + std::to_string(a.width) + "x" +
-                std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
-                std::to_string(b.height));
-}
-}  // namespace
-
 SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& background,
                 const SsimOptions& options) {
-  check_same_size(a, b);
+  check_ssim_inputs("SSIM (CUDA)", a.width, a.height, b.width, b.height, options);
   Stream stream;
   DeviceBuffer<std::uint8_t> d_a(a.pixels.size(), "SSIM image a"),
       d_b(b.pixels.size(), "SSIM image b");
@@ -308,7 +289,7 @@ SsimResult ssim(const ImageRGBA8& a, const ImageRGBA8& b, const glm::vec3& backg
 namespace {
 SsimResult ssim_luma(const ImageF& a, const ImageF& b, const ImageGray8* footprint,
                      const SsimOptions& options) {
-  check_same_size(a, b);
+  check_ssim_inputs("SSIM (CUDA)", a.width, a.height, b.width, b.height, options);
   Stream stream;
   DeviceBuffer<std::uint8_t> d_footprint;
   if (footprint) {
