@@ -18,6 +18,10 @@ file(GLOB LFCVR_CUDA_COMMANDS CONFIGURE_DEPENDS cli/cmd_cuda_*.cpp)
 # cmd_vtkcuda_*.cpp need both VTK and CUDA and are built only when both are (a command in
 # the vtk area may use them through a factory they register, e.g. bench pipeline).
 file(GLOB LFCVR_VTKCUDA_COMMANDS CONFIGURE_DEPENDS cli/cmd_vtkcuda_*.cpp)
+# cmd_bench_*.cpp need lfc_bench, cmd_cudabench_*.cpp lfc_cuda_bench: benchmark code stays
+# out of the product libraries and these commands exist only with LFC_BUILD_BENCHMARKS.
+file(GLOB LFCVR_BENCH_COMMANDS CONFIGURE_DEPENDS cli/cmd_bench_*.cpp)
+file(GLOB LFCVR_CUDABENCH_COMMANDS CONFIGURE_DEPENDS cli/cmd_cudabench_*.cpp)
 set(LFCVR_SOURCES cli/main.cpp ${LFCVR_CORE_COMMANDS})
 set(LFCVR_LIBS lfc_core lfc_cli11 lfc_json)
 set(LFCVR_DEFS "")
@@ -38,6 +42,15 @@ if(LFC_HAVE_CUDA)
 endif()
 if(LFC_WITH_VTK AND LFC_HAVE_CUDA)
   list(APPEND LFCVR_SOURCES ${LFCVR_VTKCUDA_COMMANDS})
+endif()
+if(TARGET lfc_bench)
+  list(APPEND LFCVR_LIBS lfc_bench)
+  list(APPEND LFCVR_SOURCES ${LFCVR_BENCH_COMMANDS})
+  list(APPEND LFCVR_DEFS LFC_HAVE_BENCH=1)
+endif()
+if(TARGET lfc_cuda_bench)
+  list(APPEND LFCVR_LIBS lfc_cuda_bench)
+  list(APPEND LFCVR_SOURCES ${LFCVR_CUDABENCH_COMMANDS})
 endif()
 
 add_executable(lfcvr ${LFCVR_SOURCES})

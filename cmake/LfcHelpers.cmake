@@ -32,10 +32,13 @@ function(lfc_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [XVFB]): one test executable per
-# *_test.cpp in the calling folder, so that adding a module's test needs no CMake edit.
+# lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [BENCH_TESTS stem...] [XVFB]):
+# one test executable per *_test.cpp in the calling folder, so that adding a module's test
+# needs no CMake edit. The BENCH_TESTS (file stems) use the benchmark light fields as
+# fixtures: they also link lfc_bench and are left out when it is not built
+# (LFC_BUILD_BENCHMARKS=OFF).
 function(lfc_add_tests_in_folder area)
-  cmake_parse_arguments(T "XVFB" "" "LIBS;EXTRA_SOURCES" ${ARGN})
+  cmake_parse_arguments(T "XVFB" "" "LIBS;EXTRA_SOURCES;BENCH_TESTS" ${ARGN})
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   foreach(src ${test_sources})
     get_filename_component(stem ${src} NAME_WE)
@@ -43,7 +46,14 @@ function(lfc_add_tests_in_folder area)
     if(T_XVFB)
       set(xvfb_flag XVFB)
     endif()
-    lfc_add_test(${area}_${stem} SOURCES ${src} ${T_EXTRA_SOURCES} LIBS ${T_LIBS}
+    set(libs ${T_LIBS})
+    if(stem IN_LIST T_BENCH_TESTS)
+      if(NOT TARGET lfc_bench)
+        continue()
+      endif()
+      list(APPEND libs lfc_bench)
+    endif()
+    lfc_add_test(${area}_${stem} SOURCES ${src} ${T_EXTRA_SOURCES} LIBS ${libs}
                  LABELS ${area} ${xvfb_flag})
   endforeach()
 endfunction()

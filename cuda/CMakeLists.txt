@@ -10,7 +10,6 @@ add_library(lfc_cuda
   page_testing.cu
   compositor.cu
   ssim.cu
-  bench_gpu.cu
 )
 target_include_directories(lfc_cuda PUBLIC ${PROJECT_SOURCE_DIR})
 # Public: host code of consumers (tests, the CLI) includes cuda_runtime.h through our headers.
@@ -31,3 +30,11 @@ set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc
 set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=true;-prec-div=false;-prec-sqrt=false")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+
+# lfc_cuda_bench: `lfcvr bench gpu` (benchmark code, kept out of lfc_cuda).
+if(TARGET lfc_bench)
+  add_library(lfc_cuda_bench bench_gpu.cu)
+  target_link_libraries(lfc_cuda_bench PUBLIC lfc_cuda lfc_bench)
+  target_compile_options(lfc_cuda_bench PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcudafe=--diag_suppress=20012 -lineinfo>)
+endif()

@@ -1,4 +1,7 @@
 add_subdirectory(core)
+if(LFC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
 if(LFC_WITH_IO)
   add_subdirectory(io)
 endif()

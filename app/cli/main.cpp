@@ -1,6 +1,7 @@
 // lfcvr: light-field-cached volume rendering of microscope z-stacks, command line.
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include <CLI/CLI.hpp>
 
@@ -61,6 +62,9 @@ int main(int argc, char** argv) {
   } catch (const lfc::Cancelled&) {
     std::fprintf(stderr, "lfcvr: cancelled\n");
     return 130;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "lfcvr: error: out of memory\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lfcvr: error: %s\n", e.what());
     return 1;

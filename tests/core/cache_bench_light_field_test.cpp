@@ -6,7 +6,7 @@
 #include <algorithm>
 
 #include "tests/core/cache_test_support.h"
-#include "vtklfc/core/cache/bench_light_field.h"
+#include "vtklfc/bench/bench_light_field.h"
 #include "vtklfc/core/cache/strategies.h"
 #include "vtklfc/core/error.h"
 

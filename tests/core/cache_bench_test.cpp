@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/core/cache_test_support.h"
-#include "vtklfc/core/cache/strategy_bench.h"
-#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/bench/strategy_bench.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/trace/trace_generate.h"
 

@@ -138,5 +138,37 @@ TEST(CacheDeadReckoning, PredictionsStayInTheParameterDomain) {
   EXPECT_DOUBLE_EQ(offset_param(v, 0, 365.0).azimuth_deg, wrap_degrees(v.azimuth_deg + 5.0));
 }
 
+TEST(CacheDeadReckoning, ExtremeFrameTimesGiveFiniteBoundedPredictions) {
+  for (int variant = 0; variant < 3; ++variant) {
+    ViewHistory h(4);
+    for (int i = 0; i < 3; ++i) {
+      ViewParams v;
+      v.azimuth_deg = 10.0 * i * (i % 2 ? 1 : -1);
+      v.distance = 3.0 + i;
+      v.fov_deg = 30.0 + 5.0 * i;
+      const double t = variant == 0   ? (i + 1) * 1e-300
+                       : variant == 1 ? (i < 2 ? i * 0.04 : 1e308)
+                                      : (i + 1) * 1e-150;
+      h.push(t, v);
+    }
+    ParamMotion m[ViewParams::kCount];
+    estimate_motion(h, m);
+    for (const ParamMotion& pm : m) {
+      EXPECT_TRUE(std::isfinite(pm.velocity)) << variant;
+      EXPECT_TRUE(std::isfinite(pm.acceleration)) << variant;
+    }
+    for (const double t : {0.04, 0.32, 1e300}) {
+      const ViewParams p = extrapolate(m, t);
+      for (int i = 0; i < ViewParams::kCount; ++i) {
+        EXPECT_TRUE(std::isfinite(p.get(i))) << variant << " " << ViewParams::name(i);
+        if (i != 1 && i != 3)  // elevation and fov: clamped into their ranges
+          EXPECT_LE(std::abs(p.get(i) - h.back().view.get(i)), 360.0)
+              << variant << " " << ViewParams::name(i);
+      }
+      EXPECT_GT(p.distance, 0.0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lfc

@@ -125,5 +125,47 @@ TEST(CacheLru, NeverEvictsWhatTheFrameReads) {
   for (PageIndex p : {2u, 3u, 4u, 5u}) EXPECT_TRUE(cache.is_resident(p));
 }
 
+/// ScriptedQuery whose pages carry fixed ray weights (page p: weight[p]).
+class WeightedQuery : public ScriptedQuery {
+ public:
+  WeightedQuery(PageIndex pages, std::vector<std::vector<PageIndex>> sets, std::vector<float> w)
+      : ScriptedQuery(pages, std::move(sets)), weight_(std::move(w)) {}
+  void page_ray_weights(const ViewParams&, const std::vector<PageIndex>& pages,
+                        std::vector<float>& out) const override {
+    out.clear();
+    for (const PageIndex p : pages) out.push_back(weight_.at(p));
+  }
+
+ private:
+  std::vector<float> weight_;
+};
+
+TEST(CacheLru, LoadsTheHeaviestMissesFirstAndLruIndexInPageOrder) {
+  const WeightedQuery q(8, {{1, 2, 3, 4, 6}}, {0.f, 0.1f, 0.9f, 0.5f, 0.7f, 0.f, 0.7f, 0.f});
+  for (const bool by_weight : {true, false}) {
+    PageCache cache(8, 1, 64);
+    auto s = make_strategy(by_weight ? "lru" : "lru-index");
+    CacheFrameDriver d(cache, q, *s, Budget::pages(3), 25.0);
+    ViewParams v;
+    v.focus = 0;
+    d.step(0.0, v);
+    std::vector<PageIndex> resident;
+    for (PageIndex p = 0; p < 8; ++p)
+      if (cache.state(p) == CacheState::Resident) resident.push_back(p);
+    // Weights 0.9 (page 2), then 0.7 twice (pages 4 and 6, page order between equals).
+    EXPECT_EQ(resident, by_weight ? std::vector<PageIndex>({2, 4, 6})
+                                  : std::vector<PageIndex>({1, 2, 3}));
+  }
+  // on-demand too, and its page-order variant.
+  for (const bool by_weight : {true, false}) {
+    PageCache cache(8, 1, 64);
+    auto s = make_strategy(by_weight ? "on-demand" : "on-demand-index");
+    CacheFrameDriver d(cache, q, *s, Budget::pages(2), 25.0);
+    d.step(0.0, ViewParams{});
+    EXPECT_EQ(cache.state(2), CacheState::Resident);
+    EXPECT_EQ(cache.state(by_weight ? 4 : 1), CacheState::Resident);
+  }
+}
+
 }  // namespace
 }  // namespace lfc

@@ -4,13 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cmath>
 #include <set>
 
 #include "tests/core/cache_test_support.h"
+#include "vtklfc/core/cache/forecast_worker.h"
 #include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/core/cache/strategies.h"
-#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 
 namespace lfc {
@@ -249,6 +253,107 @@ TEST(CacheProbability, RejectsBadSettings) {
   s = {};
   s.dead_reckoning_weight = 0.0;
   EXPECT_THROW(ProbabilityStrategy{s}, Error);
+}
+
+/// A page query whose batches (the forecast's page tests) wait until released.
+class GatedQuery : public ViewPageQuery {
+ public:
+  explicit GatedQuery(const ViewPageQuery& q) : q_(q) {}
+  const PageLayout& layout() const override { return q_.layout(); }
+  void pages_for_view(const ViewParams& v, std::vector<PageIndex>& out) const override {
+    q_.pages_for_view(v, out);
+  }
+  void pages_for_views(const ViewParams* v, std::size_t n,
+                       std::vector<PageIndex>* outs) const override {
+    std::unique_lock<std::mutex> lock(m_);
+    cv_.wait(lock, [&] { return open_; });
+    lock.unlock();
+    ViewPageQuery::pages_for_views(v, n, outs);
+  }
+  void open() {
+    std::lock_guard<std::mutex> lock(m_);
+    open_ = true;
+    cv_.notify_all();
+  }
+
+ private:
+  const ViewPageQuery& q_;
+  mutable std::mutex m_;
+  mutable std::condition_variable cv_;
+  bool open_ = false;
+};
+
+TEST(CacheProbability, PlanAheadMergesTheForecastOrFallsBackToLruWhenLate) {
+  const test::RingLightField lf(36, 4);
+  GatedQuery gated(lf);
+  PageCache cache(lf.layout().page_count(), 4, 400 * 64);
+  PageCache lru_cache(lf.layout().page_count(), 4, 400 * 64);
+  ProbabilitySettings s;
+  s.plan_ahead = true;
+  ProbabilityStrategy ahead(s);
+  LruStrategy lru;
+  CacheFrameDriver d(cache, gated, ahead, Budget::pages(6), 25.0);
+  CacheFrameDriver d_lru(lru_cache, lf, lru, Budget::pages(6), 25.0);
+  ViewParams v;
+  v.aperture = 1.0;
+  // Frame 1: nothing forecast yet, the lru plan; frame 2: its forecast is held at the gate
+  // (late): lru again, the same loads as lru itself makes.
+  for (int f = 0; f < 2; ++f) {
+    v.azimuth_deg = 5.0 * f;
+    const FrameReport& r = d.step(f / 25.0, v);
+    const FrameReport& rl = d_lru.step(f / 25.0, v);
+    EXPECT_FALSE(r.forecast_used) << f;
+    EXPECT_EQ(r.forecast_late, f == 1) << f;
+    EXPECT_EQ(d.last_plan().loads, d_lru.last_plan().loads) << f;
+    EXPECT_EQ(r.missing, rl.missing) << f;
+    cache.check_invariants();
+  }
+  // Released: the forecast for frame 3 is awaited before the frame and merged.
+  gated.open();
+  ahead.await_forecast(std::chrono::steady_clock::now() + std::chrono::seconds(30));
+  v.azimuth_deg = 10.0;
+  const FrameReport& r = d.step(2 / 25.0, v);
+  EXPECT_TRUE(r.forecast_used);
+  EXPECT_FALSE(r.forecast_late);
+  EXPECT_EQ(r.page_tests, 1u);  // the frame itself tests only its own view
+  // The current pages are the top tier, the forecast adds prefetch beyond them.
+  const std::set<PageIndex> current(d.current_pages().begin(), d.current_pages().end());
+  bool prefetched = false;
+  for (std::size_t i = 0; i < d.last_plan().loads.size(); ++i) {
+    const PageIndex p = d.last_plan().loads[i];
+    if (!current.count(p)) prefetched = true;
+    if (current.count(p)) EXPECT_FALSE(prefetched) << "current page after a prefetch";
+  }
+  EXPECT_GT(ahead.probability(d.last_plan().loads.back()), 0.f);
+  cache.check_invariants();
+}
+
+TEST(CacheProbability, ForecastReusesPageTestsOfNearbyParameterCells) {
+  SyntheticSphereSpec spec;
+  spec.cameras = 200;
+  spec.width = 128;
+  spec.page_size = 16;
+  const SyntheticSphereLightField lf(spec);
+  ProbabilitySettings s;
+  ForecastWorker worker(s);
+  ViewHistory h(4);
+  ViewParams v;
+  v.aperture = 1.5;
+  Forecast first, later;
+  std::uint32_t tests = 0, hits = 0;
+  for (int f = 0; f < 12; ++f) {
+    v.azimuth_deg = 1.2 * f;  // 30 degrees per second at 25 frames per second
+    h.push(f / 25.0, v);
+    worker.compute(h, lf, 25.0, f == 0 ? first : later);
+    if (f >= 4) tests += later.page_tests, hits += later.cell_hits;
+  }
+  EXPECT_GT(first.pages.size(), 0u);
+  EXPECT_EQ(first.pages.size(), first.weights.size());
+  // Along a smooth orbit most of a frame's parameter sets were tested for an earlier one.
+  EXPECT_GT(hits, 2 * tests) << hits << " hits, " << tests << " tests";
+  // Weights: every set's weight lands on its pages, so the total is the sum over sets.
+  std::set<PageIndex> unique(later.pages.begin(), later.pages.end());
+  EXPECT_EQ(unique.size(), later.pages.size());
 }
 
 }  // namespace

@@ -10,7 +10,8 @@
 #include "tests/core/cache_test_support.h"
 #include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/core/cache/strategies.h"
-#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/core/cache/upload_cost.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/trace/trace_generate.h"
 
@@ -152,7 +153,8 @@ INSTANTIATE_TEST_SUITE_P(All, CacheStrategies, ::testing::ValuesIn(strategy_name
 
 TEST(CacheStrategyRegistry, NamesFactoryAndHelp) {
   EXPECT_EQ(strategy_names(),
-            (std::vector<std::string>{"on-demand", "lru", "perspective-dr", "probability"}));
+            (std::vector<std::string>{"on-demand", "lru", "lru-index", "perspective-dr",
+                                      "probability", "on-demand-index"}));
   for (const std::string& n : strategy_names()) {
     EXPECT_EQ(make_strategy(n)->name(), n);
     EXPECT_NE(strategy_help().find(n + ": "), std::string::npos);
@@ -232,6 +234,102 @@ TEST(CacheBudget, ParsesUnitsAndRejectsNonsense) {
   EXPECT_EQ(parse_byte_size("4096"), 4096u);
   EXPECT_THROW(parse_byte_size("12 pages"), Error);
   EXPECT_THROW(parse_byte_size("-1MB"), Error);
+}
+
+TEST(CacheBudget, NumbersAreDecimalAndBounded) {
+  // strtod would read these as 16 pages / 16 ms.
+  for (const char* bad : {"0x10", "0x10ms", "0X1p4", "infms", "nanpages", "1e13ms", "1e20pages"})
+    EXPECT_THROW(Budget::parse(bad), Error) << bad;
+  try {
+    Budget::parse("1e13ms");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("hours per frame"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(Budget::parse("1e3").amount, 1000.0);
+  EXPECT_EQ(Budget::parse("86400000ms").amount, Budget::kMaxMilliseconds);
+  EXPECT_EQ(Budget::parse(".5ms").amount, 0.5);
+  EXPECT_THROW(parse_byte_size("0x100MB"), Error);
+  EXPECT_THROW(parse_decimal("12abc", "x"), Error);
+  EXPECT_EQ(parse_decimal("2.5e1", "x"), 25.0);
+}
+
+TEST(CacheBudget, ByteBudgetBelowOnePageIsRefused) {
+  const Budget one = Budget::parse("1B");
+  EXPECT_EQ(one.page_limit(16384), 0u);  // what it silently meant
+  try {
+    one.check_fits_a_page(16384);
+    FAIL() << "1B accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("less than one page (16384 bytes)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(Budget::parse("16KB").check_fits_a_page(16384));
+  EXPECT_NO_THROW(Budget::parse("0B").check_fits_a_page(16384));  // none, on purpose
+  EXPECT_NO_THROW(Budget::parse("0pages").check_fits_a_page(16384));
+  EXPECT_NO_THROW(Budget::parse("1ms").check_fits_a_page(16384));
+}
+
+TEST(CacheFrameDriver, HugeTimeBudgetIsNoDeadline) {
+  // 1e13 ms used to overflow the deadline's duration cast into the past: zero loads.
+  test::RingLightField lf(10, 4);
+  PageCache cache(lf.layout().page_count(), 4, 1 << 20);
+  LruStrategy lru;
+  CacheFrameDriver d(cache, lf, lru, Budget::milliseconds(1e13), 25.0);
+  ViewParams v;
+  v.aperture = 1.0;
+  const FrameReport& r = d.step(0.0, v);
+  EXPECT_GT(r.required, 0u);
+  EXPECT_EQ(r.loaded, r.required);
+  EXPECT_EQ(r.missing, 0u);
+}
+
+TEST(CacheFrameDriver, ModelledUploadCostIsChargedToTheBudget) {
+  test::RingLightField lf(20, 8);
+  PageCache cache(lf.layout().page_count(), 4, 1 << 20);
+  LruStrategy lru;
+  // 10 ms per batch of 8 pages (modelled): a 25 ms budget stops after 3 batches.
+  UploadCostModel slow;
+  slow.gbps = 1e3;
+  slow.latency_us = 10000.0;
+  EXPECT_NEAR(slow.batch_ms(8, 64), 10.0, 1e-3);
+  CacheFrameDriver d(cache, lf, lru, Budget::milliseconds(25.0), 25.0);
+  d.set_upload_cost(slow);
+  ViewParams v;
+  v.aperture = 2.0;
+  const FrameReport& r = d.step(0.0, v);
+  EXPECT_GT(r.required, 24u);
+  EXPECT_EQ(r.loaded, 24u);
+  EXPECT_NEAR(r.modelled_upload_ms, 30.0, 1e-3);
+  EXPECT_GE(r.upload_ms, r.modelled_upload_ms);
+  EXPECT_EQ(UploadCostModel::parse("pcie").to_string(), "pcie:55,3");
+  EXPECT_FALSE(UploadCostModel::parse("cpu").modelled());
+  for (const char* bad : {"gpu", "pcie:", "pcie:0,1", "pcie:10", "pcie:0x10,1", "pcie:10,-1"})
+    EXPECT_THROW(UploadCostModel::parse(bad), Error) << bad;
+}
+
+TEST_P(CacheStrategies, ExtremeFrameTimesPlanFiniteViews) {
+  // Frames 1e-300 s apart, or a last frame at 1e308 s, made dead reckoning extrapolate
+  // infinite velocities into non-finite views (an internal check of page testing failed).
+  SyntheticSphereSpec spec;
+  spec.cameras = 60;
+  spec.width = 64;
+  spec.page_size = 16;
+  SyntheticSphereLightField lf(spec);
+  for (int variant = 0; variant < 2; ++variant) {
+    PageCache cache(lf.layout().page_count(), spec.page_size, 64 * 1024);
+    auto strategy = make_strategy(GetParam());
+    CacheFrameDriver d(cache, lf, *strategy, Budget::pages(16), 25.0);
+    ViewParams v;
+    v.aperture = 1.0;
+    for (int i = 0; i < 6; ++i) {
+      v.azimuth_deg += 7.0 * (i % 2 ? 1 : -2);
+      v.distance = 3.0 + 0.5 * (i % 3);
+      const double t = variant == 0 ? (i + 1) * 1e-300 : (i < 5 ? i * 0.04 : 1e308);
+      ASSERT_NO_THROW(d.step(t, v)) << "variant " << variant << " frame " << i;
+      cache.check_invariants();
+    }
+  }
 }
 
 }  // namespace

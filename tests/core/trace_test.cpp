@@ -6,6 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/trace/trace_generate.h"
@@ -105,7 +106,6 @@ fs::path temp_folder(const std::string& name) {
   return dir;
 }
 
-}  // namespace
 
 TEST(Trace, EveryKindIsValidWithFramesAtIOverFps) {
   for (const std::string& kind : trace_kinds()) {
@@ -431,4 +431,31 @@ TEST(Trace, DescribeSummarisesTheMotion) {
   EXPECT_NEAR(view_direction_angle_deg(a, b), 180.0, 1e-9);
 }
 
+TEST(Trace, OversizedTracesAreClearErrorsNotBadAlloc) {
+  // A 5-million-frame trace ended in bad_alloc; now the size is checked first.
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("lfc_huge_trace_" + std::to_string(::getpid()));
+  { std::ofstream(path.string()) << "{"; }
+  std::filesystem::resize_file(path, kMaxTraceFileBytes + 1);  // sparse: costs no disk
+  try {
+    read_trace(path.string());
+    FAIL() << "huge trace accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("a trace may have"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  Trace t;
+  t.frames.resize(kMaxTraceFrames + 1);
+  for (std::size_t i = 0; i < t.frames.size(); ++i) t.frames[i].time_s = double(i);
+  try {
+    validate_trace(t, "long.json");
+    FAIL() << "too many frames accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("long.json: 1000001 frames"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
 }  // namespace lfc

@@ -1,1 +1,1 @@
-lfc_add_tests_in_folder(cuda LIBS lfc_cuda)
+lfc_add_tests_in_folder(cuda LIBS lfc_cuda BENCH_TESTS page_cache_test)

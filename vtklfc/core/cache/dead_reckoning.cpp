@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace lfc {
 
@@ -66,15 +67,36 @@ void estimate_motion(const ViewHistory& history, ParamMotion out[ViewParams::kCo
       m.velocity = a[0] * (1.0 / d1 + 1.0 / d2) - a[1] * d2 / (d1 * d21) + a[2] * d1 / (d2 * d21);
       m.acceleration = 2.0 * (a[0] / (d1 * d2) - a[1] / (d1 * d21) + a[2] / (d2 * d21));
     }
+    // Frames 1e-300 s apart overflow the differences: no usable motion, not a NaN view.
+    if (!std::isfinite(m.velocity)) m.velocity = 0.0;
+    if (!std::isfinite(m.acceleration)) m.acceleration = 0.0;
   }
 }
 
+namespace {
+// Largest change of a parameter a prediction may make, per parameter (azimuth, elevation,
+// distance, fov, focus, aperture): a full turn for the azimuth (wrapping a larger one is
+// meaningless) and 100 bounding radii or camera spacings for the unbounded ones; elevation
+// and fov are clamped into their ranges anyway. A prediction further than this (frame
+// times 1e-300 s apart, or a gap of 1e308 s, give velocities of 1e300) says nothing about
+// the coming frames, so the parameter is held instead.
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxPredictedChange[ViewParams::kCount] = {360.0, kInf, 100.0,
+                                                            kInf,  100.0, 100.0};
+
+double predict(const ParamMotion& m, double t_s, int i) {
+  double change = m.velocity * t_s + 0.5 * m.acceleration * t_s * t_s;
+  if (!std::isfinite(change) || std::abs(change) > kMaxPredictedChange[i]) {
+    change = m.velocity * t_s;  // the acceleration term alone may be the runaway one
+    if (!std::isfinite(change) || std::abs(change) > kMaxPredictedChange[i]) change = 0.0;
+  }
+  return m.value + change;
+}
+}  // namespace
+
 ViewParams extrapolate(const ParamMotion motion[ViewParams::kCount], double t_s) {
   ViewParams v;
-  for (int i = 0; i < ViewParams::kCount; ++i) {
-    const ParamMotion& m = motion[i];
-    v.set(i, m.value + m.velocity * t_s + 0.5 * m.acceleration * t_s * t_s);
-  }
+  for (int i = 0; i < ViewParams::kCount; ++i) v.set(i, predict(motion[i], t_s, i));
   clamp_view(v);
   return v;
 }

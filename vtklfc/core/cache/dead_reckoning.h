@@ -52,10 +52,14 @@ ViewParams offset_param(const ViewParams& view, int i, double delta);
 /// derivatives at t0 of the quadratic through the last three (t0, a0), (t1, a1), (t2, a2),
 /// so a quadratic path is reproduced exactly at any frame spacing; with two: backward
 /// difference velocity, no acceleration; with one: at rest. Frames whose time does not
-/// increase are ignored (treated as fewer frames).
+/// increase are ignored (treated as fewer frames); a derivative that overflows (frames
+/// 1e-300 s apart) is zero.
 void estimate_motion(const ViewHistory& history, ParamMotion out[ViewParams::kCount]);
 
-/// Parameter set t seconds after the current frame: a0 + v0 t + 1/2 c0 t^2, clamped.
+/// Parameter set t seconds after the current frame: a0 + v0 t + 1/2 c0 t^2, clamped. Always
+/// finite: a parameter whose predicted change is not finite or beyond any navigation (more
+/// than a turn of azimuth, 100 bounding radii or camera spacings) drops the acceleration
+/// term, then the motion, and is held.
 ViewParams extrapolate(const ParamMotion motion[ViewParams::kCount], double t_s);
 
 }  // namespace lfc

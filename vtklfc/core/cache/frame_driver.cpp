@@ -48,12 +48,29 @@ std::size_t CacheFrameDriver::max_loads_hint() const {
 }
 
 const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view) {
-  const Clock::time_point start = Clock::now();
   if (!history_.empty() && !(time_s > history_.back().time_s))
     throw Error("cache frame driver: frame times must increase");
+  // Idle time before the frame (paced replay): a strategy planning ahead may finish its
+  // forecast. Not the frame's time: its clock starts after.
+  double waited_ms = 0.0;
+  if (pacing_ && !history_.empty()) {
+    const double interval_ms = std::min((time_s - last_time_s_) * 1e3, 1e3);  // a pause: 1 s
+    const Clock::time_point due =
+        last_start_ + std::chrono::duration_cast<Clock::duration>(
+                          std::chrono::duration<double, std::milli>(interval_ms));
+    const Clock::time_point before = Clock::now();
+    if (due > before) {
+      strategy_.await_forecast(due);
+      waited_ms = ms_between(before, Clock::now());
+    }
+  }
+  const Clock::time_point start = Clock::now();
+  last_start_ = start;
+  last_time_s_ = time_s;
   ++frame_;
   report_ = FrameReport{};
   report_.frame = frame_;
+  report_.forecast_wait_ms = waited_ms;
   cache_.begin_frame(frame_);
   history_.push(time_s, view);
 
@@ -80,19 +97,25 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
   report_.select_ms =
       std::max(0.0, ms_between(tested, planned) - plan_.page_test_ms - plan_.integrate_ms);
   report_.planned = std::uint32_t(plan_.loads.size());
+  report_.forecast_used = plan_.forecast_used;
+  report_.forecast_late = plan_.forecast_late;
+  report_.forecast_ms = plan_.forecast_ms;
 
   // 3. Evictions and loads under the budget.
   if (plan_.evict_all) cache_.evict_all();
   for (std::size_t i = 0; i < plan_.loads.size(); ++i) cache_.enqueue(plan_.loads[i]);
   const std::size_t limit = budget_.page_limit(cache_.page_bytes());
   const bool clocked = !budget_.deterministic();
-  const Clock::time_point deadline =
-      start + std::chrono::duration_cast<Clock::duration>(
-                  std::chrono::duration<double, std::milli>(clocked ? budget_.amount : 0.0));
+  // Compared in double milliseconds since the frame's start, measured plus the modelled
+  // transfers: no time_point arithmetic that a budget of 1e13 ms could overflow.
+  double modelled_ms = 0.0;
+  const auto out_of_time = [&] {
+    return clocked && ms_between(start, Clock::now()) + modelled_ms >= budget_.amount;
+  };
   std::size_t next_victim = 0, started = 0, load_index = 0;
   bool stop = false;
   while (!stop) {
-    if (clocked && Clock::now() >= deadline) break;
+    if (out_of_time()) break;
     batch_.clear();
     const std::size_t batch_cap = clocked ? kClockBatch : std::numeric_limits<std::size_t>::max();
     while (batch_.size() < batch_cap && started < limit) {
@@ -133,13 +156,15 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
       }
     }
     for (const SlotAssignment& a : batch_) cache_.commit_load(a.page);
+    modelled_ms += upload_cost_.batch_ms(batch_.size(), cache_.page_bytes());
   }
   cache_.cancel_queued();
   report_.loaded = std::uint32_t(started);
   report_.evicted = std::uint32_t(cache_.transfers().evictions.size());
 
   const Clock::time_point done = Clock::now();
-  report_.upload_ms = ms_between(planned, done);
+  report_.modelled_upload_ms = modelled_ms;
+  report_.upload_ms = ms_between(planned, done) + modelled_ms;
 
   // 4. What the renderer reads this frame: hits (resident and not uploaded this frame:
   // uploads stamp the slot with this frame, reads are stamped only here), missing pages,

@@ -5,12 +5,14 @@
 // cache through it, so they all see the same bookkeeping.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
 #include "vtklfc/core/cache/budget.h"
 #include "vtklfc/core/cache/cpu_slot_pool.h"
 #include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/cache/upload_cost.h"
 
 namespace lfc {
 
@@ -28,7 +30,12 @@ struct FrameReport {
   double page_test_ms = 0.0;     ///< time in those calls
   double integrate_ms = 0.0;     ///< strategy: probability integration (summing, normalizing)
   double select_ms = 0.0;        ///< strategy: everything else (ranking, partial selection, plan)
-  double upload_ms = 0.0;        ///< evictions, texel copies and commits
+  double upload_ms = 0.0;  ///< evictions, texel copies and commits (measured + modelled)
+  double modelled_upload_ms = 0.0;  ///< of upload_ms, the UploadCostModel's transfer time
+  bool forecast_used = false;       ///< CachePlan::forecast_used
+  bool forecast_late = false;       ///< CachePlan::forecast_late
+  double forecast_ms = 0.0;         ///< worker time of the forecast used (not on this frame)
+  double forecast_wait_ms = 0.0;    ///< idle time before the frame spent waiting for it
 
   std::uint32_t required_nonempty() const { return required - required_empty; }
   /// Fraction of required non-empty pages served by the cache without an upload this frame
@@ -39,6 +46,8 @@ struct FrameReport {
     return required_nonempty() ? double(missing) / required_nonempty() : 0.0;
   }
   double strategy_ms() const { return page_test_ms + integrate_ms + select_ms; }
+  /// The frame's own time: what a wall-clock budget charges.
+  double frame_ms() const { return strategy_ms() + upload_ms; }
 };
 
 class CacheFrameDriver {
@@ -46,6 +55,14 @@ class CacheFrameDriver {
   /// `uploader` may be null (bookkeeping only: loads commit at once, no texels move).
   CacheFrameDriver(PageCache& cache, const ViewPageQuery& query, CacheStrategy& strategy,
                    const Budget& budget, double frame_rate, SlotUploader* uploader = nullptr);
+
+  /// Time budgets: the cost of an upload on the backend studied (default: the measured
+  /// copy alone, the CPU backend).
+  void set_upload_cost(const UploadCostModel& model) { upload_cost_ = model; }
+  /// Replays at the trace's pace: a frame starts no earlier than the previous one plus
+  /// the frame interval, so a strategy planning ahead gets the idle time a display at that
+  /// rate would leave it (await_forecast). Off (default): frames follow at once.
+  void set_frame_pacing(bool on) { pacing_ = on; }
 
   /// Runs one frame for the view shown at time_s (strictly increasing).
   const FrameReport& step(double time_s, const ViewParams& view);
@@ -74,6 +91,10 @@ class CacheFrameDriver {
   std::uint64_t frame_ = 0;
   double ms_per_page_ = 0.0;  // running estimate for wall-clock budgets
   std::vector<SlotAssignment> batch_;
+  UploadCostModel upload_cost_;
+  bool pacing_ = false;
+  std::chrono::steady_clock::time_point last_start_{};
+  double last_time_s_ = 0.0;
 };
 
 }  // namespace lfc

@@ -2,29 +2,56 @@
 // through make_strategy in strategy.h; tests construct them directly to look inside).
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "vtklfc/core/cache/strategy.h"
 
 namespace lfc {
 
+/// In which order the current-frame strategies load a frame's missing pages: heaviest
+/// estimated ray weight first (ViewPageQuery::page_ray_weights; ties in page order), as the
+/// probability strategies effectively do, or plain page order (the first versions,
+/// registered as "lru-index" and "on-demand-index" so the difference stays measurable).
+enum class LoadOrder { RayWeight, PageIndex };
+
+/// Sorts `pages` by descending estimated ray weight in `view` (stable: page order among
+/// equals). `weights` is scratch.
+void order_by_ray_weight(const ViewPageQuery& query, const ViewParams& view,
+                         std::vector<PageIndex>& pages, std::vector<float>& weights);
+
 /// on-demand: every required page is uploaded again every frame, nothing is reused; what
 /// does not fit the budget is missing.
 class OnDemandStrategy : public CacheStrategy {
  public:
-  const char* name() const override { return "on-demand"; }
+  explicit OnDemandStrategy(LoadOrder order = LoadOrder::RayWeight,
+                            const char* name = "on-demand")
+      : order_(order), name_(name) {}
+  const char* name() const override { return name_; }
   void plan(const StrategyInput& in, CachePlan& plan) override;
+
+ private:
+  LoadOrder order_;
+  const char* name_;
+  std::vector<PageIndex> pages_;
+  std::vector<float> weights_;
 };
 
 /// lru (sec. 3.2.1): load the missing required pages; evict the least recently used
 /// resident pages that the current frame does not read.
 class LruStrategy : public CacheStrategy {
  public:
-  const char* name() const override { return "lru"; }
+  explicit LruStrategy(LoadOrder order = LoadOrder::RayWeight, const char* name = "lru")
+      : order_(order), name_(name) {}
+  const char* name() const override { return name_; }
   void plan(const StrategyInput& in, CachePlan& plan) override;
 
  private:
+  LoadOrder order_;
+  const char* name_;
+  std::vector<float> weights_;
   struct Victim {
     std::uint64_t last_use;
     PageIndex page;
@@ -40,13 +67,18 @@ class LruStrategy : public CacheStrategy {
 /// sets and parameter neighbourhoods, summed and normalized; the current frame's pages (or
 /// cameras) form the top tier. Loads the most probable non-resident pages, evicting the
 /// least probable resident ones (LRU among equals) while that trades up.
+class ForecastWorker;
+struct Forecast;
+
 class ProbabilityStrategy : public CacheStrategy {
  public:
   enum class Unit { Page, Camera };
   explicit ProbabilityStrategy(const ProbabilitySettings& settings, Unit unit = Unit::Page,
                                const char* name = "probability");
+  ~ProbabilityStrategy() override;
   const char* name() const override { return name_; }
   void plan(const StrategyInput& in, CachePlan& plan) override;
+  void await_forecast(std::chrono::steady_clock::time_point until) override;
 
   const ProbabilitySettings& settings() const { return settings_; }
   // Introspection of the last plan (tests; cheap).
@@ -78,6 +110,8 @@ class ProbabilityStrategy : public CacheStrategy {
   void normalize_and_expand(const PageLayout& layout);
   void select(const StrategyInput& in, CachePlan& plan);
   std::uint32_t rank_bits(PageIndex page) const;  // tier << 31 | probability bits (31)
+  /// plan_ahead: merge this frame's forecast (or fall back to lru), request the next.
+  void plan_with_forecast(const StrategyInput& in, CachePlan& plan);
 
   ProbabilitySettings settings_;
   Unit unit_;
@@ -99,6 +133,11 @@ class ProbabilityStrategy : public CacheStrategy {
   std::vector<Ranked> victims_;
   std::vector<std::uint32_t> slot_rank_;   // per slot: rank bits of its page this frame
   std::vector<std::uint32_t> slot_stamp_;  // per slot: epoch_ when slot_rank_ is valid
+  // plan_ahead
+  std::unique_ptr<ForecastWorker> worker_;
+  std::unique_ptr<Forecast> forecast_;
+  LruStrategy fallback_;
+  std::uint64_t frames_planned_ = 0;
 };
 
 }  // namespace lfc

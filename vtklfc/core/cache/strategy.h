@@ -6,6 +6,7 @@
 // Strategies are created by name from a registry (`--strategy probability`).
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -44,7 +45,13 @@ struct CachePlan {
   // Statistics of the plan step (for the benchmark's timing table).
   std::uint32_t page_tests = 0;  ///< pages_for_view calls the strategy made itself
   double page_test_ms = 0.0;     ///< time spent in those calls
-  double integrate_ms = 0.0;     ///< probability integration (summing, normalizing), if any
+  double integrate_ms = 0.0;  ///< probability integration (summing, normalizing) or ray weighting
+  // Planning ahead (ProbabilitySettings::plan_ahead): the forecast made on the worker.
+  bool forecast_used = false;  ///< this plan merged a forecast made for this frame
+  bool forecast_late = false;  ///< a forecast was due but not ready: the fallback planned
+  double forecast_ms = 0.0;    ///< worker time of the forecast used (off the critical path)
+  std::uint32_t forecast_page_tests = 0;  ///< page tests the forecast ran (cells not cached)
+  std::uint32_t forecast_cell_hits = 0;   ///< parameter sets answered from the cell cache
 
   void clear() {
     loads.clear();
@@ -54,6 +61,9 @@ struct CachePlan {
     page_tests = 0;
     page_test_ms = 0.0;
     integrate_ms = 0.0;
+    forecast_used = forecast_late = false;
+    forecast_ms = 0.0;
+    forecast_page_tests = forecast_cell_hits = 0;
   }
 };
 
@@ -63,6 +73,11 @@ class CacheStrategy {
   virtual const char* name() const = 0;
   /// Fills `plan` (cleared first) for the current frame described by `in`.
   virtual void plan(const StrategyInput& in, CachePlan& plan) = 0;
+  /// A strategy that plans the coming frames on a worker waits here, at most until
+  /// `until`, for the forecast of the frame about to start. CacheFrameDriver calls it
+  /// before the frame's clock starts (the idle time between frames; see
+  /// set_frame_pacing). Default: nothing to wait for.
+  virtual void await_forecast(std::chrono::steady_clock::time_point until) { (void)until; }
 };
 
 /// Settings of the dead-reckoning strategies (probability, perspective-dr); defaults are
@@ -75,6 +90,15 @@ struct ProbabilitySettings {
   double step[ViewParams::kCount] = {3.0, 3.0, 0.1, 2.0, 0.1, 0.5};
   /// Neighbourhood weight per parameter; 0 disables that parameter's neighbourhood.
   double neighbour_weight[ViewParams::kCount] = {0.5, 0.5, 0.25, 0.25, 0.25, 0.25};
+  /// Plan ahead (page unit only): after each frame a worker forecasts the next frame's
+  /// prefetch from the history so far, on parameter sets snapped to cells one step wide
+  /// whose page tests are cached; the frame itself only merges the forecast with its own
+  /// pages. A forecast not ready when its frame starts is skipped: that frame plans like
+  /// lru (its own misses, heaviest first). Off: everything on the frame's critical path,
+  /// deterministic.
+  bool plan_ahead = false;
+  /// Page tests of parameter cells the plan-ahead worker keeps (least recently used go).
+  int forecast_cells = 512;
 };
 
 struct StrategySettings {
@@ -86,7 +110,8 @@ struct StrategySettings {
 /// Creates the strategy registered as `name`; throws lfc::Error listing the known names.
 std::unique_ptr<CacheStrategy> make_strategy(const std::string& name,
                                              const StrategySettings& settings = {});
-/// Registered names in a fixed order: on-demand, lru, perspective-dr, probability.
+/// Registered names in a fixed order: on-demand, lru, lru-index, perspective-dr,
+/// probability, on-demand-index.
 const std::vector<std::string>& strategy_names();
 /// One line per strategy: "name: description" (for help text).
 std::string strategy_help();

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 
 #include "vtklfc/core/cache/selection.h"
 #include "vtklfc/core/cache/strategies.h"
@@ -26,6 +27,14 @@ void LruStrategy::plan(const StrategyInput& in, CachePlan& plan) {
       missing_.push_back(p);
   }
   std::size_t loads = std::min({missing_.size(), in.max_loads, std::size_t(cache.slot_count())});
+  // The order matters whenever the frame may stop early: a wall-clock budget cuts the
+  // loads wherever its deadline falls, so every frame with misses is ordered.
+  if (order_ == LoadOrder::RayWeight && missing_.size() > 1) {
+    const auto t0 = std::chrono::steady_clock::now();
+    order_by_ray_weight(*in.query, in.history->back().view, missing_, weights_);
+    plan.integrate_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
   const std::size_t free = std::size_t(cache.free_slot_count());
   if (loads > free) {
     // Least recently used resident pages that this frame does not read (ties: lower page

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 
+#include "vtklfc/core/cache/forecast_worker.h"
 #include "vtklfc/core/cache/selection.h"
 #include "vtklfc/core/cache/strategies.h"
 #include "vtklfc/core/error.h"
@@ -58,6 +59,52 @@ ProbabilityStrategy::ProbabilityStrategy(const ProbabilitySettings& settings, Un
                                          const char* name)
     : settings_(settings), unit_(unit), name_(name) {
   check_settings(settings_);
+  LFC_CHECK_MSG(!settings_.plan_ahead || unit_ == Unit::Page,
+                name_ << ": planning ahead is for the page unit");
+  if (settings_.plan_ahead) {
+    worker_ = std::make_unique<ForecastWorker>(settings_);
+    forecast_ = std::make_unique<Forecast>();
+  }
+}
+
+ProbabilityStrategy::~ProbabilityStrategy() = default;
+
+void ProbabilityStrategy::await_forecast(std::chrono::steady_clock::time_point until) {
+  if (worker_) worker_->wait(frames_planned_ + 1, until);
+}
+
+void ProbabilityStrategy::plan_with_forecast(const StrategyInput& in, CachePlan& plan) {
+  const std::uint64_t frame = ++frames_planned_;
+  // Frame 1 has no forecast: nothing was known before it.
+  if (!worker_->take(frame, *forecast_)) {
+    fallback_.plan(in, plan);  // lru: this frame's misses, heaviest first
+    plan.forecast_late = frame > 1;
+  } else {
+    plan.clear();
+    const auto t0 = std::chrono::steady_clock::now();
+    begin(in);
+    add_pages(*in.current_pages, float(settings_.dead_reckoning_weight), true);
+    Score* const score = score_.data();
+    for (std::size_t i = 0; i < forecast_->pages.size(); ++i) {
+      const PageIndex p = forecast_->pages[i];
+      Score& sc = score[p];
+      if ((sc.stamp >> 1) != epoch_) {
+        sc = Score{forecast_->weights[i], epoch_ << 1};
+        scored_.push_back(p);
+      } else {
+        sc.prob += forecast_->weights[i];
+      }
+    }
+    normalize_and_expand(in.query->layout());
+    plan.integrate_ms = ms_since(t0);
+    select(in, plan);
+    plan.forecast_used = true;
+    plan.forecast_ms = forecast_->ms;
+    plan.forecast_page_tests = forecast_->page_tests;
+    plan.forecast_cell_hits = forecast_->cell_hits;
+  }
+  // The next frame's forecast runs while this frame uploads and renders.
+  worker_->request(frame + 1, *in.history, *in.query, in.frame_rate);
 }
 
 float ProbabilityStrategy::probability(PageIndex page) const {
@@ -249,6 +296,10 @@ void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
 }
 
 void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
+  if (worker_) {
+    plan_with_forecast(in, plan);
+    return;
+  }
   plan.clear();
   const auto t0 = std::chrono::steady_clock::now();
   begin(in);

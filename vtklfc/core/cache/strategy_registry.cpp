@@ -16,13 +16,17 @@ struct Entry {
 };
 
 const Entry kEntries[] = {
-    {"on-demand", "re-upload every required page every frame, no reuse",
+    {"on-demand", "re-upload every required page every frame (heaviest ray weight first), no reuse",
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
        return std::make_unique<OnDemandStrategy>();
      }},
-    {"lru", "load missing required pages, evict the least recently used",
+    {"lru", "load missing required pages (heaviest ray weight first), evict the least recently used",
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
        return std::make_unique<LruStrategy>();
+     }},
+    {"lru-index", "lru loading its misses in page-index order (the first lru)",
+     [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
+       return std::make_unique<LruStrategy>(LoadOrder::PageIndex, "lru-index");
      }},
     {"perspective-dr", "dead reckoning only, whole camera images ranked by probability ([BEA*08])",
      [](const StrategySettings& s) -> std::unique_ptr<CacheStrategy> {
@@ -35,6 +39,10 @@ const Entry kEntries[] = {
     {"probability", "dead reckoning + parameter neighbourhoods, page probabilities (sec. 3.2.2)",
      [](const StrategySettings& s) -> std::unique_ptr<CacheStrategy> {
        return std::make_unique<ProbabilityStrategy>(s.probability);
+     }},
+    {"on-demand-index", "on-demand uploading in page-index order (the first on-demand)",
+     [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
+       return std::make_unique<OnDemandStrategy>(LoadOrder::PageIndex, "on-demand-index");
      }},
 };
 

@@ -25,6 +25,14 @@ class ViewPageQuery {
                                std::vector<PageIndex>* outs) const {
     for (std::size_t i = 0; i < n; ++i) pages_for_view(views[i], outs[i]);
   }
+  /// An estimate of the ray weight each of `pages` (pages_for_view(view)) carries in the
+  /// view, weights[i] for pages[i]: strategies load a frame's missing pages heaviest first.
+  /// The default knows nothing: every page 1 (loads stay in page order).
+  virtual void page_ray_weights(const ViewParams& view, const std::vector<PageIndex>& pages,
+                                std::vector<float>& weights) const {
+    (void)view;
+    weights.assign(pages.size(), 1.f);
+  }
 };
 
 }  // namespace lfc

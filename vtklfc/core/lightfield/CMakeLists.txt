@@ -5,6 +5,7 @@ target_sources(lfc_core PRIVATE
   light_field.cpp
   light_field_page_query.cpp
   page_layout.cpp
+  page_ray_weights.cpp
   page_store.cpp
   page_testing.cpp
   ray_sampling_cpu.cpp

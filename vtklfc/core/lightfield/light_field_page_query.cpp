@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/page_ray_weights.h"
 #include "vtklfc/core/lightfield/page_testing.h"
 #include "vtklfc/core/lightfield/render_params.h"
 
@@ -23,6 +24,12 @@ void LightFieldPageQuery::pages_for_view(const ViewParams& view,
                                          std::vector<PageIndex>& out) const {
   thread_local PageTester tester;
   tester.run(lf_, make_render_params(view, lf_, width_, height_), tile_size_, out);
+}
+
+void LightFieldPageQuery::page_ray_weights(const ViewParams& view,
+                                           const std::vector<PageIndex>& pages,
+                                           std::vector<float>& weights) const {
+  lfc::page_ray_weights(lf_, view, width_, height_, tile_size_, pages, weights);
 }
 
 void LightFieldPageQuery::pages_for_views(const ViewParams* views, std::size_t n,

@@ -25,6 +25,9 @@ void validate_trace(const Trace& trace, const std::string& source) {
   if (!std::isfinite(trace.frame_rate) || !(trace.frame_rate > 0.0))
     throw Error(source + ": frame rate must be positive and finite, got " + num(trace.frame_rate));
   if (trace.frames.empty()) throw Error(source + ": trace has no frames");
+  if (trace.frames.size() > kMaxTraceFrames)
+    throw Error(source + ": " + std::to_string(trace.frames.size()) + " frames, more than the " +
+                std::to_string(kMaxTraceFrames) + " a trace may have");
   for (std::size_t i = 0; i < trace.frames.size(); ++i) {
     const TraceFrame& f = trace.frames[i];
     const std::string where = source + ": frame " + std::to_string(i) + ": ";

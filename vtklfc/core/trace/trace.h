@@ -8,6 +8,8 @@
 // of consecutive frames are angular velocities.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -29,8 +31,14 @@ struct Trace {
   std::string generator;
 };
 
+/// Most frames a trace may have (11 hours at 25 frames/s; the generator's limit too): a
+/// longer file is refused with a clear error instead of exhausting memory.
+constexpr std::size_t kMaxTraceFrames = 1000000;
+/// Largest trace file read_trace opens (a frame is about 130 bytes of JSON).
+constexpr std::uintmax_t kMaxTraceFileBytes = 256ull << 20;
+
 /// Throws lfc::Error naming `source` (a file name, or "trace") and the first bad frame
-/// when `trace` breaks one of the rules above.
+/// when `trace` breaks one of the rules above, or has more than kMaxTraceFrames frames.
 void validate_trace(const Trace& trace, const std::string& source = "trace");
 
 /// Facts about a trace for `lfcvr trace show` and reports.

@@ -94,6 +94,9 @@ Trace trace_from_json(const std::string& text, const std::string& source) {
   const auto frames = doc.find("frames");
   if (frames == doc.end()) throw Error(source + ": missing \"frames\"");
   if (!frames->is_array()) throw Error(source + ": \"frames\" is not an array");
+  if (frames->size() > kMaxTraceFrames)
+    throw Error(source + ": " + std::to_string(frames->size()) + " frames, more than the " +
+                std::to_string(kMaxTraceFrames) + " a trace may have");
   trace.frames.reserve(frames->size());
   for (std::size_t i = 0; i < frames->size(); ++i) {
     const nlohmann::json& f = (*frames)[i];
@@ -113,6 +116,13 @@ Trace read_trace(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw Error(path + ": is a folder, not a trace file");
+  // The size is checked before reading: a parsed JSON document takes many times its text,
+  // and a multi-gigabyte trace would end in bad_alloc instead of this message.
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxTraceFileBytes)
+    throw Error(path + ": trace file of " + std::to_string(size >> 20) + " MiB, more than the " +
+                std::to_string(kMaxTraceFileBytes >> 20) + " MiB (about " +
+                std::to_string(kMaxTraceFrames) + " frames) a trace may have");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open trace file: " + std::strerror(errno));
   std::ostringstream text;

@@ -1,4 +1,4 @@
-#include "vtklfc/core/cache/bench_light_field.h"
+#include "vtklfc/bench/bench_light_field.h"
 
 #include <algorithm>
 #include <cmath>

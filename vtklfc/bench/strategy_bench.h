@@ -46,6 +46,13 @@ struct StrategyBenchConfig {
   /// Copy texels from the page source into a CPU slot pool (realistic upload cost);
   /// false: bookkeeping only. Ignored when there is no page source.
   bool copy_texels = true;
+  /// What an upload costs under a time budget (the backend studied).
+  UploadCostModel upload_cost;
+  /// probability plans ahead on a worker and frames follow at the trace's pace (the idle
+  /// time between frames is the worker's): Auto = on for time budgets only, so page
+  /// budgets stay deterministic.
+  enum class PlanAhead { Auto, On, Off };
+  PlanAhead plan_ahead = PlanAhead::Auto;
 };
 
 struct BenchFrame {
@@ -53,6 +60,7 @@ struct BenchFrame {
   double time_s = 0.0;
   double degradation = 0.0;
   FrameReport report;
+  std::uint32_t forecast_page_tests = 0;  ///< CachePlan::forecast_page_tests
 };
 
 struct BenchSummary {
@@ -68,6 +76,16 @@ struct BenchSummary {
   double mean_page_test_ms = 0.0, mean_integrate_ms = 0.0, mean_select_ms = 0.0;
   double mean_upload_ms = 0.0;
   double mean_page_tests = 0.0;
+  /// The strategy's critical path per frame (page tests + integration + selection):
+  /// median, 99th percentile (nearest rank), max.
+  double p99_strategy_ms = 0.0;
+  /// The frame's own time (strategy + uploads, what a time budget charges).
+  double median_frame_ms = 0.0, p99_frame_ms = 0.0, max_frame_ms = 0.0;
+  /// Planning ahead: frames that merged a forecast, frames whose forecast was late, and
+  /// the worker's time per forecast (median, p99, max over the forecasts used).
+  std::uint64_t forecast_frames = 0, late_frames = 0;
+  double median_forecast_ms = 0.0, p99_forecast_ms = 0.0, max_forecast_ms = 0.0;
+  double mean_forecast_page_tests = 0.0;  ///< per forecast used (cells not cached)
 };
 
 struct StrategyBenchRun {
@@ -86,6 +104,8 @@ struct StrategyBenchResult {
   std::int32_t slots = 0;
   PageIndex page_count = 0;
   std::uint64_t page_bytes = 0;
+  std::string upload_cost;  ///< UploadCostModel::to_string()
+  bool plan_ahead = false;  ///< probability planned ahead, frames paced
   std::vector<StrategyBenchRun> runs;
 };
 

@@ -3,6 +3,7 @@
 // and strategy, the degradation, pages loaded, hit rate and strategy time (frames.csv,
 // timings.csv), a chart of degradation per frame with one line per strategy
 // (degradation.png) and a summary table (summary.md, summary.json; also printed).
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -15,16 +16,19 @@
 
 #include "app/cli/commands.h"
 #include "vtklfc/core/atomic_file.h"
-#include "vtklfc/core/cache/bench_light_field.h"
+#include "vtklfc/bench/bench_light_field.h"
 #include "vtklfc/core/cache/strategy.h"
-#include "vtklfc/core/cache/strategy_bench.h"
-#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/bench/strategy_bench.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store.h"
+#include "vtklfc/core/cache/upload_cost.h"
 #include "vtklfc/core/trace/trace_json.h"
+#if LFC_HAVE_IO
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/lightfield_store.h"
+#endif
 
 namespace lfcvr {
 
@@ -46,6 +50,10 @@ struct Args {
   std::string viewport = "320x180";
   int tile = 64;
   int page_test_threads = 0;
+  std::string upload_cost = "cpu";
+  std::string plan_ahead = "auto";
+  // Which options the command line named (an option a light field ignores is refused).
+  bool given_viewport = false, given_tile = false, given_meter = false, given_threads = false;
 };
 
 /// Page texels from a store; pages never rendered read as zeros (a partly filled store
@@ -68,6 +76,7 @@ class StoreSource : public lfc::PageSource {
   const lfc::PageStore& store_;
 };
 
+#if LFC_HAVE_IO
 lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
   lfc::io::Chart c;
   c.title = "Degradation per frame: " + r.trace_name + ", budget " + r.budget.to_string();
@@ -88,17 +97,70 @@ lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
   }
   return c;
 }
+#endif
+
+/// Parses --viewport (64-bit reads and a trailing-character check: "4294967297x100" or
+/// "320x180abc" are refused, not wrapped or truncated).
+void parse_viewport(const std::string& text, int& w, int& h) {
+  long long lw = 0, lh = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%lld%c%lld%c", &lw, &x, &lh, &extra) != 3 || x != 'x' ||
+      lw < 1 || lh < 1 || lw > 16384 || lh > 16384)
+    throw lfc::Error("bench strategies: --viewport must be WxH, got '" + text + "'");
+  w = int(lw);
+  h = int(lh);
+}
+
+/// Creates the output folder before any work, and proves it writable, so that a run of
+/// many minutes cannot fail at its end.
+void prepare_out_folder(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw lfc::Error("bench strategies: cannot create " + dir + ": " + ec.message());
+  const std::filesystem::path probe = std::filesystem::path(dir) / ".lfcvr-write-test";
+  std::FILE* f = std::fopen(probe.string().c_str(), "wb");
+  if (!f) throw lfc::Error("bench strategies: cannot write in " + dir + ": " + std::strerror(errno));
+  std::fclose(f);
+  std::filesystem::remove(probe, ec);
+}
 
 void run(const Args& a) {
+  // Every argument is checked before any work and before the output folder exists.
   if (a.lf_dir.empty() == a.synthetic.empty())
     throw lfc::Error("bench strategies: give exactly one of --lf DIR and --synthetic SPEC");
   if (a.meter != "rays" && a.meter != "pages")
     throw lfc::Error("bench strategies: --meter must be 'rays' or 'pages', got '" + a.meter + "'");
+  const bool model = !a.synthetic.empty() && a.synthetic.rfind("model", 0) == 0;
+  if (!a.synthetic.empty()) {
+    // Options that only a stored light field reads would be ignored: refuse them.
+    if (a.given_viewport)
+      throw lfc::Error(
+          "bench strategies: --viewport applies to --lf only; with --synthetic give "
+          "viewport=WxH in the spec");
+    if (a.given_tile)
+      throw lfc::Error(
+          "bench strategies: --tile applies to --lf only; with --synthetic give tile=T in the "
+          "spec");
+    if (model && a.given_meter && a.meter == "rays")
+      throw lfc::Error(
+          "bench strategies: --meter rays needs ray sampling, which the closed-form model "
+          "(--synthetic model:...) does not have; use --meter pages");
+    if (model && a.given_threads)
+      throw lfc::Error(
+          "bench strategies: --page-test-threads applies to the product's page testing, not "
+          "the closed-form model's");
+  }
+  int vw = 0, vh = 0;
+  if (!a.lf_dir.empty()) parse_viewport(a.viewport, vw, vh);
   lfc::StrategyBenchConfig cfg;
   cfg.budget = lfc::Budget::parse(a.budget);
   cfg.cache_bytes = lfc::parse_byte_size(a.cache_size);
   cfg.frame_rate = a.frame_rate;
   cfg.copy_texels = !a.no_texels;
+  cfg.upload_cost = lfc::UploadCostModel::parse(a.upload_cost);
+  cfg.plan_ahead = a.plan_ahead == "on"    ? lfc::StrategyBenchConfig::PlanAhead::On
+                   : a.plan_ahead == "off" ? lfc::StrategyBenchConfig::PlanAhead::Off
+                                           : lfc::StrategyBenchConfig::PlanAhead::Auto;
   for (const std::string& name : a.strategies) {
     (void)lfc::make_strategy(name);  // unknown names fail before any work
     cfg.strategies.push_back(name);
@@ -109,19 +171,13 @@ void run(const Args& a) {
   }
   if (a.neighbours >= 0) cfg.settings.probability.neighbour_steps = a.neighbours;
   const lfc::Trace trace = lfc::read_trace(a.trace);
+  prepare_out_folder(a.out);
 
   lfc::StrategyBenchResult r;
   if (!a.lf_dir.empty()) {
+#if LFC_HAVE_IO
     // A rendered light field (lfcvr lightfield build): its geometry, page testing, EMPTY
     // marks and texels.
-    // 64-bit reads and a trailing-character check: "4294967297x100" or "320x180abc" are
-    // refused, not wrapped or truncated.
-    long long lw = 0, lh = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(a.viewport.c_str(), "%lld%c%lld%c", &lw, &x, &lh, &extra) != 3 || x != 'x' ||
-        lw < 1 || lh < 1 || lw > 16384 || lh > 16384)
-      throw lfc::Error("bench strategies: --viewport must be WxH, got '" + a.viewport + "'");
-    const int vw = int(lw), vh = int(lh);
     std::printf("reading light-field store %s...\n", a.lf_dir.c_str());
     const lfc::io::StoredLightField stored = lfc::io::read_light_field_store(a.lf_dir);
     const lfc::LightField& lf = stored.light_field;
@@ -143,9 +199,12 @@ void run(const Args& a) {
          << ", page tests on " << query.threads() << " threads)";
     r = lfc::run_strategy_bench(query, &source, trace, cfg, a.meter == "rays" ? &rays : nullptr,
                                 name.str());
-  } else if (a.synthetic.rfind("model", 0) == 0) {
+#else
+    throw lfc::Error("bench strategies: --lf needs lfcvr built with lfc_io (LFC_WITH_IO)");
+#endif
+  } else if (model) {
     // Closed-form model (core/cache/synthetic_light_field.h): no ray sampling, page counts only.
-    if (a.meter == "rays")
+    if (a.meter == "rays")  // the default, not asked for (refused above)
       std::printf(
           "note: the closed-form model has no ray sampling; degradation is the "
           "fraction of required pages missing\n");
@@ -167,19 +226,21 @@ void run(const Args& a) {
         spec.to_string() + " (page tests on " + std::to_string(lf->query->threads()) + " threads)");
   }
 
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) throw lfc::Error("bench strategies: cannot create " + a.out + ": " + ec.message());
-  const std::filesystem::path out(a.out);
+
+const std::filesystem::path out(a.out);
   const std::string md = lfc::bench_summary_markdown(r);
   lfc::write_text_file((out / "frames.csv").string(), lfc::bench_frames_csv(r));
   lfc::write_text_file((out / "timings.csv").string(), lfc::bench_timings_csv(r));
   lfc::write_text_file((out / "summary.md").string(), md);
   lfc::write_text_file((out / "summary.json").string(), lfc::bench_summary_json(r));
+#if LFC_HAVE_IO
   lfc::io::write_chart_png((out / "degradation.png").string(), degradation_chart(r));
-  std::printf(
-      "%s\nwrote frames.csv, timings.csv, summary.md, summary.json, degradation.png to %s\n",
-      md.c_str(), a.out.c_str());
+  const char* chart = ", degradation.png";
+#else
+  const char* chart = "";
+#endif
+  std::printf("%s\nwrote frames.csv, timings.csv, summary.md, summary.json%s to %s\n", md.c_str(),
+              chart, a.out.c_str());
 }
 
 void add_bench_strategies_command(CLI::App& app) {
@@ -234,7 +295,23 @@ void add_bench_strategies_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-texels", args->no_texels,
                 "Bookkeeping only: do not copy page texels into a slot pool");
-  cmd->callback([args] { run(*args); });
+  cmd->add_option("--upload-cost", args->upload_cost,
+                  "Upload cost under a time budget: cpu (the measured copy), pcie (measured copy "
+                  "+ modelled PCIe: 3 us per batch, 55 GB/s) or pcie:GBPS,LATENCY_US")
+      ->capture_default_str();
+  cmd->add_option("--plan-ahead", args->plan_ahead,
+                  "probability forecasts the next frame on a worker, frames paced at the frame "
+                  "rate: auto (time budgets only), on, off")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->callback([args, cmd] {
+    Args a = *args;
+    a.given_viewport = cmd->count("--viewport") > 0;
+    a.given_tile = cmd->count("--tile") > 0;
+    a.given_meter = cmd->count("--meter") > 0;
+    a.given_threads = cmd->count("--page-test-threads") > 0;
+    run(a);
+  });
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "vtklfc/core/cache/strategy_bench.h"
+#include "vtklfc/bench/strategy_bench.h"
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +19,13 @@ std::string fmt(double v, const char* f = "%.9g") {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
+}
+
+/// Nearest-rank quantile q of sorted values (0 when empty).
+double nearest_rank(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return 0.0;
+  const std::size_t rank = std::size_t(std::ceil(q * double(sorted.size())));
+  return sorted[std::min(sorted.size(), std::max<std::size_t>(rank, 1)) - 1];
 }
 
 }  // namespace
@@ -64,8 +71,32 @@ BenchSummary summarize(const std::vector<BenchFrame>& frames) {
   s.median_select_ms = median([](const FrameReport& r) { return r.select_ms; });
   s.median_upload_ms = median([](const FrameReport& r) { return r.upload_ms; });
   std::sort(deg.begin(), deg.end());
-  const std::size_t rank = std::size_t(std::ceil(0.95 * n));
-  s.p95_degradation = deg[std::min(deg.size(), std::max<std::size_t>(rank, 1)) - 1];
+  s.p95_degradation = nearest_rank(deg, 0.95);
+  std::vector<double> strategy, frame, forecast;
+  double forecast_tests = 0.0;
+  for (const BenchFrame& f : frames) {
+    strategy.push_back(f.report.strategy_ms());
+    frame.push_back(f.report.frame_ms());
+    if (f.report.forecast_used) {
+      ++s.forecast_frames;
+      forecast.push_back(f.report.forecast_ms);
+      forecast_tests += f.forecast_page_tests;
+    }
+    if (f.report.forecast_late) ++s.late_frames;
+  }
+  std::sort(strategy.begin(), strategy.end());
+  std::sort(frame.begin(), frame.end());
+  std::sort(forecast.begin(), forecast.end());
+  s.p99_strategy_ms = nearest_rank(strategy, 0.99);
+  s.median_frame_ms = nearest_rank(frame, 0.5);
+  s.p99_frame_ms = nearest_rank(frame, 0.99);
+  s.max_frame_ms = frame.back();
+  if (!forecast.empty()) {
+    s.median_forecast_ms = nearest_rank(forecast, 0.5);
+    s.p99_forecast_ms = nearest_rank(forecast, 0.99);
+    s.max_forecast_ms = forecast.back();
+    s.mean_forecast_page_tests = forecast_tests / double(forecast.size());
+  }
   return s;
 }
 
@@ -99,9 +130,16 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
   result.frame_rate = rate;
   result.cache_bytes = config.cache_bytes;
   result.page_count = query.layout().page_count();
+  result.upload_cost = config.upload_cost.to_string();
+  const bool ahead = config.plan_ahead == StrategyBenchConfig::PlanAhead::On ||
+                     (config.plan_ahead == StrategyBenchConfig::PlanAhead::Auto &&
+                      !config.budget.deterministic());
+  result.plan_ahead = ahead;
+  StrategySettings settings = config.settings;
+  settings.probability.plan_ahead = ahead;
 
   for (const std::string& name : names) {
-    std::unique_ptr<CacheStrategy> strategy = make_strategy(name, config.settings);
+    std::unique_ptr<CacheStrategy> strategy = make_strategy(name, settings);
     PageCache cache(query.layout().page_count(), query.layout().page_size(), config.cache_bytes);
     result.slots = cache.slot_count();
     result.page_bytes = cache.page_bytes();
@@ -114,7 +152,10 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
           if (source->page_is_empty(p)) cache.mark_empty(p);
       }
     }
+    config.budget.check_fits_a_page(cache.page_bytes());
     CacheFrameDriver driver(cache, query, *strategy, config.budget, rate, pool.get());
+    driver.set_upload_cost(config.upload_cost);
+    driver.set_frame_pacing(ahead);
     StrategyBenchRun run;
     run.strategy = name;
     run.frames.reserve(trace.frames.size());
@@ -124,6 +165,7 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
       bf.index = i;
       bf.time_s = tf.time_s;
       bf.report = driver.step(tf.time_s, tf.view);
+      bf.forecast_page_tests = driver.last_plan().forecast_page_tests;
       bf.degradation = m.measure(tf.view, cache, driver);
       run.frames.push_back(bf);
     }
@@ -148,13 +190,18 @@ std::string bench_frames_csv(const StrategyBenchResult& r) {
 
 std::string bench_timings_csv(const StrategyBenchResult& r) {
   std::ostringstream s;
-  s << "strategy,frame,page_tests,page_test_ms,integrate_ms,select_ms,strategy_ms,upload_ms\n";
+  s << "strategy,frame,page_tests,page_test_ms,integrate_ms,select_ms,strategy_ms,upload_ms,"
+       "modelled_upload_ms,frame_ms,forecast_used,forecast_late,forecast_ms,forecast_page_tests,"
+       "forecast_wait_ms\n";
   for (const StrategyBenchRun& run : r.runs)
     for (const BenchFrame& f : run.frames)
       s << run.strategy << ',' << f.index << ',' << f.report.page_tests << ','
         << fmt(f.report.page_test_ms, "%.4f") << ',' << fmt(f.report.integrate_ms, "%.4f") << ','
         << fmt(f.report.select_ms, "%.4f") << ',' << fmt(f.report.strategy_ms(), "%.4f") << ','
-        << fmt(f.report.upload_ms, "%.4f") << '\n';
+        << fmt(f.report.upload_ms, "%.4f") << ',' << fmt(f.report.modelled_upload_ms, "%.4f")
+        << ',' << fmt(f.report.frame_ms(), "%.4f") << ',' << int(f.report.forecast_used) << ','
+        << int(f.report.forecast_late) << ',' << fmt(f.report.forecast_ms, "%.4f") << ','
+        << f.forecast_page_tests << ',' << fmt(f.report.forecast_wait_ms, "%.4f") << '\n';
   return s.str();
 }
 
@@ -167,6 +214,15 @@ std::string bench_summary_markdown(const StrategyBenchResult& r) {
     << "- budget: " << r.budget.to_string() << " per frame ("
     << (r.budget.deterministic() ? "deterministic" : "wall clock") << "), " << fmt(r.frame_rate)
     << " frames/s\n"
+    << "- uploads: " << (r.upload_cost.empty() ? std::string("cpu") : r.upload_cost)
+    << (r.upload_cost == "cpu" || r.upload_cost.empty()
+            ? " (measured copies)"
+            : " (measured host copy + modelled PCIe transfer, GB/s and us per batch)")
+    << "\n"
+    << "- planning: "
+    << (r.plan_ahead ? "probability plans ahead on a worker; frames paced at the frame rate"
+                     : "every strategy plans on the frame's critical path")
+    << "\n"
     << "- degradation: " << r.metric
     << (r.metric == "missing_page_fraction"
             ? " (fraction of the frame's required non-empty pages not resident; not yet "
@@ -197,6 +253,25 @@ std::string bench_summary_markdown(const StrategyBenchResult& r) {
       << fmt(m.median_select_ms, "%.3f") << " | " << fmt(m.median_strategy_ms, "%.3f") << " | "
       << fmt(m.max_strategy_ms, "%.3f") << " | " << fmt(m.median_upload_ms, "%.3f") << " |\n";
   }
+  s << "\nStep times, ms (median / p99 / max over the frames): the strategy's critical path, the "
+       "frame's own time (strategy + uploads: what a time budget charges), and the forecast "
+       "made on the worker when planning ahead (off the critical path):\n\n"
+    << "| strategy | mean degradation | strategy step | frame | forecast (worker) | forecasts "
+       "used / late |\n"
+    << "|---|---|---|---|---|---|\n";
+  for (const StrategyBenchRun& run : r.runs) {
+    const BenchSummary& m = run.summary;
+    s << "| " << run.strategy << " | " << fmt(100.0 * m.mean_degradation, "%.2f") << " % | "
+      << fmt(m.median_strategy_ms, "%.3f") << " / " << fmt(m.p99_strategy_ms, "%.3f") << " / "
+      << fmt(m.max_strategy_ms, "%.3f") << " | " << fmt(m.median_frame_ms, "%.3f") << " / "
+      << fmt(m.p99_frame_ms, "%.3f") << " / " << fmt(m.max_frame_ms, "%.3f") << " | ";
+    if (m.forecast_frames > 0)
+      s << fmt(m.median_forecast_ms, "%.3f") << " / " << fmt(m.p99_forecast_ms, "%.3f") << " / "
+        << fmt(m.max_forecast_ms, "%.3f");
+    else
+      s << "-";
+    s << " | " << m.forecast_frames << " / " << m.late_frames << " |\n";
+  }
   return s.str();
 }
 
@@ -212,6 +287,8 @@ std::string bench_summary_json(const StrategyBenchResult& r) {
   j["slots"] = r.slots;
   j["page_count"] = r.page_count;
   j["page_bytes"] = r.page_bytes;
+  j["upload_cost"] = r.upload_cost;
+  j["plan_ahead"] = r.plan_ahead;
   nlohmann::json runs = nlohmann::json::array();
   for (const StrategyBenchRun& run : r.runs) {
     const BenchSummary& m = run.summary;
@@ -233,7 +310,17 @@ std::string bench_summary_json(const StrategyBenchResult& r) {
                     {"mean_integrate_ms", m.mean_integrate_ms},
                     {"mean_select_ms", m.mean_select_ms},
                     {"mean_upload_ms", m.mean_upload_ms},
-                    {"mean_page_tests", m.mean_page_tests}});
+                    {"mean_page_tests", m.mean_page_tests},
+                    {"p99_strategy_ms", m.p99_strategy_ms},
+                    {"median_frame_ms", m.median_frame_ms},
+                    {"p99_frame_ms", m.p99_frame_ms},
+                    {"max_frame_ms", m.max_frame_ms},
+                    {"forecast_frames", m.forecast_frames},
+                    {"late_frames", m.late_frames},
+                    {"median_forecast_ms", m.median_forecast_ms},
+                    {"p99_forecast_ms", m.p99_forecast_ms},
+                    {"max_forecast_ms", m.max_forecast_ms},
+                    {"mean_forecast_page_tests", m.mean_forecast_page_tests}});
   }
   j["strategies"] = runs;
   return j.dump(2) + "\n";

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "vtklfc/core/cache/bench_light_field.h"
+#include "vtklfc/bench/bench_light_field.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/page_testing.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"

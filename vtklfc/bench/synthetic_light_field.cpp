@@ -1,4 +1,4 @@
-#include "vtklfc/core/cache/synthetic_light_field.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 
 #include <algorithm>
 #include <cmath>
