@@ -8,6 +8,12 @@
 
 #include "vtklfc/core/error.h"
 
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+
 namespace lfc {
 
 namespace {
@@ -111,6 +117,11 @@ void ForecastWorker::wait(std::uint64_t frame, std::chrono::steady_clock::time_p
 }
 
 void ForecastWorker::loop() {
+#ifdef __linux__
+  // Background work: below the frame's threads when the cores are busy (Linux nice values
+  // are per thread; failure only means equal priority).
+  (void)setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 5);
+#endif
   Forecast work;
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
@@ -197,7 +208,9 @@ void ForecastWorker::compute(const ViewHistory& history, const ViewPageQuery& qu
   }
   if (!untested_.empty()) {
     if (tested_.size() < untested_.size()) tested_.resize(untested_.size());
-    query.pages_for_views(untested_.data(), untested_.size(), tested_.data());
+    // One at a time on this thread, not the query's pool: the worker takes one core and
+    // leaves the others to the frame's critical path.
+    for (std::size_t u = 0; u < untested_.size(); ++u) query.pages_for_view(untested_[u], tested_[u]);
     out.page_tests = std::uint32_t(untested_.size());
   }
   weight_.resize(query.layout().page_count(), 0.f);

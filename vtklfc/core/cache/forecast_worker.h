@@ -63,7 +63,8 @@ class CellPageCache {
   std::unordered_map<Key, Entry, Hash> map_;
 };
 
-/// Computes forecasts on its own thread, one request at a time; a new request replaces
+/// Computes forecasts on its own thread (one core, nice 5 on Linux: the frame comes first),
+/// one request at a time; a new request replaces
 /// one not yet started (only the next frame's forecast is ever worth making).
 class ForecastWorker {
  public:

@@ -184,6 +184,7 @@ const FrameReport& CacheFrameDriver::step(double time_s, const ViewParams& view)
     const double per_page = report_.upload_ms / double(started);
     ms_per_page_ = ms_per_page_ > 0.0 ? 0.8 * ms_per_page_ + 0.2 * per_page : per_page;
   }
+  strategy_.end_frame();  // outside the frame's timed parts
   return report_;
 }
 

@@ -79,6 +79,7 @@ class ProbabilityStrategy : public CacheStrategy {
   const char* name() const override { return name_; }
   void plan(const StrategyInput& in, CachePlan& plan) override;
   void await_forecast(std::chrono::steady_clock::time_point until) override;
+  void end_frame() override;
 
   const ProbabilitySettings& settings() const { return settings_; }
   // Introspection of the last plan (tests; cheap).
@@ -138,6 +139,8 @@ class ProbabilityStrategy : public CacheStrategy {
   std::unique_ptr<Forecast> forecast_;
   LruStrategy fallback_;
   std::uint64_t frames_planned_ = 0;
+  StrategyInput last_in_;  // the last plan's input, for end_frame's request
+  bool request_due_ = false;
 };
 
 }  // namespace lfc

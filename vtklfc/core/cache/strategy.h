@@ -78,6 +78,10 @@ class CacheStrategy {
   /// before the frame's clock starts (the idle time between frames; see
   /// set_frame_pacing). Default: nothing to wait for.
   virtual void await_forecast(std::chrono::steady_clock::time_point until) { (void)until; }
+  /// Called by CacheFrameDriver after the frame's cache work, outside its timed parts (the
+  /// StrategyInput of the last plan is still valid): where a planning worker is woken, so
+  /// that waking it cannot preempt the frame. Default: nothing.
+  virtual void end_frame() {}
 };
 
 /// Settings of the dead-reckoning strategies (probability, perspective-dr); defaults are

@@ -103,8 +103,15 @@ void ProbabilityStrategy::plan_with_forecast(const StrategyInput& in, CachePlan&
     plan.forecast_page_tests = forecast_->page_tests;
     plan.forecast_cell_hits = forecast_->cell_hits;
   }
-  // The next frame's forecast runs while this frame uploads and renders.
-  worker_->request(frame + 1, *in.history, *in.query, in.frame_rate);
+  // The next frame's forecast is requested at end_frame and runs while the frame renders.
+  last_in_ = in;
+  request_due_ = true;
+}
+
+void ProbabilityStrategy::end_frame() {
+  if (!worker_ || !request_due_) return;
+  request_due_ = false;
+  worker_->request(frames_planned_ + 1, *last_in_.history, *last_in_.query, last_in_.frame_rate);
 }
 
 float ProbabilityStrategy::probability(PageIndex page) const {

@@ -33,6 +33,7 @@ const Entry kEntries[] = {
        ProbabilitySettings p = s.probability;
        p.future_frames = s.perspective_future_frames;
        p.neighbour_steps = 0;
+       p.plan_ahead = false;  // whole images on the critical path, as [BEA*08] describes
        return std::make_unique<ProbabilityStrategy>(p, ProbabilityStrategy::Unit::Camera,
                                                     "perspective-dr");
      }},

@@ -29,7 +29,7 @@ class LightFieldPageQuery : public ViewPageQuery {
   void pages_for_view(const ViewParams& view, std::vector<PageIndex>& out) const override;
   void pages_for_views(const ViewParams* views, std::size_t n,
                        std::vector<PageIndex>* outs) const override;
-  /// page_ray_weights.h: ray sampling of about 2048 of the viewport's pixels.
+  /// page_ray_weights.h: ray sampling of about 768 of the viewport's pixels.
   void page_ray_weights(const ViewParams& view, const std::vector<PageIndex>& pages,
                         std::vector<float>& weights) const override;
 

@@ -20,6 +20,6 @@ class LightField;
 /// (scratch is per thread).
 void page_ray_weights(const LightField& lf, const ViewParams& view, int width, int height,
                       std::uint32_t tile_size, const std::vector<PageIndex>& pages,
-                      std::vector<float>& weights, int samples = 2048);
+                      std::vector<float>& weights, int samples = 768);
 
 }  // namespace lfc
