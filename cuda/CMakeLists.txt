@@ -33,7 +33,7 @@ set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
 
 # lfc_cuda_bench: `lfcvr bench gpu` (benchmark code, kept out of lfc_cuda).
 if(TARGET lfc_bench)
-  add_library(lfc_cuda_bench bench_gpu.cu)
+  add_library(lfc_cuda_bench bench_gpu.cu bench_strategies_backend.cu)
   target_link_libraries(lfc_cuda_bench PUBLIC lfc_cuda lfc_bench)
   target_compile_options(lfc_cuda_bench PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcudafe=--diag_suppress=20012 -lineinfo>)

@@ -15,16 +15,19 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
-#include "vtklfc/core/atomic_file.h"
 #include "vtklfc/bench/bench_light_field.h"
-#include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/bench/strategy_bench.h"
 #include "vtklfc/bench/synthetic_light_field.h"
+#include "vtklfc/core/atomic_file.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/cache/upload_cost.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store.h"
-#include "vtklfc/core/cache/upload_cost.h"
 #include "vtklfc/core/trace/trace_json.h"
+#if LFC_HAVE_CUDA
+#include "cuda/bench_strategies_backend.cuh"
+#endif
 #if LFC_HAVE_IO
 #include "vtklfc/io/chart.h"
 #include "vtklfc/io/lightfield_store.h"
@@ -52,6 +55,7 @@ struct Args {
   int page_test_threads = 0;
   std::string upload_cost = "cpu";
   std::string plan_ahead = "auto";
+  std::string backend = "cpu";
   // Which options the command line named (an option a light field ignores is refused).
   bool given_viewport = false, given_tile = false, given_meter = false, given_threads = false;
 };
@@ -104,8 +108,8 @@ lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
 void parse_viewport(const std::string& text, int& w, int& h) {
   long long lw = 0, lh = 0;
   char x = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%lld%c%lld%c", &lw, &x, &lh, &extra) != 3 || x != 'x' ||
-      lw < 1 || lh < 1 || lw > 16384 || lh > 16384)
+  if (std::sscanf(text.c_str(), "%lld%c%lld%c", &lw, &x, &lh, &extra) != 3 || x != 'x' || lw < 1 ||
+      lh < 1 || lw > 16384 || lh > 16384)
     throw lfc::Error("bench strategies: --viewport must be WxH, got '" + text + "'");
   w = int(lw);
   h = int(lh);
@@ -119,9 +123,29 @@ void prepare_out_folder(const std::string& dir) {
   if (ec) throw lfc::Error("bench strategies: cannot create " + dir + ": " + ec.message());
   const std::filesystem::path probe = std::filesystem::path(dir) / ".lfcvr-write-test";
   std::FILE* f = std::fopen(probe.string().c_str(), "wb");
-  if (!f) throw lfc::Error("bench strategies: cannot write in " + dir + ": " + std::strerror(errno));
+  if (!f)
+    throw lfc::Error("bench strategies: cannot write in " + dir + ": " + std::strerror(errno));
   std::fclose(f);
   std::filesystem::remove(probe, ec);
+}
+
+/// The query the strategies use on the chosen backend: the CPU page tests, or (cuda) the
+/// GPU's, with the device page cache as uploader. `holder` keeps a device query alive.
+const lfc::ViewPageQuery& backend_query(const Args& a, const lfc::LightFieldPageQuery& cpu,
+                                        lfc::StrategyBenchConfig& cfg,
+                                        std::unique_ptr<lfc::ViewPageQuery>& holder) {
+  if (a.backend != "cuda") return cpu;
+#if LFC_HAVE_CUDA
+  holder = std::make_unique<lfc::cuda::BenchDeviceQuery>(cpu);
+  cfg.make_uploader = lfc::cuda::device_uploader_factory();
+  cfg.backend =
+      "cuda (page tests on the GPU, uploads through the device page cache, each batch waited for)";
+  return *holder;
+#else
+  (void)cfg;
+  (void)holder;
+  throw lfc::Error("bench strategies: --backend cuda needs lfcvr built with CUDA");
+#endif
 }
 
 void run(const Args& a) {
@@ -150,6 +174,16 @@ void run(const Args& a) {
           "bench strategies: --page-test-threads applies to the product's page testing, not "
           "the closed-form model's");
   }
+  if (a.backend != "cpu" && a.backend != "cuda")
+    throw lfc::Error("bench strategies: --backend must be cpu or cuda, got '" + a.backend + "'");
+  if (a.backend == "cuda" && model)
+    throw lfc::Error(
+        "bench strategies: --backend cuda needs the product's page testing, not the "
+        "closed-form model");
+  if (a.backend == "cuda" && a.upload_cost != "cpu")
+    throw lfc::Error(
+        "bench strategies: --backend cuda measures its uploads; --upload-cost "
+        "models them for the CPU backend");
   int vw = 0, vh = 0;
   if (!a.lf_dir.empty()) parse_viewport(a.viewport, vw, vh);
   lfc::StrategyBenchConfig cfg;
@@ -197,7 +231,9 @@ void run(const Args& a) {
     name << "store " << a.lf_dir << " (" << lfc::to_string(lf.parameterization()) << ", "
          << lf.camera_count() << " cameras, viewport " << vw << "x" << vh << ", tile " << a.tile
          << ", page tests on " << query.threads() << " threads)";
-    r = lfc::run_strategy_bench(query, &source, trace, cfg, a.meter == "rays" ? &rays : nullptr,
+    std::unique_ptr<lfc::ViewPageQuery> holder;
+    const lfc::ViewPageQuery& q = backend_query(a, query, cfg, holder);
+    r = lfc::run_strategy_bench(q, &source, trace, cfg, a.meter == "rays" ? &rays : nullptr,
                                 name.str());
 #else
     throw lfc::Error("bench strategies: --lf needs lfcvr built with lfc_io (LFC_WITH_IO)");
@@ -221,13 +257,14 @@ void run(const Args& a) {
                 lf->light_field.camera_count(), lf->light_field.layout().page_count(),
                 spec.page_size, spec.page_size);
     lfc::RayContributionMeter rays(lf->light_field, spec.viewport_width, spec.viewport_height);
+    std::unique_ptr<lfc::ViewPageQuery> holder;
+    const lfc::ViewPageQuery& q = backend_query(a, *lf->query, cfg, holder);
     r = lfc::run_strategy_bench(
-        *lf->query, lf->source.get(), trace, cfg, a.meter == "rays" ? &rays : nullptr,
+        q, lf->source.get(), trace, cfg, a.meter == "rays" ? &rays : nullptr,
         spec.to_string() + " (page tests on " + std::to_string(lf->query->threads()) + " threads)");
   }
 
-
-const std::filesystem::path out(a.out);
+  const std::filesystem::path out(a.out);
   const std::string md = lfc::bench_summary_markdown(r);
   lfc::write_text_file((out / "frames.csv").string(), lfc::bench_frames_csv(r));
   lfc::write_text_file((out / "timings.csv").string(), lfc::bench_timings_csv(r));
@@ -298,6 +335,11 @@ void add_bench_strategies_command(CLI::App& app) {
   cmd->add_option("--upload-cost", args->upload_cost,
                   "Upload cost under a time budget: cpu (the measured copy), pcie (measured copy "
                   "+ modelled PCIe: 3 us per batch, 55 GB/s) or pcie:GBPS,LATENCY_US")
+      ->capture_default_str();
+  cmd->add_option("--backend", args->backend,
+                  "cpu (slot pool in host memory) or cuda (GPU page tests and the device page "
+                  "cache; needs a CUDA build and device)")
+      ->check(CLI::IsMember({"cpu", "cuda"}))
       ->capture_default_str();
   cmd->add_option("--plan-ahead", args->plan_ahead,
                   "probability forecasts the next frame on a worker, frames paced at the frame "

@@ -153,8 +153,8 @@ TEST(CacheLru, LoadsTheHeaviestMissesFirstAndLruIndexInPageOrder) {
     for (PageIndex p = 0; p < 8; ++p)
       if (cache.state(p) == CacheState::Resident) resident.push_back(p);
     // Weights 0.9 (page 2), then 0.7 twice (pages 4 and 6, page order between equals).
-    EXPECT_EQ(resident, by_weight ? std::vector<PageIndex>({2, 4, 6})
-                                  : std::vector<PageIndex>({1, 2, 3}));
+    EXPECT_EQ(resident,
+              by_weight ? std::vector<PageIndex>({2, 4, 6}) : std::vector<PageIndex>({1, 2, 3}));
   }
   // on-demand too, and its page-order variant.
   for (const bool by_weight : {true, false}) {

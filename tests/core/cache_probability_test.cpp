@@ -5,16 +5,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
-#include <cmath>
 #include <set>
 
 #include "tests/core/cache_test_support.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/cache/forecast_worker.h"
 #include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/core/cache/strategies.h"
-#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 
 namespace lfc {

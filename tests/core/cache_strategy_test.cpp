@@ -8,10 +8,10 @@
 #include <cstring>
 
 #include "tests/core/cache_test_support.h"
+#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/core/cache/strategies.h"
 #include "vtklfc/core/cache/upload_cost.h"
-#include "vtklfc/bench/synthetic_light_field.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/trace/trace_generate.h"
 

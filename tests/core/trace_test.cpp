@@ -106,7 +106,6 @@ fs::path temp_folder(const std::string& name) {
   return dir;
 }
 
-
 TEST(Trace, EveryKindIsValidWithFramesAtIOverFps) {
   for (const std::string& kind : trace_kinds()) {
     TraceSpec s = spec_of(kind, 120);

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "vtklfc/bench/strategy_bench.h"
 #include "vtklfc/core/cache/page_cache.h"
 #include "vtklfc/core/cache/page_source.h"
-#include "vtklfc/bench/strategy_bench.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 

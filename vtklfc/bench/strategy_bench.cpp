@@ -131,9 +131,10 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
   result.cache_bytes = config.cache_bytes;
   result.page_count = query.layout().page_count();
   result.upload_cost = config.upload_cost.to_string();
-  const bool ahead = config.plan_ahead == StrategyBenchConfig::PlanAhead::On ||
-                     (config.plan_ahead == StrategyBenchConfig::PlanAhead::Auto &&
-                      !config.budget.deterministic());
+  result.backend = config.backend;
+  const bool ahead =
+      config.plan_ahead == StrategyBenchConfig::PlanAhead::On ||
+      (config.plan_ahead == StrategyBenchConfig::PlanAhead::Auto && !config.budget.deterministic());
   result.plan_ahead = ahead;
   StrategySettings settings = config.settings;
   settings.probability.plan_ahead = ahead;
@@ -143,9 +144,11 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
     PageCache cache(query.layout().page_count(), query.layout().page_size(), config.cache_bytes);
     result.slots = cache.slot_count();
     result.page_bytes = cache.page_bytes();
-    std::unique_ptr<CpuSlotPool> pool;
+    std::unique_ptr<SlotUploader> pool;
     if (source) {
-      if (config.copy_texels) {
+      if (config.copy_texels && config.make_uploader) {
+        pool = config.make_uploader(cache, *source);  // marks EMPTY pages too
+      } else if (config.copy_texels) {
         pool = std::make_unique<CpuSlotPool>(cache, *source);  // also marks EMPTY pages
       } else {
         for (PageIndex p = 0; p < cache.page_count(); ++p)
@@ -198,8 +201,8 @@ std::string bench_timings_csv(const StrategyBenchResult& r) {
       s << run.strategy << ',' << f.index << ',' << f.report.page_tests << ','
         << fmt(f.report.page_test_ms, "%.4f") << ',' << fmt(f.report.integrate_ms, "%.4f") << ','
         << fmt(f.report.select_ms, "%.4f") << ',' << fmt(f.report.strategy_ms(), "%.4f") << ','
-        << fmt(f.report.upload_ms, "%.4f") << ',' << fmt(f.report.modelled_upload_ms, "%.4f")
-        << ',' << fmt(f.report.frame_ms(), "%.4f") << ',' << int(f.report.forecast_used) << ','
+        << fmt(f.report.upload_ms, "%.4f") << ',' << fmt(f.report.modelled_upload_ms, "%.4f") << ','
+        << fmt(f.report.frame_ms(), "%.4f") << ',' << int(f.report.forecast_used) << ','
         << int(f.report.forecast_late) << ',' << fmt(f.report.forecast_ms, "%.4f") << ','
         << f.forecast_page_tests << ',' << fmt(f.report.forecast_wait_ms, "%.4f") << '\n';
   return s.str();
@@ -214,6 +217,7 @@ std::string bench_summary_markdown(const StrategyBenchResult& r) {
     << "- budget: " << r.budget.to_string() << " per frame ("
     << (r.budget.deterministic() ? "deterministic" : "wall clock") << "), " << fmt(r.frame_rate)
     << " frames/s\n"
+    << "- backend: " << r.backend << "\n"
     << "- uploads: " << (r.upload_cost.empty() ? std::string("cpu") : r.upload_cost)
     << (r.upload_cost == "cpu" || r.upload_cost.empty()
             ? " (measured copies)"
@@ -288,6 +292,7 @@ std::string bench_summary_json(const StrategyBenchResult& r) {
   j["page_count"] = r.page_count;
   j["page_bytes"] = r.page_bytes;
   j["upload_cost"] = r.upload_cost;
+  j["backend"] = r.backend;
   j["plan_ahead"] = r.plan_ahead;
   nlohmann::json runs = nlohmann::json::array();
   for (const StrategyBenchRun& run : r.runs) {

@@ -5,6 +5,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -53,6 +55,12 @@ struct StrategyBenchConfig {
   /// budgets stay deterministic.
   enum class PlanAhead { Auto, On, Off };
   PlanAhead plan_ahead = PlanAhead::Auto;
+  /// The slot uploader of each strategy's run (another backend: the CUDA device cache);
+  /// empty: CpuSlotPool. Called with the fresh cache and the page source.
+  using UploaderFactory =
+      std::function<std::unique_ptr<SlotUploader>(PageCache& cache, const PageSource& source)>;
+  UploaderFactory make_uploader;
+  std::string backend = "cpu";  ///< named in the outputs
 };
 
 struct BenchFrame {
@@ -105,6 +113,7 @@ struct StrategyBenchResult {
   PageIndex page_count = 0;
   std::uint64_t page_bytes = 0;
   std::string upload_cost;  ///< UploadCostModel::to_string()
+  std::string backend = "cpu";
   bool plan_ahead = false;  ///< probability planned ahead, frames paced
   std::vector<StrategyBenchRun> runs;
 };

@@ -81,8 +81,7 @@ namespace {
 // times 1e-300 s apart, or a gap of 1e308 s, give velocities of 1e300) says nothing about
 // the coming frames, so the parameter is held instead.
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kMaxPredictedChange[ViewParams::kCount] = {360.0, kInf, 100.0,
-                                                            kInf,  100.0, 100.0};
+constexpr double kMaxPredictedChange[ViewParams::kCount] = {360.0, kInf, 100.0, kInf, 100.0, 100.0};
 
 double predict(const ParamMotion& m, double t_s, int i) {
   double change = m.velocity * t_s + 0.5 * m.acceleration * t_s * t_s;

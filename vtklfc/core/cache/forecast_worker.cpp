@@ -210,7 +210,8 @@ void ForecastWorker::compute(const ViewHistory& history, const ViewPageQuery& qu
     if (tested_.size() < untested_.size()) tested_.resize(untested_.size());
     // One at a time on this thread, not the query's pool: the worker takes one core and
     // leaves the others to the frame's critical path.
-    for (std::size_t u = 0; u < untested_.size(); ++u) query.pages_for_view(untested_[u], tested_[u]);
+    for (std::size_t u = 0; u < untested_.size(); ++u)
+      query.pages_for_view(untested_[u], tested_[u]);
     out.page_tests = std::uint32_t(untested_.size());
   }
   weight_.resize(query.layout().page_count(), 0.f);

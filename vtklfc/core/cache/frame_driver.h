@@ -30,7 +30,7 @@ struct FrameReport {
   double page_test_ms = 0.0;     ///< time in those calls
   double integrate_ms = 0.0;     ///< strategy: probability integration (summing, normalizing)
   double select_ms = 0.0;        ///< strategy: everything else (ranking, partial selection, plan)
-  double upload_ms = 0.0;  ///< evictions, texel copies and commits (measured + modelled)
+  double upload_ms = 0.0;        ///< evictions, texel copies and commits (measured + modelled)
   double modelled_upload_ms = 0.0;  ///< of upload_ms, the UploadCostModel's transfer time
   bool forecast_used = false;       ///< CachePlan::forecast_used
   bool forecast_late = false;       ///< CachePlan::forecast_late

@@ -26,8 +26,7 @@ void order_by_ray_weight(const ViewPageQuery& query, const ViewParams& view,
 /// does not fit the budget is missing.
 class OnDemandStrategy : public CacheStrategy {
  public:
-  explicit OnDemandStrategy(LoadOrder order = LoadOrder::RayWeight,
-                            const char* name = "on-demand")
+  explicit OnDemandStrategy(LoadOrder order = LoadOrder::RayWeight, const char* name = "on-demand")
       : order_(order), name_(name) {}
   const char* name() const override { return name_; }
   void plan(const StrategyInput& in, CachePlan& plan) override;

@@ -20,7 +20,8 @@ const Entry kEntries[] = {
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
        return std::make_unique<OnDemandStrategy>();
      }},
-    {"lru", "load missing required pages (heaviest ray weight first), evict the least recently used",
+    {"lru",
+     "load missing required pages (heaviest ray weight first), evict the least recently used",
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
        return std::make_unique<LruStrategy>();
      }},

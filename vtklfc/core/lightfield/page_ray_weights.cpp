@@ -43,8 +43,8 @@ struct RayWeightRecorder {
 void page_ray_weights(const LightField& lf, const ViewParams& view, int width, int height,
                       std::uint32_t tile_size, const std::vector<PageIndex>& pages,
                       std::vector<float>& weights, int samples) {
-  LFC_CHECK_MSG(width > 0 && height > 0 && samples > 0, "ray weights: viewport " << width << " x "
-                                                                               << height);
+  LFC_CHECK_MSG(width > 0 && height > 0 && samples > 0,
+                "ray weights: viewport " << width << " x " << height);
   thread_local TileCandidates tiles;
   thread_local std::vector<float> page_weight;
   thread_local std::vector<PageIndex> touched;
