@@ -27,7 +27,8 @@ for k in orbit session jumps zoom-in; do
   $lfcvr trace generate --kind $k --aperture 1.5 --out "$OUT/traces/$k.json" >/dev/null
 done
 run() {  # name budget backend trace lf strategies
-  timeout 120 $lfcvr bench strategies --synthetic "$5" --trace "$OUT/traces/$4.json" --budget "$2" \
+  if (($(date +%s) - t0 > 300)); then echo "$1: skipped (device time)"; return; fi
+  timeout 60 $lfcvr bench strategies --synthetic "$5" --trace "$OUT/traces/$4.json" --budget "$2" \
     --backend "$3" --strategies "$6" --cache-size 160MB --out "$OUT/$1" >"$OUT/$1.log" 2>&1 ||
     echo "$1: FAILED (rc $?)"
   echo "$1 done at $(($(date +%s) - t0)) s"
