@@ -13,6 +13,7 @@
 #       a space-separated list of names (see traces below).
 #   scripts/bench-strategies.sh quick OUT
 #       a small version for the test suite (two traces, 40 frames, one time budget).
+# STRATEGIES=a,b,... runs a subset (default on-demand,lru,lru-index,perspective-dr,probability).
 # Each run writes OUT/<trace>-<budget>/ (frames.csv, timings.csv, summary.md/json, chart)
 # and the combined table OUT/strategies.md.
 set -euo pipefail
@@ -24,10 +25,10 @@ upload=${4:-cpu}
 lfcvr=${LFCVR:-build/app/lfcvr}
 kinds=(orbit accelerate decelerate reversal zigzag jumps zoom-in zoom-out focus-sweep aperture-sweep session)
 adversarial=(random-view jump-every-5 reversal-every-3 spin-180 spin-720 orbit-2500 session-2500)
-strategies=on-demand,lru,lru-index,perspective-dr,probability
+strategies=${STRATEGIES:-on-demand,lru,lru-index,perspective-dr,probability}
 frames=250
 case "$mode" in
-  pages) budgets=(16pages 64pages); traces=("${kinds[@]}"); strategies=on-demand,lru,lru-index,perspective-dr,probability ;;
+  pages) budgets=(16pages 64pages); traces=("${kinds[@]}") ;;
   time)
     read -r -a budgets <<<"${6:-1ms 2ms 4ms 8ms}"
     if [[ "${5:-all}" == all ]]; then traces=("${kinds[@]}" "${adversarial[@]}"); else read -r -a traces <<<"$5"; fi ;;
@@ -83,7 +84,8 @@ done
 /usr/bin/python3 - "$out" "$lf" "$upload" "$mode" "${budgets[*]}" "${traces[@]}" <<'PY'
 import json, sys
 out, lf, upload, mode, budgets, traces = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5].split(), sys.argv[6:]
-names = ["on-demand", "lru", "lru-index", "perspective-dr", "probability"]
+ran = {s["strategy"] for s in json.load(open(f"{out}/{traces[0]}-{budgets[0]}/summary.json"))["strategies"]}
+names = [n for n in ["on-demand", "lru", "lru-index", "perspective-dr", "probability"] if n in ran]
 rows = [f"# Strategy study ({mode} budgets): mean / worst missing ray contribution (%)\n",
         f"Light field `{lf}`, cache 160 MB, aperture 1.5, 25 frames/s, uploads `{upload}`. "
         "Step = the strategy's critical path per frame, median / p99 / max ms; probability's "

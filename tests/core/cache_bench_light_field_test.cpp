@@ -88,7 +88,7 @@ TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
   const StrategyBenchResult r =
       run_strategy_bench(*lf->query, lf->source.get(), trace, cfg, &meter, "tiny");
   EXPECT_EQ(r.metric, "missing_ray_contribution");
-  double on_demand = 0.0;
+  double on_demand = 0.0, on_demand_index = 0.0;
   for (const StrategyBenchRun& run : r.runs) {
     for (const BenchFrame& f : run.frames) {
       if (f.report.missing == 0) {
@@ -99,11 +99,15 @@ TEST(CacheBenchLightField, StrategiesOnTheRealGeometryWithRayWeights) {
       }
     }
     if (run.strategy == "on-demand") on_demand = run.summary.mean_degradation;
+    if (run.strategy == "on-demand-index") on_demand_index = run.summary.mean_degradation;
   }
   for (const StrategyBenchRun& run : r.runs)
-    if (run.strategy != "on-demand") {
+    if (run.strategy.rfind("on-demand", 0) != 0) {
       EXPECT_LT(run.summary.mean_degradation, on_demand) << run.strategy;
     }
+  // Uploading the heaviest pages first is what the ray-weight order is for: with the same
+  // 12 pages a frame, on-demand misses less ray weight than in page order.
+  EXPECT_LT(on_demand, on_demand_index);
   // Reproducible run to run (two strategies suffice; the sanitizer rerun is slow).
   cfg.strategies = {"lru", "probability"};
   const StrategyBenchResult a =

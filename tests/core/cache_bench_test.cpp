@@ -52,9 +52,9 @@ TEST(CacheBench, OnDemandDegradesMostAndEveryCachingStrategyBeatsIt) {
     cfg.budget = Budget::parse(budget);
     cfg.cache_bytes = 8u << 20;  // 2048 slots: about seven views
     const StrategyBenchResult r = run_strategy_bench(lf, &lf, trace, cfg);
-    ASSERT_EQ(r.runs.size(), 4u);
+    ASSERT_EQ(r.runs.size(), strategy_names().size());
     const BenchSummary& od = run_of(r, "on-demand").summary;
-    for (const char* name : {"lru", "perspective-dr", "probability"}) {
+    for (const char* name : {"lru", "lru-index", "perspective-dr", "probability"}) {
       const BenchSummary& s = run_of(r, name).summary;
       EXPECT_LT(s.mean_degradation, od.mean_degradation) << name << " at " << budget;
       EXPECT_LE(s.p95_degradation, od.p95_degradation) << name << " at " << budget;

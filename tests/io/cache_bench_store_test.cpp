@@ -87,7 +87,7 @@ TEST(CacheBenchStore, StrategiesOnAStoredLightField) {
     EXPECT_GT(empty_required, 0u) << "the views read EMPTY pages";
   }
   for (const StrategyBenchRun& run : r.runs)
-    if (run.strategy != "on-demand") {
+    if (run.strategy.rfind("on-demand", 0) != 0) {  // both on-demand orders are the floor
       EXPECT_LT(run.summary.mean_degradation, on_demand) << run.strategy;
     }
 }
