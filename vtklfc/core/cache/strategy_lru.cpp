@@ -27,9 +27,11 @@ void LruStrategy::plan(const StrategyInput& in, CachePlan& plan) {
       missing_.push_back(p);
   }
   std::size_t loads = std::min({missing_.size(), in.max_loads, std::size_t(cache.slot_count())});
-  // The order matters whenever the frame may stop early: a wall-clock budget cuts the
-  // loads wherever its deadline falls, so every frame with misses is ordered.
-  if (order_ == LoadOrder::RayWeight && missing_.size() > 1) {
+  // Only a frame that cannot load all its misses needs an order among them. Under a time
+  // budget max_loads is the driver's upper estimate of what fits, so the estimate's cost
+  // (a few hundred ray samples) is paid only when the frame is starved: on a generous
+  // budget it would be most of the budget and buy nothing.
+  if (order_ == LoadOrder::RayWeight && missing_.size() > loads) {
     const auto t0 = std::chrono::steady_clock::now();
     order_by_ray_weight(*in.query, in.history->back().view, missing_, weights_);
     plan.integrate_ms =

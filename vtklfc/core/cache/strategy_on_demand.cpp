@@ -33,7 +33,7 @@ void OnDemandStrategy::plan(const StrategyInput& in, CachePlan& plan) {
     const CacheState s = cache.state(p);
     if (s == CacheState::NotResident || s == CacheState::Resident) pages_.push_back(p);
   }
-  if (order_ == LoadOrder::RayWeight && pages_.size() > 1) {  // a deadline may cut anywhere
+  if (order_ == LoadOrder::RayWeight && pages_.size() > limit) {  // starved: see lru
     const auto t0 = std::chrono::steady_clock::now();
     order_by_ray_weight(*in.query, in.history->back().view, pages_, weights_);
     plan.integrate_ms =
