@@ -110,6 +110,10 @@ class ProbabilityStrategy : public CacheStrategy {
   void normalize_and_expand(const PageLayout& layout);
   void select(const StrategyInput& in, CachePlan& plan);
   std::uint32_t rank_bits(PageIndex page) const;  // tier << 31 | probability bits (31)
+  /// A starved frame (more current misses than it can load): the current tier's misses
+  /// rank by estimated ray weight (page_ray_weights; their total probability is kept), as
+  /// lru orders them, so the frame itself misses no more ray weight than under lru.
+  void weight_starved_tier(const StrategyInput& in, CachePlan& plan);
   /// plan_ahead: merge this frame's forecast (or fall back to lru), request the next.
   void plan_with_forecast(const StrategyInput& in, CachePlan& plan);
 
@@ -139,6 +143,8 @@ class ProbabilityStrategy : public CacheStrategy {
   LruStrategy fallback_;
   std::uint64_t frames_planned_ = 0;
   StrategyInput last_in_;  // the last plan's input, for end_frame's request
+  std::vector<PageIndex> missing_current_;
+  std::vector<float> ray_weight_;
   bool request_due_ = false;
 };
 

@@ -97,6 +97,7 @@ void ProbabilityStrategy::plan_with_forecast(const StrategyInput& in, CachePlan&
     }
     normalize_and_expand(in.query->layout());
     plan.integrate_ms = ms_since(t0);
+    weight_starved_tier(in, plan);
     select(in, plan);
     plan.forecast_used = true;
     plan.forecast_ms = forecast_->ms;
@@ -245,6 +246,25 @@ void ProbabilityStrategy::normalize_and_expand(const PageLayout& layout) {
   }
 }
 
+void ProbabilityStrategy::weight_starved_tier(const StrategyInput& in, CachePlan& plan) {
+  const PageCache& cache = *in.cache;
+  missing_current_.clear();
+  for (const PageIndex p : *in.current_pages)
+    if (cache.state(p) == CacheState::NotResident) missing_current_.push_back(p);
+  if (missing_current_.size() <= std::min(in.max_loads, std::size_t(cache.slot_count()))) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  in.query->page_ray_weights(in.history->back().view, missing_current_, ray_weight_);
+  double tier = 0.0, rays = 0.0;
+  for (std::size_t i = 0; i < missing_current_.size(); ++i) {
+    tier += score_[missing_current_[i]].prob;
+    rays += ray_weight_[i];
+  }
+  if (rays > 0.0)
+    for (std::size_t i = 0; i < missing_current_.size(); ++i)
+      score_[missing_current_[i]].prob = float(tier * ray_weight_[i] / rays);
+  plan.integrate_ms += ms_since(t0);
+}
+
 void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
   const PageCache& cache = *in.cache;
   const std::size_t limit =
@@ -348,6 +368,7 @@ void ProbabilityStrategy::plan(const StrategyInput& in, CachePlan& plan) {
   test_and_add(in, plan);
   normalize_and_expand(layout);
   plan.integrate_ms = std::max(0.0, ms_since(t0) - plan.page_test_ms);
+  if (unit_ == Unit::Page) weight_starved_tier(in, plan);
   select(in, plan);
 }
 
