@@ -145,6 +145,11 @@ TEST(CacheLru, LoadsTheHeaviestMissesFirstAndLruIndexInPageOrder) {
   for (const bool by_weight : {true, false}) {
     PageCache cache(8, 1, 64);
     auto s = make_strategy(by_weight ? "lru" : "lru-index");
+    auto p = make_strategy("probability");  // starved: its current tier by ray weight too
+    PageCache pcache(8, 1, 64);
+    CacheFrameDriver pd(pcache, q, *p, Budget::pages(3), 25.0);
+    pd.step(0.0, ViewParams{});
+    for (const PageIndex page : {2u, 4u, 6u}) EXPECT_EQ(pcache.state(page), CacheState::Resident);
     CacheFrameDriver d(cache, q, *s, Budget::pages(3), 25.0);
     ViewParams v;
     v.focus = 0;
