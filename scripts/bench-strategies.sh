@@ -101,8 +101,9 @@ for t in traces:
         by = {s["strategy"]: s for s in d["strategies"]}
         cells = [f"{100*by[n]['mean_degradation']:.1f} / {100*by[n]['worst_degradation']:.1f}" for n in names]
         lru = by["lru"]["mean_degradation"]
-        ratio = by["probability"]["mean_degradation"] / lru if lru > 0 else float("nan")
-        rows.append(f"| {t} | {b} | " + " | ".join(cells) + f" | {ratio:.2f} |")
+        pr = by["probability"]["mean_degradation"]
+        ratio = f"{pr / lru:.2f}" if lru > 0 else ("=" if pr == 0 else "inf")
+        rows.append(f"| {t} | {b} | " + " | ".join(cells) + f" | {ratio} |")
         st = [f"{by[n]['median_strategy_ms']:.2f} / {by[n]['p99_strategy_ms']:.2f} / {by[n]['max_strategy_ms']:.1f}" for n in names]
         p = by["probability"]
         fc = (f"{p['median_forecast_ms']:.2f} / {p['p99_forecast_ms']:.2f}, {p['late_frames']}"
