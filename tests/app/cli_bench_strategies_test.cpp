@@ -47,9 +47,15 @@ struct Scratch {
   }
   ~Scratch() { fs::remove_all(dir); }
   lfc::test::ChildResult bench(std::vector<std::string> extra, const std::string& out) const {
-    std::vector<std::string> argv = {LFCVR_EXE, "bench", "strategies", "--synthetic",
-                                     "spherical:cameras=20,width=64,page=16", "--trace", trace,
-                                     "--out", out};
+    std::vector<std::string> argv = {LFCVR_EXE,
+                                     "bench",
+                                     "strategies",
+                                     "--synthetic",
+                                     "spherical:cameras=20,width=64,page=16",
+                                     "--trace",
+                                     trace,
+                                     "--out",
+                                     out};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return lfc::test::run_child(argv, 120.0);
   }
@@ -75,8 +81,8 @@ TEST(CliBenchStrategies, BadBudgetsAndIgnoredOptionsAreRefusedBeforeAnyWork) {
   }
   // The closed-form model has no ray sampling: asking for it is an error, not a note.
   auto r = lfc::test::run_child({LFCVR_EXE, "bench", "strategies", "--synthetic",
-                                 "model:cameras=20,width=64,page=16", "--trace", s.trace,
-                                 "--meter", "rays", "--out", out});
+                                 "model:cameras=20,width=64,page=16", "--trace", s.trace, "--meter",
+                                 "rays", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--meter pages"), std::string::npos) << r.err;
 }
@@ -85,8 +91,7 @@ TEST(CliBenchStrategies, ByteBudgetBelowOnePageIsAnError) {
   const Scratch s;
   const auto r = s.bench({"--budget", "1B"}, (s.dir / "out").string());
   EXPECT_EQ(r.exit_code, 1) << r.out;
-  EXPECT_NE(r.err.find("budget 1B is less than one page (1024 bytes)"), std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("budget 1B is less than one page (1024 bytes)"), std::string::npos) << r.err;
 }
 
 TEST(CliBenchStrategies, OutputFolderIsCheckedBeforeTheRun) {

@@ -16,8 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "tests/cuda/gpu_test_support.h"
-#include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/bench/synthetic_light_field.h"
+#include "vtklfc/core/cache/frame_driver.h"
 #include "vtklfc/core/trace/trace_generate.h"
 
 namespace lfc {

@@ -10,9 +10,9 @@
 #include <unistd.h>
 
 #include "vtklfc/bench/bench_light_field.h"
+#include "vtklfc/bench/strategy_bench.h"
 #include "vtklfc/core/cache/cpu_slot_pool.h"
 #include "vtklfc/core/cache/strategies.h"
-#include "vtklfc/bench/strategy_bench.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store_source.h"
 #include "vtklfc/core/trace/trace_generate.h"
