@@ -1,16 +1,20 @@
 // `lfcvr info STACK`: what a z-stack holds (shape, type, value range, calibration,
 // channels/frames, container details), read through lfc_io's z-stack reader. The value
-// range streams slice by slice, so it needs one slice of memory, not the volume.
+// range streams slices decoded in parallel (a slice of memory per thread, not the volume),
+// so it takes about as long as reading the stack.
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/spacing_option.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_reader.h"
 
@@ -23,6 +27,8 @@ struct InfoArgs {
   std::int64_t channel = 0, time = 0;
   std::string sample = "0";
   bool no_range = false;
+  bool skip_bad_slices = false;
+  std::string spacing;
   double memory_gib = 0.0;
 };
 
@@ -39,13 +45,55 @@ std::string bytes_text(double b) {
   return buf;
 }
 
+// Minimum and maximum in the voxel type, over lanes the compiler keeps in vector
+// registers; NaN never wins a comparison, so it is ignored.
 template <typename T>
 void range_of(const void* p, std::size_t n, double& lo, double& hi) {
+  constexpr std::size_t kLanes = 32 / sizeof(T) > 0 ? 32 / sizeof(T) : 1;
   const T* v = static_cast<const T*>(p);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double x = double(v[i]);
-    if (x < lo) lo = x;
-    if (x > hi) hi = x;
+  const T first_lo = std::numeric_limits<T>::has_infinity ? std::numeric_limits<T>::infinity()
+                                                          : std::numeric_limits<T>::max();
+  const T first_hi = std::numeric_limits<T>::has_infinity ? -std::numeric_limits<T>::infinity()
+                                                          : std::numeric_limits<T>::lowest();
+  T l[kLanes], h[kLanes];
+  for (std::size_t k = 0; k < kLanes; ++k) {
+    l[k] = first_lo;
+    h[k] = first_hi;
+  }
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      l[k] = v[i + k] < l[k] ? v[i + k] : l[k];
+      h[k] = v[i + k] > h[k] ? v[i + k] : h[k];
+    }
+  for (; i < n; ++i) {
+    l[0] = v[i] < l[0] ? v[i] : l[0];
+    h[0] = v[i] > h[0] ? v[i] : h[0];
+  }
+  for (std::size_t k = 0; k < kLanes; ++k) {
+    if (h[k] >= l[k]) {  // this lane saw a value
+      lo = std::min(lo, double(l[k]));
+      hi = std::max(hi, double(h[k]));
+    }
+  }
+}
+
+void range_of(lfc::VoxelType type, const void* p, std::size_t n, double& lo, double& hi) {
+  switch (type) {
+    case lfc::VoxelType::UInt8:
+      return range_of<std::uint8_t>(p, n, lo, hi);
+    case lfc::VoxelType::Int8:
+      return range_of<std::int8_t>(p, n, lo, hi);
+    case lfc::VoxelType::UInt16:
+      return range_of<std::uint16_t>(p, n, lo, hi);
+    case lfc::VoxelType::Int16:
+      return range_of<std::int16_t>(p, n, lo, hi);
+    case lfc::VoxelType::UInt32:
+      return range_of<std::uint32_t>(p, n, lo, hi);
+    case lfc::VoxelType::Int32:
+      return range_of<std::int32_t>(p, n, lo, hi);
+    case lfc::VoxelType::Float32:
+      return range_of<float>(p, n, lo, hi);
   }
 }
 
@@ -59,6 +107,8 @@ void run_info(const InfoArgs& a) {
     opt.sample = std::stoll(a.sample);
   }
   if (a.memory_gib > 0) opt.memory_limit = std::uint64_t(a.memory_gib * 1073741824.0);
+  apply_spacing(a.spacing, opt);
+  opt.skip_bad_slices = a.skip_bad_slices;
   lfc::io::StackReader reader(a.path, opt);
   const lfc::io::StackInfo& in = reader.info();
 
@@ -82,8 +132,8 @@ void run_info(const InfoArgs& a) {
               in.dimension_order.empty() ? "" : (", order " + in.dimension_order).c_str());
   std::printf("type:         %s (stored as %d-bit %s)\n", lfc::to_string(in.type),
               in.bits_per_sample, in.sample_format.c_str());
-  std::printf("spacing:      %.6g x %.6g x %.6g %s\n", in.spacing.x, in.spacing.y, in.spacing.z,
-              in.unit.c_str());
+  std::printf("spacing:      %.6g x %.6g x %.6g %s%s\n", in.spacing.x, in.spacing.y, in.spacing.z,
+              in.unit.c_str(), in.calibrated ? "" : " (uncalibrated)");
   const lfc::Box box = in.grid.bounds();
   std::printf("extent:       %.6g x %.6g x %.6g %s\n", box.size().x + in.grid.spacing.x,
               box.size().y + in.grid.spacing.y, box.size().z + in.grid.spacing.z, in.unit.c_str());
@@ -103,48 +153,34 @@ void run_info(const InfoArgs& a) {
 
   if (a.no_range) return;
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::uint8_t> slice(reader.slice_bytes());
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const int workers = reader.threads();
+  std::vector<double> lo(std::size_t(workers), std::numeric_limits<double>::infinity());
+  std::vector<double> hi(std::size_t(workers), -std::numeric_limits<double>::infinity());
   const std::size_t n = std::size_t(in.grid.nx) * std::size_t(in.grid.ny);
   const bool show_progress = in.grid.nz >= 64;
   double last_print = -1.0;
-  for (std::int64_t z = 0; z < in.grid.nz; ++z) {
-    reader.read_slice(z, slice.data());
-    switch (in.type) {
-      case lfc::VoxelType::UInt8:
-        range_of<std::uint8_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::Int8:
-        range_of<std::int8_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::UInt16:
-        range_of<std::uint16_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::Int16:
-        range_of<std::int16_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::UInt32:
-        range_of<std::uint32_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::Int32:
-        range_of<std::int32_t>(slice.data(), n, lo, hi);
-        break;
-      case lfc::VoxelType::Float32:
-        range_of<float>(slice.data(), n, lo, hi);
-        break;
-    }
+  std::mutex print_mutex;
+  std::int64_t done = 0;
+  reader.for_each_slice([&](std::int64_t, const void* slice, int w) {
+    range_of(in.type, slice, n, lo[std::size_t(w)], hi[std::size_t(w)]);
+    if (!show_progress) return;
+    std::lock_guard<std::mutex> lock(print_mutex);
+    ++done;
     const double now = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (show_progress && (now - last_print > 0.25 || z + 1 == in.grid.nz)) {
+    if (now - last_print > 0.25 || done == in.grid.nz) {
       last_print = now;
-      std::fprintf(stderr, "\rinfo: reading slice %" PRId64 "/%" PRId64, z + 1, in.grid.nz);
+      std::fprintf(stderr, "\rinfo: reading slice %" PRId64 "/%" PRId64, done, in.grid.nz);
     }
-  }
+  });
   if (show_progress) std::fprintf(stderr, "\n");
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (lo > hi)
+  const double vlo = *std::min_element(lo.begin(), lo.end());
+  const double vhi = *std::max_element(hi.begin(), hi.end());
+  if (vlo > vhi)
     std::printf("value range:  all NaN\n");
   else
-    std::printf("value range:  %.10g .. %.10g (read in %.2f s)\n", lo, hi, secs);
+    std::printf("value range:  %.10g .. %.10g (read in %.2f s, %d threads)\n", vlo, vhi, secs,
+                workers);
 }
 
 }  // namespace
@@ -172,6 +208,9 @@ void add_info_command(CLI::App& app) {
                   "memory limit in GiB (default: 80% of available)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-range", args->no_range, "skip reading the voxels for the value range");
+  add_spacing_option(cmd, args->spacing);
+  cmd->add_flag("--skip-bad-slices", args->skip_bad_slices,
+                "folder stacks: leave out unreadable slices (each is named) instead of failing");
   cmd->callback([args] { run_info(*args); });
 }
 LFCVR_COMMAND(add_info_command);

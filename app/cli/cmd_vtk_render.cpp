@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/spacing_option.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/view.h"
@@ -33,6 +34,7 @@ namespace {
 struct RenderArgs {
   std::string stack;
   std::int64_t channel = 0, time = 0;
+  std::string spacing;  // --spacing X,Y,Z (empty: the file's)
   lfc::ViewParams view;
   std::string quality = "full";
   double lod = 0.0;  // 0: not given
@@ -117,6 +119,7 @@ void run_render(const RenderArgs& a) {
   lfc::io::ReadOptions opt;
   opt.channel = a.channel;
   opt.time = a.time;
+  apply_spacing(a.spacing, opt);
   const auto t_load = std::chrono::steady_clock::now();
   // Progress only for loads that take a while, every 10 %; in place on a terminal.
   int last_tenth = -1;
@@ -185,6 +188,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--channel,-c", args->channel, "channel to render")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--time,-t", args->time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  add_spacing_option(cmd, args->spacing);
   cmd->add_option("--azimuth", args->view.azimuth_deg, "degrees around the stack (z) axis")
       ->check(CLI::Range(-3600.0, 3600.0));
   cmd->add_option("--elevation", args->view.elevation_deg,

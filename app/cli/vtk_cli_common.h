@@ -21,6 +21,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli/spacing_option.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/view.h"
@@ -139,6 +140,7 @@ inline void add_view_options(CLI::App* cmd, lfc::ViewParams& v) {
 struct StackArgs {
   std::string stack;
   std::int64_t channel = 0, time = 0;
+  std::string spacing;  ///< --spacing X,Y,Z (empty: the file's)
   std::string preset = "green";
   bool quiet = false;
 };
@@ -149,6 +151,7 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
       ->check(CLI::ExistingPath);
   cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
   cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  add_spacing_option(cmd, a.spacing);
   cmd->add_option("--preset", a.preset, "transfer function: green, grey, fire, em")
       ->check(CLI::IsMember(lfc::scene::preset_names()))
       ->capture_default_str();
@@ -160,6 +163,7 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
   lfc::io::ReadOptions opt;
   opt.channel = a.channel;
   opt.time = a.time;
+  apply_spacing(a.spacing, opt);
   const auto t0 = Clock::now();
   lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
   const lfc::VolumeGrid& g = volume->grid();

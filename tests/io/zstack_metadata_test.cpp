@@ -47,14 +47,14 @@ TEST(ZStackMetadata, ImageJDescriptionIgnoresGarbageValues) {
 TEST(ZStackMetadata, OmeXmlWithPrefixesEntitiesAndComments) {
   const std::string xml =
       "<?xml version=\"1.0\"?><!-- <Pixels SizeX=\"999\"/> -->"
-      "<ome:OME xmlns:ome=\"x\"><ome:Image ID=\"Image:0\" Name=\"a &amp; b\">"
+      "<ome:OME xmlns:ome=\"x\" UUID=\"urn:uuid:root-1\"><ome:Image ID=\"Image:0\" Name=\"a &amp; b\">"
       "<ome:Pixels SizeX='174' SizeY=\"193\" SizeZ=\"7\" SizeC=\"2\" SizeT=\"3\" "
       "DimensionOrder=\"XYZTC\" Type=\"uint16\" PhysicalSizeX=\"0.065\" "
       "PhysicalSizeXUnit=\"&#181;m\" "
       "PhysicalSizeZ=\"300\" PhysicalSizeZUnit=\"nm\">"
       "<ome:Channel ID=\"c0\" SamplesPerPixel=\"1\"/>"
       "<ome:TiffData IFD=\"4\" FirstZ=\"1\" PlaneCount=\"2\"><ome:UUID FileName=\"f "
-      "&quot;1&quot;.tif\">u</ome:UUID></ome:TiffData>"
+      "&quot;1&quot;.tif\"> urn:uuid:a&amp;b </ome:UUID></ome:TiffData>"
       "<ome:TiffData/>"
       "</ome:Pixels></ome:Image><ome:Image ID=\"Image:1\"><ome:Pixels SizeX=\"1\" "
       "SizeY=\"1\"/></ome:Image></ome:OME>";
@@ -78,6 +78,8 @@ TEST(ZStackMetadata, OmeXmlWithPrefixesEntitiesAndComments) {
   EXPECT_EQ(m->tiff_data[0].first_z, 1);
   EXPECT_EQ(m->tiff_data[0].plane_count, 2);
   EXPECT_EQ(m->tiff_data[0].file_name, "f \"1\".tif");
+  EXPECT_EQ(m->tiff_data[0].uuid, "urn:uuid:a&b");  // the element's text, trimmed
+  EXPECT_EQ(m->root_uuid, "urn:uuid:root-1");
   EXPECT_FALSE(m->tiff_data[1].has_ifd);
 }
 
@@ -146,7 +148,26 @@ TEST(ZStackMetadata, OmeTiffDataPlaneCountDefaults) {
   one.file_name = "g.tif";
   m.tiff_data = {one};
   map = build_ome_plane_map(m, 1, "f.tif");
-  EXPECT_EQ(map.at(2, 0, 0), -2);
+  EXPECT_TRUE(map.in_other_file(map.index(2, 0, 0)));
+  EXPECT_EQ(map.other_file[map.index(2, 0, 0)], "g.tif");
+  EXPECT_EQ(map.at(2, 0, 0), 9);  // the IFD in that file
+  // The same TiffData whose UUID is the root UUID is this file, whatever its FileName.
+  one.uuid = "urn:uuid:1234";
+  m.root_uuid = "urn:uuid:1234";
+  m.tiff_data = {one};
+  map = build_ome_plane_map(m, 1, "renamed.tif");
+  EXPECT_FALSE(map.in_other_file(map.index(2, 0, 0)));
+  EXPECT_EQ(map.at(2, 0, 0), 9);
+  // A UUID of another file means another file even when the FileName matches.
+  one.uuid = "urn:uuid:5678";
+  one.file_name = "f.tif";
+  m.tiff_data = {one};
+  map = build_ome_plane_map(m, 1, "f.tif");
+  EXPECT_TRUE(map.in_other_file(map.index(2, 0, 0)));
+  EXPECT_EQ(map.other_uuid[map.index(2, 0, 0)], "urn:uuid:5678");
+  one.uuid.clear();
+  one.file_name.clear();
+  m.root_uuid.clear();
   // A huge PlaneCount is clipped to the declared planes.
   OmeTiffData many;
   many.has_plane_count = true;

@@ -155,6 +155,12 @@ class XmlScanner {
  public:
   explicit XmlScanner(const std::string& text) : s_(text) {}
 
+  // Text between the tag just read and the next one, entities decoded, spaces trimmed.
+  std::string text() const {
+    const auto lt = s_.find('<', pos_);
+    return trim(decode_entities(s_.substr(pos_, (lt == std::string::npos ? s_.size() : lt) - pos_)));
+  }
+
   // Next element tag; false at the end. Comments, CDATA, declarations and processing
   // instructions are skipped; text content is ignored.
   bool next(XmlTag& tag) {
@@ -327,7 +333,10 @@ std::optional<OmeMeta> parse_ome_xml(const std::string& text) {
   bool in_tiffdata = false;
   OmeMeta m;
   while (scan.next(tag)) {
-    if (tag.name == "OME" && !tag.closing) seen_ome = true;
+    if (tag.name == "OME" && !tag.closing && !seen_ome) {
+      seen_ome = true;
+      if (const auto* v = tag.attr("UUID")) m.root_uuid = trim(*v);
+    }
     if (!seen_ome) continue;
     if (tag.name == "Image") {
       if (!tag.closing) {
@@ -382,6 +391,7 @@ std::optional<OmeMeta> parse_ome_xml(const std::string& text) {
       in_tiffdata = !tag.self_closing;
     } else if (tag.name == "UUID" && !tag.closing && in_tiffdata && !m.tiff_data.empty()) {
       if (const auto* v = tag.attr("FileName")) m.tiff_data.back().file_name = *v;
+      if (!tag.self_closing) m.tiff_data.back().uuid = scan.text();
     }
   }
   if (!seen_ome) return std::nullopt;
@@ -434,20 +444,29 @@ OmePlaneMap build_ome_plane_map(const OmeMeta& meta, std::int64_t channels_in_pa
     auto v = [&](char d) { return d == 'Z' ? z : d == 'C' ? c : t; };
     return v(d0) + n_of(d0) * (v(d1) + n_of(d1) * v(d2));
   };
-  auto store = [&](std::int64_t order_pos, std::int64_t ifd, const std::string& file) {
+  // The root UUID identifies this file whatever it is called now; a FileName is only
+  // compared when there are no UUIDs to compare.
+  auto in_this_file = [&](const OmeTiffData& td) {
+    if (!td.uuid.empty() && !meta.root_uuid.empty()) return td.uuid == meta.root_uuid;
+    return td.file_name.empty() || td.file_name == this_file;
+  };
+  auto store = [&](std::int64_t order_pos, std::int64_t ifd, const OmeTiffData* td) {
     std::int64_t z = 0, c = 0, t = 0;
     to_zct(order_pos, z, c, t);
-    const std::size_t i = std::size_t(z + map.size_z * (c + map.size_c * t));
-    const bool other = !file.empty() && file != this_file;
-    map.ifd[i] = other ? -2 : ifd;
-    if (other) {
-      if (map.other_file.size() != map.ifd.size()) map.other_file.resize(map.ifd.size());
-      map.other_file[i] = file;
+    const std::size_t i = map.index(z, c, t);
+    map.ifd[i] = ifd;
+    if (td && !in_this_file(*td)) {
+      if (map.other_file.empty()) {
+        map.other_file.resize(map.ifd.size());
+        map.other_uuid.resize(map.ifd.size());
+      }
+      map.other_file[i] = td->file_name;
+      map.other_uuid[i] = td->uuid;
     }
   };
 
   if (meta.tiff_data.empty()) {
-    for (std::int64_t p = 0; p < planes; ++p) store(p, p, "");
+    for (std::int64_t p = 0; p < planes; ++p) store(p, p, nullptr);
     return map;
   }
   for (const OmeTiffData& td : meta.tiff_data) {
@@ -456,7 +475,7 @@ OmePlaneMap build_ome_plane_map(const OmeMeta& meta, std::int64_t channels_in_pa
     const std::int64_t start = from_zct(td.first_z, td.first_c, td.first_t);
     std::int64_t count = td.has_plane_count ? td.plane_count : (td.has_ifd ? 1 : planes - start);
     count = std::min(count, planes - start);
-    for (std::int64_t k = 0; k < count; ++k) store(start + k, td.ifd + k, td.file_name);
+    for (std::int64_t k = 0; k < count; ++k) store(start + k, td.ifd + k, &td);
   }
   return map;
 }

@@ -30,6 +30,7 @@ struct OmeTiffData {
   std::int64_t ifd = 0, first_z = 0, first_c = 0, first_t = 0, plane_count = 0;
   bool has_ifd = false, has_plane_count = false;
   std::string file_name;  ///< UUID FileName, empty when absent
+  std::string uuid;       ///< the UUID element's text ("urn:uuid:..."), empty when absent
 };
 
 /// The first OME Image's Pixels element.
@@ -42,25 +43,36 @@ struct OmeMeta {
   std::int64_t samples_per_pixel = 1;  ///< of the first Channel
   std::vector<OmeTiffData> tiff_data;
   std::int64_t image_count = 0;  ///< Image elements (series) in the document
+  std::string root_uuid;         ///< the OME element's UUID: this file's identity
 };
 
 /// Parses OME-XML; nullopt when the text has no OME root element. Throws lfc::Error (without
 /// file name) when the OME document lacks a usable Pixels element.
 std::optional<OmeMeta> parse_ome_xml(const std::string& text);
 
-/// Plane lookup for an OME stack: IFD of plane (z, c, t), or -1 when no IFD is given,
-/// -2 when the plane lives in another file (whose name goes to `other_file`).
+/// Plane lookup for an OME stack: IFD of plane (z, c, t), or -1 when no IFD is given.
+/// A plane stored in another file of a multi-file set has its IFD in that file, and
+/// `other_file` / `other_uuid` (empty for planes of this file) name that file.
 struct OmePlaneMap {
   std::int64_t size_z = 1, size_c = 1, size_t = 1;
-  std::vector<std::int64_t> ifd;  ///< indexed by z + size_z * (c + size_c * t)
-  std::vector<std::string> other_file;
+  std::vector<std::int64_t> ifd;        ///< indexed by z + size_z * (c + size_c * t)
+  std::vector<std::string> other_file;  ///< empty, or one entry per plane
+  std::vector<std::string> other_uuid;  ///< as other_file
+  std::size_t index(std::int64_t z, std::int64_t c, std::int64_t t) const {
+    return std::size_t(z + size_z * (c + size_c * t));
+  }
   std::int64_t at(std::int64_t z, std::int64_t c, std::int64_t t) const {
-    return ifd[std::size_t(z + size_z * (c + size_c * t))];
+    return ifd[index(z, c, t)];
+  }
+  bool in_other_file(std::size_t i) const {
+    return !other_file.empty() && (!other_file[i].empty() || !other_uuid[i].empty());
   }
 };
 
 /// Builds the plane map. `channels_in_pages` is SizeC divided by the samples per pixel
-/// (channels stored as samples share a page). `this_file` is the basename of the file.
+/// (channels stored as samples share a page). A TiffData is in this file when its UUID is
+/// the document's root UUID, whatever its FileName says (files get renamed); without UUIDs
+/// to compare, when its FileName is absent or `this_file` (the file's basename).
 /// Throws lfc::Error on an invalid DimensionOrder or sizes.
 OmePlaneMap build_ome_plane_map(const OmeMeta& meta, std::int64_t channels_in_pages,
                                 const std::string& this_file);

@@ -1,13 +1,16 @@
 #include "vtklfc/io/zstack_reader.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -15,6 +18,7 @@
 #include <tiffio.h>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/worker_pool.h"
 #include "vtklfc/io/zstack_metadata.h"
 #include "vtklfc/io/zstack_tiff.h"
 
@@ -73,7 +77,7 @@ std::string fmt_real(double v) {
 }
 
 struct PlaneRef {
-  std::int64_t file = 0;  // index into files (folder) or 0
+  std::int64_t file = 0;  // index into Impl::sources
   std::int64_t page = 0;  // IFD index in that file
   bool contiguous = false;
   std::uint64_t offset = 0;  // ImageJ contiguous layout
@@ -117,10 +121,6 @@ std::string description_of(TIFF* tif) {
   return desc;
 }
 
-bool is_tiff_magic(const unsigned char m[4]) {
-  return (m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0) ||
-         (m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43));
-}
 
 }  // namespace
 
@@ -144,7 +144,73 @@ const char* to_string(Flavour f) {
   return "?";
 }
 
+namespace {
+
+template <typename T>
+void subsample(const T* src, std::int64_t nx, std::int64_t ny, std::int64_t step, T* dst) {
+  const std::int64_t ox = (nx + step - 1) / step, oy = (ny + step - 1) / step;
+  for (std::int64_t y = 0; y < oy; ++y)
+    for (std::int64_t x = 0; x < ox; ++x) dst[y * ox + x] = src[(y * step) * nx + x * step];
+}
+
+template <typename T>
+void accumulate(const T* src, std::int64_t nx, std::int64_t ny, std::int64_t step, double* acc) {
+  const std::int64_t ox = (nx + step - 1) / step;
+  for (std::int64_t y = 0; y < ny; ++y) {
+    double* row = acc + (y / step) * ox;
+    const T* s = src + y * nx;
+    for (std::int64_t x = 0; x < nx; ++x) row[x / step] += double(s[x]);
+  }
+}
+
+template <typename T>
+void store_average(const double* acc, std::int64_t nx, std::int64_t ny, std::int64_t step,
+                   std::int64_t nzb, T* dst) {
+  const std::int64_t ox = (nx + step - 1) / step, oy = (ny + step - 1) / step;
+  for (std::int64_t y = 0; y < oy; ++y) {
+    const std::int64_t by = std::min(step, ny - y * step);
+    for (std::int64_t x = 0; x < ox; ++x) {
+      const std::int64_t bx = std::min(step, nx - x * step);
+      const double v = acc[y * ox + x] / double(bx * by * nzb);
+      if constexpr (std::is_floating_point_v<T>)
+        dst[y * ox + x] = T(v);
+      else
+        dst[y * ox + x] = T(std::llround(v));  // the mean lies within T's range
+    }
+  }
+}
+
+template <typename F>
+void dispatch(VoxelType t, F&& f) {
+  switch (t) {
+    case VoxelType::UInt8:
+      return f(std::uint8_t{});
+    case VoxelType::Int8:
+      return f(std::int8_t{});
+    case VoxelType::UInt16:
+      return f(std::uint16_t{});
+    case VoxelType::Int16:
+      return f(std::int16_t{});
+    case VoxelType::UInt32:
+      return f(std::uint32_t{});
+    case VoxelType::Int32:
+      return f(std::int32_t{});
+    case VoxelType::Float32:
+      return f(float{});
+  }
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------------------------------
+
+// Per-thread decoding state: a libtiff handle is never shared between threads.
+struct SliceDecoder {
+  std::unique_ptr<TiffFile> file;
+  std::int64_t open_index = -1;
+  std::vector<std::uint8_t> scratch, page;
+  std::vector<double> acc;
+};
 
 struct StackReader::Impl {
   ReadOptions opt;
@@ -155,25 +221,38 @@ struct StackReader::Impl {
   std::vector<PlaneRef> planes;  // full-resolution z -> where it is stored
   SampleSelect sel;
 
-  std::unique_ptr<TiffFile> file;
-  std::int64_t open_index = -1;
-  std::vector<std::uint8_t> scratch, page;
-  std::vector<double> acc;
+  // The files planes point into (PlaneRef::file), and for each the handle that walked its
+  // page chain at probe time (null for single-page folder slices): decoders open their own
+  // handles and take the chain from it.
+  std::vector<std::string> sources;
+  std::vector<std::unique_ptr<TiffFile>> chains;
+  SliceDecoder main;  // read_slice's
+  // libtiff warnings that do not change decoding, with how many pages or slices gave them.
+  std::vector<std::pair<std::string, std::int64_t>> warnings;
 
   std::uint64_t max_alloc() const { return std::min<std::uint64_t>(limit, std::uint64_t(1) << 30); }
 
   void probe(const std::string& path);
   void probe_file(const std::string& path);
   void probe_folder(const std::string& path);
+  void check_folder_slice(const std::string& path, bool first);
   void finish_probe();
   void select_imagej(TiffFile& f, const detail::ImageJMeta& ij);
   void select_ome(TiffFile& f, const detail::OmeMeta& ome);
+  std::int64_t add_set_file(const std::string& from, const std::string& name,
+                            const std::string& uuid);
   void select_plain(TiffFile& f);
   void check_channel_time();
+  void check_pages(TiffFile& f, std::int64_t source);
+  void keep_warnings(const std::string& where, const std::vector<std::string>& w);
+  void calibrate_uncalibrated_or_override();
 
-  TiffFile& open_file(std::int64_t index);
-  void decode_plane(std::int64_t z, void* dst);
-  void read_slice(std::int64_t z, void* dst);
+  int thread_count() const;
+  std::uint64_t working_bytes() const;
+  TiffFile& open_file(SliceDecoder& d, std::int64_t index);
+  void decode_plane(SliceDecoder& d, std::int64_t z, void* dst);
+  void read_slice(SliceDecoder& d, std::int64_t z, void* dst);
+  void parallel_slices(const std::function<void(SliceDecoder&, int, std::int64_t)>& body);
 };
 
 void StackReader::Impl::probe(const std::string& path) {
@@ -183,6 +262,10 @@ void StackReader::Impl::probe(const std::string& path) {
                 std::to_string(opt.step_xy) + ", " + std::to_string(opt.step_z) + ")");
   if (opt.channel < 0 || opt.time < 0 || opt.sample < 0)
     throw Error(path + ": channel, time and sample must not be negative");
+  if (opt.spacing)
+    for (int a = 0; a < 3; ++a)
+      if (!((*opt.spacing)[a] > 0.0) || !std::isfinite((*opt.spacing)[a]))
+        throw Error(path + ": the spacing given must be three positive numbers");
   limit = opt.memory_limit ? opt.memory_limit : default_memory_limit();
   sel.luminance = opt.sample_choice == SampleChoice::Luminance;
   sel.index = int(std::min<std::int64_t>(opt.sample, 1 << 20));
@@ -196,10 +279,42 @@ void StackReader::Impl::probe(const std::string& path) {
   finish_probe();
 }
 
+void StackReader::Impl::keep_warnings(const std::string& where, const std::vector<std::string>& w) {
+  for (const std::string& msg : w) {
+    if (detail::warning_changes_decoding(msg))
+      throw Error(where + ": libtiff: " + msg +
+                  " (the pixel data would not be what the file holds; refused)");
+    auto it = std::find_if(warnings.begin(), warnings.end(),
+                           [&](const auto& kv) { return kv.first == msg; });
+    if (it == warnings.end())
+      warnings.emplace_back(msg, 1);
+    else
+      ++it->second;
+  }
+}
+
+// Every page a plane is read from: no decode-changing warning, and data in the file for
+// its declared size. Pages that are not read only contribute their warnings as notes.
+void StackReader::Impl::check_pages(TiffFile& f, std::int64_t source) {
+  std::vector<char> used(std::size_t(f.pages()), 0);
+  for (const PlaneRef& p : planes)
+    if (p.file == source && !p.contiguous && p.page < f.pages()) used[std::size_t(p.page)] = 1;
+  for (std::int64_t page = 0; page < f.pages(); ++page) {
+    const std::string where = f.path() + ": page " + std::to_string(page);
+    if (!used[std::size_t(page)]) {
+      for (const std::string& w : f.page_warnings(page))
+        if (!detail::warning_changes_decoding(w)) keep_warnings(where, {w});
+      continue;
+    }
+    keep_warnings(where, f.page_warnings(page));
+    detail::check_page_fillable(f, page, format);
+  }
+}
+
 void StackReader::Impl::probe_file(const std::string& path) {
-  file = std::make_unique<TiffFile>(path, max_alloc());
-  open_index = 0;
-  TiffFile& f = *file;
+  sources = {path};
+  chains.push_back(std::make_unique<TiffFile>(path, max_alloc()));
+  TiffFile& f = *chains[0];
   std::string stop;
   const std::int64_t pages = f.count_pages(kMaxPages, stop);
   if (!stop.empty())
@@ -227,6 +342,7 @@ void StackReader::Impl::probe_file(const std::string& path) {
   } else {
     select_plain(f);
   }
+  for (std::size_t s = 0; s < chains.size(); ++s) check_pages(*chains[s], std::int64_t(s));
 }
 
 void StackReader::Impl::select_plain(TiffFile& f) {
@@ -257,8 +373,33 @@ void StackReader::Impl::select_plain(TiffFile& f) {
                          (resunit == RESUNIT_CENTIMETER ? "cm"
                           : resunit == RESUNIT_INCH     ? "inch"
                                                         : "unit") +
-                         ") ignored: a plain TIFF has no z spacing; spacing is 1 pixel");
+                         ") ignored: a plain TIFF has no z spacing");
   }
+}
+
+// ImageJ's x/y calibration is 1/XResolution in the unit= of its description. Without a
+// unit there, the ResolutionUnit tag names it; without resolution tags the stack is
+// uncalibrated (1 pixel per voxel, as Fiji shows it), never "1 inch".
+static void calibrate_imagej(StackInfo& info, TIFF* tif, const detail::ImageJMeta& ij,
+                             const char* what) {
+  float xres = 0.0f;
+  const bool has_res = TIFFGetField(tif, TIFFTAG_XRESOLUTION, &xres) && xres > 0.0f &&
+                       std::isfinite(xres);
+  std::string unit = ij.unit;
+  if (unit.empty() || unit == "pixel" || unit == "pixels") {
+    std::uint16_t resunit = RESUNIT_NONE;
+    TIFFGetField(tif, TIFFTAG_RESOLUTIONUNIT, &resunit);
+    unit = !has_res                        ? "pixel"
+           : resunit == RESUNIT_INCH       ? "inch"
+           : resunit == RESUNIT_CENTIMETER ? "cm"
+                                           : "pixel";
+  }
+  glm::dvec3 sp(resolution_spacing(tif, TIFFTAG_XRESOLUTION),
+                resolution_spacing(tif, TIFFTAG_YRESOLUTION), ij.spacing > 0 ? ij.spacing : 1.0);
+  if (ij.spacing <= 0 && info.nz > 1 && unit != "pixel")
+    info.notes.push_back(std::string("no z spacing in ") + what + ": 1 " + unit +
+                         " assumed (ImageJ's default)");
+  set_calibration(info, sp, unit, unit, unit);
 }
 
 void StackReader::Impl::select_imagej(TiffFile& f, const detail::ImageJMeta& ij) {
@@ -324,26 +465,46 @@ void StackReader::Impl::select_imagej(TiffFile& f, const detail::ImageJMeta& ij)
       planes.push_back({0, 0, true, offsets[0] + idx * plane});
     }
   }
+  calibrate_imagej(info, f.tif(), ij, "the ImageJ metadata");
+}
 
-  // Calibration: x/y from the resolution tags, z from spacing=, all in ImageJ's unit.
-  std::string unit = ij.unit;
-  if (unit.empty() || unit == "pixel" || unit == "pixels") {
-    std::uint16_t resunit = RESUNIT_NONE;
-    TIFFGetFieldDefaulted(f.tif(), TIFFTAG_RESOLUTIONUNIT, &resunit);
-    unit = resunit == RESUNIT_INCH ? "inch" : resunit == RESUNIT_CENTIMETER ? "cm" : "pixel";
+// A file of a multi-file OME-TIFF set, found beside `from` by its FileName and checked to
+// carry the UUID the set names. Returns its index in sources.
+std::int64_t StackReader::Impl::add_set_file(const std::string& from, const std::string& name,
+                                             const std::string& uuid) {
+  const std::string what = "a multi-file OME-TIFF set: planes are stored in " +
+                           (name.empty() ? std::string("another file") : name) +
+                           (uuid.empty() ? "" : " (" + uuid + ")");
+  if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..")
+    throw Error(from + ": " + what + ", whose name the metadata does not give");
+  const std::string path = (fs::path(from).parent_path() / name).string();
+  for (std::size_t i = 0; i < sources.size(); ++i)
+    if (sources[i] == path) return std::int64_t(i);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw Error(from + ": " + what + ", which is not beside this file (" + path + ")");
+  auto f = std::make_unique<TiffFile>(path, max_alloc());
+  std::string stop;
+  f->count_pages(kMaxPages, stop);
+  if (!uuid.empty()) {
+    std::optional<detail::OmeMeta> other;
+    try {
+      other = detail::parse_ome_xml(description_of(f->tif()));
+    } catch (const Error&) {
+    }
+    const std::string theirs = other ? other->root_uuid : "";
+    if (theirs != uuid)
+      throw Error(path + ": is not the file of the set " + from + " names (its UUID is " +
+                  (theirs.empty() ? std::string("absent") : theirs) + ", " + uuid + " expected)");
   }
-  glm::dvec3 sp(resolution_spacing(f.tif(), TIFFTAG_XRESOLUTION),
-                resolution_spacing(f.tif(), TIFFTAG_YRESOLUTION),
-                ij.spacing > 0 ? ij.spacing : 1.0);
-  if (ij.spacing <= 0 && info.nz > 1 && unit != "pixel")
-    info.notes.push_back("no z spacing in the ImageJ metadata: 1 " + unit +
-                         " assumed (ImageJ's default)");
-  set_calibration(info, sp, unit, unit, unit);
+  sources.push_back(path);
+  chains.push_back(std::move(f));
+  return std::int64_t(sources.size()) - 1;
 }
 
 void StackReader::Impl::select_ome(TiffFile& f, const detail::OmeMeta& ome) {
   info.flavour = Flavour::OME;
-  const std::string& path = f.path();
+  const std::string path = f.path();
   info.dimension_order = ome.dimension_order;
   if (ome.size_x != format.width || ome.size_y != format.height)
     throw Error(path + ": OME-XML says " + std::to_string(ome.size_x) + " x " +
@@ -365,19 +526,25 @@ void StackReader::Impl::select_ome(TiffFile& f, const detail::OmeMeta& ome) {
   info.nz = ome.size_z;
   check_channel_time();
   for (std::int64_t k = 0; k < info.nz; ++k) {
-    const std::int64_t ifd = map.at(k, opt.channel, opt.time);
-    const std::size_t i = std::size_t(k + map.size_z * (opt.channel + map.size_c * opt.time));
-    if (ifd == -2)
-      throw Error(path + ": plane z=" + std::to_string(k) + " is stored in another file (" +
-                  map.other_file[i] + "): multi-file OME-TIFF is not supported");
+    const std::size_t i = map.index(k, opt.channel, opt.time);
+    const std::int64_t ifd = map.ifd[i];
     if (ifd < 0)
       throw Error(path + ": OME-XML gives no IFD for plane z=" + std::to_string(k) +
                   " c=" + std::to_string(opt.channel) + " t=" + std::to_string(opt.time));
-    if (ifd >= info.pages)
-      throw Error(path + ": OME-XML puts plane z=" + std::to_string(k) + " in IFD " +
-                  std::to_string(ifd) + ", but the file has " + std::to_string(info.pages) +
+    const std::int64_t source =
+        map.in_other_file(i) ? add_set_file(path, map.other_file[i], map.other_uuid[i]) : 0;
+    const TiffFile& holder = *chains[std::size_t(source)];
+    if (ifd >= holder.pages())
+      throw Error(holder.path() + ": OME-XML puts plane z=" + std::to_string(k) + " in IFD " +
+                  std::to_string(ifd) + ", but the file has " + std::to_string(holder.pages()) +
                   " pages");
-    planes.push_back({0, ifd, false, 0});
+    planes.push_back({source, ifd, false, 0});
+  }
+  if (sources.size() > 1) {
+    info.files = sources;
+    info.notes.push_back("multi-file OME-TIFF set: planes read from " +
+                         std::to_string(sources.size()) + " files beside " +
+                         fs::path(path).filename().string());
   }
   static const char* expected[] = {"uint8", "int8", "uint16", "int16", "uint32", "int32", "float"};
   const char* mine = to_string(format.out_type);
@@ -406,6 +573,58 @@ void StackReader::Impl::check_channel_time() {
                 (info.frames == 1 ? " frame)" : " frames)"));
 }
 
+// A folder's slices are its files named like TIFFs; anything else there is not a slice.
+static bool has_tiff_extension(const std::string& name) {
+  const auto dot = name.rfind('.');
+  if (dot == std::string::npos) return false;
+  std::string ext = name.substr(dot + 1);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == "tif" || ext == "tiff" || ext == "btf" || ext == "tf8" || ext == "tf2";
+}
+
+// One member of a folder: a readable single-image TIFF of the first member's format whose
+// data the file holds. Throws lfc::Error naming the member.
+void StackReader::Impl::check_folder_slice(const std::string& path, bool first) {
+  TiffFile f(path, max_alloc());
+  std::vector<std::string> w = f.take_warnings();
+  if (!TIFFLastDirectory(f.tif())) {
+    // A folder slice is one image: a second full-resolution page would be silently lost.
+    std::string stop;
+    const std::int64_t n = f.count_pages(64, stop);
+    w = f.page_warnings(0);
+    std::int64_t full = 0;
+    for (std::int64_t p = 0; p < n; ++p) {
+      f.go_to_page(p);
+      std::uint32_t sub = 0;
+      TIFFGetFieldDefaulted(f.tif(), TIFFTAG_SUBFILETYPE, &sub);
+      if (!(sub & FILETYPE_REDUCEDIMAGE)) ++full;
+    }
+    if (full > 1)
+      throw Error(path + ": has " + std::to_string(full) +
+                  " pages; a folder stack needs single-slice TIFFs");
+    f.go_to_page(0);
+  }
+  const PageFormat pf = detail::read_page_format(f, 0);
+  if (first) {
+    format = pf;
+    format_source = path;
+    info.bigtiff = f.bigtiff();
+    info.big_endian = f.big_endian();
+    const std::string desc = description_of(f.tif());
+    if (auto ij = detail::parse_imagej_description(desc)) {
+      info.flavour = Flavour::ImageJ;
+      calibrate_imagej(info, f.tif(), *ij, "the slices' ImageJ metadata");
+    } else {
+      info.flavour = Flavour::Plain;
+    }
+  } else if (!pf.same_samples(format) || pf.out_type != format.out_type) {
+    throw Error(path + ": slice is " + pf.describe() + ", expected " + format.describe() +
+                " as in " + format_source);
+  }
+  keep_warnings(path, w);  // a decode-changing warning refuses the slice
+  detail::check_page_fillable(f, 0, format);
+}
+
 void StackReader::Impl::probe_folder(const std::string& path) {
   info.is_folder = true;
   std::error_code ec;
@@ -415,48 +634,67 @@ void StackReader::Impl::probe_folder(const std::string& path) {
   for (; it != fs::directory_iterator(); it.increment(ec)) {
     if (ec) throw Error(path + ": cannot list the folder: " + ec.message());
     const fs::path p = it->path();
-    std::error_code ec2;
-    if (!fs::is_regular_file(p, ec2)) continue;
     const std::string name = p.filename().string();
-    if (name.empty() || name[0] == '.') continue;
-    std::ifstream in(p, std::ios::binary);
-    if (!in) throw Error(p.string() + ": cannot open: " + std::strerror(errno));
-    unsigned char m[4] = {0, 0, 0, 0};
-    in.read(reinterpret_cast<char*>(m), 4);
-    if (in.gcount() == 4 && is_tiff_magic(m)) names.push_back(name);
+    if (name.empty() || name[0] == '.' || !has_tiff_extension(name)) continue;
+    std::error_code ec2;
+    if (fs::is_directory(p, ec2)) continue;
+    names.push_back(name);
   }
-  if (names.empty()) throw Error(path + ": the folder holds no TIFF files");
+  if (names.empty()) throw Error(path + ": the folder holds no TIFF files (*.tif, *.tiff)");
   std::sort(names.begin(), names.end(), detail::natural_less);
-  for (const auto& n : names) info.files.push_back((fs::path(path) / n).string());
+  for (const auto& n : names) {
+    const std::string file = (fs::path(path) / n).string();
+    try {
+      check_folder_slice(file, info.files.empty());
+    } catch (const Error& e) {
+      if (!opt.skip_bad_slices) throw;
+      info.skipped.push_back(file);
+      if (info.skipped.size() <= 10)
+        info.notes.push_back(std::string("skipped bad slice ") + e.what());
+      continue;
+    }
+    info.files.push_back(file);
+  }
+  if (info.skipped.size() > 10)
+    info.notes.push_back("skipped " + std::to_string(info.skipped.size() - 10) +
+                         " more bad slices");
+  if (!info.skipped.empty())
+    info.notes.push_back(std::to_string(info.skipped.size()) + " of " +
+                         std::to_string(names.size()) +
+                         " slices skipped as unreadable: z counts only the others");
+  if (info.files.empty()) throw Error(path + ": the folder holds no readable TIFF slice");
+  sources = info.files;
+  chains.resize(sources.size());
   info.pages = std::int64_t(info.files.size());
-
-  file = std::make_unique<TiffFile>(info.files[0], max_alloc());
-  open_index = 0;
-  TiffFile& f = *file;
-  info.bigtiff = f.bigtiff();
-  info.big_endian = f.big_endian();
-  format = detail::read_page_format(f, 0);
-  format_source = info.files[0];
-  info.nz = std::int64_t(info.files.size());
+  info.nz = info.pages;
   check_channel_time();
   for (std::int64_t i = 0; i < info.nz; ++i) planes.push_back({i, 0, false, 0});
-  const std::string desc = description_of(f.tif());
-  if (auto ij = detail::parse_imagej_description(desc)) {
-    info.flavour = Flavour::ImageJ;
-    std::string unit = ij->unit.empty() ? "pixel" : ij->unit;
-    glm::dvec3 sp(resolution_spacing(f.tif(), TIFFTAG_XRESOLUTION),
-                  resolution_spacing(f.tif(), TIFFTAG_YRESOLUTION),
-                  ij->spacing > 0 ? ij->spacing : 1.0);
-    if (ij->spacing <= 0 && unit != "pixel")
-      info.notes.push_back("no z spacing in the slices' ImageJ metadata: 1 " + unit + " assumed");
-    set_calibration(info, sp, unit, unit, unit);
-  } else {
-    info.flavour = Flavour::Plain;
+}
+
+void StackReader::Impl::calibrate_uncalibrated_or_override() {
+  info.calibrated = info.unit != "pixel" || info.spacing != glm::dvec3(1.0);
+  if (opt.spacing) {
+    char was[160];
+    std::snprintf(was, sizeof was, "%.6g x %.6g x %.6g %s", info.spacing.x, info.spacing.y,
+                  info.spacing.z, info.unit.c_str());
+    info.notes.push_back(std::string("spacing set by the caller; the file's is ") +
+                         (info.calibrated ? was : "uncalibrated"));
+    info.spacing = *opt.spacing;
+    info.unit = "micron";
+    info.calibrated = true;
+  } else if (!info.calibrated) {
+    info.notes.push_back(
+        "uncalibrated: no resolution tags and no ImageJ or OME spacing, so 1 unit per voxel "
+        "(give the spacing with --spacing X,Y,Z)");
   }
 }
 
 void StackReader::Impl::finish_probe() {
   const PageFormat& f = format;
+  for (const auto& [msg, count] : warnings)
+    info.notes.push_back("libtiff warning: " + msg +
+                         (count > 1 ? " (" + std::to_string(count) + " pages)" : ""));
+  calibrate_uncalibrated_or_override();
   info.nx = f.width;
   info.ny = f.height;
   info.samples_per_pixel = f.samples;
@@ -528,38 +766,22 @@ void StackReader::Impl::finish_probe() {
                 ", over the memory limit of " + detail::human_bytes(limit));
 }
 
-TiffFile& StackReader::Impl::open_file(std::int64_t index) {
-  if (index == open_index && file) return *file;
-  file.reset();
-  open_index = -1;
-  const std::string& path = info.files[std::size_t(index)];
-  auto f = std::make_unique<TiffFile>(path, max_alloc());
-  std::string stop;
-  // A folder slice is one image: a second full-resolution page would be silently lost.
-  if (!TIFFLastDirectory(f->tif())) {
-    const std::int64_t n = f->count_pages(64, stop);
-    std::int64_t full = 0;
-    for (std::int64_t p = 0; p < n; ++p) {
-      f->go_to_page(p);
-      std::uint32_t sub = 0;
-      TIFFGetFieldDefaulted(f->tif(), TIFFTAG_SUBFILETYPE, &sub);
-      if (!(sub & FILETYPE_REDUCEDIMAGE)) ++full;
-    }
-    if (full > 1)
-      throw Error(path + ": has " + std::to_string(full) +
-                  " pages; a folder stack needs single-slice TIFFs");
-    f->go_to_page(0);
-  }
-  file = std::move(f);
-  open_index = index;
-  return *file;
+TiffFile& StackReader::Impl::open_file(SliceDecoder& d, std::int64_t index) {
+  if (index == d.open_index && d.file) return *d.file;
+  d.file.reset();
+  d.open_index = -1;
+  auto f = std::make_unique<TiffFile>(sources[std::size_t(index)], max_alloc());
+  if (const auto& chain = chains[std::size_t(index)]) f->adopt_pages(*chain);
+  d.file = std::move(f);
+  d.open_index = index;
+  return *d.file;
 }
 
-void StackReader::Impl::decode_plane(std::int64_t z, void* dst) {
+void StackReader::Impl::decode_plane(SliceDecoder& d, std::int64_t z, void* dst) {
   const PlaneRef& p = planes[std::size_t(z)];
-  TiffFile& f = info.is_folder ? open_file(p.file) : *file;
+  TiffFile& f = open_file(d, p.file);
   if (p.contiguous) {
-    detail::decode_contiguous_plane(f, format, sel, p.offset, dst, scratch);
+    detail::decode_contiguous_plane(f, format, sel, p.offset, dst, d.scratch);
     return;
   }
   f.go_to_page(p.page);
@@ -572,102 +794,131 @@ void StackReader::Impl::decode_plane(std::int64_t z, void* dst) {
     throw Error(f.path() + ": page " + std::to_string(p.page) + " is " + pf.describe() +
                 ", expected " + format.describe() + " as " + format_source);
   }
-  detail::decode_page(f, pf, sel, dst, scratch, limit);
+  detail::decode_page(f, pf, sel, dst, d.scratch, limit);
 }
 
-namespace {
-
-template <typename T>
-void subsample(const T* src, std::int64_t nx, std::int64_t ny, std::int64_t step, T* dst) {
-  const std::int64_t ox = (nx + step - 1) / step, oy = (ny + step - 1) / step;
-  for (std::int64_t y = 0; y < oy; ++y)
-    for (std::int64_t x = 0; x < ox; ++x) dst[y * ox + x] = src[(y * step) * nx + x * step];
-}
-
-template <typename T>
-void accumulate(const T* src, std::int64_t nx, std::int64_t ny, std::int64_t step, double* acc) {
-  const std::int64_t ox = (nx + step - 1) / step;
-  for (std::int64_t y = 0; y < ny; ++y) {
-    double* row = acc + (y / step) * ox;
-    const T* s = src + y * nx;
-    for (std::int64_t x = 0; x < nx; ++x) row[x / step] += double(s[x]);
-  }
-}
-
-template <typename T>
-void store_average(const double* acc, std::int64_t nx, std::int64_t ny, std::int64_t step,
-                   std::int64_t nzb, T* dst) {
-  const std::int64_t ox = (nx + step - 1) / step, oy = (ny + step - 1) / step;
-  for (std::int64_t y = 0; y < oy; ++y) {
-    const std::int64_t by = std::min(step, ny - y * step);
-    for (std::int64_t x = 0; x < ox; ++x) {
-      const std::int64_t bx = std::min(step, nx - x * step);
-      const double v = acc[y * ox + x] / double(bx * by * nzb);
-      if constexpr (std::is_floating_point_v<T>)
-        dst[y * ox + x] = T(v);
-      else
-        dst[y * ox + x] = T(std::llround(v));  // the mean lies within T's range
-    }
-  }
-}
-
-template <typename F>
-void dispatch(VoxelType t, F&& f) {
-  switch (t) {
-    case VoxelType::UInt8:
-      return f(std::uint8_t{});
-    case VoxelType::Int8:
-      return f(std::int8_t{});
-    case VoxelType::UInt16:
-      return f(std::uint16_t{});
-    case VoxelType::Int16:
-      return f(std::int16_t{});
-    case VoxelType::UInt32:
-      return f(std::uint32_t{});
-    case VoxelType::Int32:
-      return f(std::int32_t{});
-    case VoxelType::Float32:
-      return f(float{});
-  }
-}
-
-}  // namespace
-
-void StackReader::Impl::read_slice(std::int64_t z, void* dst) {
+void StackReader::Impl::read_slice(SliceDecoder& d, std::int64_t z, void* dst) {
   LFC_CHECK_MSG(z >= 0 && z < info.grid.nz, "slice " << z << " outside 0.." << info.grid.nz - 1);
   const std::int64_t nx = info.nx, ny = info.ny, kxy = opt.step_xy, kz = opt.step_z;
   const bool average = opt.reduction == Reduction::Average && (kxy > 1 || kz > 1);
   if (!average) {
     const std::int64_t src = z * kz;
     if (kxy == 1) {
-      decode_plane(src, dst);
+      decode_plane(d, src, dst);
       return;
     }
-    page.resize(std::size_t(format.plane_bytes()));
-    decode_plane(src, page.data());
+    d.page.resize(std::size_t(format.plane_bytes()));
+    decode_plane(d, src, d.page.data());
     dispatch(format.out_type, [&](auto tag) {
       using T = decltype(tag);
-      subsample(reinterpret_cast<const T*>(page.data()), nx, ny, kxy, static_cast<T*>(dst));
+      subsample(reinterpret_cast<const T*>(d.page.data()), nx, ny, kxy, static_cast<T*>(dst));
     });
     return;
   }
-  acc.assign(std::size_t(info.grid.nx * info.grid.ny), 0.0);
-  page.resize(std::size_t(format.plane_bytes()));
+  d.acc.assign(std::size_t(info.grid.nx * info.grid.ny), 0.0);
+  d.page.resize(std::size_t(format.plane_bytes()));
   const std::int64_t z0 = z * kz, z1 = std::min(info.nz, z0 + kz);
   for (std::int64_t s = z0; s < z1; ++s) {
-    decode_plane(s, page.data());
+    decode_plane(d, s, d.page.data());
     dispatch(format.out_type, [&](auto tag) {
       using T = decltype(tag);
-      accumulate(reinterpret_cast<const T*>(page.data()), nx, ny, kxy, acc.data());
+      accumulate(reinterpret_cast<const T*>(d.page.data()), nx, ny, kxy, d.acc.data());
     });
   }
   dispatch(format.out_type, [&](auto tag) {
     using T = decltype(tag);
-    store_average(acc.data(), nx, ny, kxy, z1 - z0, static_cast<T*>(dst));
+    store_average(d.acc.data(), nx, ny, kxy, z1 - z0, static_cast<T*>(dst));
   });
 }
 
+// Working memory of one decoder: strip/tile buffers (at most a stored plane), a decoded
+// plane for reduced loads, and the averaging accumulator.
+std::uint64_t StackReader::Impl::working_bytes() const {
+  const bool reduced = opt.step_xy > 1 || opt.step_z > 1;
+  std::uint64_t work =
+      std::min<std::uint64_t>(detail::stored_plane_bytes(format), std::uint64_t(1) << 34);
+  if (reduced) work += format.plane_bytes();
+  if (reduced && opt.reduction == Reduction::Average)
+    work += std::uint64_t(info.grid.nx) * std::uint64_t(info.grid.ny) * sizeof(double);
+  return work;
+}
+
+int StackReader::Impl::thread_count() const {
+  int t = opt.threads > 0 ? opt.threads : int(std::thread::hardware_concurrency());
+  t = std::clamp(t, 1, opt.threads > 0 ? 64 : 8);
+  // Slices are the unit of work; each thread costs its working buffers.
+  t = int(std::min<std::int64_t>(t, std::max<std::int64_t>(1, info.grid.nz)));
+  const std::uint64_t per = std::max<std::uint64_t>(1, working_bytes());
+  return std::max(1, int(std::min<std::uint64_t>(std::uint64_t(t), limit / 4 / per)));
+}
+
+// body(decoder, worker, z) for every output slice: worker w takes a contiguous run of z
+// (libtiff steps forward through a page chain cheaply, and seeks back slowly), each with
+// its own handle. Progress is counted here; the first failure stops the other workers.
+void StackReader::Impl::parallel_slices(
+    const std::function<void(SliceDecoder&, int, std::int64_t)>& body) {
+  const std::int64_t nz = info.grid.nz;
+  const int threads = thread_count();
+  std::mutex progress_mutex;
+  std::int64_t done = 0;
+  std::atomic<bool> stop{false}, cancelled{false};
+  auto report = [&] {
+    if (!opt.progress) return;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    if (!opt.progress(++done, nz)) {
+      cancelled = true;
+      stop = true;
+    }
+  };
+  if (threads == 1) {
+    for (std::int64_t z = 0; z < nz && !stop; ++z) {
+      body(main, 0, z);
+      report();
+    }
+  } else {
+    WorkerPool pool(threads);
+    pool.run(std::size_t(threads), [&](std::size_t w) {
+      SliceDecoder d;
+      const std::int64_t z0 = nz * std::int64_t(w) / threads,
+                         z1 = nz * std::int64_t(w + 1) / threads;
+      try {
+        for (std::int64_t z = z0; z < z1 && !stop; ++z) {
+          body(d, int(w), z);
+          report();
+        }
+      } catch (...) {
+        stop = true;
+        throw;
+      }
+    });
+  }
+  if (cancelled) throw Cancelled();
+}
+
 // ---------------------------------------------------------------------------------------
+
+glm::dvec3 parse_spacing(const std::string& text) {
+  glm::dvec3 out(0.0);
+  std::size_t pos = 0;
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t end = a < 2 ? text.find(',', pos) : text.size();
+    if (end == std::string::npos) break;
+    const std::string part = text.substr(pos, end - pos);
+    char* stop = nullptr;
+    errno = 0;
+    const double v = part.empty() ? 0.0 : std::strtod(part.c_str(), &stop);
+    if (part.empty() || errno == ERANGE || stop != part.c_str() + part.size() || !(v > 0.0) ||
+        !std::isfinite(v))
+      throw Error("--spacing: expected three positive numbers X,Y,Z in micron (such as "
+                  "0.1,0.1,0.4), got '" + text.substr(0, 80) + "'");
+    out[a] = v;
+    pos = end + 1;
+  }
+  if (!(out.z > 0.0))
+    throw Error("--spacing: expected three positive numbers X,Y,Z in micron (such as "
+                "0.1,0.1,0.4), got '" + text.substr(0, 80) + "'");
+  return out;
+}
 
 StackReader::StackReader(const std::string& path, const ReadOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -685,8 +936,24 @@ std::size_t StackReader::slice_bytes() const {
   return std::size_t(grid().nx) * std::size_t(grid().ny) * voxel_bytes(type());
 }
 
+int StackReader::threads() const {
+  return impl_->thread_count();
+}
+
 void StackReader::read_slice(std::int64_t z, void* dst) {
-  impl_->read_slice(z, dst);
+  impl_->read_slice(impl_->main, z, dst);
+}
+
+void StackReader::for_each_slice(
+    const std::function<void(std::int64_t z, const void* slice, int worker)>& fn) {
+  const std::size_t workers = std::size_t(threads());
+  std::vector<std::vector<std::uint8_t>> buffers(workers);
+  impl_->parallel_slices([&](SliceDecoder& d, int w, std::int64_t z) {
+    auto& buf = buffers[std::size_t(w)];
+    buf.resize(slice_bytes());
+    impl_->read_slice(d, z, buf.data());
+    fn(z, buf.data(), w);
+  });
 }
 
 VolumePtr StackReader::read_all() {
@@ -697,28 +964,16 @@ VolumePtr StackReader::read_all() {
           checked_mul(std::uint64_t(in.grid.nx), std::uint64_t(in.grid.ny), path, "volume size"),
           std::uint64_t(in.grid.nz), path, "volume size"),
       voxel_bytes(in.type), path, "volume size");
-  // Working memory: a decoded plane for reduced loads, strip/tile buffers (at most a stored
-  // plane), and the averaging accumulator.
-  const bool reduced = impl_->opt.step_xy > 1 || impl_->opt.step_z > 1;
-  std::uint64_t work =
-      std::min<std::uint64_t>(detail::stored_plane_bytes(impl_->format), std::uint64_t(1) << 34);
-  if (reduced) work += impl_->format.plane_bytes();
-  if (reduced && impl_->opt.reduction == Reduction::Average)
-    work += std::uint64_t(in.grid.nx) * std::uint64_t(in.grid.ny) * sizeof(double);
+  const std::uint64_t work = impl_->working_bytes() * std::uint64_t(threads());
   if (vb > impl_->limit || work > impl_->limit - vb)
     throw Error(path + ": reading needs " + detail::human_bytes(vb + work) + " (volume " +
                 detail::human_bytes(vb) + " + working buffers), over the memory limit of " +
                 detail::human_bytes(impl_->limit) + "; read a reduced stack or raise the limit");
   auto vol = std::make_shared<Volume>(in.grid, in.type);
-  const std::int64_t nz = in.grid.nz;
-  for (std::int64_t z = 0; z < nz; ++z) {
-    impl_->read_slice(z, vol->slice(z));
-    if (impl_->opt.progress && !impl_->opt.progress(z + 1, nz)) throw Cancelled();
-  }
+  impl_->parallel_slices(
+      [&](SliceDecoder& d, int, std::int64_t z) { impl_->read_slice(d, z, vol->slice(z)); });
   // Buffers are not needed once the volume is complete.
-  impl_->scratch = {};
-  impl_->page = {};
-  impl_->acc = {};
+  impl_->main = SliceDecoder{};
   return vol;
 }
 

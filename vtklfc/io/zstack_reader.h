@@ -1,16 +1,21 @@
 // Microscope z-stack reader on libtiff: one multi-page TIFF (classic or BigTIFF, either
 // byte order, striped or tiled, any codec libtiff decodes, chunky or planar, plain, ImageJ
-// hyperstack or OME-TIFF) or a folder of single-slice TIFFs, read as one scalar lfc::Volume
-// for a chosen channel, time point and sample. Reading streams slice by slice into the
-// preallocated volume (peak memory about the volume plus one slice), obeys a memory limit,
-// reports progress and can be cancelled. Every failure is an lfc::Error whose one-line
-// message starts with the file name; libtiff's own messages are captured per handle and
-// folded into that message, never printed.
+// hyperstack, OME-TIFF or a multi-file OME-TIFF set) or a folder of single-slice TIFFs,
+// read as one scalar lfc::Volume for a chosen channel, time point and sample. Slices are
+// decoded in parallel straight into the preallocated volume (peak memory about the volume
+// plus a slice per thread); nothing is allocated that the file's own bytes could not fill
+// (strip and tile byte counts, the file size and the codec's worst-case ratio bound every
+// declared size), under a memory limit; progress is reported and reading can be cancelled.
+// Every failure is an lfc::Error whose one-line message starts with the file name.
+// libtiff's messages are captured per handle, never printed: an error is folded into the
+// message, a warning that changes what is decoded (an ignored strip-offset array, data
+// discarded while decoding) is an error, every other warning becomes a note.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,8 +50,21 @@ struct ReadOptions {
   Reduction reduction = Reduction::Subsample;
   /// Bytes the reader may allocate (volume + working buffers); 0 = default_memory_limit().
   std::uint64_t memory_limit = 0;
-  ProgressFn progress;  ///< optional; called after each output slice
+  /// Optional; called after each output slice. With several threads it is called from
+  /// the decoding threads, one call at a time, `done` increasing.
+  ProgressFn progress;
+  /// Voxel spacing in micron replacing the metadata's (--spacing X,Y,Z).
+  std::optional<glm::dvec3> spacing;
+  /// Folder stacks: leave out members that are not readable slices of the stack (each
+  /// named in StackInfo::notes and skipped) instead of refusing the folder.
+  bool skip_bad_slices = false;
+  /// Threads decoding slices (read_all, for_each_slice); 0 = one per core, at most 8.
+  int threads = 0;
 };
+
+/// Parses "X,Y,Z" (three positive numbers, micron) for ReadOptions::spacing. Throws
+/// lfc::Error("--spacing: ...") when the text is not that.
+glm::dvec3 parse_spacing(const std::string& text);
 
 /// 80 % of MemAvailable from /proc/meminfo (4 GiB if it cannot be read).
 std::uint64_t default_memory_limit();
@@ -58,7 +76,10 @@ const char* to_string(Flavour flavour);
 struct StackInfo {
   std::string path;                ///< as given
   bool is_folder = false;          ///< a folder of single-slice TIFFs
-  std::vector<std::string> files;  ///< folder: the slice files in reading order
+  /// Folder: the slice files in reading order. Multi-file OME-TIFF: every file of the set
+  /// holding a plane that is read (this file first).
+  std::vector<std::string> files;
+  std::vector<std::string> skipped;  ///< folder members left out (skip_bad_slices)
 
   // Shape of the whole stack, before channel/time/sample selection and reduction.
   std::int64_t nx = 0, ny = 0, nz = 0;
@@ -74,6 +95,8 @@ struct StackInfo {
   // Calibration: world units per voxel (converted to micron where the unit is known).
   glm::dvec3 spacing{1.0, 1.0, 1.0};
   std::string unit = "pixel";
+  /// False when neither the file nor the caller gave a spacing: 1 unit per voxel, as Fiji.
+  bool calibrated = false;
 
   // Container.
   Flavour flavour = Flavour::Plain;
@@ -122,8 +145,15 @@ class StackReader {
   /// Slices are fastest read in increasing z.
   void read_slice(std::int64_t z, void* dst);
   /// Allocates the volume (checked against the memory limit) and reads every slice,
-  /// calling the progress callback after each one.
+  /// decoding in parallel straight into it, calling the progress callback after each one.
   VolumePtr read_all();
+  /// Decodes every output slice in parallel and calls fn(z, slice, worker) for each, from
+  /// worker `worker` (0 <= worker < threads()); calls of one worker come in increasing z,
+  /// calls of different workers concurrently. `slice` is valid during the call only.
+  void for_each_slice(const std::function<void(std::int64_t z, const void* slice, int worker)>& fn);
+  /// Threads for_each_slice and read_all use (ReadOptions::threads, the slice count and
+  /// the memory limit decide).
+  int threads() const;
 
  private:
   struct Impl;

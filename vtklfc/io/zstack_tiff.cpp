@@ -41,10 +41,20 @@ int capture_error(TIFF*, void* user, const char* module, const char* fmt, va_lis
   return 1;  // handled: libtiff must not pass it on to the global (printing) handler
 }
 
-int capture_warning(TIFF*, void* user, const char*, const char*, va_list) {
+int capture_warning(TIFF*, void* user, const char* module, const char* fmt, va_list ap) {
   auto* m = static_cast<TiffMessages*>(user);
-  if (m) ++m->warnings;
+  if (!m) return 1;
+  ++m->warning_count;
+  if (m->warnings.size() < TiffMessages::kMaxKept) {
+    std::string msg = one_line(module, fmt, ap);
+    if (std::find(m->warnings.begin(), m->warnings.end(), msg) == m->warnings.end())
+      m->warnings.push_back(std::move(msg));
+  }
   return 1;
+}
+
+bool contains(const std::string& s, const char* part) {
+  return s.find(part) != std::string::npos;
 }
 
 // Messages that reach libtiff's process-wide handlers (code paths without a handle) are
@@ -76,6 +86,40 @@ bool row_bytes(std::uint64_t count, int bits, std::uint64_t& out) {
 }
 
 }  // namespace
+
+bool warning_changes_decoding(const std::string& w) {
+  const bool chunk_array = contains(w, "StripOffsets") || contains(w, "StripByteCounts") ||
+                           contains(w, "TileOffsets") || contains(w, "TileByteCounts");
+  // libtiff's own, certain repair: the byte count of a single uncompressed strip recomputed
+  // from the image size (the reader still checks that the file holds those bytes).
+  if (chunk_array && contains(w, "calculating from imagelength")) return false;
+  return chunk_array || contains(w, "Discarding") || contains(w, "Not enough data") ||
+         contains(w, "Premature");
+}
+
+std::uint64_t max_decode_ratio(int compression, std::uint64_t row_bytes) {
+  switch (compression) {
+    case COMPRESSION_NONE:
+      return 1;
+    case COMPRESSION_PACKBITS:
+      return 64;  // a 2-byte run codes at most 128 bytes
+    case COMPRESSION_LZW:
+      return 3641;  // every code has 9 bits or more and stands for at most 4096 bytes
+    case COMPRESSION_ADOBE_DEFLATE:
+    case COMPRESSION_DEFLATE:
+      return 1032;  // deflate's limit (258-byte matches in about 2 bits)
+    case COMPRESSION_JPEG:
+    case COMPRESSION_OJPEG:
+      return 4096;  // an 8 x 8 block in a few bits, generously
+    case COMPRESSION_CCITTRLE:
+    case COMPRESSION_CCITTRLEW:
+    case COMPRESSION_CCITTFAX3:
+    case COMPRESSION_CCITTFAX4:
+      return std::max<std::uint64_t>(64, row_bytes * 8);  // an unchanged row in one bit
+    default:
+      return std::uint64_t(1) << 16;  // zstd, LZMA, ...: run-length blocks reach ~43690
+  }
+}
 
 void* make_open_options(TiffMessages* sink, std::uint64_t max_single_alloc) {
   silence_global_handlers();
@@ -144,6 +188,7 @@ TiffFile::TiffFile(const std::string& path, std::uint64_t max_single_alloc)
     fail("not a readable TIFF");
   }
   offsets_.push_back(TIFFCurrentDirOffset(tif_));
+  decodable_.push_back(decodable_bytes(*this));
 }
 
 TiffFile::~TiffFile() {
@@ -164,10 +209,34 @@ std::string TiffFile::first_error() const {
   return messages_->first_error;
 }
 std::int64_t TiffFile::warning_count() const {
-  return messages_->warnings;
+  return messages_->warning_count;
+}
+std::vector<std::string> TiffFile::take_warnings() {
+  std::vector<std::string> w;
+  w.swap(messages_->warnings);
+  return w;
 }
 void TiffFile::clear_messages() {
   messages_->first_error.clear();
+  messages_->warnings.clear();
+}
+
+const std::vector<std::string>& TiffFile::page_warnings(std::int64_t index) const {
+  static const std::vector<std::string> none;
+  return index >= 0 && std::size_t(index) < page_warnings_.size()
+             ? page_warnings_[std::size_t(index)]
+             : none;
+}
+
+std::uint64_t TiffFile::page_decodable(std::int64_t index) const {
+  LFC_CHECK(index >= 0 && std::size_t(index) < decodable_.size());
+  return decodable_[std::size_t(index)];
+}
+
+void TiffFile::adopt_pages(const TiffFile& other) {
+  offsets_ = other.offsets_;
+  page_warnings_ = other.page_warnings_;
+  decodable_ = other.decodable_;
 }
 
 void TiffFile::fail(const std::string& what) const {
@@ -184,6 +253,9 @@ std::int64_t TiffFile::count_pages(std::int64_t max_pages, std::string& stop_rea
   stop_reason.clear();
   if (current_ != 0) go_to_page(0);
   offsets_.resize(1);
+  // The first directory was read when the file was opened: its warnings are still held.
+  page_warnings_.assign(1, take_warnings());
+  decodable_.assign(1, decodable_bytes(*this));
   clear_messages();
   while (true) {
     if (std::int64_t(offsets_.size()) >= max_pages) {
@@ -200,6 +272,8 @@ std::int64_t TiffFile::count_pages(std::int64_t max_pages, std::string& stop_rea
       break;
     }
     offsets_.push_back(TIFFCurrentDirOffset(tif_));
+    page_warnings_.push_back(take_warnings());
+    decodable_.push_back(decodable_bytes(*this));
   }
   current_ = std::int64_t(offsets_.size()) - 1;
   if (!stop_reason.empty()) current_ = -1;  // the handle's state after a failure is unknown
@@ -428,6 +502,14 @@ PageFormat read_page_format(const TiffFile& file, std::int64_t page) {
     if (tw == 0 || th == 0) file.fail(where + "tiled but with an empty tile size");
     if (td > 1)
       file.fail(where + "3-D tiles (TileDepth " + std::to_string(td) + ") are not supported");
+    // Tiles may pad the image (to a multiple of 16, or a writer's fixed size), but a tile
+    // far beyond the image is a damaged tag, not padding.
+    auto absurd = [](std::uint64_t tile, std::uint64_t image) {
+      return tile > 1024 && tile > 2 * ceil_div(image, 16) * 16;
+    };
+    if (absurd(tw, w) || absurd(th, h))
+      file.fail(where + "tile size " + std::to_string(tw) + " x " + std::to_string(th) +
+                " does not fit an image of " + std::to_string(w) + " x " + std::to_string(h));
     f.tile_width = tw;
     f.tile_height = th;
   } else {
@@ -657,6 +739,64 @@ RowJob make_job(const PageFormat& fmt, const SampleSelect& sel) {
   return j;
 }
 
+// Where a chunk's bytes lie, cut at the end of the file: what the file can really supply.
+std::uint64_t chunk_bytes_in_file(const TiffFile& file, std::uint32_t chunk) {
+  const std::uint64_t off = TIFFGetStrileOffset(file.tif(), chunk);
+  const std::uint64_t count = TIFFGetStrileByteCount(file.tif(), chunk);
+  if (off >= file.file_size()) return 0;
+  return std::min(count, file.file_size() - off);
+}
+
+// Refuses a chunk that cannot decode to `need` bytes from what the file holds for it, before
+// any buffer of that size exists.
+void check_chunk_fillable(const TiffFile& file, const PageFormat& fmt, const char* kind,
+                          std::uint32_t chunk, std::uint64_t need, std::uint64_t row_bytes) {
+  const std::uint64_t have = chunk_bytes_in_file(file, chunk);
+  const std::uint64_t ratio = max_decode_ratio(fmt.compression, row_bytes);
+  std::uint64_t most = 0;
+  if (!mul_ok(have, ratio, most)) return;
+  if (need <= most) return;
+  std::string msg = std::string(kind) + " " + std::to_string(chunk) + " of page " +
+                    std::to_string(file.current_page()) + " holds " + std::to_string(have) +
+                    " bytes in the file, " + std::to_string(need) + " needed";
+  if (ratio > 1)
+    msg += " (" + human_bytes(need) + " decoded; " + compression_name(fmt.compression) +
+           " decodes at most " + std::to_string(ratio) + " bytes per stored byte)";
+  file.fail(msg);
+}
+
+// A libtiff warning while decoding means the bytes are not what the file says.
+void fail_on_decode_warning(const TiffFile& file, const char* kind, std::uint64_t chunk) {
+  const auto& w = file.pending_warnings();
+  if (w.empty()) return;
+  file.fail(std::string("decoding ") + kind + " " + std::to_string(chunk) + " of page " +
+            std::to_string(file.current_page()) + " gave a libtiff warning: " + w.front());
+}
+
+// The decoded samples are exactly the output voxels (one sample per pixel, or the chosen
+// plane of planar data, in the output type): libtiff can decode straight into the volume.
+bool decodes_in_place(const PageFormat& fmt, const SampleSelect& sel) {
+  if (sel.luminance || (!fmt.planar_separate && fmt.samples != 1)) return false;
+  switch (raw_kind(fmt)) {
+    case RawKind::U8:
+      return fmt.out_type == VoxelType::UInt8;
+    case RawKind::S8:
+      return fmt.out_type == VoxelType::Int8;
+    case RawKind::U16:
+      return fmt.out_type == VoxelType::UInt16;
+    case RawKind::S16:
+      return fmt.out_type == VoxelType::Int16;
+    case RawKind::U32:
+      return fmt.out_type == VoxelType::UInt32;
+    case RawKind::S32:
+      return fmt.out_type == VoxelType::Int32;
+    case RawKind::F32:
+      return fmt.out_type == VoxelType::Float32;
+    default:
+      return false;
+  }
+}
+
 void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSelect& sel,
                    std::uint8_t* out, std::vector<std::uint8_t>& scratch, std::uint64_t max_bytes) {
   TIFF* tif = file.tif();
@@ -673,9 +813,6 @@ void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSele
   std::uint64_t strip_bytes = 0;
   if (!mul_ok(rb, rps, strip_bytes)) file.fail("strip size overflows");
   const int np = planes_needed(fmt, sel);
-  if (strip_bytes > max_bytes / std::uint64_t(np))
-    file.fail("a strip needs " + human_bytes(strip_bytes) + ", over the memory limit of " +
-              human_bytes(max_bytes));
   const std::uint64_t strips_per_plane = ceil_div(std::uint64_t(fmt.height), rps);
   const std::uint64_t strips_needed =
       strips_per_plane * (fmt.planar_separate ? unsigned(fmt.samples) : 1u);
@@ -683,31 +820,40 @@ void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSele
   if (strips < strips_needed)
     file.fail("has " + std::to_string(strips) + " strips, " + std::to_string(strips_needed) +
               " expected");
-  scratch.resize(std::size_t(strip_bytes) * std::size_t(np));
+  auto strip_of = [&](std::uint64_t s, int i) {
+    return std::uint32_t(
+        s + (fmt.planar_separate ? std::uint64_t(plane_sample(sel, i)) * strips_per_plane : 0));
+  };
+  // Every strip is checked against the file before a buffer is sized for it.
+  for (std::uint64_t s = 0; s < strips_per_plane; ++s) {
+    const std::uint64_t nrows = std::min<std::uint64_t>(rps, std::uint64_t(fmt.height) - s * rps);
+    for (int i = 0; i < np; ++i)
+      check_chunk_fillable(file, fmt, "strip", strip_of(s, i), nrows * rb, rb);
+  }
+  const bool in_place = decodes_in_place(fmt, sel);
+  if (!in_place) {
+    if (strip_bytes > max_bytes / std::uint64_t(np))
+      file.fail("a strip needs " + human_bytes(strip_bytes) + ", over the memory limit of " +
+                human_bytes(max_bytes));
+    scratch.resize(std::size_t(strip_bytes) * std::size_t(np));
+  }
   RowJob job = make_job(fmt, sel);
   for (std::uint64_t s = 0; s < strips_per_plane; ++s) {
     const std::uint64_t row0 = s * rps;
     const std::uint64_t nrows = std::min<std::uint64_t>(rps, std::uint64_t(fmt.height) - row0);
     const std::uint64_t need = nrows * rb;
     for (int i = 0; i < np; ++i) {
-      const std::uint64_t strip =
-          s + (fmt.planar_separate ? std::uint64_t(plane_sample(sel, i)) * strips_per_plane : 0);
-      std::uint8_t* buf = scratch.data() + std::size_t(i) * std::size_t(strip_bytes);
-      // Uncompressed strips are read straight into the buffer by libtiff, which then trusts
-      // the row count over StripByteCounts: a short strip would silently take its
-      // neighbours' bytes.
-      if (fmt.compression == COMPRESSION_NONE &&
-          TIFFGetStrileByteCount(tif, std::uint32_t(strip)) < need)
-        file.fail("strip " + std::to_string(strip) + " of page " +
-                  std::to_string(file.current_page()) + " holds " +
-                  std::to_string(TIFFGetStrileByteCount(tif, std::uint32_t(strip))) + " bytes, " +
-                  std::to_string(need) + " needed");
-      const tmsize_t got = TIFFReadEncodedStrip(tif, std::uint32_t(strip), buf, tmsize_t(need));
+      const std::uint32_t strip = strip_of(s, i);
+      std::uint8_t* buf = in_place ? out + row0 * rb
+                                   : scratch.data() + std::size_t(i) * std::size_t(strip_bytes);
+      const tmsize_t got = TIFFReadEncodedStrip(tif, strip, buf, tmsize_t(need));
       if (got < 0 || std::uint64_t(got) < need)
         file.fail("cannot decode strip " + std::to_string(strip) + " of page " +
                   std::to_string(file.current_page()));
+      fail_on_decode_warning(file, "strip", strip);
       job.src[i] = buf;
     }
+    if (in_place) continue;
     for (std::uint64_t r = 0; r < nrows; ++r) {
       RowJob rj = job;
       for (int i = 0; i < np; ++i) rj.src[i] = job.src[i] + r * rb;
@@ -727,33 +873,37 @@ void decode_tiles(const TiffFile& file, const PageFormat& fmt, const SampleSelec
     file.fail("tile size overflows");
   if (std::uint64_t(TIFFTileRowSize64(tif)) != trb) file.fail("unexpected tile row size");
   const int np = planes_needed(fmt, sel);
-  if (tile_bytes > max_bytes / std::uint64_t(np))
-    file.fail("a tile needs " + human_bytes(tile_bytes) + ", over the memory limit of " +
-              human_bytes(max_bytes));
   const std::uint64_t across = ceil_div(std::uint64_t(fmt.width), tw);
   const std::uint64_t down = ceil_div(std::uint64_t(fmt.height), th);
   const std::uint64_t needed = across * down * (fmt.planar_separate ? unsigned(fmt.samples) : 1u);
   if (std::uint64_t(TIFFNumberOfTiles(tif)) < needed)
     file.fail("has " + std::to_string(TIFFNumberOfTiles(tif)) + " tiles, " +
               std::to_string(needed) + " expected");
+  auto tile_of = [&](std::uint64_t tx, std::uint64_t ty, int i) {
+    const std::uint16_t sample = fmt.planar_separate ? std::uint16_t(plane_sample(sel, i)) : 0;
+    return TIFFComputeTile(tif, std::uint32_t(tx * tw), std::uint32_t(ty * th), 0, sample);
+  };
+  // A tile decodes whole, padding included: each must be fillable from the file before a
+  // tile buffer exists (a tile length of 553648160 rows is refused here, not allocated).
+  for (std::uint64_t ty = 0; ty < down; ++ty)
+    for (std::uint64_t tx = 0; tx < across; ++tx)
+      for (int i = 0; i < np; ++i)
+        check_chunk_fillable(file, fmt, "tile", tile_of(tx, ty, i), tile_bytes, trb);
+  if (tile_bytes > max_bytes / std::uint64_t(np))
+    file.fail("a tile needs " + human_bytes(tile_bytes) + ", over the memory limit of " +
+              human_bytes(max_bytes));
   scratch.resize(std::size_t(tile_bytes) * std::size_t(np));
   RowJob job = make_job(fmt, sel);
   for (std::uint64_t ty = 0; ty < down; ++ty) {
     for (std::uint64_t tx = 0; tx < across; ++tx) {
       for (int i = 0; i < np; ++i) {
-        const std::uint16_t sample = fmt.planar_separate ? std::uint16_t(plane_sample(sel, i)) : 0;
-        const std::uint32_t tile =
-            TIFFComputeTile(tif, std::uint32_t(tx * tw), std::uint32_t(ty * th), 0, sample);
+        const std::uint32_t tile = tile_of(tx, ty, i);
         std::uint8_t* buf = scratch.data() + std::size_t(i) * std::size_t(tile_bytes);
-        if (fmt.compression == COMPRESSION_NONE && TIFFGetStrileByteCount(tif, tile) < tile_bytes)
-          file.fail("tile " + std::to_string(tile) + " of page " +
-                    std::to_string(file.current_page()) + " holds " +
-                    std::to_string(TIFFGetStrileByteCount(tif, tile)) + " bytes, " +
-                    std::to_string(tile_bytes) + " needed");
         const tmsize_t got = TIFFReadEncodedTile(tif, tile, buf, tmsize_t(tile_bytes));
         if (got < 0 || std::uint64_t(got) < tile_bytes)
           file.fail("cannot decode tile " + std::to_string(tile) + " of page " +
                     std::to_string(file.current_page()));
+        fail_on_decode_warning(file, "tile", tile);
         job.src[i] = buf;
       }
       const std::uint64_t x0 = tx * tw, y0 = ty * th;
@@ -775,11 +925,17 @@ void decode_rgba(const TiffFile& file, const PageFormat& fmt, const SampleSelect
   if (n > max_bytes / 4)
     file.fail("decoding this page needs " + human_bytes(n * 4) + ", over the memory limit of " +
               human_bytes(max_bytes));
+  const std::uint64_t most = decodable_bytes(file);
+  if (stored_plane_bytes(fmt) > most)
+    file.fail("page " + std::to_string(file.current_page()) + " declares " +
+              human_bytes(stored_plane_bytes(fmt)) + " of samples, its data decodes to at most " +
+              human_bytes(most));
   std::vector<std::uint32_t> raster(std::size_t(n), 0u);
   if (!TIFFReadRGBAImageOriented(file.tif(), std::uint32_t(fmt.width), std::uint32_t(fmt.height),
                                  raster.data(), ORIENTATION_TOPLEFT, 1))
     file.fail("cannot decode page " + std::to_string(file.current_page()) + " (" +
               compression_name(fmt.compression) + ", " + photometric_name(fmt.photometric) + ")");
+  fail_on_decode_warning(file, "page", std::uint64_t(file.current_page()));
   for (std::uint64_t i = 0; i < n; ++i) {
     const std::uint32_t p = raster[std::size_t(i)];
     const std::uint8_t rgba[4] = {std::uint8_t(TIFFGetR(p)), std::uint8_t(TIFFGetG(p)),
@@ -810,27 +966,34 @@ void decode_contiguous_plane(const TiffFile& file, const PageFormat& fmt, const 
   const std::uint64_t bytes = stored_plane_bytes(fmt);
   std::uint64_t rb = 0;
   row_bytes(std::uint64_t(fmt.width) * unsigned(fmt.samples), fmt.bits, rb);
-  scratch.resize(std::size_t(bytes));
-  file.read_raw(offset, scratch.data(), std::size_t(bytes));
+  // Samples stored as the output voxels are read straight into the destination.
+  const bool in_place = decodes_in_place(fmt, sel);
+  std::uint8_t* raw = static_cast<std::uint8_t*>(dst);
+  if (!in_place) {
+    scratch.resize(std::size_t(bytes));
+    raw = scratch.data();
+  }
+  file.read_raw(offset, raw, std::size_t(bytes));
   if (file.byte_swapped()) {
     const tmsize_t n = tmsize_t(bytes / std::uint64_t((fmt.bits + 7) / 8));
     switch (fmt.bits) {
       case 16:
-        TIFFSwabArrayOfShort(reinterpret_cast<std::uint16_t*>(scratch.data()), n);
+        TIFFSwabArrayOfShort(reinterpret_cast<std::uint16_t*>(raw), n);
         break;
       case 24:
-        TIFFSwabArrayOfTriples(scratch.data(), n);
+        TIFFSwabArrayOfTriples(raw, n);
         break;
       case 32:
-        TIFFSwabArrayOfLong(reinterpret_cast<std::uint32_t*>(scratch.data()), n);
+        TIFFSwabArrayOfLong(reinterpret_cast<std::uint32_t*>(raw), n);
         break;
       case 64:
-        TIFFSwabArrayOfLong8(reinterpret_cast<std::uint64_t*>(scratch.data()), n);
+        TIFFSwabArrayOfLong8(reinterpret_cast<std::uint64_t*>(raw), n);
         break;
       default:
         break;  // 8-bit and packed samples have no byte order
     }
   }
+  if (in_place) return;
   RowJob job = make_job(fmt, sel);
   auto* out = static_cast<std::uint8_t*>(dst);
   const std::uint64_t ob = voxel_bytes(fmt.out_type);
@@ -839,6 +1002,35 @@ void decode_contiguous_plane(const TiffFile& file, const PageFormat& fmt, const 
     convert_row(job, fmt.out_type, fmt.width,
                 out + std::uint64_t(y) * std::uint64_t(fmt.width) * ob);
   }
+}
+
+std::uint64_t decodable_bytes(const TiffFile& file) {
+  TIFF* tif = file.tif();
+  std::uint16_t compression = COMPRESSION_NONE;
+  TIFFGetFieldDefaulted(tif, TIFFTAG_COMPRESSION, &compression);
+  const tmsize_t rb = TIFFIsTiled(tif) ? TIFFTileRowSize64(tif) : TIFFScanlineSize64(tif);
+  const std::uint64_t row_bytes = rb > 0 ? std::uint64_t(rb) : 0;
+  const std::uint32_t chunks = TIFFNumberOfStrips(file.tif());
+  std::uint64_t stored = 0;
+  for (std::uint32_t c = 0; c < chunks; ++c) {
+    stored += chunk_bytes_in_file(file, c);
+    if (stored >= file.file_size()) break;  // chunks may overlap; the file is the bound
+  }
+  stored = std::min(stored, file.file_size());
+  std::uint64_t most = 0;
+  if (!mul_ok(stored, max_decode_ratio(compression, row_bytes), most))
+    return std::numeric_limits<std::uint64_t>::max();
+  return most;
+}
+
+void check_page_fillable(const TiffFile& file, std::int64_t page, const PageFormat& fmt) {
+  const std::uint64_t need = stored_plane_bytes(fmt);
+  const std::uint64_t most = file.page_decodable(page);
+  if (need <= most) return;
+  throw Error(file.path() + ": page " + std::to_string(page) + " declares " + fmt.describe() +
+              " (" + human_bytes(need) + "), but its " + compression_name(fmt.compression) +
+              " data in the file can decode to at most " + human_bytes(most) +
+              ": the declared size is not in the file");
 }
 
 }  // namespace lfc::io::detail

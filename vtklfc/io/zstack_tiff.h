@@ -15,11 +15,27 @@ struct tiff;  // libtiff's TIFF
 
 namespace lfc::io::detail {
 
-/// Messages libtiff reported on one handle.
+/// Messages libtiff reported on one handle. Warnings are kept (distinct texts, at most
+/// kMaxKept) because some change what is decoded and must become errors, and every one
+/// reaches the user as a note.
 struct TiffMessages {
+  static constexpr std::size_t kMaxKept = 32;
   std::string first_error;
-  std::int64_t warnings = 0;
+  std::vector<std::string> warnings;  ///< distinct texts in the order first seen
+  std::int64_t warning_count = 0;     ///< all warnings, repeats included
 };
+
+/// True for libtiff warnings after which libtiff decodes something other than what the
+/// file says: a strip or tile position/size array it ignored or padded (it reads offset 0,
+/// the header, as pixels), data it discarded while decoding. A repair libtiff is sure of
+/// (StripByteCounts recomputed from the image size) is not one of them.
+bool warning_changes_decoding(const std::string& warning);
+
+/// Worst-case ratio of decoded to stored bytes for a compression scheme (1 for none): a
+/// strip or tile of `stored` bytes cannot decode to more than stored * ratio, so larger
+/// declared sizes are refused before anything is allocated. `row_bytes` matters for the
+/// fax codecs, which code a whole unchanged row in one bit.
+std::uint64_t max_decode_ratio(int compression, std::uint64_t row_bytes);
 
 /// Options for TIFFOpenExt/TIFFFdOpenExt that send the handle's errors and warnings to
 /// `sink` and bound libtiff's single allocations. Free with TIFFOpenOptionsFree.
@@ -47,6 +63,10 @@ class TiffFile {
   /// First libtiff error since the last clear_messages(), as one line ("" if none).
   std::string first_error() const;
   std::int64_t warning_count() const;
+  /// Warnings kept since the last take_warnings() (distinct texts); clears them.
+  std::vector<std::string> take_warnings();
+  /// Warnings kept since the last take_warnings() or clear_messages().
+  const std::vector<std::string>& pending_warnings() const { return messages_->warnings; }
   void clear_messages();
   /// Throws lfc::Error("<path>: <what>[: <libtiff error>]").
   [[noreturn]] void fail(const std::string& what) const;
@@ -54,8 +74,17 @@ class TiffFile {
   /// Walks the main IFD chain from the first directory, at most `max_pages` pages, and
   /// remembers where each page starts. Returns the count; `stop_reason` tells why the chain
   /// ended early (libtiff error, loop, limit) or stays empty when it ended normally.
+  /// Warnings libtiff gave while reading each page's directory are kept per page
+  /// (page_warnings).
   std::int64_t count_pages(std::int64_t max_pages, std::string& stop_reason);
   std::int64_t pages() const { return std::int64_t(offsets_.size()); }
+  /// Warnings libtiff gave reading page `index`'s directory during count_pages.
+  const std::vector<std::string>& page_warnings(std::int64_t index) const;
+  /// Upper bound on what page `index`'s strips or tiles can decode to (decodable_bytes),
+  /// recorded during count_pages; for page 0 also without it.
+  std::uint64_t page_decodable(std::int64_t index) const;
+  /// Takes the page chain of `other` (the same file opened earlier) instead of walking it.
+  void adopt_pages(const TiffFile& other);
   /// Makes page `index` (0-based, < pages()) the current directory.
   void go_to_page(std::int64_t index);
   std::int64_t current_page() const { return current_; }
@@ -71,8 +100,15 @@ class TiffFile {
   std::unique_ptr<Messages> messages_;
   std::uint64_t file_size_ = 0;
   std::vector<std::uint64_t> offsets_;
+  std::vector<std::vector<std::string>> page_warnings_;
+  std::vector<std::uint64_t> decodable_;
   std::int64_t current_ = 0;
 };
+
+/// Upper bound on the bytes the current directory's strips or tiles can decode to: each
+/// chunk's byte count, cut at the end of the file, times the codec's worst-case ratio
+/// (saturating). A page declaring more pixels than this cannot be filled by the file.
+std::uint64_t decodable_bytes(const TiffFile& file);
 
 /// Sample layout of one page, and how it decodes.
 struct PageFormat {
@@ -126,6 +162,10 @@ void decode_contiguous_plane(const TiffFile& file, const PageFormat& fmt, const 
 
 /// Bytes of one stored (undecoded) uncompressed chunky plane.
 std::uint64_t stored_plane_bytes(const PageFormat& fmt);
+
+/// Refuses (lfc::Error naming the file and page) a page whose strips or tiles cannot hold
+/// `fmt`'s pixels: the declared size is beyond what the file's bytes decode to.
+void check_page_fillable(const TiffFile& file, std::int64_t page, const PageFormat& fmt);
 
 /// "1.5 GiB", "300 MiB", "12 KiB", "17 bytes".
 std::string human_bytes(std::uint64_t bytes);
