@@ -18,6 +18,7 @@ set(LFC_WITH_CUDA "AUTO" CACHE STRING "Build lfc_cuda: AUTO (if nvcc is found), 
 option(LFC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LFC_BUILD_BENCHMARKS "Build benchmark programs" ON)
 option(LFC_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(LFC_BUILD_FUZZERS "Build the libFuzzer target of the z-stack reader (clang)" OFF)
 # The GPU machine has no GLM or GoogleTest packages: these let a copy of their sources be used.
 set(LFC_GLM_INCLUDE_DIR "" CACHE PATH "Directory that holds glm/glm.hpp (empty: find_package)")
 set(LFC_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest source tree (empty: find_package(GTest))")

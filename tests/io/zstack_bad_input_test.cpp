@@ -7,13 +7,17 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <functional>
+#include <map>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <tiffio.h>
 
 #include "tests/io/scratch_dir.h"
 #include "tests/io/tiff_builder.h"
@@ -163,7 +167,10 @@ TEST(ZStackBadInput, HugeDeclaredSizesAreRefusedByTheLimitNotAllocated) {
     TiffBuilder::save(path.string(), b.build({p}));
     const std::string msg = error_of(path.string(), o);
     EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << msg;
-    EXPECT_NE(msg.find("over the memory limit of 1.0 GiB"), std::string::npos) << msg;
+    // The 16 bytes in the file cannot fill it: refused before the limit is even asked.
+    EXPECT_NE(msg.find("more than its uncompressed data in the file decodes to"),
+              std::string::npos)
+        << msg;
     EXPECT_NE(msg.find("6.7 GiB"), std::string::npos) << msg;
   }
   // ImageJ's contiguous layout declaring 2^30 images of 64 KiB after a 64 KiB file.
@@ -203,6 +210,206 @@ TEST(ZStackBadInput, HugeDeclaredSizesAreRefusedByTheLimitNotAllocated) {
   EXPECT_LT(grown_mb, 512);
 }
 
+// ---------------------------------------------------------------------------------------
+// Issue 12, classes 1 and 2: sizes the file cannot fill, and libtiff warnings.
+
+// A little-endian uint16 stack written by libtiff: classic or BigTIFF, striped or tiled,
+// uncompressed or deflate; voxel (x, y, z) = x + 10 y + 1000 z.
+void write_libtiff_stack(const std::string& path, bool bigtiff, bool tiled, int compression,
+                         std::uint32_t w, std::uint32_t h, int pages, std::uint32_t rows_per_strip,
+                         const std::string& description = "") {
+  TIFF* t = TIFFOpen(path.c_str(), bigtiff ? "w8" : "w");
+  ASSERT_NE(t, nullptr);
+  std::vector<std::uint16_t> plane(std::size_t(w) * h);
+  for (int z = 0; z < pages; ++z) {
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, w);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, h);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 16);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+    TIFFSetField(t, TIFFTAG_COMPRESSION, compression);
+    if (z == 0 && !description.empty())
+      TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description.c_str());
+    for (std::uint32_t y = 0; y < h; ++y)
+      for (std::uint32_t x = 0; x < w; ++x)
+        plane[std::size_t(y) * w + x] = std::uint16_t(x + 10 * y + 1000 * std::uint32_t(z));
+    if (tiled) {
+      TIFFSetField(t, TIFFTAG_TILEWIDTH, 16);
+      TIFFSetField(t, TIFFTAG_TILELENGTH, 16);
+      std::vector<std::uint16_t> tile(256);
+      for (std::uint32_t ty = 0; ty < h; ty += 16)
+        for (std::uint32_t tx = 0; tx < w; tx += 16) {
+          for (std::uint32_t j = 0; j < 16; ++j)
+            for (std::uint32_t i = 0; i < 16; ++i)
+              tile[j * 16 + i] = (ty + j < h && tx + i < w) ? plane[(ty + j) * w + tx + i] : 0;
+          ASSERT_GE(TIFFWriteTile(t, tile.data(), tx, ty, 0, 0), 0);
+        }
+    } else {
+      TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, rows_per_strip);
+      for (std::uint32_t y = 0; y < h; ++y)
+        ASSERT_EQ(TIFFWriteScanline(t, &plane[std::size_t(y) * w], y, 0), 1);
+    }
+    ASSERT_EQ(TIFFWriteDirectory(t), 1);
+  }
+  TIFFClose(t);
+}
+
+// Rewrites tag `code` of the first IFD of a little-endian file: its code, its count, and/or
+// its first value (inline or in the array it points to).
+void patch_tag(const std::string& path, std::uint16_t code, std::optional<std::uint64_t> count,
+               std::optional<std::uint64_t> value, std::optional<std::uint16_t> new_code = {}) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  ASSERT_TRUE(f);
+  auto get = [&](std::uint64_t at, int n) {
+    std::uint64_t v = 0;
+    f.seekg(std::streamoff(at));
+    f.read(reinterpret_cast<char*>(&v), n);
+    return v;
+  };
+  auto put = [&](std::uint64_t at, int n, std::uint64_t v) {
+    f.seekp(std::streamoff(at));
+    f.write(reinterpret_cast<const char*>(&v), n);
+  };
+  const bool big = get(2, 2) == 43;
+  const std::uint64_t ifd = big ? get(8, 8) : get(4, 4);
+  const std::uint64_t n = big ? get(ifd, 8) : get(ifd, 2);
+  const int entry = big ? 20 : 12, field = big ? 8 : 4;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const std::uint64_t at = ifd + (big ? 8 : 2) + i * std::uint64_t(entry);
+    if (get(at, 2) != code) continue;
+    int type_size = std::map<std::uint64_t, int>{{3, 2}, {4, 4}, {16, 8}, {2, 1}}.at(get(at + 2, 2));
+    const std::uint64_t old_count = get(at + 4, field);
+    if (type_size == 2 && old_count == 1 && value && *value > 0xFFFF) {  // SHORT -> LONG
+      put(at + 2, 2, 4);
+      type_size = 4;
+    }
+    const std::uint64_t value_at = std::uint64_t(type_size) * old_count <= std::uint64_t(field)
+                                       ? at + 4 + std::uint64_t(field)
+                                       : get(at + 4 + std::uint64_t(field), field);
+    if (value) put(value_at, type_size, *value);
+    if (count) put(at + 4, field, *count);
+    if (new_code) put(at, 2, *new_code);
+    return;
+  }
+  FAIL() << "tag " << code << " not in " << path;
+}
+
+struct Outcome {
+  std::string error;  // empty: read
+  VolumePtr volume;
+  StackInfo info;
+  double seconds = 0.0;
+  long rss_growth_mb = 0;
+};
+
+Outcome read_with_default_limit(const std::string& path) {
+  Outcome o;
+  const long rss0 = max_rss_kb();
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    StackReader r(path);
+    o.info = r.info();
+    o.volume = r.read_all();
+  } catch (const Error& e) {
+    o.error = e.what();
+  }
+  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  o.rss_growth_mb = (max_rss_kb() - rss0) / 1024;
+  return o;
+}
+
+TEST(ZStackBadInput, DeclaredSizesTheFileCannotFillAreRefusedBeforeAllocating) {
+  // The default memory limit (most of this machine's memory) applies: what refuses these
+  // is the file's own size, within 1 s and 100 MB.
+  struct Case {
+    std::string name, why;
+    std::function<void(const std::string&)> make;
+  };
+  const std::vector<Case> cases = {
+      // A BigTIFF whose tile length says 553,648,160 rows (a 16.5 GiB tile).
+      {"huge_tile_length.tif", "tile size 16 x 553648160",
+       [](const std::string& p) {
+         write_libtiff_stack(p, true, true, COMPRESSION_NONE, 32, 32, 1, 0);
+         patch_tag(p, TIFFTAG_TILELENGTH, {}, 553648160);
+       }},
+      // Deflate data of a 64 x 64 page declaring 65535 x 65535 pixels (8 GiB): deflate
+      // decodes at most 1032 bytes per stored byte.
+      {"huge_deflate_page.tif", "more than its deflate data in the file decodes to",
+       [](const std::string& p) {
+         write_libtiff_stack(p, false, false, COMPRESSION_ADOBE_DEFLATE, 64, 64, 1, 64);
+         patch_tag(p, TIFFTAG_IMAGEWIDTH, {}, 65535);
+         patch_tag(p, TIFFTAG_IMAGELENGTH, {}, 65535);
+         patch_tag(p, TIFFTAG_ROWSPERSTRIP, {}, 65535);
+       }},
+      // An ImageJ stack of 65535 x 65535 uint16 pages over a few bytes each, the byte
+      // counts lying.
+      {"huge_imagej_pages.tif", "more than its uncompressed data in the file decodes to",
+       [](const std::string& p) {
+         TiffBuilder b;
+         std::vector<BuilderPage> pages(2);
+         for (auto& pg : pages) {
+           pg.width = 65535;
+           pg.height = 65535;
+           pg.bits = 16;
+           pg.data.assign(16, 0);
+           pg.declared_bytes = 0xFFFFFFF0u;
+         }
+         pages[0].description = "ImageJ=1.53f\nimages=2\nslices=2\n";
+         TiffBuilder::save(p, b.build(pages));
+       }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string path = temp_file(c.name).string();
+    c.make(path);
+    const Outcome o = read_with_default_limit(path);
+    EXPECT_EQ(o.volume, nullptr);
+    EXPECT_EQ(o.error.rfind(path + ": ", 0), 0u) << o.error;
+    EXPECT_NE(o.error.find(c.why), std::string::npos) << o.error;
+    EXPECT_LT(o.seconds, 1.0);
+    EXPECT_LT(o.rss_growth_mb, 100);
+    std::printf("[bad file] %s: refused in %.3f s, peak RSS +%ld MiB: %s\n", c.name.c_str(),
+                o.seconds, o.rss_growth_mb, o.error.substr(path.size() + 2).c_str());
+  }
+}
+
+TEST(ZStackBadInput, StripOffsetsWithTooFewEntriesIsAnErrorNotHeaderBytes) {
+  // 4 strips of 2 rows; the StripOffsets array claims 2 entries. libtiff warns "Incorrect
+  // count for StripOffsets; tag ignored" and would read offset 0 (the header) as voxels.
+  const std::string path = temp_file("short_strip_offsets.tif").string();
+  write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 2);
+  patch_tag(path, TIFFTAG_STRIPOFFSETS, 2, {});
+  const Outcome o = read_with_default_limit(path);
+  EXPECT_EQ(o.volume, nullptr);
+  EXPECT_EQ(o.error.rfind(path + ": page 0: libtiff: ", 0), 0u) << o.error;
+  EXPECT_NE(o.error.find("StripOffsets"), std::string::npos) << o.error;
+  // The same with the byte counts.
+  write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 2);
+  patch_tag(path, TIFFTAG_STRIPBYTECOUNTS, 3, {});
+  const Outcome c = read_with_default_limit(path);
+  EXPECT_EQ(c.volume, nullptr);
+  EXPECT_NE(c.error.find("StripByteCounts"), std::string::npos) << c.error;
+}
+
+TEST(ZStackBadInput, EveryOtherLibtiffWarningIsANote) {
+  // An unknown tag, out of order: libtiff warns twice and decodes correctly.
+  const std::string path = temp_file("unknown_tag.tif").string();
+  write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 8, "a description");
+  patch_tag(path, TIFFTAG_IMAGEDESCRIPTION, {}, {}, 65000);
+  ::testing::internal::CaptureStderr();
+  const Outcome o = read_with_default_limit(path);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  ASSERT_NE(o.volume, nullptr) << o.error;
+  EXPECT_EQ(o.volume->value(3, 2, 1), 3 + 20 + 1000);
+  int warnings = 0;
+  for (const auto& n : o.info.notes) warnings += n.rfind("libtiff warning: ", 0) == 0;
+  EXPECT_GE(warnings, 1);
+  bool unknown = false;
+  for (const auto& n : o.info.notes) unknown = unknown || n.find("65000") != std::string::npos;
+  EXPECT_TRUE(unknown);
+}
+
 TEST(ZStackBadInput, DataShorterThanDeclaredIsAnError) {
   TiffBuilder b;
   BuilderPage p;
@@ -212,10 +419,9 @@ TEST(ZStackBadInput, DataShorterThanDeclaredIsAnError) {
   const fs::path path = temp_file("short_strip.tif");
   TiffBuilder::save(path.string(), b.build({p}));
   const std::string msg = error_of(path.string(), ReadOptions{});
-  // libtiff replaces an implausible single-strip byte count by the computed one, so the
-  // failure is the short read at the end of the file.
-  EXPECT_EQ(msg.rfind(path.string() + ": ", 0), 0u) << msg;
-  EXPECT_NE(msg.find("strip 0 of page 0"), std::string::npos) << msg;
+  // Refused when probing: the file holds 100 of the 1024 bytes the page declares.
+  EXPECT_EQ(msg.rfind(path.string() + ": page 0 declares 32 x 32", 0), 0u) << msg;
+  EXPECT_NE(msg.find("at most 100 bytes"), std::string::npos) << msg;
 }
 
 }  // namespace

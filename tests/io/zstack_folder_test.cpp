@@ -1,6 +1,8 @@
 // Folders of single-slice TIFFs, written here with the stack writer: natural numeric order
-// wherever the numbering starts, non-TIFF files ignored, a slice of another size or type
-// (or with several pages) refused naming that file, unreadable folders reported.
+// wherever the numbering starts, members chosen by name (*.tif, *.tiff) so other files are
+// ignored, a member that is not a readable slice of the stack (empty, no TIFF signature,
+// another size or type, several pages) refused naming it or, when asked, skipped loudly;
+// unreadable folders reported.
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -119,6 +121,64 @@ TEST(ZStackFolder, SliceOfAnotherSizeOrTypeIsAnErrorNamingIt) {
           << e.what();
     }
   }
+}
+
+// Issue 12, class 3: a damaged member never disappears silently (z would shrink).
+TEST(ZStackFolder, DamagedSliceIsAnErrorNamingItOrSkippedLoudly) {
+  const fs::path d = fresh_dir("damaged");
+  for (int n = 1; n <= 5; ++n)
+    if (n != 3 && n != 4) write_slice(d / ("z" + std::to_string(n) + ".tif"), 6, 5, std::uint16_t(n));
+  std::ofstream(d / "z3.tif");                                      // 0 bytes
+  std::ofstream(d / "z4.tif") << "PK\x03\x04 this is a zip, not a TIFF";  // bad signature
+  std::ofstream(d / "notes.txt") << "not a slice: ignored by its name";
+  try {
+    read_stack(d.string());
+    ADD_FAILURE() << "a folder with damaged slices was read";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind((d / "z3.tif").string() + ": not a TIFF file (only 0 bytes)", 0), 0u)
+        << msg;
+  }
+  fs::remove(d / "z3.tif");
+  try {
+    read_stack(d.string());
+    ADD_FAILURE() << "a slice without a TIFF signature was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind((d / "z4.tif").string() + ": not a TIFF file", 0), 0u)
+        << e.what();
+  }
+  std::ofstream(d / "z3.tif");
+  ReadOptions skip;
+  skip.skip_bad_slices = true;
+  const StackInfo info = probe_stack(d.string(), skip);
+  EXPECT_EQ(info.nz, 3);
+  ASSERT_EQ(info.skipped.size(), 2u);
+  EXPECT_EQ(info.skipped[0], (d / "z3.tif").string());
+  EXPECT_EQ(info.skipped[1], (d / "z4.tif").string());
+  int named = 0;
+  bool summary = false;
+  for (const auto& n : info.notes) {
+    named += n.rfind("skipped bad slice " + d.string(), 0) == 0;
+    summary = summary || n.find("2 of 5 slices skipped") == 0;
+  }
+  EXPECT_EQ(named, 2);
+  EXPECT_TRUE(summary);
+  const VolumePtr v = read_stack(d.string(), skip);
+  ASSERT_EQ(v->grid().nz, 3);
+  EXPECT_EQ(v->value(0, 0, 0), 1);
+  EXPECT_EQ(v->value(0, 0, 1), 2);
+  EXPECT_EQ(v->value(0, 0, 2), 5);
+}
+
+TEST(ZStackFolder, MembersAreChosenByName) {
+  const fs::path d = fresh_dir("by_name");
+  write_slice(d / "a1.tif", 4, 4, 1);
+  write_slice(d / "a2.TIFF", 4, 4, 2);
+  write_slice(d / "a3.raw", 4, 4, 3);  // a TIFF by content, not by name: not a slice
+  fs::create_directories(d / "sub.tif");  // a folder named like a slice
+  const StackInfo info = probe_stack(d.string());
+  ASSERT_EQ(info.nz, 2);
+  EXPECT_EQ(fs::path(info.files[1]).filename(), "a2.TIFF");
 }
 
 // Runs `check` where permissions apply: directly, or as user "nobody" in a child process

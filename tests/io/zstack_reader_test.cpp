@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -555,6 +556,194 @@ TEST(ZStackReader, PackedAndUnusualSampleWidthsExpand) {
     EXPECT_NE(std::string(e.what()).find("unsupported sample type: 12-bit signed"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// Class 4 of issue 12: a TiffData whose UUID is the file's own root UUID is in this file,
+// whatever FileName says (renamed, symlinked or downloaded under another name).
+std::string with_root_uuid(std::string xml, const std::string& uuid) {
+  const std::string root = "<ome:OME ";
+  xml.replace(xml.find(root), root.size(), root + "UUID=\"" + uuid + "\" ");
+  return xml;
+}
+
+std::string tiffdata(int first_z, int ifd, int count, const std::string& file,
+                     const std::string& uuid) {
+  return "<ome:TiffData FirstZ=\"" + std::to_string(first_z) + "\" IFD=\"" + std::to_string(ifd) +
+         "\" PlaneCount=\"" + std::to_string(count) + "\"><ome:UUID FileName=\"" + file + "\">" +
+         uuid + "</ome:UUID></ome:TiffData>";
+}
+
+TEST(ZStackReader, RenamedOmeTiffWithItsOwnRootUuidIsRead) {
+  const std::string uuid = "urn:uuid:6f1c2a4e-0000-4000-8000-000000000001";
+  const std::string xml = with_root_uuid(
+      ome_xml("XYZCT", 3, 1, 1, tiffdata(0, 0, 3, "acquired_2024.ome.tif", uuid)), uuid);
+  const fs::path renamed = write_ome("renamed_by_a_user.ome.tif", xml, 3);
+  const StackInfo info = probe_stack(renamed.string());
+  EXPECT_EQ(info.flavour, Flavour::OME);
+  EXPECT_EQ(info.nz, 3);
+  EXPECT_TRUE(info.files.empty());  // one file, not a set
+  const VolumePtr v = read_stack(renamed.string());
+  for (int z = 0; z < 3; ++z) EXPECT_EQ(v->value(0, 0, z), 100.0 * z);
+  // Through a symlink of yet another name, too.
+  const fs::path link = temp_dir() / "link_to_renamed.tif";
+  fs::remove(link);
+  fs::create_symlink(renamed, link);
+  EXPECT_EQ(read_stack(link.string())->value(0, 0, 2), 200.0);
+}
+
+TEST(ZStackReader, MultiFileOmeSetIsReadWhenItsFilesAreBeside) {
+  const fs::path dir = temp_dir() / "ome_set";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string ua = "urn:uuid:aaaaaaaa-0000-4000-8000-000000000001";
+  const std::string ub = "urn:uuid:bbbbbbbb-0000-4000-8000-000000000002";
+  // z 0-1 in set_a (its pages 0-1), z 2-3 in set_b (its pages 0-1).
+  const std::string td = tiffdata(0, 0, 2, "set_a.ome.tif", ua) + tiffdata(2, 0, 2, "set_b.ome.tif", ub);
+  auto write_member = [&](const std::string& name, const std::string& uuid, std::uint16_t base) {
+    TiffBuilder b;
+    std::vector<BuilderPage> ps(2);
+    for (int i = 0; i < 2; ++i) {
+      ps[i].width = 5;
+      ps[i].height = 4;
+      ps[i].bits = 16;
+      ps[i].data = plane16(b, 5, 4, std::uint16_t(base + 100 * i));
+    }
+    ps[0].description = with_root_uuid(ome_xml("XYZCT", 4, 1, 1, td), uuid);
+    TiffBuilder::save((dir / name).string(), b.build(ps));
+  };
+  write_member("set_a.ome.tif", ua, 0);
+  write_member("set_b.ome.tif", ub, 1000);
+  const StackInfo info = probe_stack((dir / "set_a.ome.tif").string());
+  EXPECT_EQ(info.nz, 4);
+  ASSERT_EQ(info.files.size(), 2u);
+  bool noted = false;
+  for (const auto& n : info.notes) noted = noted || n.find("multi-file OME-TIFF set") == 0;
+  EXPECT_TRUE(noted);
+  const VolumePtr v = read_stack((dir / "set_a.ome.tif").string());
+  const double want[4] = {0, 100, 1000, 1100};
+  for (int z = 0; z < 4; ++z) EXPECT_EQ(v->value(0, 0, z), want[z]) << z;
+
+  // A file of that name whose UUID is another one is not the set's file.
+  write_member("set_b.ome.tif", "urn:uuid:cccccccc-0000-4000-8000-000000000003", 1000);
+  try {
+    read_stack((dir / "set_a.ome.tif").string());
+    ADD_FAILURE() << "a file with the wrong UUID was taken as the set's";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind((dir / "set_b.ome.tif").string() + ": ", 0), 0u)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find(ub), std::string::npos) << e.what();
+  }
+  // A missing member: the error says it is a multi-file set and names the file.
+  fs::remove(dir / "set_b.ome.tif");
+  try {
+    read_stack((dir / "set_a.ome.tif").string());
+    ADD_FAILURE() << "an incomplete set was accepted";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind((dir / "set_a.ome.tif").string() + ": a multi-file OME-TIFF set", 0), 0u)
+        << msg;
+    EXPECT_NE(msg.find("set_b.ome.tif"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("not beside"), std::string::npos) << msg;
+  }
+}
+
+// Class 5 of issue 12: no resolution tags and no ImageJ/OME spacing is "uncalibrated",
+// 1 unit per voxel (never 25,400 micron, "1 inch"), and the caller may set the spacing.
+TEST(ZStackReader, UncalibratedStackIsOnePixelPerVoxelAndSpacingCanBeSet) {
+  TiffBuilder b;
+  std::vector<BuilderPage> ps(3);
+  for (int i = 0; i < 3; ++i) {
+    ps[i].width = 5;
+    ps[i].height = 4;
+    ps[i].bits = 16;
+    ps[i].data = plane16(b, 5, 4, std::uint16_t(i));
+  }
+  ps[0].description = "ImageJ=1.54f\nimages=3\nslices=3\n";  // no unit, no spacing
+  const fs::path ij = temp_dir() / "uncalibrated_imagej.tif";
+  TiffBuilder::save(ij.string(), b.build(ps));
+  ps[0].description.clear();
+  const fs::path plain = temp_dir() / "uncalibrated_plain.tif";
+  TiffBuilder::save(plain.string(), b.build(ps));
+  for (const fs::path& path : {ij, plain}) {
+    SCOPED_TRACE(path.string());
+    const StackInfo info = probe_stack(path.string());
+    EXPECT_FALSE(info.calibrated);
+    EXPECT_EQ(info.unit, "pixel");
+    EXPECT_EQ(info.spacing, glm::dvec3(1.0));
+    bool said = false;
+    for (const auto& n : info.notes) said = said || n.rfind("uncalibrated", 0) == 0;
+    EXPECT_TRUE(said);
+    ReadOptions o;
+    o.spacing = glm::dvec3(0.1, 0.1, 0.4);
+    const VolumePtr v = read_stack(path.string(), o);
+    EXPECT_EQ(v->grid().spacing, glm::dvec3(0.1, 0.1, 0.4));
+    EXPECT_EQ(v->grid().unit, "micron");
+    EXPECT_TRUE(probe_stack(path.string(), o).calibrated);
+  }
+  // A calibrated file keeps its spacing unless told otherwise, and says what it had.
+  ps[0].description = "ImageJ=1.54f\nimages=3\nslices=3\nunit=micron\nspacing=2.5\n";
+  ps[0].x_resolution = 4.0;
+  const fs::path cal = temp_dir() / "calibrated_imagej.tif";
+  TiffBuilder::save(cal.string(), b.build(ps));
+  const StackInfo info = probe_stack(cal.string());
+  EXPECT_TRUE(info.calibrated);
+  EXPECT_NEAR(info.spacing.z, 2.5, 1e-12);
+  ReadOptions o;
+  o.spacing = glm::dvec3(1.0, 1.0, 1.0);
+  const StackInfo over = probe_stack(cal.string(), o);
+  EXPECT_EQ(over.spacing, glm::dvec3(1.0));
+  bool told = false;
+  for (const auto& n : over.notes) told = told || n.find("the file's is 0.25 x 0.25 x 2.5") != std::string::npos;
+  EXPECT_TRUE(told);
+}
+
+TEST(ZStackReader, SpacingTextIsThreePositiveNumbers) {
+  EXPECT_EQ(parse_spacing("0.1,0.2,0.4"), glm::dvec3(0.1, 0.2, 0.4));
+  EXPECT_EQ(parse_spacing("1,1,2e1"), glm::dvec3(1, 1, 20));
+  for (const char* bad : {"", "1,1", "1,1,1,1", "0,1,1", "-1,1,1", "a,b,c", "1,,1", "1,1,inf",
+                          "1, 1, nan"}) {
+    try {
+      parse_spacing(bad);
+      ADD_FAILURE() << "'" << bad << "' accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("--spacing: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+// Slices decode in parallel straight into the volume: any thread count gives the same
+// bytes, progress counts up one at a time, and cancelling stops every thread.
+TEST(ZStackReader, ParallelDecodingGivesTheSameVolumeWhateverTheThreads) {
+  const Volume full = ramp_volume(37, 23, 29);
+  const fs::path path = temp_dir() / "parallel.tif";
+  write_stack(path.string(), full);
+  for (int threads : {1, 2, 3, 8}) {
+    ReadOptions o;
+    o.threads = threads;
+    std::vector<std::int64_t> seen;
+    o.progress = [&](std::int64_t done, std::int64_t) {
+      seen.push_back(done);
+      return true;
+    };
+    const VolumePtr v = read_stack(path.string(), o);
+    ASSERT_EQ(v->bytes(), full.bytes());
+    EXPECT_EQ(std::memcmp(v->data(), full.data(), full.bytes()), 0) << threads << " threads";
+    ASSERT_EQ(seen.size(), 29u);
+    for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], std::int64_t(i + 1));
+    StackReader r(path.string(), o);
+    std::vector<int> visits(29, 0);
+    std::mutex m;
+    r.for_each_slice([&](std::int64_t z, const void* slice, int worker) {
+      EXPECT_GE(worker, 0);
+      EXPECT_LT(worker, r.threads());
+      EXPECT_EQ(std::memcmp(slice, full.slice(z), r.slice_bytes()), 0) << z;
+      std::lock_guard<std::mutex> lock(m);
+      ++visits[std::size_t(z)];
+    });
+    for (int n : visits) EXPECT_EQ(n, 1);
+    o.progress = [](std::int64_t done, std::int64_t) { return done < 5; };
+    EXPECT_THROW(read_stack(path.string(), o), Cancelled);
   }
 }
 

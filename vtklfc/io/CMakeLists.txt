@@ -15,3 +15,10 @@ target_sources(lfc_io PRIVATE chart.cpp chart_font.cpp csv.cpp)
 # The on-disk light field (manifest JSON + page and fallback files).
 target_sources(lfc_io PRIVATE lightfield_store.cpp)
 target_link_libraries(lfc_io PRIVATE lfc_json)
+
+if(LFC_BUILD_BENCHMARKS)
+  # Whole-stack read time and memory against other readers (docs/io.md).
+  add_executable(lfc_bench_zstack_read bench_zstack_read.cpp)
+  target_link_libraries(lfc_bench_zstack_read PRIVATE lfc_io)
+  lfc_target_defaults(lfc_bench_zstack_read)
+endif()

@@ -1010,7 +1010,8 @@ std::uint64_t decodable_bytes(const TiffFile& file) {
   TIFFGetFieldDefaulted(tif, TIFFTAG_COMPRESSION, &compression);
   const tmsize_t rb = TIFFIsTiled(tif) ? TIFFTileRowSize64(tif) : TIFFScanlineSize64(tif);
   const std::uint64_t row_bytes = rb > 0 ? std::uint64_t(rb) : 0;
-  const std::uint32_t chunks = TIFFNumberOfStrips(file.tif());
+  // TIFFNumberOfStrips counts strips of RowsPerStrip even in tiled files.
+  const std::uint32_t chunks = TIFFIsTiled(tif) ? TIFFNumberOfTiles(tif) : TIFFNumberOfStrips(tif);
   std::uint64_t stored = 0;
   for (std::uint32_t c = 0; c < chunks; ++c) {
     stored += chunk_bytes_in_file(file, c);
@@ -1027,10 +1028,13 @@ void check_page_fillable(const TiffFile& file, std::int64_t page, const PageForm
   const std::uint64_t need = stored_plane_bytes(fmt);
   const std::uint64_t most = file.page_decodable(page);
   if (need <= most) return;
+  const std::string codec = fmt.compression == COMPRESSION_NONE
+                                ? std::string("uncompressed")
+                                : std::string(compression_name(fmt.compression));
   throw Error(file.path() + ": page " + std::to_string(page) + " declares " + fmt.describe() +
-              " (" + human_bytes(need) + "), but its " + compression_name(fmt.compression) +
-              " data in the file can decode to at most " + human_bytes(most) +
-              ": the declared size is not in the file");
+              " (" + human_bytes(need) + "), more than its " + codec +
+              " data in the file decodes to (at most " + human_bytes(most) +
+              "): the declared size is not in the file");
 }
 
 }  // namespace lfc::io::detail
