@@ -317,9 +317,15 @@ void StackReader::Impl::probe_file(const std::string& path) {
   TiffFile& f = *chains[0];
   std::string stop;
   const std::int64_t pages = f.count_pages(kMaxPages, stop);
+  // A damaged page would silently shorten the stack: z must not shrink without a word.
+  if (!f.damaged_page().empty())
+    throw Error(path + ": page " + std::to_string(pages) +
+                " is damaged, so it and any pages after it cannot be read (libtiff: " +
+                f.damaged_page() + ")");
   if (!stop.empty())
     info.notes.push_back("the page chain ends early after " + std::to_string(pages) +
                          " pages: " + stop);
+  info.chain_complete = stop.empty();
   info.pages = pages;
   info.bigtiff = f.bigtiff();
   info.big_endian = f.big_endian();
@@ -431,7 +437,13 @@ void StackReader::Impl::select_imagej(TiffFile& f, const detail::ImageJMeta& ij)
     for (std::int64_t k = 0; k < z; ++k)
       planes.push_back({0, opt.channel + c * (k + z * opt.time), false, 0});
   } else {
-    // ImageJ's files over 4 GB: one IFD, then all planes back to back, uncompressed.
+    // ImageJ's files over 4 GB: one IFD, then all planes back to back, uncompressed. Any
+    // other shortfall of pages is a truncated or damaged file.
+    if (info.pages > 1 || !info.chain_complete)
+      throw Error(path + ": ImageJ declares " + std::to_string(images) +
+                  " images but the file has " + std::to_string(info.pages) +
+                  (info.pages == 1 ? " page" : " pages") +
+                  " (truncated, or its page chain is broken)");
     if (format.compression != COMPRESSION_NONE || format.tiled || format.planar_separate)
       throw Error(path + ": ImageJ declares " + std::to_string(images) +
                   " images but the file has " + std::to_string(info.pages) +

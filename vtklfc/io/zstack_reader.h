@@ -86,6 +86,7 @@ struct StackInfo {
   std::int64_t channels = 1, frames = 1;
   std::int64_t samples_per_pixel = 1;
   std::int64_t pages = 0;  ///< image pages (IFDs) in the main chain (folder: files)
+  bool chain_complete = true;  ///< the main chain ended normally (no loop, no bad pointer)
 
   // Samples as stored, and the voxel type read_stack produces from them.
   int bits_per_sample = 0;

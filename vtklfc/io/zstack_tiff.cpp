@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <type_traits>
 
 #include <fcntl.h>
@@ -251,6 +252,7 @@ void TiffFile::fail(const std::string& what) const {
 
 std::int64_t TiffFile::count_pages(std::int64_t max_pages, std::string& stop_reason) {
   stop_reason.clear();
+  damaged_page_.clear();
   if (current_ != 0) go_to_page(0);
   offsets_.resize(1);
   // The first directory was read when the file was opened: its warnings are still held.
@@ -267,6 +269,10 @@ std::int64_t TiffFile::count_pages(std::int64_t max_pages, std::string& stop_rea
     if (TIFFLastDirectory(tif_)) break;
     if (!TIFFReadDirectory(tif_)) {
       stop_reason = first_error();
+      // An IFD was found but its tags are broken: a page of the stack is damaged. (A next
+      // pointer that leads to no IFD at all, or back to an earlier one, only ends the chain.)
+      if (!stop_reason.empty() && stop_reason.find("TIFFFetchDirectory") == std::string::npos)
+        damaged_page_ = stop_reason;
       if (stop_reason.empty())
         stop_reason = "the next IFD repeats an earlier one (a loop) or is damaged";
       break;
@@ -751,6 +757,11 @@ std::uint64_t chunk_bytes_in_file(const TiffFile& file, std::uint32_t chunk) {
 // any buffer of that size exists.
 void check_chunk_fillable(const TiffFile& file, const PageFormat& fmt, const char* kind,
                           std::uint32_t chunk, std::uint64_t need, std::uint64_t row_bytes) {
+  const std::uint64_t off = TIFFGetStrileOffset(file.tif(), chunk);
+  if (off < (file.bigtiff() ? 16u : 8u))
+    file.fail(std::string(kind) + " " + std::to_string(chunk) + " of page " +
+              std::to_string(file.current_page()) + " starts at byte " + std::to_string(off) +
+              ", inside the TIFF header (its offset is missing or damaged)");
   const std::uint64_t have = chunk_bytes_in_file(file, chunk);
   const std::uint64_t ratio = max_decode_ratio(fmt.compression, row_bytes);
   std::uint64_t most = 0;
@@ -797,6 +808,51 @@ bool decodes_in_place(const PageFormat& fmt, const SampleSelect& sel) {
   }
 }
 
+// Samples read raw from a file of the other byte order, put in host order.
+void swab_to_host(const TiffFile& file, const PageFormat& fmt, std::uint8_t* raw,
+                  std::uint64_t bytes) {
+  if (!file.byte_swapped()) return;
+  const tmsize_t n = tmsize_t(bytes / std::uint64_t((fmt.bits + 7) / 8));
+  switch (fmt.bits) {
+    case 16:
+      TIFFSwabArrayOfShort(reinterpret_cast<std::uint16_t*>(raw), n);
+      break;
+    case 24:
+      TIFFSwabArrayOfTriples(raw, n);
+      break;
+    case 32:
+      TIFFSwabArrayOfLong(reinterpret_cast<std::uint32_t*>(raw), n);
+      break;
+    case 64:
+      TIFFSwabArrayOfLong8(reinterpret_cast<std::uint64_t*>(raw), n);
+      break;
+    default:
+      break;  // 8-bit and packed samples have no byte order
+  }
+}
+
+// Uncompressed strips stored back to back hold the plane as one run of bytes (tifffile
+// writes strips of a few rows: a 2048 x 2048 page in 1024 strips). Returns where it starts,
+// or nullopt when the strips are not contiguous or libtiff would transform the bytes.
+std::optional<std::uint64_t> contiguous_plane_start(const TiffFile& file, const PageFormat& fmt,
+                                                    std::uint32_t first_strip, std::uint64_t rb,
+                                                    std::uint64_t strips) {
+  if (fmt.compression != COMPRESSION_NONE) return std::nullopt;
+  std::uint16_t fill = FILLORDER_MSB2LSB;
+  TIFFGetFieldDefaulted(file.tif(), TIFFTAG_FILLORDER, &fill);
+  if (fill != FILLORDER_MSB2LSB) return std::nullopt;
+  const std::uint64_t rps = std::uint64_t(fmt.rows_per_strip);
+  const std::uint64_t start = TIFFGetStrileOffset(file.tif(), first_strip);
+  std::uint64_t expect = start;
+  for (std::uint64_t s = 0; s < strips; ++s) {
+    const std::uint32_t strip = first_strip + std::uint32_t(s);
+    if (TIFFGetStrileOffset(file.tif(), strip) != expect) return std::nullopt;
+    expect += std::min<std::uint64_t>(rps, std::uint64_t(fmt.height) - s * rps) * rb;
+  }
+  if (expect > file.file_size()) return std::nullopt;
+  return start;
+}
+
 void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSelect& sel,
                    std::uint8_t* out, std::vector<std::uint8_t>& scratch, std::uint64_t max_bytes) {
   TIFF* tif = file.tif();
@@ -831,6 +887,14 @@ void decode_strips(const TiffFile& file, const PageFormat& fmt, const SampleSele
       check_chunk_fillable(file, fmt, "strip", strip_of(s, i), nrows * rb, rb);
   }
   const bool in_place = decodes_in_place(fmt, sel);
+  if (in_place && strips_per_plane > 1) {
+    if (const auto start = contiguous_plane_start(file, fmt, strip_of(0, 0), rb, strips_per_plane)) {
+      const std::uint64_t bytes = rb * std::uint64_t(fmt.height);
+      file.read_raw(*start, out, std::size_t(bytes));  // one read instead of one per strip
+      swab_to_host(file, fmt, out, bytes);
+      return;
+    }
+  }
   if (!in_place) {
     if (strip_bytes > max_bytes / std::uint64_t(np))
       file.fail("a strip needs " + human_bytes(strip_bytes) + ", over the memory limit of " +
@@ -974,25 +1038,7 @@ void decode_contiguous_plane(const TiffFile& file, const PageFormat& fmt, const 
     raw = scratch.data();
   }
   file.read_raw(offset, raw, std::size_t(bytes));
-  if (file.byte_swapped()) {
-    const tmsize_t n = tmsize_t(bytes / std::uint64_t((fmt.bits + 7) / 8));
-    switch (fmt.bits) {
-      case 16:
-        TIFFSwabArrayOfShort(reinterpret_cast<std::uint16_t*>(raw), n);
-        break;
-      case 24:
-        TIFFSwabArrayOfTriples(raw, n);
-        break;
-      case 32:
-        TIFFSwabArrayOfLong(reinterpret_cast<std::uint32_t*>(raw), n);
-        break;
-      case 64:
-        TIFFSwabArrayOfLong8(reinterpret_cast<std::uint64_t*>(raw), n);
-        break;
-      default:
-        break;  // 8-bit and packed samples have no byte order
-    }
-  }
+  swab_to_host(file, fmt, raw, bytes);
   if (in_place) return;
   RowJob job = make_job(fmt, sel);
   auto* out = static_cast<std::uint8_t*>(dst);

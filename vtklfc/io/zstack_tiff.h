@@ -77,6 +77,9 @@ class TiffFile {
   /// Warnings libtiff gave while reading each page's directory are kept per page
   /// (page_warnings).
   std::int64_t count_pages(std::int64_t max_pages, std::string& stop_reason);
+  /// After count_pages: libtiff's error when the chain ended at an IFD whose tags are
+  /// broken (a damaged page, not a missing one); empty otherwise.
+  const std::string& damaged_page() const { return damaged_page_; }
   std::int64_t pages() const { return std::int64_t(offsets_.size()); }
   /// Warnings libtiff gave reading page `index`'s directory during count_pages.
   const std::vector<std::string>& page_warnings(std::int64_t index) const;
@@ -102,6 +105,7 @@ class TiffFile {
   std::vector<std::uint64_t> offsets_;
   std::vector<std::vector<std::string>> page_warnings_;
   std::vector<std::uint64_t> decodable_;
+  std::string damaged_page_;
   std::int64_t current_ = 0;
 };
 
