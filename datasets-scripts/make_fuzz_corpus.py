@@ -9,7 +9,7 @@ the ways real broken files are: huge image, strip and tile sizes, strip/tile arr
 the wrong count, offsets and byte counts past the end of the file, IFD chains that loop
 or point outside the file, absurd sample layouts, wrong compression, metadata declaring
 far more planes than exist, truncation at several lengths, and seeded random byte flips.
-Files the libFuzzer target found (tests/fuzz) are kept in fuzz/found/ and listed too.
+Inputs the libFuzzer target found (tests/fuzz) are kept in fuzz/found/ and listed too.
 
 For every file the manifest records tifffile's reading, the reference that
 tests/io/zstack_fuzz_corpus_test compares with: the main IFD chain's full-resolution
@@ -23,7 +23,10 @@ Regenerate (Debian's python3 with numpy and tifffile; tiffcp from libtiff-tools)
 
     /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py
 
-It takes about a minute; the same script gives the same files (fixed seeds).
+It takes a few minutes (a child process per reference); the same script gives the same
+files (fixed seeds). After a libFuzzer run (tests/fuzz/README.md), add what it found:
+
+    /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py --add-found MERGED_DIR
 """
 import json
 import os
@@ -276,9 +279,45 @@ def reference_in_child(path):
     return None
 
 
+def add_found(src):
+    """Copies the inputs of a libFuzzer run (a -merge=1 output folder) into fuzz/found/ under
+    content names, and adds the new ones to the manifest with tifffile's reading."""
+    import hashlib
+    from concurrent.futures import ThreadPoolExecutor
+    found_dir = os.path.join(OUT, "found")
+    os.makedirs(found_dir, exist_ok=True)
+    with open(os.path.join(OUT, "manifest.json")) as f:
+        doc = json.load(f)
+    listed = {e["path"] for e in doc["files"]}
+    known = {hashlib.sha1(open(os.path.join(OUT, e["path"]), "rb").read()).hexdigest()
+             for e in doc["files"]}
+    new = []
+    for n in sorted(os.listdir(src)):
+        data = open(os.path.join(src, n), "rb").read()
+        digest = hashlib.sha1(data).hexdigest()
+        rel = "found/%s.tif" % digest[:16]
+        if digest in known or rel in listed:
+            continue
+        known.add(digest)
+        with open(os.path.join(OUT, rel), "wb") as f:
+            f.write(data)
+        new.append(rel)
+    with ThreadPoolExecutor(4) as pool:
+        refs = list(pool.map(lambda r: reference_in_child(os.path.join(OUT, r)), new))
+    doc["files"] += [{"path": r, "reference": ref} for r, ref in zip(new, refs)]
+    with open(os.path.join(OUT, "manifest.json"), "w") as f:
+        json.dump(doc, f, indent=0)
+        f.write("\n")
+    print("%d new inputs added to found/, %d with a tifffile reading"
+          % (len(new), sum(r is not None for r in refs)))
+
+
 def main():
     if len(sys.argv) == 3 and sys.argv[1] == "--reference-one":
         print(json.dumps(reference(sys.argv[2])))
+        return
+    if len(sys.argv) == 3 and sys.argv[1] == "--add-found":
+        add_found(sys.argv[2])
         return
     rng = random.Random(20261217)
     found_dir = os.path.join(OUT, "found")
