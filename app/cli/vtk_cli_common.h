@@ -161,7 +161,11 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
 inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
   lfc::scene::require_x_display();  // before a possibly long load
   double seconds = 0.0;
-  lfc::scene::StackSceneOptions load{a.stack, a.channel, a.time, a.preset};
+  lfc::scene::StackSceneOptions load;
+  load.path = a.stack;
+  load.channel = a.channel;
+  load.time = a.time;
+  load.preset = a.preset;
   if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
   auto scene = lfc::scene::load_stack_scene(load, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
