@@ -2,6 +2,8 @@
 // an independent reader (tifffile, tests/io/fixtures/zstack_reference.json) found; on
 // every hostile file it answers within 5 s and 1 GiB, and where it fails it prints exactly
 // one line naming the file and exits non-zero.
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -102,4 +104,41 @@ TEST(CliInfo, MissingFileAndBadArgumentsFail) {
   EXPECT_NE(r.exit_code, 0);
   r = lfc::test::run_child({LFCVR_EXE, "info", "/dev/null", "--channel", "-3"});
   EXPECT_NE(r.exit_code, 0);
+}
+
+TEST(CliInfo, SpacingOptionAndUncalibratedStacks) {
+  const std::string stack = data_dir() + "/formats/bigtiff_aware_samples/Classic.tif";
+  if (data_dir().empty() || !fs::exists(stack)) GTEST_SKIP() << "no shared data";
+  // No resolution tags: uncalibrated, 1 per voxel, and the note says how to set it.
+  auto r = lfc::test::run_child({LFCVR_EXE, "info", "--no-range", stack});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(line_with(r.out, "spacing:").find("1 x 1 x 1 pixel (uncalibrated)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("--spacing X,Y,Z"), std::string::npos) << r.out;
+  r = lfc::test::run_child({LFCVR_EXE, "info", "--no-range", "--spacing", "0.1,0.1,0.4", stack});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(line_with(r.out, "spacing:").find("0.1 x 0.1 x 0.4 micron"), std::string::npos)
+      << r.out;
+  r = lfc::test::run_child({LFCVR_EXE, "info", "--spacing", "0.1,0,0.4", stack});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--spacing"), std::string::npos) << r.err;
+}
+
+TEST(CliInfo, BadFolderSliceFailsNamingItOrIsSkippedLoudly) {
+  const fs::path d = fs::temp_directory_path() / ("lfc_cli_info_folder_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string src = data_dir() + "/formats/bigtiff_aware_samples/Classic.tif";
+  if (data_dir().empty() || !fs::exists(src)) GTEST_SKIP() << "no shared data";
+  for (const char* n : {"s1.tif", "s2.tif", "s4.tif"}) fs::copy_file(src, d / n);
+  std::ofstream(d / "s3.tif");  // 0 bytes
+  auto r = lfc::test::run_child({LFCVR_EXE, "info", "--no-range", d.string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find((d / "s3.tif").string()), std::string::npos) << r.err;
+  r = lfc::test::run_child({LFCVR_EXE, "info", "--no-range", "--skip-bad-slices", d.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(line_with(r.out, "shape:").find(" x 3 (x, y, z)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("skipped bad slice " + (d / "s3.tif").string()), std::string::npos)
+      << r.out;
+  fs::remove_all(d);
 }
