@@ -27,6 +27,10 @@ It takes a few minutes (a child process per reference); the same script gives th
 files (fixed seeds). After a libFuzzer run (tests/fuzz/README.md), add what it found:
 
     /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py --add-found MERGED_DIR
+
+and after a change of the reference conventions, without regenerating the files:
+
+    /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py --rereference
 """
 import json
 import os
@@ -253,6 +257,12 @@ def reference(path):
                 arrs = []
                 for p in pages:
                     a = page_array(p, t.filehandle)
+                    # Unusual bit depths are unpacked to uint16 by the fixture helper; the
+                    # reader's type is the smallest of 8/16/32 bits that holds them.
+                    if a.dtype == np.uint16 and p.bitspersample <= 8:
+                        a = a.astype(np.uint8)
+                    if a.dtype == np.uint16 and p.bitspersample > 16:
+                        raise ValueError("unpacked to too few bits")
                     if p.planarconfig == 2 and p.samplesperpixel > 1:
                         a = a[0]
                     elif a.ndim == 3:
@@ -277,6 +287,24 @@ def reference_in_child(path):
     except subprocess.TimeoutExpired:
         pass
     return None
+
+
+def rereference():
+    """Recomputes tifffile's reading of every file the manifest lists (after a change of
+    the reference conventions), without regenerating the files."""
+    from concurrent.futures import ThreadPoolExecutor
+    with open(os.path.join(OUT, "manifest.json")) as f:
+        doc = json.load(f)
+    with ThreadPoolExecutor(4) as pool:
+        refs = list(pool.map(lambda e: reference_in_child(os.path.join(OUT, e["path"])),
+                             doc["files"]))
+    for e, ref in zip(doc["files"], refs):
+        e["reference"] = ref
+    with open(os.path.join(OUT, "manifest.json"), "w") as f:
+        json.dump(doc, f, indent=0)
+        f.write("\n")
+    print("%d references, %d with a tifffile reading"
+          % (len(refs), sum(r is not None for r in refs)))
 
 
 def add_found(src):
@@ -315,6 +343,9 @@ def add_found(src):
 def main():
     if len(sys.argv) == 3 and sys.argv[1] == "--reference-one":
         print(json.dumps(reference(sys.argv[2])))
+        return
+    if len(sys.argv) == 2 and sys.argv[1] == "--rereference":
+        rereference()
         return
     if len(sys.argv) == 3 and sys.argv[1] == "--add-found":
         add_found(sys.argv[2])

@@ -384,12 +384,22 @@ TEST(ZStackBadInput, StripOffsetsWithTooFewEntriesIsAnErrorNotHeaderBytes) {
   EXPECT_EQ(o.volume, nullptr);
   EXPECT_EQ(o.error.rfind(path + ": page 0: libtiff: ", 0), 0u) << o.error;
   EXPECT_NE(o.error.find("StripOffsets"), std::string::npos) << o.error;
-  // The same with the byte counts.
+  // The same with the byte counts: libtiff pads the missing one with 0, so the page's
+  // strips hold 192 of its 256 bytes, which is refused first.
   write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 2);
   patch_tag(path, TIFFTAG_STRIPBYTECOUNTS, 3, {});
   const Outcome c = read_with_default_limit(path);
   EXPECT_EQ(c.volume, nullptr);
-  EXPECT_NE(c.error.find("StripByteCounts"), std::string::npos) << c.error;
+  EXPECT_EQ(c.error.rfind(path + ": page 0 declares 16 x 8", 0), 0u) << c.error;
+  EXPECT_NE(c.error.find("(at most 192 bytes)"), std::string::npos) << c.error;
+  // A single strip without byte counts: libtiff estimates them from the image size, a
+  // guess (with several strips it refuses the file itself).
+  write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 8);
+  patch_tag(path, TIFFTAG_STRIPBYTECOUNTS, {}, {}, 65001);  // the tag is gone
+  const Outcome m = read_with_default_limit(path);
+  EXPECT_EQ(m.volume, nullptr);
+  EXPECT_EQ(m.error.rfind(path + ": page 0: libtiff: ", 0), 0u) << m.error;
+  EXPECT_NE(m.error.find("StripByteCounts"), std::string::npos) << m.error;
 }
 
 TEST(ZStackBadInput, EveryOtherLibtiffWarningIsANote) {

@@ -306,8 +306,9 @@ void StackReader::Impl::check_pages(TiffFile& f, std::int64_t source) {
         if (!detail::warning_changes_decoding(w)) keep_warnings(where, {w});
       continue;
     }
-    keep_warnings(where, f.page_warnings(page));
+    // The size first: a page declaring gigabytes over a few bytes is told as such.
     detail::check_page_fillable(f, page, format);
+    keep_warnings(where, f.page_warnings(page));
   }
 }
 
@@ -412,6 +413,12 @@ void StackReader::Impl::select_imagej(TiffFile& f, const detail::ImageJMeta& ij)
   info.flavour = Flavour::ImageJ;
   const std::string& path = f.path();
   const std::int64_t images = ij.images > 0 ? ij.images : info.pages;
+  // ImageJ writes exactly its images as pages: more pages means damaged metadata, and
+  // reading fewer planes than the file holds would shrink z without a word.
+  if (images < info.pages)
+    throw Error(path + ": ImageJ declares " + std::to_string(images) +
+                (images == 1 ? " image" : " images") + " but the file has " +
+                std::to_string(info.pages) + " pages (damaged metadata)");
   std::int64_t c = std::max<std::int64_t>(1, ij.channels), z = std::max<std::int64_t>(1, ij.slices),
                t = std::max<std::int64_t>(1, ij.frames);
   // Counts come from text: every product is checked (each count is below 2^40).
@@ -536,6 +543,13 @@ void StackReader::Impl::select_ome(TiffFile& f, const detail::OmeMeta& ome) {
   info.channels = cpages;
   info.frames = ome.size_t;
   info.nz = ome.size_z;
+  // One image whose planes are fewer than the file's pages: damaged metadata (a file of
+  // several series, or of a multi-file set, has pages of other images).
+  const std::int64_t declared = map.size_z * map.size_c * map.size_t;
+  if (ome.image_count <= 1 && map.other_file.empty() && declared < info.pages)
+    throw Error(path + ": OME-XML declares " + std::to_string(declared) +
+                (declared == 1 ? " plane" : " planes") + " but the file has " +
+                std::to_string(info.pages) + " pages (damaged metadata)");
   check_channel_time();
   for (std::int64_t k = 0; k < info.nz; ++k) {
     const std::size_t i = map.index(k, opt.channel, opt.time);
@@ -633,8 +647,8 @@ void StackReader::Impl::check_folder_slice(const std::string& path, bool first) 
     throw Error(path + ": slice is " + pf.describe() + ", expected " + format.describe() +
                 " as in " + format_source);
   }
-  keep_warnings(path, w);  // a decode-changing warning refuses the slice
   detail::check_page_fillable(f, 0, format);
+  keep_warnings(path, w);  // a decode-changing warning refuses the slice
 }
 
 void StackReader::Impl::probe_folder(const std::string& path) {

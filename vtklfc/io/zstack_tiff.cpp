@@ -89,11 +89,11 @@ bool row_bytes(std::uint64_t count, int bits, std::uint64_t& out) {
 }  // namespace
 
 bool warning_changes_decoding(const std::string& w) {
+  // Any doubt about where the strips or tiles are: libtiff then pads an array with
+  // offset 0 (the header) or estimates byte counts from the image size ("calculating from
+  // imagelength"), a guess other readers do not make.
   const bool chunk_array = contains(w, "StripOffsets") || contains(w, "StripByteCounts") ||
                            contains(w, "TileOffsets") || contains(w, "TileByteCounts");
-  // libtiff's own, certain repair: the byte count of a single uncompressed strip recomputed
-  // from the image size (the reader still checks that the file holds those bytes).
-  if (chunk_array && contains(w, "calculating from imagelength")) return false;
   return chunk_array || contains(w, "Discarding") || contains(w, "Not enough data") ||
          contains(w, "Premature");
 }

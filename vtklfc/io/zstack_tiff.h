@@ -26,9 +26,9 @@ struct TiffMessages {
 };
 
 /// True for libtiff warnings after which libtiff decodes something other than what the
-/// file says: a strip or tile position/size array it ignored or padded (it reads offset 0,
-/// the header, as pixels), data it discarded while decoding. A repair libtiff is sure of
-/// (StripByteCounts recomputed from the image size) is not one of them.
+/// file says: a strip or tile position/size array it ignored, padded (it reads offset 0,
+/// the header, as pixels) or replaced by an estimate from the image size, data it
+/// discarded while decoding.
 bool warning_changes_decoding(const std::string& warning);
 
 /// Worst-case ratio of decoded to stored bytes for a compression scheme (1 for none): a
