@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # README command 1: installs dependencies, builds lfcvr, makes the default synthetic stack
 # (out/sample_stack.tif, kept if it exists) and runs the LFCVR loop on it headless
-# (`lfcvr session`): from nothing but the stack, a 4-second orbit with two 2-second rests
+# (`lfcvr session`): from nothing but the stack, a 2.4-second orbit with two 2-second rests
 # is replayed through the engine (the full frame at rest, the fallback light field, pages
 # rendered at idle time by probability into the cache, every frame composed per pixel from
 # full volume, cached light field, fallback and preview), then every frame is scored by
 # SSIM against VTK's full-resolution frame. The idle time is 24 pages of texels per frame
 # on the model clock, so the run is the same on every machine (on Mesa a wall-clock share
-# of a 40 ms frame renders one fallback image at most); --idle 50% gives the wall clock. Results under out/demo/session/ (frames.csv, summary.md/json,
-# and the PNGs of every 25th frame); the table is printed last. Rendering needs an X
+# of a 40 ms frame renders one fallback image at most); --idle 50% gives the wall clock.
+# Results under out/demo/session/ (frames.csv, summary.md/json,
+# and the PNGs of every 20th frame); the table is printed last. Rendering needs an X
 # display (VTK here is built for X only): without DISPLAY the script runs its own Xvfb.
 # Safe to run repeatedly.
 set -euo pipefail
@@ -47,8 +48,8 @@ if [ -z "${DISPLAY:-}" ]; then
 fi
 
 # The viewer (issue 15) is not built yet: the demo runs its headless session.
-"$lfcvr" session --stack "$stack" --size 480x270 --cameras 256 --frames 100 \
-  --idle 24pages --out out/demo/session --images-every 25
+"$lfcvr" session --stack "$stack" --size 320x180 --cameras 128 --frames 60 \
+  --idle 24pages --out out/demo/session --images-every 20
 echo
 echo "demo: out/demo/session/summary.md, frames.csv and images/ (composed, source-colour and"
-echo "      full-resolution PNGs of every 25th frame) are in $(pwd)/out/demo/session/"
+echo "      full-resolution PNGs of every 20th frame) are in $(pwd)/out/demo/session/"
