@@ -18,6 +18,7 @@ set(LFC_WITH_CUDA "AUTO" CACHE STRING "Build lfc_cuda: AUTO (if nvcc is found), 
 option(LFC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LFC_BUILD_BENCHMARKS "Build the benchmarks (bench/ and the lfcvr bench commands)" ON)
 option(LFC_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(LFC_BUILD_FUZZERS "Build the libFuzzer target of the z-stack reader (clang)" OFF)
 # The GPU machine has no GLM or GoogleTest packages: these let a copy of their sources be used.
 set(LFC_GLM_INCLUDE_DIR "" CACHE PATH "Directory that holds glm/glm.hpp (empty: find_package)")
 set(LFC_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest source tree (empty: find_package(GTest))")
@@ -41,5 +42,5 @@ if(LFC_BUILD_TESTS)
   lfc_write_link_lines(${CMAKE_BINARY_DIR}/arch_link_lines.txt)
 endif()
 
-message(STATUS "lfcvr: io=${LFC_WITH_IO} vtk=${LFC_WITH_VTK} qt=${LFC_WITH_QT} cuda=${LFC_HAVE_CUDA} "
+message(STATUS "lfcvr: io=${LFC_WITH_IO} vtk=${LFC_WITH_VTK} qt=${LFC_WITH_QT} cuda=${LFC_HAVE_CUDA} mpi=${LFC_HAVE_MPI} "
                "tests=${LFC_BUILD_TESTS} sanitize=${LFC_SANITIZE}")

@@ -33,3 +33,4 @@ set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
 target_sources(lfc_cuda PRIVATE engine/lf_backend.cu)
 target_link_libraries(lfc_engine PRIVATE lfc_cuda)
 target_compile_definitions(lfc_engine PRIVATE LFC_ENGINE_HAVE_CUDA=1)
+

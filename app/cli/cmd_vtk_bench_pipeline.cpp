@@ -7,8 +7,9 @@
 // page, each loaded the first time a view reads it (outside the timed render). Each frame's
 // preview and light-field renderings are scored by SSIM against the full-resolution frame
 // of the same view. Output: frames.csv (one row per frame and setting), summary.md and
-// summary.json (per setting: median / p95 time, mean / min SSIM, speed-up over full
-// resolution) and speed_vs_accuracy.png (DESIGN.md §4: time per frame against mean SSIM).
+// summary.json (per setting: median / p95 time, mean / min SSIM, mean object SSIM over the
+// object's footprint, speed-up over full resolution) and speed_vs_accuracy.png (DESIGN.md §4: time
+// per frame against mean SSIM).
 //
 // Timing: all settings of a frame are rendered one after the other (side by side), each
 // setting `--repeat` times with the frame's median kept, after `--warmup` untimed renders
@@ -181,7 +182,7 @@ struct Setting {
   std::string method;   ///< "vtk-full", "vtk-preview", "light-field"
   std::string setting;  ///< "full", "lod 2", "aperture 1.5"
   double value = 0.0;   ///< lod or aperture (0 for full)
-  std::vector<double> ms, device_ms, ssim, missing;
+  std::vector<double> ms, device_ms, ssim, ssim_object, missing;
 };
 
 double p95(std::vector<double> v) {
@@ -218,7 +219,7 @@ std::string short_name(const Setting& s) {
 struct Summary {
   std::string label;
   double median_ms = 0, p95_ms = 0, median_device_ms = -1, speedup = 0, device_speedup = 0;
-  double mean_ssim = 0, min_ssim = 0, mean_missing = 0;
+  double mean_ssim = 0, min_ssim = 0, mean_ssim_object = 0, mean_missing = 0;
 };
 
 std::vector<Summary> summarize(const std::vector<Setting>& settings) {
@@ -236,6 +237,7 @@ std::vector<Summary> summarize(const std::vector<Setting>& settings) {
     m.speedup = m.median_ms > 0 ? full / m.median_ms : 0.0;
     m.mean_ssim = mean(s.ssim);
     m.min_ssim = minimum(s.ssim);
+    m.mean_ssim_object = mean(s.ssim_object);
     m.mean_missing = mean(s.missing);
     out.push_back(m);
   }
@@ -410,7 +412,7 @@ void run_pipeline(PipelineArgs& a) {
   es.cache_bytes = std::max<std::uint64_t>(page_bytes, pages.stored_count() * page_bytes);
   es.upload_budget = lfc::Budget::pages(double(lf.layout().page_count()));
   const std::uint32_t stored_pages = pages.stored_count();
-  const std::size_t stored_bytes = pages.stored_bytes();  // the engine takes the store
+  const std::size_t stored_bytes = pages.stored_bytes();       // the engine takes the store
   lfc::scene::VtkVolumeRenderer engine_vr(scene, lf, mapper);  // unused: nothing to render
   lfc::engine::Engine engine(lf, engine_vr, es, &pages, &fallback);
   if (!engine.backend_note().empty())
@@ -443,13 +445,23 @@ void run_pipeline(PipelineArgs& a) {
   lfc::write_trace(a.out + "/trace.json", trace);
   std::printf("trace: %s, %zu frames; views %s\n", trace.name.c_str(), fviews.size(),
               views == "between" ? "moved between light-field cameras" : "as recorded");
+  {
+    ServableViews servable(lf);  // refuses before the first frame, warns once per kind
+    for (std::size_t f = 0; f < fviews.size(); ++f)
+      for (double ap : a.apertures) {
+        lfc::ViewParams v = fviews[f].view;
+        v.aperture = ap;
+        servable.check(v, "frame " + std::to_string(f) + ", aperture " + fmt_g(ap));
+      }
+    servable.print_warnings();
+  }
 
   std::vector<Setting> settings;
-  settings.push_back({"vtk-full", "full", 0.0, {}, {}, {}, {}});
+  settings.push_back({"vtk-full", "full", 0.0, {}, {}, {}, {}, {}});
   for (double lod : a.lods)
-    settings.push_back({"vtk-preview", "lod " + fmt_g(lod), lod, {}, {}, {}, {}});
+    settings.push_back({"vtk-preview", "lod " + fmt_g(lod), lod, {}, {}, {}, {}, {}});
   for (double ap : a.apertures)
-    settings.push_back({"light-field", "aperture " + fmt_g(ap), ap, {}, {}, {}, {}});
+    settings.push_back({"light-field", "aperture " + fmt_g(ap), ap, {}, {}, {}, {}, {}});
 
   const auto with_aperture = [](lfc::ViewParams v, double ap) {
     v.aperture = ap;
@@ -467,15 +479,15 @@ void run_pipeline(PipelineArgs& a) {
 
   lfc::io::CsvTable csv({"frame", "time_s", "azimuth", "elevation", "distance", "fov",
                          "eye_to_nearest_spacings", "method", "setting", "lod_or_aperture", "ms",
-                         "device_ms", "ssim", "missing_fraction", "backend"});
+                         "device_ms", "ssim", "ssim_object", "missing_fraction", "backend"});
   InterruptGuard interrupt;
   for (std::size_t f = 0; f < fviews.size(); ++f) {
     if (g_interrupted) throw lfc::Cancelled();
     const lfc::ViewParams& view = fviews[f].view;
     const lfc::PinholeCamera pin = lfc::make_pinhole(view, scene->bounds(), w, h);
     std::string line;
-    const auto add_row = [&](const Setting& s, double ms, double dev_ms, double ssim, double miss,
-                             const std::string& who) {
+    const auto add_row = [&](const Setting& s, double ms, double dev_ms, double ssim,
+                             double ssim_object, double miss, const std::string& who) {
       csv.row()
           .add(std::uint64_t(f))
           .add(trace.frames[f].time_s)
@@ -490,6 +502,7 @@ void run_pipeline(PipelineArgs& a) {
           .add(ms)
           .add(dev_ms >= 0 ? lfc::io::csv_number(dev_ms) : std::string())
           .add(ssim)
+          .add(ssim_object)
           .add(miss)
           .add(who);
     };
@@ -505,7 +518,8 @@ void run_pipeline(PipelineArgs& a) {
       }
       s.ms.push_back(median(t));
       s.ssim.push_back(1.0);
-      add_row(s, s.ms.back(), -1, 1.0, 0.0, "vtk");
+      s.ssim_object.push_back(1.0);
+      add_row(s, s.ms.back(), -1, 1.0, 1.0, 0.0, "vtk");
       line += "full " + fmt(s.ms.back(), 2) + " ms";
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_vtk_full.png",
@@ -519,11 +533,13 @@ void run_pipeline(PipelineArgs& a) {
         img = vtk.render(pin, lfc::scene::RenderQuality::preview(lod));
         t.push_back(1e3 * vtk.last_render_seconds());
       }
-      const double q = lfc::ssim(img, reference, background).mean;
+      const lfc::SsimResult q = lfc::ssim(img, reference, background);
       s.ms.push_back(median(t));
-      s.ssim.push_back(q);
-      add_row(s, s.ms.back(), -1, q, 0.0, "vtk");
-      line += "; lod " + fmt_g(lod) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q, 3) + ")";
+      s.ssim.push_back(q.mean);
+      s.ssim_object.push_back(q.object_mean);
+      add_row(s, s.ms.back(), -1, q.mean, q.object_mean, 0.0, "vtk");
+      line += "; lod " + fmt_g(lod) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q.mean, 3) + "/" +
+              fmt(q.object_mean, 3) + ")";
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_vtk_lod" + fmt_g(lod) + ".png",
                            lfc::scene::over_background(img, 0, 0, 0));
@@ -539,12 +555,15 @@ void run_pipeline(PipelineArgs& a) {
         missing = fr.missing_fraction;
       }
       const lfc::ImageRGBA8& colour = engine.composed().colour;
-      const double q = lfc::ssim(colour, reference, background).mean;
+      const lfc::SsimResult q = lfc::ssim(colour, reference, background);
       s.ms.push_back(median(t));
-      s.ssim.push_back(q);
+      s.ssim.push_back(q.mean);
+      s.ssim_object.push_back(q.object_mean);
       s.missing.push_back(missing);
-      add_row(s, s.ms.back(), -1.0, q, s.missing.back(), engine.backend().name());
-      line += "; LF a" + fmt_g(ap) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q, 3) + ")";
+      add_row(s, s.ms.back(), -1.0, q.mean, q.object_mean, s.missing.back(),
+              engine.backend().name());
+      line += "; LF a" + fmt_g(ap) + " " + fmt(s.ms.back(), 2) + " ms (" + fmt(q.mean, 3) + "/" +
+              fmt(q.object_mean, 3) + ")";
       if (a.images && f == 0)
         lfc::io::write_png(a.out + "/images/frame0_lf_a" + fmt_g(ap) + ".png",
                            lfc::scene::over_background(colour, 0, 0, 0));
@@ -571,13 +590,11 @@ void run_pipeline(PipelineArgs& a) {
   j["frame_size"] = {{"width", w}, {"height", h}};
   j["vtk"] = vtk_desc;
   j["light_field_renderer"] = lf_desc;
-  j["light_field"] = {{"cameras", lf.camera_count()},
-                      {"pages", lf.layout().page_count()},
-                      {"stored_pages", stored_pages},
-                      {"page_size", lf.page_size()},
-                      {"texel", lf.texel_size()},
-                      {"stored_mib", double(stored_bytes) / (1 << 20)},
-                      {"build", build_json}};
+  j["light_field"] = {
+      {"cameras", lf.camera_count()}, {"pages", lf.layout().page_count()},
+      {"stored_pages", stored_pages}, {"page_size", lf.page_size()},
+      {"texel", lf.texel_size()},     {"stored_mib", double(stored_bytes) / (1 << 20)},
+      {"build", build_json}};
   j["trace"] = {{"name", trace.name},
                 {"frames", fviews.size()},
                 {"views", views},
@@ -595,7 +612,7 @@ void run_pipeline(PipelineArgs& a) {
     nlohmann::json r = {{"method", settings[i].method}, {"setting", settings[i].setting},
                         {"median_ms", m.median_ms},     {"p95_ms", m.p95_ms},
                         {"speedup_vs_full", m.speedup}, {"mean_ssim", m.mean_ssim},
-                        {"min_ssim", m.min_ssim}};
+                        {"min_ssim", m.min_ssim},       {"mean_ssim_object", m.mean_ssim_object}};
     if (m.median_device_ms >= 0) {
       r["median_device_ms"] = m.median_device_ms;
       r["device_speedup_vs_full"] = m.device_speedup;
@@ -624,7 +641,7 @@ void run_pipeline(PipelineArgs& a) {
      << " warm-up renders of every setting; below, over the frames\n";
   md << "- SSIM: " << lfc::ssim_variant({}, background) << "\n\n";
   md << "| method | setting | median ms | p95 ms | GPU ms (events) | speed-up vs full | mean "
-        "SSIM | min SSIM |\n|---|---|---|---|---|---|---|---|\n";
+        "SSIM | min SSIM | mean object SSIM |\n|---|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < settings.size(); ++i) {
     const Summary& m = sums[i];
     md << "| " << settings[i].method << " | " << settings[i].setting << " | " << fmt(m.median_ms, 3)
@@ -632,7 +649,8 @@ void run_pipeline(PipelineArgs& a) {
        << (m.median_device_ms >= 0 ? fmt(m.median_device_ms, 3) : std::string("")) << " | "
        << fmt(m.speedup, 1) << "x"
        << (m.median_device_ms >= 0 ? " (" + fmt(m.device_speedup, 1) + "x)" : std::string(""))
-       << " | " << fmt(m.mean_ssim, 4) << " | " << fmt(m.min_ssim, 4) << " |\n";
+       << " | " << fmt(m.mean_ssim, 4) << " | " << fmt(m.min_ssim, 4) << " | "
+       << fmt(m.mean_ssim_object, 4) << " |\n";
   }
 
   const std::string out = a.out + "/";
@@ -648,14 +666,14 @@ void run_pipeline(PipelineArgs& a) {
               out.c_str(), a.images ? ", images/" : "");
 
   // The table last.
-  std::printf("\n%-12s %-13s %10s %10s %10s %9s %9s %9s\n", "method", "setting", "median_ms",
-              "p95_ms", "gpu_ms", "speedup", "mean_ssim", "min_ssim");
+  std::printf("\n%-12s %-13s %10s %10s %10s %9s %9s %9s %9s\n", "method", "setting", "median_ms",
+              "p95_ms", "gpu_ms", "speedup", "mean_ssim", "min_ssim", "obj_ssim");
   for (std::size_t i = 0; i < settings.size(); ++i) {
     const Summary& m = sums[i];
-    std::printf("%-12s %-13s %10.3f %10.3f %10s %8.1fx %9.4f %9.4f\n", settings[i].method.c_str(),
-                settings[i].setting.c_str(), m.median_ms, m.p95_ms,
+    std::printf("%-12s %-13s %10.3f %10.3f %10s %8.1fx %9.4f %9.4f %9.4f\n",
+                settings[i].method.c_str(), settings[i].setting.c_str(), m.median_ms, m.p95_ms,
                 m.median_device_ms >= 0 ? fmt(m.median_device_ms, 3).c_str() : "-", m.speedup,
-                m.mean_ssim, m.min_ssim);
+                m.mean_ssim, m.min_ssim, m.mean_ssim_object);
   }
 }
 
@@ -690,9 +708,10 @@ void add_bench_pipeline_command(CLI::App& app) {
   cmd->add_option("--size", a->size, "frame size WxH (also the light field's resolution choice)")
       ->check(size_validator(16))
       ->capture_default_str();
-  cmd->add_option("--apertures", a->apertures, "light-field apertures, mean camera spacings")
+  cmd->add_option("--apertures", a->apertures,
+                  "light-field apertures, mean camera spacings (full is 3)")
       ->delimiter(',')
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
   cmd->add_option("--lods", a->lods, "VTK preview levels of detail (1 to 16)")
       ->delimiter(',')

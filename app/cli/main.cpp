@@ -1,6 +1,7 @@
 // lfcvr: light-field-cached volume rendering of microscope z-stacks, command line.
 #include <cstdio>
 #include <exception>
+#include <new>
 
 #include <CLI/CLI.hpp>
 
@@ -26,7 +27,7 @@ namespace {
 void add_version_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("version", "Print the version and the built components");
   cmd->callback([] {
-    std::printf("lfcvr 0.1.0 (io:%s vtk:%s cuda:%s)\n",
+    std::printf("lfcvr 0.1.0 (io:%s vtk:%s cuda:%s mpi:%s)\n",
 #ifdef LFC_HAVE_IO
                 "yes",
 #else
@@ -38,6 +39,11 @@ void add_version_command(CLI::App& app) {
                 "no",
 #endif
 #ifdef LFC_HAVE_CUDA
+                "yes",
+#else
+                "no",
+#endif
+#ifdef LFC_HAVE_MPI
                 "yes"
 #else
                 "no"
@@ -61,6 +67,9 @@ int main(int argc, char** argv) {
   } catch (const lfc::Cancelled&) {
     std::fprintf(stderr, "lfcvr: cancelled\n");
     return 130;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "lfcvr: error: out of memory\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lfcvr: error: %s\n", e.what());
     return 1;

@@ -1,7 +1,8 @@
 // Pieces that the VTK-area commands share (`lfcvr lightfield ...`, `lfcvr bench pipeline`):
 // argument parsing and validators (sizes, colours, residency, PNG and output paths, view
 // options), loading a stack into a VolumeScene with the usual options, Ctrl-C as a clean
-// cancel, page-rendering progress lines and the printed shape of a light field. Header
+// cancel, page-rendering progress lines, the printed shape of a light field and the check of
+// the views a command will render (lfc::check_view_servable). Header
 // only, because the command files are the only translation units of their area.
 #pragma once
 
@@ -21,8 +22,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli/spacing_option.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/view_check.h"
 #include "vtklfc/core/view.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/page_renderer.h"
@@ -139,6 +142,7 @@ inline void add_view_options(CLI::App* cmd, lfc::ViewParams& v) {
 struct StackArgs {
   std::string stack;
   std::int64_t channel = 0, time = 0;
+  std::string spacing;  ///< --spacing X,Y,Z (empty: the file's)
   std::string preset = "green";
   bool quiet = false;
 };
@@ -149,16 +153,26 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
       ->check(CLI::ExistingPath);
   cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
   cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  add_spacing_option(cmd, a.spacing);
   cmd->add_option("--preset", a.preset, "transfer function: green, grey, fire, em")
       ->check(CLI::IsMember(lfc::scene::preset_names()))
       ->capture_default_str();
   cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
 }
 
-inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(const StackArgs& a) {
+// `read`: how the stack is read (empty: lfc::io::read_stack).
+inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
+    const StackArgs& a, const lfc::scene::StackReadFn& read = {}) {
   lfc::scene::require_x_display();  // before a possibly long load
   double seconds = 0.0;
-  auto scene = lfc::scene::load_stack_scene({a.stack, a.channel, a.time, a.preset}, &seconds);
+  lfc::scene::StackSceneOptions load;
+  load.path = a.stack;
+  load.channel = a.channel;
+  load.time = a.time;
+  load.preset = a.preset;
+  load.read = read;
+  if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
+  auto scene = lfc::scene::load_stack_scene(load, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
@@ -266,6 +280,49 @@ inline void print_shape(const lfc::LightField& lf, std::uint64_t stored, std::ui
       st.uniformity(), lf.covering_radius_bound(),
       st.mean_spacing > 0 ? lf.covering_radius_bound() / st.mean_spacing : 0.0);
 }
+
+// ------------------------------------------------------------------ servable views
+
+/// The views of one command checked with lfc::check_view_servable: the first error is
+/// thrown as lfc::Error("<where>: <reason>") (so nothing is rendered), each kind of
+/// warning is printed to stderr once, with the number of views it concerns.
+class ServableViews {
+ public:
+  /// `lf` must outlive this object.
+  explicit ServableViews(const lfc::LightField& lf) : lf_(lf) {}
+  ServableViews(lfc::LightField&&) = delete;  // a temporary would dangle
+
+  void check(const lfc::ViewParams& view, const std::string& where) {
+    ++views_;
+    for (const lfc::ViewProblem& p :
+         lfc::require_servable(lfc::check_view_servable(lf_, view), where)) {
+      auto it = std::find_if(warnings_.begin(), warnings_.end(),
+                             [&](const Seen& s) { return s.kind == p.kind; });
+      if (it == warnings_.end())
+        warnings_.push_back({p.kind, where + ": " + p.message, 1});
+      else
+        ++it->count;
+    }
+  }
+  /// Prints the warnings (stderr, "lfcvr: warning: ..."); returns how many kinds there were.
+  std::size_t print_warnings() const {
+    for (const Seen& s : warnings_) {
+      std::fprintf(stderr, "lfcvr: warning: %s", s.first.c_str());
+      if (views_ > 1) std::fprintf(stderr, " (%d of %d views)", s.count, views_);
+      std::fprintf(stderr, "\n");
+    }
+    return warnings_.size();
+  }
+
+ private:
+  struct Seen {
+    std::string kind, first;
+    int count = 0;
+  };
+  const lfc::LightField& lf_;
+  std::vector<Seen> warnings_;
+  int views_ = 0;
+};
 
 inline double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

@@ -34,12 +34,10 @@ foreach(var LFC_GLM_INCLUDE_DIR LFC_JSON_INCLUDE_DIR LFC_CLI11_INCLUDE_DIR LFC_G
   endif()
 endforeach()
 string(REPLACE ";" "\\;" component_options "${component_options}")
-# Benchmark code still compiled into lfc_core until its move (issue 11, vtklfc/bench) lands:
-# reported on every run, and the test fails once a file here is no longer compiled, so
-# this list cannot outlive the move.
-set(pending_benchmark_moves
-  vtklfc/core/cache/bench_light_field.cpp
-  vtklfc/core/cache/strategy_bench.cpp)
+# Benchmark code still compiled into a product library (reported on every run; the test
+# fails once a file here is no longer compiled, so this list cannot outlive a move): none
+# since the cache benchmarks moved to bench/cache.
+set(pending_benchmark_moves "")
 string(REPLACE ";" "," pending_benchmark_moves "${pending_benchmark_moves}")
 add_test(NAME arch_no_benchmark_code_without_benchmarks
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

@@ -45,7 +45,7 @@ Box VolumeGrid::bounds() const {
   return box;
 }
 
-Volume::Volume(const VolumeGrid& grid, VoxelType type) : grid_(grid), type_(type) {
+std::size_t Volume::bytes_for(const VolumeGrid& grid, VoxelType type) {
   if (grid.nx <= 0 || grid.ny <= 0 || grid.nz <= 0)
     throw Error("volume has an empty dimension (" + std::to_string(grid.nx) + " x " +
                 std::to_string(grid.ny) + " x " + std::to_string(grid.nz) + ")");
@@ -55,9 +55,18 @@ Volume::Volume(const VolumeGrid& grid, VoxelType type) : grid_(grid), type_(type
     if (std::size_t(d) > max / n) throw Error("volume size overflows the address space");
     n *= std::size_t(d);
   }
-  bytes_ = n;
-  data_.reset(new (std::nothrow) std::byte[n]);
-  if (!data_) throw Error("cannot allocate " + std::to_string(n) + " bytes for the volume");
+  return n;
+}
+
+Volume::Volume(const VolumeGrid& grid, VoxelType type)
+    : grid_(grid), type_(type), bytes_(bytes_for(grid, type)) {
+  data_.reset(new (std::nothrow) std::byte[bytes_], std::default_delete<std::byte[]>());
+  if (!data_) throw Error("cannot allocate " + std::to_string(bytes_) + " bytes for the volume");
+}
+
+Volume::Volume(const VolumeGrid& grid, VoxelType type, std::shared_ptr<std::byte> storage)
+    : grid_(grid), type_(type), bytes_(bytes_for(grid, type)), data_(std::move(storage)) {
+  if (!data_) throw Error("volume: no storage given for " + std::to_string(bytes_) + " bytes");
 }
 
 std::size_t Volume::slice_bytes() const {

@@ -5,10 +5,12 @@ target_sources(lfc_core PRIVATE
   light_field.cpp
   light_field_page_query.cpp
   page_layout.cpp
+  page_ray_weights.cpp
   page_store.cpp
   page_testing.cpp
   ray_sampling_cpu.cpp
   render_params.cpp
   tile_candidates.cpp
+  view_check.cpp
 )
 
