@@ -71,7 +71,7 @@ def read_map(readme):
             module = cells[0]
             rows[module] = {
                 "folders": split(cells[1]),
-                "target": cells[2].strip("`"),
+                "targets": split(cells[2]),
                 "may": set(split(cells[3])),
                 "never": set(split(cells[4])),
             }
@@ -172,14 +172,15 @@ def check_includes(source_dir, modules):
     return problems
 
 
-def target_matches(pattern, target):
-    return target == pattern or (pattern.endswith("*") and target.startswith(pattern[:-1]))
+def target_matches(patterns, target):
+    """Whether `target` is one of a row's targets (a pattern may end in *)."""
+    return any(target == p or (p.endswith("*") and target.startswith(p[:-1])) for p in patterns)
 
 
 def library_of(entry, modules):
     """The map name of one link-line entry; '' for system libraries; None if unknown."""
     for name, row in modules.items():
-        if target_matches(row["target"], entry):
+        if target_matches(row["targets"], entry):
             return name  # the first row of a target shared by several (core for lfc_core)
     for lib, pattern in EXTERNAL_LIBRARIES:
         if pattern.search(entry):
@@ -201,7 +202,7 @@ def check_links(link_lines, modules):
                 continue
             # A target shared by several rows (lfc_core and the parts of core) may link
             # what any of them may use, and nothing that all of them must never use.
-            rows = [r for r in modules.values() if target_matches(r["target"], target)]
+            rows = [r for r in modules.values() if target_matches(r["targets"], target)]
             if not rows:
                 rows = [modules[name]]
             names = {n for n, r in modules.items() if r in rows}
