@@ -212,6 +212,10 @@ def check_links(link_lines, modules):
             }
             for entry in [e for e in libs.split(";") if e]:
                 entry = re.sub(r"^\$<LINK_ONLY:(.*)>$", r"\1", entry)
+                if entry.startswith("::@"):
+                    # CMake's marker around libraries added from another folder
+                    # (target_link_libraries of lfc_engine in cuda/): not a library.
+                    continue
                 used = library_of(entry, modules)
                 if used == "":
                     continue
