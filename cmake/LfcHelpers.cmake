@@ -18,7 +18,7 @@ endfunction()
 # lfc_add_test(NAME SOURCES src... LIBS lib... LABELS area [XVFB])
 # One GoogleTest executable per module; tests are discovered so each TEST is a ctest case.
 function(lfc_add_test name)
-  cmake_parse_arguments(T "XVFB" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "XVFB;SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   lfc_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
@@ -29,7 +29,12 @@ function(lfc_add_test name)
   # PROPERTIES on as name/value pairs, so a list of labels would keep only its first entry.
   # Select groups with a regex instead: `ctest -L '^(core|io)$'`.
   list(GET T_LABELS 0 label)
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  # SERIAL: the test's cases run alone (ctest -j runs nothing beside them).
+  set(serial "")
+  if(T_SERIAL)
+    set(serial RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ${serial} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [BENCH_TESTS stem...] [XVFB]):

@@ -4,7 +4,9 @@ lfc_add_test(distributed_work_split_test SOURCES work_split_test.cpp LIBS lfc_di
 if(LFC_HAVE_MPI AND TARGET lfcvr)
   lfc_add_test(distributed_mpi_build_test
                SOURCES mpi_build_test.cpp ${PROJECT_SOURCE_DIR}/tests/support/xvfb_environment.cpp
-               LIBS lfc_io LABELS distributed XVFB)
+               LIBS lfc_io LABELS distributed XVFB SERIAL)
+  # SERIAL: under ctest -j2, 2 of 6 runs lost an X connection in 1-3 of these cases (cause
+  # not found yet, docs/distributed.md); alone they passed every time.
   add_dependencies(distributed_mpi_build_test lfcvr)
   find_program(LFC_MPIRUN NAMES mpirun mpiexec)
   target_compile_definitions(distributed_mpi_build_test PRIVATE
