@@ -99,6 +99,7 @@ class ProbabilityStrategy : public CacheStrategy {
     float prob;           // valid where (stamp >> 1) == epoch_
     std::uint32_t stamp;  // epoch << 1 | current tier
   };
+  void size_buffers(const StrategyInput& in);  // per-page and per-slot arrays, on a change
   void begin(const StrategyInput& in);
   void add_pages(const std::vector<PageIndex>& pages, float weight, bool current);
   void add_cameras(const PageLayout& layout, const std::vector<PageIndex>& pages, float weight,
