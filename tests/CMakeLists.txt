@@ -18,3 +18,6 @@ if(LFC_HAVE_CUDA)
 endif()
 # Architecture checks (README "Architecture"): includes, link lines, Qt, benchmarks.
 add_subdirectory(arch)
+if(LFC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

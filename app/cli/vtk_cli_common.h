@@ -22,6 +22,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli/spacing_option.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/view_check.h"
@@ -141,6 +142,7 @@ inline void add_view_options(CLI::App* cmd, lfc::ViewParams& v) {
 struct StackArgs {
   std::string stack;
   std::int64_t channel = 0, time = 0;
+  std::string spacing;  ///< --spacing X,Y,Z (empty: the file's)
   std::string preset = "green";
   bool quiet = false;
 };
@@ -151,6 +153,7 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
       ->check(CLI::ExistingPath);
   cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
   cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
+  add_spacing_option(cmd, a.spacing);
   cmd->add_option("--preset", a.preset, "transfer function: green, grey, fire, em")
       ->check(CLI::IsMember(lfc::scene::preset_names()))
       ->capture_default_str();
@@ -162,7 +165,14 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
     const StackArgs& a, const lfc::scene::StackReadFn& read = {}) {
   lfc::scene::require_x_display();  // before a possibly long load
   double seconds = 0.0;
-  auto scene = lfc::scene::load_stack_scene({a.stack, a.channel, a.time, a.preset, read}, &seconds);
+  lfc::scene::StackSceneOptions load;
+  load.path = a.stack;
+  load.channel = a.channel;
+  load.time = a.time;
+  load.preset = a.preset;
+  load.read = read;
+  if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
+  auto scene = lfc::scene::load_stack_scene(load, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64

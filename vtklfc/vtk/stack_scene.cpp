@@ -10,6 +10,7 @@ std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options, 
   io::ReadOptions opt;
   opt.channel = options.channel;
   opt.time = options.time;
+  opt.spacing = options.spacing;
   const auto t0 = std::chrono::steady_clock::now();
   VolumePtr volume =
       options.read ? options.read(options.path, opt) : io::read_stack(options.path, opt);

@@ -6,7 +6,10 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+
+#include <glm/vec3.hpp>
 
 #include "vtklfc/vtk/volume_scene.h"
 
@@ -25,6 +28,8 @@ struct StackSceneOptions {
   std::int64_t time = 0;         ///< hyperstack time point
   std::string preset = "green";  ///< transfer function preset (preset_names())
   StackReadFn read;              ///< empty: io::read_stack
+  /// Voxel spacing in micron replacing the file's (lfc::io::ReadOptions::spacing).
+  std::optional<glm::dvec3> spacing;
 };
 
 /// Reads the stack and builds its scene; `seconds` receives the read time. Throws
