@@ -283,7 +283,7 @@ void StackReader::Impl::keep_warnings(const std::string& where, const std::vecto
   for (const std::string& msg : w) {
     if (detail::warning_changes_decoding(msg))
       throw Error(where + ": libtiff: " + msg +
-                  " (the pixel data would not be what the file holds; refused)");
+                  " (what would be read is not what the file holds; refused)");
     auto it = std::find_if(warnings.begin(), warnings.end(),
                            [&](const auto& kv) { return kv.first == msg; });
     if (it == warnings.end())
@@ -297,8 +297,8 @@ void StackReader::Impl::keep_warnings(const std::string& where, const std::vecto
 // its declared size. Pages that are not read only contribute their warnings as notes.
 void StackReader::Impl::check_pages(TiffFile& f, std::int64_t source) {
   std::vector<char> used(std::size_t(f.pages()), 0);
-  for (const PlaneRef& p : planes)
-    if (p.file == source && !p.contiguous && p.page < f.pages()) used[std::size_t(p.page)] = 1;
+  for (const PlaneRef& p : planes)  // ImageJ's contiguous planes are located from page 0
+    if (p.file == source && p.page < f.pages()) used[std::size_t(p.contiguous ? 0 : p.page)] = 1;
   for (std::int64_t page = 0; page < f.pages(); ++page) {
     const std::string where = f.path() + ": page " + std::to_string(page);
     if (!used[std::size_t(page)]) {

@@ -94,8 +94,11 @@ bool warning_changes_decoding(const std::string& w) {
   // imagelength"), a guess other readers do not make.
   const bool chunk_array = contains(w, "StripOffsets") || contains(w, "StripByteCounts") ||
                            contains(w, "TileOffsets") || contains(w, "TileByteCounts");
-  return chunk_array || contains(w, "Discarding") || contains(w, "Not enough data") ||
-         contains(w, "Premature");
+  // A description cut at a NUL byte is not the metadata the file holds (ImageJ and OME
+  // counts are read from it).
+  const bool cut_description = contains(w, "ImageDescription") && contains(w, "truncated");
+  return chunk_array || cut_description || contains(w, "Discarding") ||
+         contains(w, "Not enough data") || contains(w, "Premature");
 }
 
 std::uint64_t max_decode_ratio(int compression, std::uint64_t row_bytes) {
