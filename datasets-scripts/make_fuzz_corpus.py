@@ -30,7 +30,7 @@ files (fixed seeds). After a libFuzzer run (tests/fuzz/README.md), add what it f
 
 and after a change of the reference conventions, without regenerating the files:
 
-    /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py --rereference
+    /usr/bin/python3 datasets-scripts/make_fuzz_corpus.py --rereference [PATH_PART ...]
 """
 import json
 import os
@@ -46,7 +46,7 @@ import tifffile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from make_zstack_fixture import fnv1a_fast, limit_child, our_dtype, page_array  # noqa: E402
+from make_zstack_fixture import fnv1a_fast, limit_child, our_dtype  # noqa: E402
 
 OUT = os.path.join(HERE, "..", "tests", "io", "fixtures", "fuzz")
 
@@ -244,8 +244,38 @@ def mutations(name, data, rng):
 
 # ----------------------------------------------------------------------------- references
 
+def unpack_strips(page, fh):
+    """Samples of an uncompressed single-sample page of a bit depth tifffile cannot decode
+    without imagecodecs, strip by strip (each strip holds its rows, padded to whole bytes),
+    in the smallest of uint8/16/32 that holds them."""
+    bits = page.bitspersample
+    if page.compression != 1 or page.samplesperpixel != 1 or page.is_tiled or bits > 32:
+        raise ValueError("not an uncompressed single-sample strip page")
+    width, height = page.imagewidth, page.imagelength
+    row_bytes = (width * bits + 7) // 8
+    rps = min(page.rowsperstrip or height, height)
+    rows = []
+    for k, (off, cnt) in enumerate(zip(page.dataoffsets, page.databytecounts)):
+        n = min(rps, height - k * rps)
+        if n <= 0:
+            break
+        fh.seek(off)
+        raw = fh.read(n * row_bytes)
+        if len(raw) < n * row_bytes or cnt < n * row_bytes:
+            raise ValueError("strip shorter than its rows")
+        rows.append(np.frombuffer(raw, np.uint8).reshape(n, row_bytes))
+    rows = np.concatenate(rows)
+    if rows.shape[0] != height:
+        raise ValueError("missing strips")
+    bitsarr = np.unpackbits(rows, axis=1)[:, : width * bits].reshape(height, width, bits)
+    weights = (1 << np.arange(bits - 1, -1, -1)).astype(np.uint64)
+    v = (bitsarr.astype(np.uint64) * weights).sum(axis=2)
+    return v.astype(np.uint8 if bits <= 8 else np.uint16 if bits <= 16 else np.uint32)
+
+
 def reference(path):
-    """tifffile's reading of one file: pages of the main chain, sample 0."""
+    """tifffile's reading of one file: pages of the main chain, sample 0; for ImageJ's
+    one-IFD layout (images > 1 in a single page), the planes tifffile's series finds."""
     import logging
     import warnings
     logging.disable(logging.CRITICAL)
@@ -255,14 +285,20 @@ def reference(path):
             with tifffile.TiffFile(path) as t:
                 pages = [p for p in t.pages if not (getattr(p, "subfiletype", 0) & 1)]
                 arrs = []
+                ij = t.imagej_metadata if t.is_imagej else None
+                if ij and len(pages) == 1 and int(ij.get("images", 1)) > 1:
+                    a = t.series[0].asarray()
+                    if a.ndim < 2 or pages[0].samplesperpixel != 1:
+                        raise ValueError("not a single-sample ImageJ stack")
+                    vol = our_dtype(a.reshape(-1, a.shape[-2], a.shape[-1]))
+                    return {"shape_zyx": [int(v) for v in vol.shape], "dtype": str(vol.dtype),
+                            "fnv1a": fnv1a_fast(np.ascontiguousarray(
+                                vol.astype(vol.dtype.newbyteorder("<"), copy=False)))}
                 for p in pages:
-                    a = page_array(p, t.filehandle)
-                    # Unusual bit depths are unpacked to uint16 by the fixture helper; the
-                    # reader's type is the smallest of 8/16/32 bits that holds them.
-                    if a.dtype == np.uint16 and p.bitspersample <= 8:
-                        a = a.astype(np.uint8)
-                    if a.dtype == np.uint16 and p.bitspersample > 16:
-                        raise ValueError("unpacked to too few bits")
+                    try:
+                        a = p.asarray()
+                    except (ValueError, NotImplementedError):
+                        a = unpack_strips(p, t.filehandle)
                     if p.planarconfig == 2 and p.samplesperpixel > 1:
                         a = a[0]
                     elif a.ndim == 3:
@@ -289,16 +325,18 @@ def reference_in_child(path):
     return None
 
 
-def rereference():
-    """Recomputes tifffile's reading of every file the manifest lists (after a change of
-    the reference conventions), without regenerating the files."""
+def rereference(parts):
+    """Recomputes tifffile's reading of the files the manifest lists (those whose path
+    contains one of `parts`, or all), after a change of the reference conventions, without
+    regenerating the files."""
     from concurrent.futures import ThreadPoolExecutor
     with open(os.path.join(OUT, "manifest.json")) as f:
         doc = json.load(f)
+    chosen = [e for e in doc["files"] if not parts or any(p in e["path"] for p in parts)]
     with ThreadPoolExecutor(4) as pool:
         refs = list(pool.map(lambda e: reference_in_child(os.path.join(OUT, e["path"])),
-                             doc["files"]))
-    for e, ref in zip(doc["files"], refs):
+                             chosen))
+    for e, ref in zip(chosen, refs):
         e["reference"] = ref
     with open(os.path.join(OUT, "manifest.json"), "w") as f:
         json.dump(doc, f, indent=0)
@@ -344,8 +382,8 @@ def main():
     if len(sys.argv) == 3 and sys.argv[1] == "--reference-one":
         print(json.dumps(reference(sys.argv[2])))
         return
-    if len(sys.argv) == 2 and sys.argv[1] == "--rereference":
-        rereference()
+    if len(sys.argv) >= 2 and sys.argv[1] == "--rereference":
+        rereference(sys.argv[2:])
         return
     if len(sys.argv) == 3 and sys.argv[1] == "--add-found":
         add_found(sys.argv[2])
