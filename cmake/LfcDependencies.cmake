@@ -28,6 +28,9 @@ if(LFC_WITH_IO)
 endif()
 
 # One find_package(VTK) with every component: a second call would replace VTK_LIBRARIES.
+# The adapter (vtklfc) links LFC_VTK_LIBRARIES, the components it uses, and never
+# GUISupportQt: Qt belongs to the viewer target alone (README "Architecture"), so the CLI
+# and the tests link no Qt (tests/arch checks lfcvr with ldd).
 if(LFC_WITH_QT AND NOT LFC_WITH_VTK)
   message(FATAL_ERROR "LFC_WITH_QT needs LFC_WITH_VTK")
 endif()
@@ -38,11 +41,35 @@ if(LFC_WITH_VTK)
   set(lfc_vtk_components
     CommonCore CommonDataModel CommonMath CommonTransforms RenderingCore RenderingOpenGL2
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle IOImage ImagingCore)
+  set(lfc_vtk_find ${lfc_vtk_components})
   if(LFC_WITH_QT)
-    list(APPEND lfc_vtk_components GUISupportQt)
+    list(APPEND lfc_vtk_find GUISupportQt)
     find_package(Qt5 REQUIRED COMPONENTS Widgets)
   endif()
-  find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_components})
+  find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_find})
+  set(LFC_VTK_LIBRARIES "")
+  foreach(c ${lfc_vtk_components})
+    list(APPEND LFC_VTK_LIBRARIES VTK::${c})
+  endforeach()
+  # For the viewer target: VTK's Qt widget and Qt itself.
+  if(LFC_WITH_QT)
+    set(LFC_VTK_QT_LIBRARIES VTK::GUISupportQt Qt5::Widgets)
+  endif()
+endif()
+
+# MPI (distributed light-field builds): detected, never required unless asked for; only
+# with VTK, since what it distributes is VTK rendering.
+set(LFC_WITH_MPI "AUTO" CACHE STRING "Build lfc_mpi (mpirun lfcvr lightfield build): AUTO, ON, OFF")
+set(LFC_HAVE_MPI OFF)
+if(LFC_WITH_VTK AND NOT LFC_WITH_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS C QUIET)
+  if(MPI_C_FOUND)
+    set(LFC_HAVE_MPI ON)
+  elseif(LFC_WITH_MPI STREQUAL "ON")
+    message(FATAL_ERROR "LFC_WITH_MPI=ON but no MPI was found (Debian: libopenmpi-dev)")
+  endif()
+elseif(LFC_WITH_MPI STREQUAL "ON")
+  message(FATAL_ERROR "LFC_WITH_MPI=ON needs LFC_WITH_VTK")
 endif()
 
 # CUDA: detected, never required unless asked for. CMAKE_CUDA_ARCHITECTURES must be set

@@ -5,7 +5,7 @@
 // synchronisation between frames (waiting only on the cache's events) must see exactly the
 // frame's pages: its checksums over the frame's page set equal the CPU's. Slot texels are
 // compared at the end. Also: out-of-memory at start-up gives a smaller cache and a message.
-#include "cuda/page_cache.cuh"
+#include "cuda/cache/page_cache.cuh"
 
 #include <atomic>
 #include <cstdio>
@@ -16,8 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "tests/cuda/gpu_test_support.h"
+#include "bench/cache/synthetic_light_field.h"
 #include "vtklfc/core/cache/frame_driver.h"
-#include "vtklfc/core/cache/synthetic_light_field.h"
 #include "vtklfc/core/trace/trace_generate.h"
 
 namespace lfc {

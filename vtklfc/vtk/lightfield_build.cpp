@@ -10,6 +10,7 @@
 #include "vtklfc/core/lightfield/camera_layout.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 #include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/stats.h"
 #include "vtklfc/vtk/lightfield_views.h"
 
 namespace lfc::scene {
@@ -63,11 +64,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-std::uint32_t median(std::vector<std::uint32_t> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 bool same_view(const ViewParams& a, const ViewParams& b) {
@@ -157,7 +153,10 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       render_view_cpu(built.lf, v, o.width, o.height, built.pages.table_view(),
                       built.fallback.view(), frame, 16, cpu);
       pt.render_seconds.push_back(since(t_lf));
-      pt.ssim.push_back(ssim(frame.colour, reference, o.background).mean);
+      const SsimResult score = ssim(frame.colour, reference, o.background);
+      pt.ssim.push_back(score.mean);
+      pt.object_ssim.push_back(score.object_mean);
+      pt.object_share.push_back(double(score.object_pixels) / double(score.interior_pixels));
       if (o.keep_images) pt.frames.push_back(std::move(frame.colour));
     }
     if (log) log(pt);

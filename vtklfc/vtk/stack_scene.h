@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,13 +13,21 @@
 
 #include "vtklfc/vtk/volume_scene.h"
 
+namespace lfc::io {
+struct ReadOptions;
+}
+
 namespace lfc::scene {
 
+/// Reads a stack as lfc::io::read_stack does (a distributed build reads it once per node).
+using StackReadFn = std::function<VolumePtr(const std::string&, const io::ReadOptions&)>;
+
 struct StackSceneOptions {
-  std::string path;             ///< multi-page TIFF or folder of single-slice TIFFs
-  std::int64_t channel = 0;     ///< hyperstack channel
-  std::int64_t time = 0;        ///< hyperstack time point
+  std::string path;              ///< multi-page TIFF or folder of single-slice TIFFs
+  std::int64_t channel = 0;      ///< hyperstack channel
+  std::int64_t time = 0;         ///< hyperstack time point
   std::string preset = "green";  ///< transfer function preset (preset_names())
+  StackReadFn read;              ///< empty: io::read_stack
   /// Voxel spacing in micron replacing the file's (lfc::io::ReadOptions::spacing).
   std::optional<glm::dvec3> spacing;
 };
