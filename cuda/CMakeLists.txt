@@ -1,16 +1,16 @@
 # lfc_cuda: device page cache, light-field render, compositor and SSIM kernels. Shares its
-# per-pixel maths with lfc_core through LFC_HOST_DEVICE headers. Optional.
+# per-pixel maths with lfc_core through LFC_HOST_DEVICE headers. Optional. Each file
+# mirrors the core file whose body it launches by path: vtklfc/core/<part>/foo.h <->
+# cuda/<part>/foo.cuh (namespace lfc::cuda); device.cuh and gpu_memory.cuh are its own.
 find_package(CUDAToolkit REQUIRED)
 add_library(lfc_cuda
   device.cu
   gpu_memory.cu
-  page_cache.cu
-  ray_sampling.cu
-  ray_sampling_fast.cu
-  page_testing.cu
-  compositor.cu
-  ssim.cu
-  bench_gpu.cu
+  cache/page_cache.cu
+  lightfield/ray_sampling.cu
+  lightfield/page_testing.cu
+  compositor/compositor.cu
+  metrics/ssim.cu
 )
 target_include_directories(lfc_cuda PUBLIC ${PROJECT_SOURCE_DIR})
 # Public: host code of consumers (tests, the CLI) includes cuda_runtime.h through our headers.
@@ -25,14 +25,12 @@ if(LFC_CUDA_RESOURCE_REPORT)
 endif()
 # Ray sampling and page testing compute the same floats as the host reference (g++ on x86-64 contracts
 # nothing): no fused multiply-add, IEEE division and square root (nvcc's defaults).
-set_source_files_properties(ray_sampling.cu page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
+set_source_files_properties(lightfield/ray_sampling.cu lightfield/page_testing.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
   COMPILE_OPTIONS "--fmad=false;-prec-div=true;-prec-sqrt=true")
-# RenderPrecision::Fast: the same kernel source with contraction and approximate division.
-set_source_files_properties(ray_sampling_fast.cu TARGET_DIRECTORY lfc_cuda PROPERTIES
-  COMPILE_OPTIONS "--fmad=true;-prec-div=false;-prec-sqrt=false")
 set_target_properties(lfc_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
 
 # The engine's CUDA backend (cuda/engine mirrors vtklfc/engine): the engine picks it by name.
 target_sources(lfc_cuda PRIVATE engine/lf_backend.cu)
 target_link_libraries(lfc_engine PRIVATE lfc_cuda)
 target_compile_definitions(lfc_engine PRIVATE LFC_ENGINE_HAVE_CUDA=1)
+

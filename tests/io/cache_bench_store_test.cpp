@@ -9,10 +9,10 @@
 
 #include <unistd.h>
 
-#include "vtklfc/core/cache/bench_light_field.h"
+#include "bench/cache/bench_light_field.h"
+#include "bench/cache/strategy_bench.h"
 #include "vtklfc/core/cache/cpu_slot_pool.h"
 #include "vtklfc/core/cache/strategies.h"
-#include "vtklfc/core/cache/strategy_bench.h"
 #include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store_source.h"
 #include "vtklfc/core/trace/trace_generate.h"
@@ -87,7 +87,7 @@ TEST(CacheBenchStore, StrategiesOnAStoredLightField) {
     EXPECT_GT(empty_required, 0u) << "the views read EMPTY pages";
   }
   for (const StrategyBenchRun& run : r.runs)
-    if (run.strategy != "on-demand") {
+    if (run.strategy.rfind("on-demand", 0) != 0) {  // both on-demand orders are the floor
       EXPECT_LT(run.summary.mean_degradation, on_demand) << run.strategy;
     }
 }
