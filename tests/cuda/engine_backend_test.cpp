@@ -20,16 +20,9 @@ struct Frames {
 
 Frames run(const std::string& backend, double aperture) {
   const LightField lf = cube_light_field(Parameterization::Spherical, 64, 0.5, 16);
-  DiscScene scene;
-  scene.centre = lf.bounds().center();
-  scene.radius = 12.0;
-  scene.period = 6.0;
+  const DiscScene scene = engine_test_scene(lf);
   AnalyticRenderer renderer(lf, scene);
-  engine::EngineSettings s;
-  s.width = 96;
-  s.height = 64;
-  s.backend = backend;
-  s.threads = 1;
+  engine::EngineSettings s = engine_test_settings(96, 64, backend);
   s.cache_bytes = 300ull * 16 * 16 * 4;  // small: evictions happen
   s.upload_budget = Budget::pages(24);
   engine::Engine e(lf, renderer, s);

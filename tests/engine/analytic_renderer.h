@@ -9,9 +9,30 @@
 
 #include "tests/core/lf_test_scene.h"
 #include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/engine/engine.h"
 #include "vtklfc/engine/volume_renderer.h"
 
 namespace lfc::testing {
+
+/// The engine tests' scene: a textured disc of radius 12 through the centre of `lf`'s volume.
+inline DiscScene engine_test_scene(const LightField& lf) {
+  DiscScene scene;
+  scene.centre = lf.bounds().center();
+  scene.radius = 12.0;
+  scene.period = 6.0;
+  return scene;
+}
+
+/// The engine tests' settings: a small viewport, one thread, the given backend.
+inline engine::EngineSettings engine_test_settings(int width, int height,
+                                                   const std::string& backend = "cpu") {
+  engine::EngineSettings s;
+  s.width = width;
+  s.height = height;
+  s.backend = backend;
+  s.threads = 1;
+  return s;
+}
 
 class AnalyticRenderer final : public engine::VolumeRenderer {
  public:

@@ -18,17 +18,10 @@ using engine::ModelClock;
 
 struct Fixture {
   LightField lf = cube_light_field(Parameterization::Spherical, 48, 0.5, 16);
-  DiscScene scene;
+  DiscScene scene = engine_test_scene(lf);
   AnalyticRenderer renderer{lf, scene};
-  EngineSettings settings;
+  EngineSettings settings = engine_test_settings(64, 48);
   Fixture(std::uint64_t cache_bytes = 64ull << 20) {
-    scene.centre = lf.bounds().center();
-    scene.radius = 12.0;
-    scene.period = 6.0;
-    settings.width = 64;
-    settings.height = 48;
-    settings.backend = "cpu";
-    settings.threads = 1;
     settings.cache_bytes = cache_bytes;
     settings.upload_budget = Budget::pages(64);
   }

@@ -28,16 +28,9 @@ struct SessionRun {
 
 SessionRun run_once() {
   const LightField lf = cube_light_field(Parameterization::Spherical, 48, 0.5, 16);
-  DiscScene scene;
-  scene.centre = lf.bounds().center();
-  scene.radius = 12.0;
-  scene.period = 6.0;
+  const DiscScene scene = engine_test_scene(lf);
   AnalyticRenderer renderer(lf, scene);
-  engine::EngineSettings s;
-  s.width = 64;
-  s.height = 48;
-  s.backend = "cpu";
-  s.threads = 1;
+  engine::EngineSettings s = engine_test_settings(64, 48);
   s.upload_budget = Budget::pages(32);
   engine::Engine e(lf, renderer, s);
   engine::SessionSettings ss;
@@ -75,16 +68,9 @@ TEST(Session, DefaultTraceHasItsRests) {
 
 TEST(Session, RestShowsTheFullFrame) {
   const LightField lf = cube_light_field(Parameterization::Spherical, 48, 0.5, 16);
-  DiscScene scene;
-  scene.centre = lf.bounds().center();
-  scene.radius = 12.0;
-  scene.period = 6.0;
+  const DiscScene scene = engine_test_scene(lf);
   AnalyticRenderer renderer(lf, scene);
-  engine::EngineSettings s;
-  s.width = 64;
-  s.height = 48;
-  s.backend = "cpu";
-  s.threads = 1;
+  engine::EngineSettings s = engine_test_settings(64, 48);
   engine::Engine e(lf, renderer, s);
   engine::SessionSettings ss;
   ss.idle = IdleBudget::parse("24pages");

@@ -299,11 +299,4 @@ IdleResult Engine::idle(WorkClock& clock, double deadline_ms, bool resting) {
   return r;
 }
 
-std::vector<PageIndex> Engine::idle_queue() const {
-  std::vector<PageIndex> out;
-  for (PageIndex p : driver_->unrendered_ranked())
-    if (store_.state(p) == PageState::Missing) out.push_back(p);
-  return out;
-}
-
 }  // namespace lfc::engine

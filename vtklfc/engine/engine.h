@@ -16,7 +16,6 @@
 #include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/compositor/compositor_cpu.h"
 #include "vtklfc/core/lightfield/light_field.h"
-#include "vtklfc/core/lightfield/light_field_page_query.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/lightfield/page_store_source.h"
 #include "vtklfc/engine/lf_backend.h"
@@ -133,8 +132,6 @@ class Engine {
   bool full_frame_valid_for(const ViewParams& view) const;
   /// Measured full-quality render rate (texels per wall millisecond; 0 before any render).
   double texels_per_ms() const { return texels_per_ms_; }
-  /// Pages rendered at idle time not yet known to the cache (checks and tests).
-  std::vector<PageIndex> idle_queue() const;
 
  private:
   bool render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r);

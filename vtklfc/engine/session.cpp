@@ -130,11 +130,12 @@ SessionResult run_session(Engine& engine, VolumeRenderer& renderer, const Trace&
     const bool pause = sf.gap_s > settings.pause_intervals * interval_s;
     const bool rest = !last && same_view(trace.frames[i + 1].view, tf.view);
     sf.resting = pause || rest;
-    sf.idle_budget_ms =
-        pause ? units_per_interval + (sf.gap_s - interval_s) / interval_s * units_per_interval
-              : units_per_interval;
-    if (pause && settings.idle.unit != IdleBudget::Unit::Pages)
-      sf.idle_budget_ms = 1e3 * (sf.gap_s - interval_s) + units_per_interval;
+    // A pause adds its gap beyond one interval: all of it in milliseconds, or the pages
+    // per interval for each interval it spans.
+    const double extra_s = pause ? sf.gap_s - interval_s : 0.0;
+    sf.idle_budget_ms = units_per_interval + (settings.idle.unit == IdleBudget::Unit::Pages
+                                                  ? extra_s / interval_s * units_per_interval
+                                                  : 1e3 * extra_s);
     sf.idle = engine.idle(*clock, clock->now_ms() + sf.idle_budget_ms, sf.resting);
     sf.fallback_complete = engine.fallback().complete();
     sf.resident_pages = std::uint64_t(engine.cache().used_slot_count());
