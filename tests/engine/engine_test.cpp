@@ -208,6 +208,45 @@ TEST(Engine, PauseShowsTheFullFrameAndMakesTheViewResident) {
   EXPECT_GT(moved.source_fraction(CompositorSource::FullLightField), 0.9);
 }
 
+TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
+  Fixture f;
+  EngineSettings s = f.settings;
+  s.full_frame_in_bands = true;
+  Engine e(f.lf, f.renderer, s);
+  const ViewParams v = view_at(30);
+  e.frame(v, 0.0);
+  // A model clock where the 64 x 48 frame takes 48 ms (one texel a ms per row of 64): a
+  // 10 ms slice renders a band of about 10 rows, never the whole frame.
+  ModelClock clock(64.0, 0.0);
+  std::uint64_t slices = 0;
+  bool done = false;
+  while (!done && slices < 100) {
+    const double deadline = clock.now_ms() + 10.0;
+    const engine::IdleResult r = e.idle(clock, deadline, true);
+    ++slices;
+    done = r.full_frame_rendered;
+    if (!done) EXPECT_FALSE(e.full_frame_valid_for(v));
+    // At most one band of at least 8 rows past the deadline.
+    EXPECT_LE(clock.now_ms() - deadline, 8.0 + 1e-9);
+  }
+  ASSERT_TRUE(done);
+  EXPECT_GE(slices, 4u);
+  const engine::FrameResult& rest = e.frame(v, 2.0);
+  EXPECT_TRUE(rest.full_volume_used);
+  EXPECT_EQ(e.composed().colour.pixels, f.renderer.render_full(v, 64, 48).pixels);
+  // A view change mid-frame starts the bands over for the new view.
+  const ViewParams w = view_at(40);
+  e.frame(w, 2.04);
+  e.idle(clock, clock.now_ms() + 10.0, true);
+  EXPECT_FALSE(e.full_frame_valid_for(w));
+  e.frame(view_at(50), 2.08);
+  for (int i = 0; i < 100 && !e.full_frame_valid_for(view_at(50)); ++i)
+    e.idle(clock, clock.now_ms() + 10.0, true);
+  ASSERT_TRUE(e.full_frame_valid_for(view_at(50)));
+  e.frame(view_at(50), 3.0);
+  EXPECT_EQ(e.composed().colour.pixels, f.renderer.render_full(view_at(50), 64, 48).pixels);
+}
+
 TEST(Engine, RefusesWhatItCannotServe) {
   Fixture f;
   {

@@ -98,6 +98,16 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
 
 Engine::~Engine() = default;
 
+ImageRGBA8 VolumeRenderer::render_full_rows(const ViewParams& view, int width, int height, int y0,
+                                            int y1) {
+  LFC_CHECK_MSG(0 <= y0 && y0 < y1 && y1 <= height, "rows [" << y0 << ", " << y1 << ") of " << height);
+  const ImageRGBA8 full = render_full(view, width, height);
+  ImageRGBA8 out(width, y1 - y0);
+  const std::ptrdiff_t row = std::ptrdiff_t(width) * 4;
+  std::copy(full.pixels.begin() + y0 * row, full.pixels.begin() + y1 * row, out.pixels.begin());
+  return out;
+}
+
 bool Engine::full_frame_valid_for(const ViewParams& view) const {
   return have_full_frame_ && same_view(full_frame_view_, view);
 }
@@ -183,6 +193,57 @@ std::size_t Engine::run_cap(WorkClock& clock, double remaining_ms) const {
   const double pages = (remaining_ms - fixed) * rate / page_texels;
   if (!(pages >= 1.0)) return 1;
   return std::min(settings_.max_batch_pages, std::size_t(pages));
+}
+
+bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  if (full_frame_valid_for(last_view_)) return true;
+  if (!(clock.now_ms() < deadline_ms)) return false;
+  const int w = settings_.width, h = settings_.height;
+  if (band_rows_ < 0 || !same_view(band_view_, last_view_)) {
+    band_frame_ = ImageRGBA8(w, h);
+    band_view_ = last_view_;
+    band_rows_ = 0;
+  }
+  while (band_rows_ < h && clock.now_ms() < deadline_ms) {
+    int rows = h - band_rows_;
+    if (settings_.full_frame_in_bands) {
+      // Rows that fit the time left at the measured rate; an eighth of the frame before
+      // anything is measured. Never fewer than 8 rows (a render has a fixed cost).
+      double rate = texels_per_ms_, fixed = 0.0;
+      if (const auto* model = dynamic_cast<const ModelClock*>(&clock)) {
+        rate = model->texels_per_ms();
+        fixed = model->ms_per_render();
+      }
+      const double left_ms = deadline_ms - clock.now_ms() - fixed;
+      const int fit = rate > 0.0 ? int(left_ms * rate / double(w)) : h / 8;
+      rows = std::clamp(fit, 8, std::max(8, h - band_rows_));
+      rows = std::min(rows, h - band_rows_);
+    }
+    const Clock::time_point tf = Clock::now();
+    const ImageRGBA8 band = rows == h ? renderer_.render_full(last_view_, w, h)
+                                      : renderer_.render_full_rows(last_view_, w, h, band_rows_,
+                                                                   band_rows_ + rows);
+    const double s = 1e-3 * ms_since(tf);
+    if (band.width != w || band.height != rows)
+      throw Error("engine: the volume renderer returned a " + std::to_string(band.width) + " x " +
+                  std::to_string(band.height) + " band for " + std::to_string(w) + " x " +
+                  std::to_string(rows));
+    std::copy(band.pixels.begin(), band.pixels.end(),
+              band_frame_.pixels.begin() + std::ptrdiff_t(band_rows_) * w * 4);
+    band_rows_ += rows;
+    ++r.renders;
+    const std::uint64_t texels = std::uint64_t(w) * std::uint64_t(rows);
+    clock.charge(1, texels);
+    note_rate({0, 0, 0, 1, texels, s});
+  }
+  if (band_rows_ < h) return false;
+  full_frame_ = std::move(band_frame_);
+  full_frame_view_ = band_view_;
+  have_full_frame_ = true;
+  band_rows_ = -1;
+  r.full_frame_rendered = true;
+  ++stats_.full_frames;
+  return true;
 }
 
 bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r) {
@@ -273,20 +334,8 @@ IdleResult Engine::idle(WorkClock& clock, double deadline_ms, bool resting) {
   IdleResult r;
   // Resting: the full-resolution frame first, it is what the user looks at (and on a slow
   // machine the fallback may take many idle slices).
-  if (resting && have_view_ && !full_frame_valid_for(last_view_) && clock.now_ms() < deadline_ms) {
-    const Clock::time_point tf = Clock::now();
-    full_frame_ = renderer_.render_full(last_view_, settings_.width, settings_.height);
-    const double s = 1e-3 * ms_since(tf);
-    full_frame_view_ = last_view_;
-    have_full_frame_ = true;
-    r.full_frame_rendered = true;
-    ++r.renders;
-    ++stats_.full_frames;
-    const std::uint64_t texels = std::uint64_t(settings_.width) * settings_.height;
-    clock.charge(1, texels);
-    note_rate({0, 0, 0, 1, texels, s});
-  }
-  if (render_fallback(clock, deadline_ms, r)) render_page_runs(clock, deadline_ms, r);
+  const bool full_done = !(resting && have_view_) || render_full_frame(clock, deadline_ms, r);
+  if (full_done && render_fallback(clock, deadline_ms, r)) render_page_runs(clock, deadline_ms, r);
   r.clock_ms = clock.now_ms() - c0;
   r.wall_ms = ms_since(t0);
   stats_.pages_rendered += r.pages_rendered;

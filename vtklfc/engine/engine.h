@@ -50,6 +50,10 @@ struct EngineSettings {
   std::size_t idle_queue = 1024;
   /// Largest page run of one camera per render call (the deadline check is between calls).
   std::size_t max_batch_pages = 64;
+  /// Render the resting full-resolution frame in bands of rows sized to the idle deadline
+  /// (a viewer: no idle call blocks its event loop for a whole frame render) instead of in
+  /// one render that may overrun the deadline (a session).
+  bool full_frame_in_bands = false;
 };
 
 /// What one frame did and cost.
@@ -134,6 +138,7 @@ class Engine {
   double texels_per_ms() const { return texels_per_ms_; }
 
  private:
+  bool render_full_frame(WorkClock& clock, double deadline_ms, IdleResult& r);
   bool render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r);
   void render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r);
   void after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r);
@@ -164,6 +169,10 @@ class Engine {
   ImageRGBA8 full_frame_;
   bool have_full_frame_ = false;
   ViewParams full_frame_view_;
+  // A full-resolution frame being rendered in bands (full_frame_in_bands): rows done.
+  ImageRGBA8 band_frame_;
+  ViewParams band_view_;
+  int band_rows_ = -1;  // -1: none in progress
   std::vector<std::uint32_t> fallback_order_;  // cameras by distance to the last view
   double texels_per_ms_ = 0.0;
   double ms_per_render_ = 0.0;

@@ -41,6 +41,11 @@ class VolumeRenderer {
   virtual std::string description() const = 0;
   /// The full-resolution frame of `view`, width x height, premultiplied RGBA, row 0 at top.
   virtual ImageRGBA8 render_full(const ViewParams& view, int width, int height) = 0;
+  /// Rows [y0, y1) of render_full(view, width, height), the same pixels (width x (y1 - y0)):
+  /// the engine renders a resting frame in bands when one render would block a viewer's
+  /// event loop too long. The default renders the whole frame and crops it.
+  virtual ImageRGBA8 render_full_rows(const ViewParams& view, int width, int height, int y0,
+                                      int y1);
   /// The fast preview at level of detail `lod` (>= 1: a ray every lod pixels), same size.
   virtual ImageRGBA8 render_preview(const ViewParams& view, int width, int height,
                                     double lod) = 0;

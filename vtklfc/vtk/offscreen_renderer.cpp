@@ -351,6 +351,9 @@ ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera, const Texel
   const double step = quality.sample_distance * finest_spacing(scene_->volume().grid());
   vtkVolumeMapper* mapper =
       v.mapper_for(scene_->downsampled(quality.volume_downsample), mapper_, step, quality);
+  mapper->SetBlendMode(scene_->blend_mode() == BlendMode::MaximumIntensity
+                           ? vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND
+                           : vtkVolumeMapper::COMPOSITE_BLEND);
   if (v.volume->GetMapper() != mapper) v.volume->SetMapper(mapper);
   v.set_camera(pw);
 

@@ -92,6 +92,16 @@ glm::ivec3 downsample_factors(const VolumeGrid& grid, int factor) {
   return f;
 }
 
+const char* to_string(BlendMode mode) {
+  return mode == BlendMode::MaximumIntensity ? "mip" : "composite";
+}
+
+BlendMode parse_blend_mode(const std::string& name) {
+  if (name == "composite") return BlendMode::Composite;
+  if (name == "mip" || name == "max" || name == "maximum") return BlendMode::MaximumIntensity;
+  throw Error("unknown blend mode '" + name + "' (valid: composite, mip)");
+}
+
 VolumeScene::VolumeScene(VolumePtr volume)
     : VolumeScene(volume, volume ? default_transfer_function(*volume) : TransferFunction{}) {}
 

@@ -7,6 +7,7 @@
 
 #include <map>
 #include <memory>
+#include <string>
 
 #include <vtkImageData.h>
 #include <vtkSmartPointer.h>
@@ -26,6 +27,14 @@ vtkSmartPointer<vtkImageData> wrap_volume(const VolumePtr& volume);
 /// Per-axis shrink factors for a downsample `factor`: each axis is shrunk towards
 /// `factor x` the finest spacing but never coarser, and keeps at least 2 samples.
 glm::ivec3 downsample_factors(const VolumeGrid& grid, int factor);
+
+/// How samples along a ray combine: front-to-back compositing (the default) or the
+/// maximum-intensity projection microscopists use for sparse fluorescence.
+enum class BlendMode { Composite, MaximumIntensity };
+/// "composite", "mip".
+const char* to_string(BlendMode mode);
+/// Parses to_string's names ("max" and "maximum" are accepted for mip); throws lfc::Error.
+BlendMode parse_blend_mode(const std::string& name);
 
 class VolumeScene {
  public:
@@ -50,12 +59,17 @@ class VolumeScene {
   /// Shared by every renderer of this scene.
   vtkVolumeProperty* property() const { return property_; }
 
+  BlendMode blend_mode() const { return blend_; }
+  /// Renderers of this scene use the new mode from their next render.
+  void set_blend_mode(BlendMode mode) { blend_ = mode; }
+
  private:
   VolumePtr volume_;
   vtkSmartPointer<vtkImageData> image_;
   std::map<int, vtkSmartPointer<vtkImageData>> downsampled_;
   TransferFunction tf_;
   vtkSmartPointer<vtkVolumeProperty> property_;
+  BlendMode blend_ = BlendMode::Composite;
 };
 
 }  // namespace lfc::scene

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <vector>
 
+#include "vtklfc/vtk/projective_camera.h"
+
 namespace lfc::scene {
 
 namespace {
@@ -30,6 +32,17 @@ VtkVolumeRenderer::VtkVolumeRenderer(std::shared_ptr<VolumeScene> scene, const L
 ImageRGBA8 VtkVolumeRenderer::render_full(const ViewParams& view, int width, int height) {
   return pages_.renderer().render(make_pinhole(view, scene_->bounds(), width, height),
                                   RenderQuality::full());
+}
+
+ImageRGBA8 VtkVolumeRenderer::render_full_rows(const ViewParams& view, int width, int height,
+                                               int y0, int y1) {
+  // One off-axis render of the rows: with the GPU mapper the same pixels as the whole frame.
+  TexelRect rect;
+  const ProjectiveCamera cam =
+      from_pinhole(make_pinhole(view, scene_->bounds(), width, height), &rect);
+  rect.y0 = y0;
+  rect.y1 = y1;
+  return pages_.renderer().render(cam, rect, RenderQuality::full());
 }
 
 ImageRGBA8 VtkVolumeRenderer::render_preview(const ViewParams& view, int width, int height,

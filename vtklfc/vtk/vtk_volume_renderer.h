@@ -20,6 +20,8 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
 
   std::string description() const override { return description_; }
   ImageRGBA8 render_full(const ViewParams& view, int width, int height) override;
+  ImageRGBA8 render_full_rows(const ViewParams& view, int width, int height, int y0,
+                              int y1) override;
   ImageRGBA8 render_preview(const ViewParams& view, int width, int height, double lod) override;
   engine::RenderWork render_pages(const PageIndex* pages, std::size_t count,
                                   PageStore& store) override;
