@@ -60,3 +60,8 @@ add_executable(lfcvr ${LFCVR_SOURCES})
 target_link_libraries(lfcvr PRIVATE ${LFCVR_LIBS})
 target_compile_definitions(lfcvr PRIVATE ${LFCVR_DEFS})
 lfc_target_defaults(lfcvr)
+
+# The Qt viewer is its own program (lfcvr-view, beside lfcvr): the command line links no Qt.
+if(LFC_WITH_QT)
+  add_subdirectory(viewer)
+endif()

@@ -112,7 +112,7 @@ bool Engine::full_frame_valid_for(const ViewParams& view) const {
   return have_full_frame_ && same_view(full_frame_view_, view);
 }
 
-const FrameResult& Engine::frame(const ViewParams& view, double time_s) {
+const FrameResult& Engine::frame(const ViewParams& view, double time_s, bool use_full_frame) {
   const Clock::time_point t0 = Clock::now();
   if (!std::isfinite(time_s) || (have_view_ && !(time_s > last_time_)))
     throw Error("engine: frame times must be finite and increase (got " + std::to_string(time_s) +
@@ -132,7 +132,7 @@ const FrameResult& Engine::frame(const ViewParams& view, double time_s) {
   last_time_ = time_s;
 
   const int w = settings_.width, h = settings_.height;
-  const bool full_valid = full_frame_valid_for(view);
+  const bool full_valid = use_full_frame && full_frame_valid_for(view);
   if (full_valid) {
     // The resting frame wins every pixel: nothing else needs rendering.
     const Clock::time_point tc = Clock::now();

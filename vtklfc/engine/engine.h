@@ -108,8 +108,11 @@ class Engine {
   /// Composes the frame for `view` shown at `time_s` (strictly increasing): the cache step
   /// (page test, plan, uploads under the budget), the light-field render, the preview when
   /// needed, the per-pixel compositor. Throws lfc::Error for a view it cannot serve.
-  const FrameResult& frame(const ViewParams& view, double time_s);
-  /// The last frame's images.
+  /// `use_full_frame` false composes from the light field even where the resting frame is
+  /// valid (a viewer's "compare this view": what the light field gives for it).
+  const FrameResult& frame(const ViewParams& view, double time_s, bool use_full_frame = true);
+  /// The last frame's report and images.
+  const FrameResult& last_frame() const { return result_; }
   const ComposedFrame& composed() const { return composed_; }
   const ImageRGBA8& last_preview() const { return preview_; }
 

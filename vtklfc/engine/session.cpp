@@ -34,13 +34,14 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size(), std::max<std::size_t>(rank, 1)) - 1];
 }
 
+}  // namespace
+
 ImageRGBA8 source_view(const ImageGray8& sources) {
   ImageRGBA8 out(sources.width, sources.height);
   for (std::size_t i = 0; i < sources.pixels.size(); ++i)
     source_colour(CompositorSource(sources.pixels[i]), &out.pixels[4 * i]);
   return out;
 }
-}  // namespace
 
 IdleBudget IdleBudget::parse(const std::string& text) {
   IdleBudget b;

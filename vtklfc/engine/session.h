@@ -90,6 +90,9 @@ struct SessionSummary {
 };
 SessionSummary summarize(const SessionResult& r);
 
+/// A compositor source map as colours (source_colour: paper fig. 8), opaque.
+ImageRGBA8 source_view(const ImageGray8& sources);
+
 }  // namespace lfc::engine
 
 namespace lfc::engine {

@@ -1,0 +1,117 @@
+// lfcvr-view: the Qt viewer (`lfcvr view` runs it). A separate program so that the command
+// line links no Qt (README "Architecture") and runs where no Qt libraries are installed.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <QApplication>
+#include <QSurfaceFormat>
+#include <QVTKOpenGLNativeWidget.h>
+
+#include "app/cli/spacing_option.h"
+#include "app/viewer/viewer_window.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/vtk/offscreen_renderer.h"
+#include "vtklfc/vtk/transfer_function.h"
+
+namespace {
+
+bool parse_size(const std::string& s, int& w, int& h) {
+  char x = 0, extra = 0;
+  long long a = 0, b = 0;
+  if (std::sscanf(s.c_str(), "%lld%c%lld%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
+    return false;
+  if (a < 16 || b < 16 || a > lfc::scene::kMaxRenderSize || b > lfc::scene::kMaxRenderSize)
+    return false;
+  w = int(a);
+  h = int(b);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  lfcvr::viewer::ViewerOptions o;
+  std::string size = "960x540", spacing;
+  bool no_hud = false;
+  CLI::App app{"lfcvr view: the light-field-cached volume viewer (Qt)"};
+  app.add_option("stack", o.load.path, "multi-page TIFF or folder of slices to open");
+  app.add_option("--size", size, "render resolution WxH (the light field is chosen for it)")
+      ->capture_default_str()
+      ->check(CLI::Validator([](std::string& s) -> std::string {
+        int w, h;
+        return parse_size(s, w, h) ? "" : "expected WxH, each 16 to 8192, got '" + s + "'";
+      }, "WxH"));
+  app.add_option("--cameras,-n", o.session.cameras, "light-field cameras")
+      ->check(CLI::Range(3u, 100000u))
+      ->capture_default_str();
+  app.add_option("--strategy", o.session.strategy, "caching strategy: " + lfc::strategy_help())
+      ->capture_default_str();
+  app.add_option("--budget", o.session.budget, "upload budget per frame: 64pages, 4MB or 2ms")
+      ->capture_default_str();
+  app.add_option("--cache-size", o.session.cache_size, "page cache: 512MB, 2GB")->capture_default_str();
+  app.add_option("--backend", o.session.backend, "light-field backend: auto, cpu, cuda")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+      ->capture_default_str();
+  app.add_option("--mapper", o.session.mapper, "VTK ray caster: gpu or cpu")
+      ->check(CLI::IsMember({"gpu", "cpu"}))
+      ->capture_default_str();
+  app.add_option("--lod", o.session.preview_lod, "preview level of detail")
+      ->check(CLI::Range(1.0, 16.0))
+      ->capture_default_str();
+  app.add_option("--preset", o.load.preset, "transfer function preset")
+      ->check(CLI::IsMember(lfc::scene::preset_names()))
+      ->capture_default_str();
+  app.add_option("--channel", o.load.channel, "hyperstack channel")->check(CLI::NonNegativeNumber);
+  app.add_option("--time", o.load.time, "hyperstack time point")->check(CLI::NonNegativeNumber);
+  lfcvr::add_spacing_option(&app, spacing);
+  app.add_option("--idle-slice", o.idle_slice_ms, "longest idle call, ms (keeps the window responsive)")
+      ->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
+  app.add_option("--play", o.play, "replay this navigation trace (JSON) once the stack is open")
+      ->check(CLI::ExistingFile);
+  app.add_option("--play-rate", o.play_rate, "replay pace: 1 the trace's own, 0 every frame at once")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_flag("--baseline", o.baseline, "after the replay, replay it with VTK full resolution");
+  app.add_option("--record", o.record, "record the navigation into this trace file, written on quit");
+  app.add_option("--screenshot", o.screenshot, "PNG of the last frame, written on quit");
+  app.add_option("--window-shot", o.window_shot, "PNG of the whole window, written on quit");
+  app.add_option("--compare", o.compare, "folder for 'compare this view' of the last view, on quit");
+  app.add_flag("--quit", o.quit, "quit after the replay (or after the first full-resolution frame)");
+  app.add_option("--quit-after", o.quit_after_s, "with --quit and no --play: stay this many seconds")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_flag("--no-hud", no_hud, "start with the HUD hidden");
+  app.add_flag("--sources", o.sources, "start in the source-colour view");
+  app.add_flag("--no-dialogs", [&o](std::int64_t) { o.dialogs = false; },
+               "errors on stderr instead of message boxes (scripts)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  parse_size(size, o.session.width, o.session.height);
+  o.hud = !no_hud;
+  try {
+    if (!spacing.empty()) o.load.spacing = lfc::io::parse_spacing(spacing);
+    lfc::make_strategy(o.session.strategy);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lfcvr view: error: %s\n", e.what());
+    return 1;
+  }
+  if (!std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY")) {
+    std::fprintf(stderr,
+                 "lfcvr view: error: no display (DISPLAY is not set). Run it on a desktop, under "
+                 "xvfb-run for scripts, or use the headless `lfcvr session`.\n");
+    return 1;
+  }
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication qapp(argc, argv);
+  QApplication::setApplicationName("lfcvr");
+  lfcvr::viewer::ViewerWindow window(o);
+  window.show();
+  const int rc = QApplication::exec();
+  return rc != 0 ? rc : window.exit_code();
+}

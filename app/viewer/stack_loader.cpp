@@ -1,0 +1,90 @@
+#include "app/viewer/stack_loader.h"
+
+#include <chrono>
+#include <exception>
+#include <new>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/vtk/render_quality.h"
+
+namespace lfcvr::viewer {
+
+StackLoader::StackLoader(LoadRequest request)
+    : request_(std::move(request)), thread_([this] { run(); }) {}
+
+StackLoader::~StackLoader() {
+  cancel_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+double StackLoader::progress() const {
+  const std::int64_t t = total_;
+  return t > 0 ? double(done_) / double(t) : 0.0;
+}
+
+std::string StackLoader::stage() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stage_;
+}
+
+std::shared_ptr<LoadedStack> StackLoader::result() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return result_;
+}
+
+std::string StackLoader::error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return error_;
+}
+
+void StackLoader::set_stage(const char* s) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  stage_ = s;
+}
+
+void StackLoader::run() {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto out = std::make_shared<LoadedStack>();
+  out->request = request_;
+  try {
+    lfc::io::ReadOptions opt;
+    opt.channel = request_.channel;
+    opt.time = request_.time;
+    opt.spacing = request_.spacing;
+    opt.progress = [this](std::int64_t done, std::int64_t total) {
+      done_ = done;
+      total_ = total;
+      return !cancel_.load();
+    };
+    set_stage("reading the stack's metadata");
+    out->info = lfc::io::probe_stack(request_.path, opt);
+    set_stage("reading slices");
+    lfc::VolumePtr volume = lfc::io::read_stack(request_.path, opt);
+    if (cancel_) throw lfc::Cancelled();
+    set_stage("histogram");
+    out->value_range = lfc::scene::percentile_window(*volume, 0.0, 100.0);
+    lfc::scene::TransferFunction tf = lfc::scene::default_transfer_function(
+        *volume, lfc::scene::parse_preset(request_.preset));
+    if (request_.transfer_function) tf = *request_.transfer_function;
+    if (cancel_) throw lfc::Cancelled();
+    set_stage("preview copy");
+    out->scene = std::make_shared<lfc::scene::VolumeScene>(volume, tf);
+    // The preview's averaged copy is computed here, not on the first preview frame.
+    out->scene->downsampled(lfc::scene::RenderQuality::preview(2.0).volume_downsample);
+    out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::lock_guard<std::mutex> lock(mutex_);
+    result_ = out;
+    stage_ = "done";
+  } catch (const lfc::Cancelled&) {
+    cancelled_ = true;
+  } catch (const std::bad_alloc&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    error_ = request_.path + ": out of memory while loading the stack";
+  } catch (const std::exception& e) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    error_ = e.what();
+  }
+  finished_ = true;
+}
+
+}  // namespace lfcvr::viewer

@@ -1,0 +1,155 @@
+#include "app/viewer/viewer_session.h"
+
+#include <chrono>
+
+#include "vtklfc/core/cache/budget.h"
+#include "vtklfc/core/cache/strategy.h"
+#include "vtklfc/core/compositor/compositor_cpu.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/view_check.h"
+#include "vtklfc/vtk/offscreen_renderer.h"
+
+namespace lfcvr::viewer {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+
+}  // namespace
+
+const char* to_string(FrameOrigin origin) {
+  switch (origin) {
+    case FrameOrigin::Engine:
+      return "engine";
+    case FrameOrigin::VolumePreview:
+      return "volume renderer (preview)";
+    case FrameOrigin::VolumeFull:
+      return "volume renderer (full resolution)";
+  }
+  return "?";
+}
+
+ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
+                             const SessionOptions& options, const lfc::ViewParams& view)
+    : scene_(std::move(scene)), options_(options) {
+  lfc::make_strategy(options_.strategy);  // a bad name is refused before any render
+  lfc::Budget::parse(options_.budget);
+  lfc::parse_byte_size(options_.cache_size);
+  lfc::LightFieldSpec spec;
+  spec.camera_count = options_.cameras;
+  spec.viewport_width = options_.width;
+  spec.viewport_height = options_.height;
+  lf_ = lfc::build_light_field(scene_->volume().grid(), spec);
+  renderer_ = std::make_unique<lfc::scene::VtkVolumeRenderer>(
+      scene_, lf_, lfc::scene::parse_mapper(options_.mapper));
+  // Warm-up before the engine sizes a device cache: the volume's textures (full and the
+  // preview's copy) are on the GPU after one render of each, and the shaders are built.
+  renderer_->render_preview(view, 64, 36, options_.preview_lod);
+  renderer_->render_full(view, 64, 36);
+  make_engine(nullptr, nullptr);
+}
+
+ViewerSession::~ViewerSession() = default;
+
+void ViewerSession::make_engine(lfc::PageStore* seed, lfc::FallbackLightField* seed_fallback) {
+  lfc::engine::EngineSettings es;
+  es.width = options_.width;
+  es.height = options_.height;
+  es.backend = options_.backend;
+  es.strategy = options_.strategy;
+  es.upload_budget = lfc::Budget::parse(options_.budget);
+  es.cache_bytes = lfc::parse_byte_size(options_.cache_size);
+  es.preview_lod = options_.preview_lod;
+  es.frame_rate = 60.0;
+  es.full_frame_in_bands = true;  // no idle slice blocks the event loop for a whole frame
+  engine_.reset();  // the old engine's device cache goes before the new one is sized
+  engine_ = std::make_unique<lfc::engine::Engine>(lf_, *renderer_, es, seed, seed_fallback);
+  ++generation_;
+  idle_done_ = false;
+  shown_full_ = false;
+  last_t_ = -1.0;
+}
+
+std::string ViewerSession::beyond_light_field(const lfc::ViewParams& view) const {
+  for (const lfc::ViewProblem& p : lfc::check_view_servable(lf_, view))
+    if (p.error()) return p.message;
+  return {};
+}
+
+bool ViewerSession::full_frame_ready(const lfc::ViewParams& view) const {
+  return !beyond_ && !shown_full_ && engine_->full_frame_valid_for(view);
+}
+
+const ShownFrame& ViewerSession::frame(const lfc::ViewParams& view, double t_s, bool moving) {
+  const Clock::time_point t0 = Clock::now();
+  if (!lfc::same_view(view, last_view_)) idle_done_ = false;
+  last_view_ = view;
+  shown_.note = beyond_light_field(view);
+  beyond_ = !shown_.note.empty();
+  if (beyond_) {
+    // The light field cannot serve this view: the volume renderer, as a plain viewer would.
+    shown_.origin = moving ? FrameOrigin::VolumePreview : FrameOrigin::VolumeFull;
+    shown_.colour = moving ? renderer_->render_preview(view, options_.width, options_.height,
+                                                        options_.preview_lod)
+                           : renderer_->render_full(view, options_.width, options_.height);
+    shown_.sources = lfc::ImageGray8();
+    shown_.result = lfc::engine::FrameResult{};
+    idle_done_ = !moving;  // nothing the engine could do for it
+    shown_.ms = ms_since(t0);
+    return shown_;
+  }
+  if (!(t_s > last_t_)) t_s = last_t_ + 1e-6;  // the engine wants increasing times
+  last_t_ = t_s;
+  shown_.result = engine_->frame(view, t_s);
+  shown_.origin = FrameOrigin::Engine;
+  shown_.colour = engine_->composed().colour;
+  shown_.sources = engine_->composed().sources;
+  shown_full_ = shown_.result.full_volume_used;
+  shown_.ms = ms_since(t0);
+  return shown_;
+}
+
+lfc::engine::IdleResult ViewerSession::idle(double slice_ms, bool resting) {
+  if (beyond_ || idle_done_) return {};
+  const double deadline = clock_.now_ms() + slice_ms;
+  const lfc::engine::IdleResult r = engine_->idle(clock_, deadline, resting);
+  const bool did_work = r.full_frame_rendered || r.renders > 0 || r.fallback_images > 0;
+  // Resting with nothing rendered although time was left: the frame is full, the fallback
+  // complete and the strategy ranks nothing unrendered; wake up again when the view moves.
+  if (resting && !did_work && engine_->full_frame_valid_for(last_view_)) idle_done_ = true;
+  return r;
+}
+
+void ViewerSession::invalidate_pages() { make_engine(nullptr, nullptr); }
+
+void ViewerSession::set_strategy(const std::string& strategy, const std::string& budget) {
+  lfc::make_strategy(strategy);
+  lfc::Budget::parse(budget);
+  options_.strategy = strategy;
+  options_.budget = budget;
+  lfc::PageStore store = engine_->store();
+  lfc::FallbackLightField fallback = engine_->fallback();
+  make_engine(&store, &fallback);
+}
+
+lfc::ImageRGBA8 ViewerSession::render_full(const lfc::ViewParams& view) {
+  return renderer_->render_full(view, options_.width, options_.height);
+}
+
+lfc::ImageRGBA8 ViewerSession::render_composed_without_full_frame(const lfc::ViewParams& view,
+                                                                  double t_s) {
+  if (!beyond_light_field(view).empty())
+    return renderer_->render_preview(view, options_.width, options_.height, options_.preview_lod);
+  if (!(t_s > last_t_)) t_s = last_t_ + 1e-6;
+  last_t_ = t_s;
+  engine_->frame(view, t_s, false);
+  shown_full_ = false;
+  return engine_->composed().colour;
+}
+
+}  // namespace lfcvr::viewer
