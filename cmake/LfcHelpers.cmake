@@ -37,13 +37,13 @@ function(lfc_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} ${serial} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [BENCH_TESTS stem...] [XVFB]):
+# lfc_add_tests_in_folder(AREA LIBS lib... [EXTRA_SOURCES src...] [BENCH_TESTS stem...] [XVFB] [SERIAL]):
 # one test executable per *_test.cpp in the calling folder, so that adding a module's test
 # needs no CMake edit. The BENCH_TESTS (file stems) use the benchmark light fields as
 # fixtures: they also link lfc_bench and are left out when it is not built
 # (LFC_BUILD_BENCHMARKS=OFF).
 function(lfc_add_tests_in_folder area)
-  cmake_parse_arguments(T "XVFB" "" "LIBS;EXTRA_SOURCES;BENCH_TESTS" ${ARGN})
+  cmake_parse_arguments(T "XVFB;SERIAL" "" "LIBS;EXTRA_SOURCES;BENCH_TESTS" ${ARGN})
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   # Tests of benchmark code and of the `lfcvr bench` commands (*bench*_test.cpp) are built
   # only with the benchmarks.
@@ -63,7 +63,11 @@ function(lfc_add_tests_in_folder area)
       endif()
       list(APPEND libs lfc_bench)
     endif()
+    set(serial_flag "")
+    if(T_SERIAL)
+      set(serial_flag SERIAL)
+    endif()
     lfc_add_test(${area}_${stem} SOURCES ${src} ${T_EXTRA_SOURCES} LIBS ${libs}
-                 LABELS ${area} ${xvfb_flag})
+                 LABELS ${area} ${xvfb_flag} ${serial_flag})
   endforeach()
 endfunction()

@@ -1,8 +1,13 @@
 #include "app/viewer/stack_loader.h"
 
+#include <algorithm>
 #include <chrono>
 #include <exception>
 #include <new>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/vtk/render_quality.h"
@@ -43,6 +48,9 @@ void StackLoader::set_stage(const char* s) {
 }
 
 void StackLoader::run() {
+  // Below the GUI thread's priority (Linux nice values are per thread and inherited by the
+  // threads this one starts, VTK's included): the event loop never waits for a decoder.
+  setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
   const auto t0 = std::chrono::steady_clock::now();
   auto out = std::make_shared<LoadedStack>();
   out->request = request_;
@@ -51,6 +59,10 @@ void StackLoader::run() {
     opt.channel = request_.channel;
     opt.time = request_.time;
     opt.spacing = request_.spacing;
+    // Decoding threads leave a core to the GUI thread (its event loop must stay responsive).
+    opt.threads = int(std::max(1u, std::thread::hardware_concurrency()) > 1
+                          ? std::min(8u, std::thread::hardware_concurrency() - 1)
+                          : 1u);
     opt.progress = [this](std::int64_t done, std::int64_t total) {
       done_ = done;
       total_ = total;

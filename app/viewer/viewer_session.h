@@ -85,7 +85,7 @@ class ViewerSession {
   const lfc::LightField& light_field() const { return lf_; }
   lfc::scene::VolumeScene& scene() { return *scene_; }
   const SessionOptions& options() const { return options_; }
-  const std::string& renderer_description() const { return renderer_->description(); }
+  std::string renderer_description() const { return renderer_->description(); }
   /// Engines made so far (1 + invalidations + strategy changes).
   int generation() const { return generation_; }
 

@@ -265,6 +265,7 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   shown_at_rest_ = false;
   last_input_ = Clock::now() - std::chrono::seconds(10);  // at rest: the full frame first
   wake();
+  if (!options_.record.empty() && !recording_) start_recording();
   Q_EMIT stack_ready();
   if (!options_.play.empty()) {
     try {

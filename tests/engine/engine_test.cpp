@@ -215,7 +215,7 @@ TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
   Engine e(f.lf, f.renderer, s);
   const ViewParams v = view_at(30);
   e.frame(v, 0.0);
-  // A model clock where the 64 x 48 frame takes 48 ms (one texel a ms per row of 64): a
+  // A model clock where the 64 x 48 frame takes 48 ms (64 texels a ms: a row a ms): a
   // 10 ms slice renders a band of about 10 rows, never the whole frame.
   ModelClock clock(64.0, 0.0);
   std::uint64_t slices = 0;
@@ -226,8 +226,8 @@ TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
     ++slices;
     done = r.full_frame_rendered;
     if (!done) EXPECT_FALSE(e.full_frame_valid_for(v));
-    // At most one band of at least 8 rows past the deadline.
-    EXPECT_LE(clock.now_ms() - deadline, 8.0 + 1e-9);
+    // At most one band of the fewest rows (2) past the deadline.
+    EXPECT_LE(clock.now_ms() - deadline, 2.0 + 1e-9);
   }
   ASSERT_TRUE(done);
   EXPECT_GE(slices, 4u);

@@ -183,17 +183,27 @@ std::size_t Engine::run_cap(WorkClock& clock, double remaining_ms) const {
   // Pages one render call may take so that it ends by the deadline, at the rate of the
   // clock the deadline is on (the model's rate, else the measured one).
   const double page_texels = double(lf_.page_size()) * lf_.page_size();
-  double rate = texels_per_ms_;
+  // The rate of page runs themselves (full frames and fallback images cross the volume
+  // differently), and on the wall clock at most twice the last run: the cost of a run
+  // depends on what its pages cross.
+  double rate = page_texels_per_ms_ > 0.0 ? page_texels_per_ms_ : texels_per_ms_;
+  std::size_t growth = last_run_pages_ > 0 ? 2 * last_run_pages_ : settings_.max_batch_pages;
   double fixed = 0.0;
   if (const auto* model = dynamic_cast<const ModelClock*>(&clock)) {
     rate = model->texels_per_ms();
     fixed = model->ms_per_render();
+    growth = settings_.max_batch_pages;
   }
   if (!(rate > 0.0)) return 1;  // nothing measured yet: one page, then we know
   const double pages = (remaining_ms - fixed) * rate / page_texels;
   if (!(pages >= 1.0)) return 1;
-  return std::min(settings_.max_batch_pages, std::size_t(pages));
+  return std::min({settings_.max_batch_pages, growth, std::size_t(pages)});
 }
+
+// Bands of the resting frame: a render has a small fixed cost (about 3 ms on Mesa), rays
+// through the volume cost far more (15-25 us each on Mesa here), so bands may be thin.
+constexpr int kMinBandRows = 2;
+constexpr int kFirstBandRows = 4;  // before anything is measured
 
 bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult& r) {
   if (full_frame_valid_for(last_view_)) return true;
@@ -203,6 +213,8 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
     band_frame_ = ImageRGBA8(w, h);
     band_view_ = last_view_;
     band_rows_ = 0;
+    band_last_rows_ = 0;
+    band_last_ms_ = 0.0;
   }
   while (band_rows_ < h && clock.now_ms() < deadline_ms) {
     int rows = h - band_rows_;
@@ -214,9 +226,14 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
         rate = model->texels_per_ms();
         fixed = model->ms_per_render();
       }
+      // Ray-casting cost varies with what a band crosses (empty sky is cheap, the volume is
+      // not): on the wall clock, the last band of this frame is the better rate, and a band
+      // is at most twice the last one.
+      if (!clock.modelled() && band_last_ms_ > 0.0) rate = band_last_rows_ * double(w) / band_last_ms_;
       const double left_ms = deadline_ms - clock.now_ms() - fixed;
-      const int fit = rate > 0.0 ? int(left_ms * rate / double(w)) : h / 8;
-      rows = std::clamp(fit, 8, std::max(8, h - band_rows_));
+      int fit = rate > 0.0 ? int(left_ms * rate / double(w)) : kFirstBandRows;
+      if (!clock.modelled() && band_last_rows_ > 0) fit = std::min(fit, 2 * band_last_rows_);
+      rows = std::clamp(fit, kMinBandRows, std::max(kMinBandRows, h - band_rows_));
       rows = std::min(rows, h - band_rows_);
     }
     const Clock::time_point tf = Clock::now();
@@ -231,6 +248,8 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
     std::copy(band.pixels.begin(), band.pixels.end(),
               band_frame_.pixels.begin() + std::ptrdiff_t(band_rows_) * w * 4);
     band_rows_ += rows;
+    band_last_rows_ = rows;
+    band_last_ms_ = 1e3 * s;
     ++r.renders;
     const std::uint64_t texels = std::uint64_t(w) * std::uint64_t(rows);
     clock.charge(1, texels);
@@ -322,6 +341,11 @@ void Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& 
     const RenderWork w = renderer_.render_pages(run.data(), run.size(), store_);
     clock.charge(w.renders, w.texels);
     note_rate(w);
+    if (w.texels > 0 && w.seconds > 0.0) {
+      const double rate = double(w.texels) / (1e3 * w.seconds);
+      page_texels_per_ms_ = page_texels_per_ms_ > 0.0 ? 0.5 * page_texels_per_ms_ + 0.5 * rate : rate;
+    }
+    last_run_pages_ = run.size();
     r.pages_rendered += w.pages;
     r.renders += w.renders;
     after_pages_rendered(run, r);

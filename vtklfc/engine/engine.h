@@ -50,7 +50,7 @@ struct EngineSettings {
   std::size_t idle_queue = 1024;
   /// Largest page run of one camera per render call (the deadline check is between calls).
   std::size_t max_batch_pages = 64;
-  /// Render the resting full-resolution frame in bands of rows sized to the idle deadline
+  /// Render the resting full-resolution frame in bands of rows (2 or more) sized to the idle deadline
   /// (a viewer: no idle call blocks its event loop for a whole frame render) instead of in
   /// one render that may overrun the deadline (a session).
   bool full_frame_in_bands = false;
@@ -176,8 +176,12 @@ class Engine {
   ImageRGBA8 band_frame_;
   ViewParams band_view_;
   int band_rows_ = -1;  // -1: none in progress
+  int band_last_rows_ = 0;  // the last band of this frame and its wall time
+  double band_last_ms_ = 0.0;
   std::vector<std::uint32_t> fallback_order_;  // cameras by distance to the last view
   double texels_per_ms_ = 0.0;
+  double page_texels_per_ms_ = 0.0;  // page runs only
+  std::size_t last_run_pages_ = 0;
   double ms_per_render_ = 0.0;
   EngineStats stats_;
 };

@@ -1,0 +1,361 @@
+// The Qt viewer under Xvfb, driven as a user would (QTest mouse events) and through the
+// window's script interface: stacks open and show a frame, drags move the view and the
+// frames, the cache fills at idle time, bad files give an error message, closing mid-load
+// leaves nothing running, and the event loop stays responsive while loading and idling.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QSurfaceFormat>
+#include <QTest>
+#include <QTimer>
+#include <QVTKOpenGLNativeWidget.h>
+
+#include "app/viewer/frame_widget.h"
+#include "app/viewer/viewer_window.h"
+#include "vtklfc/core/trace/trace_json.h"
+#include "vtklfc/io/image_io.h"
+#include "vtklfc/io/zstack_sample.h"
+
+namespace fs = std::filesystem;
+using lfcvr::viewer::LoadRequest;
+using lfcvr::viewer::ViewerOptions;
+using lfcvr::viewer::ViewerWindow;
+
+namespace {
+
+const std::string kStacks = std::string(LFC_SHARED_DATA_DIR) + "/stacks";
+const std::string kBad = std::string(LFC_SHARED_DATA_DIR) + "/bad";
+
+// One QApplication for the process, made on first use (after the Xvfb environment set
+// DISPLAY) and never destroyed: VTK's and Qt's exit-time teardown order is not ours.
+QApplication& app() {
+  static QApplication* a = [] {
+    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+    static int argc = 1;
+    static char name[] = "viewer_test";
+    static char* argv[] = {name, nullptr};
+    return new QApplication(argc, argv);
+  }();
+  return *a;
+}
+
+// Runs the event loop until `done` or `seconds` pass; true when done.
+bool wait_for(const std::function<bool()>& done, double seconds) {
+  QElapsedTimer t;
+  t.start();
+  while (!done()) {
+    if (t.elapsed() > seconds * 1000.0) return false;
+    QCoreApplication::processEvents(QEventLoop::AllEvents, 10);
+  }
+  return true;
+}
+
+void spin(double seconds) { wait_for([] { return false; }, seconds); }
+
+// Share of pixels brighter than a few levels (the frames are opaque over black).
+double lit_fraction(const lfc::ImageRGBA8& img) {
+  if (img.empty()) return 0.0;
+  std::size_t lit = 0;
+  for (std::size_t i = 0; i < img.pixels.size(); i += 4)
+    if (img.pixels[i] + img.pixels[i + 1] + img.pixels[i + 2] > 12) ++lit;
+  return double(lit) / double(img.pixels.size() / 4);
+}
+
+ViewerOptions test_options() {
+  ViewerOptions o;
+  o.session.width = 320;
+  o.session.height = 180;
+  o.session.cameras = 32;
+  o.session.cache_size = "64MB";
+  o.session.backend = "cpu";
+  o.dialogs = false;
+  return o;
+}
+
+class Viewer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    app();
+    dir_ = fs::temp_directory_path() / ("lfcvr_viewer_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  std::string synthetic(std::int64_t nx = 96, std::int64_t ny = 96, std::int64_t nz = 24) {
+    const std::string p = path("synthetic.tif");
+    lfc::io::SampleOptions s;
+    s.nx = nx;
+    s.ny = ny;
+    s.nz = nz;
+    lfc::io::write_sample_stack(p, s);
+    return p;
+  }
+
+  // Opens `stack` and waits for the first full-resolution frame at rest.
+  static bool open_and_rest(ViewerWindow& w, const std::string& stack, double seconds = 60.0) {
+    LoadRequest r;
+    r.path = stack;
+    w.open_stack(r);
+    // The previous stack stays on screen while the next one loads.
+    if (!wait_for([&] { return !w.loading(); }, seconds)) return false;
+    if (!w.ready() || !w.last_error().empty()) return false;
+    return wait_for([&] {
+      return w.session()->engine().full_frame_valid_for(w.view()) && w.frames_shown() >= 2;
+    }, seconds);
+  }
+
+  fs::path dir_;
+};
+
+TEST(ViewerSmoke, NeedsNoStackToStart) {
+  app();
+  ViewerWindow w(test_options());
+  w.show();
+  spin(0.2);
+  EXPECT_FALSE(w.ready());
+  EXPECT_TRUE(w.last_error().empty());
+  EXPECT_NE(w.status_text().find("Open a microscope stack"), std::string::npos);
+}
+
+TEST_F(Viewer, OpensASyntheticStackAndShowsAFrameThatIsNotBlank) {
+  ViewerWindow w(test_options());
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  EXPECT_GT(lit_fraction(w.displayed()), 0.01);
+  EXPECT_GT(w.frame_widget()->images_shown(), 0);
+  ASSERT_TRUE(w.save_screenshot(path("shot.png")));
+  EXPECT_GT(fs::file_size(path("shot.png")), 1000u);
+  ASSERT_TRUE(w.save_window_shot(path("window.png")));
+  EXPECT_GT(fs::file_size(path("window.png")), 1000u);
+  EXPECT_NE(w.hud_text().indexOf("fps"), -1);
+}
+
+TEST_F(Viewer, OpensEveryStackOfTheSharedData) {
+  if (!fs::is_directory(kStacks)) GTEST_SKIP() << kStacks << " absent";
+  std::vector<std::string> stacks;
+  for (const auto& e : fs::directory_iterator(kStacks)) stacks.push_back(e.path().string());
+  std::sort(stacks.begin(), stacks.end());
+  ASSERT_FALSE(stacks.empty());
+  ViewerWindow w(test_options());
+  w.show();
+  for (const std::string& s : stacks) {
+    SCOPED_TRACE(s);
+    ASSERT_TRUE(open_and_rest(w, s)) << w.last_error();
+    EXPECT_NE(w.windowTitle().toStdString().find(fs::path(s).filename().string()), std::string::npos);
+    EXPECT_GT(lit_fraction(w.displayed()), 0.001) << s << ": the resting frame is black";
+  }
+}
+
+TEST_F(Viewer, MouseDragChangesTheViewAndTheFrame) {
+  ViewerWindow w(test_options());
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  const lfc::ViewParams before = w.view();
+  const lfc::ImageRGBA8 shown = w.displayed();
+  const std::uint64_t frames = w.frames_shown();
+  QWidget* surface = w.frame_widget();
+  const QPoint c = surface->rect().center();
+  QTest::mousePress(surface, Qt::LeftButton, Qt::NoModifier, c);
+  for (int i = 1; i <= 5; ++i) {
+    // QTest::mouseMove warps the X cursor in Qt 5 (no buttons held): send the move.
+    const QPoint p = c + QPoint(12 * i, 4 * i);
+    QMouseEvent move(QEvent::MouseMove, QPointF(p), QPointF(surface->mapToGlobal(p)),
+                     Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+    QApplication::sendEvent(surface, &move);
+    spin(0.05);
+  }
+  QTest::mouseRelease(surface, Qt::LeftButton, Qt::NoModifier, c + QPoint(60, 20));
+  ASSERT_TRUE(wait_for([&] { return w.frames_shown() > frames; }, 10.0));
+  EXPECT_NE(w.view().azimuth_deg, before.azimuth_deg);
+  EXPECT_NE(w.view().elevation_deg, before.elevation_deg);
+  EXPECT_NE(w.displayed().pixels, shown.pixels);
+  // The wheel zooms in.
+  const double distance = w.view().distance;
+  QWheelEvent wheel(QPointF(c), QPointF(surface->mapToGlobal(c)), QPoint(), QPoint(0, 120),
+                    Qt::NoButton, Qt::NoModifier, Qt::NoScrollPhase, false);
+  QApplication::sendEvent(surface, &wheel);
+  EXPECT_LT(w.view().distance, distance);
+}
+
+TEST_F(Viewer, CacheFillsAtIdleTime) {
+  ViewerWindow w(test_options());
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  lfc::engine::Engine& e = w.session()->engine();
+  ASSERT_TRUE(wait_for([&] { return e.stats().pages_rendered > 0 && e.cache().used_slot_count() > 0; },
+                       60.0));
+  EXPECT_TRUE(wait_for([&] { return e.fallback().complete(); }, 60.0));
+  EXPECT_GT(e.store().stored_count(), 0u);
+}
+
+TEST_F(Viewer, ABadFileGivesAnErrorNotACrash) {
+  ViewerWindow w(test_options());
+  w.show();
+  LoadRequest r;
+  r.path = path("does-not-exist.tif");
+  w.open_stack(r);
+  ASSERT_TRUE(wait_for([&] { return !w.loading(); }, 20.0));
+  EXPECT_FALSE(w.ready());
+  EXPECT_NE(w.last_error().find("does-not-exist.tif"), std::string::npos) << w.last_error();
+  if (fs::is_directory(kBad)) {
+    int tried = 0;
+    for (const auto& e : fs::recursive_directory_iterator(kBad)) {
+      const std::string ext = e.path().extension().string();
+      if (!e.is_regular_file() || (ext != ".tif" && ext != ".tiff")) continue;
+      r.path = e.path().string();
+      w.open_stack(r);
+      ASSERT_TRUE(wait_for([&] { return !w.loading(); }, 30.0)) << r.path;
+      // Either a readable (if odd) file, or an error that names it.
+      if (!w.last_error().empty()) {
+        EXPECT_NE(w.last_error().find(e.path().filename().string()), std::string::npos)
+            << w.last_error();
+      }
+      ++tried;
+    }
+    EXPECT_GT(tried, 5);
+  }
+  // A bad trace to replay: a message, the viewer goes on.
+  const std::string trace = path("bad.json");
+  { std::FILE* f = std::fopen(trace.c_str(), "w"); std::fputs("{\"frames\": 3}", f); std::fclose(f); }
+  EXPECT_THROW(lfc::read_trace(trace), lfc::Error);
+}
+
+TEST_F(Viewer, ClosingMidLoadLeavesNothingRunning) {
+  const std::string big = synthetic(512, 512, 64);  // 32 MiB of uint16
+  auto w = std::make_unique<ViewerWindow>(test_options());
+  w->show();
+  LoadRequest r;
+  r.path = big;
+  w->open_stack(r);
+  spin(0.05);
+  ASSERT_TRUE(w->loading());
+  QElapsedTimer t;
+  t.start();
+  w->close();  // cancels the reader and joins its thread
+  EXPECT_FALSE(w->loading());
+  EXPECT_LT(t.elapsed(), 5000);
+  w.reset();
+  spin(0.1);
+}
+
+TEST_F(Viewer, RecordsAndReplaysNavigation) {
+  ViewerWindow w(test_options());
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  w.start_recording();
+  lfc::ViewParams v = w.view();
+  for (int i = 0; i < 5; ++i) {
+    v.azimuth_deg += 3.0;
+    w.set_view(v);
+    spin(0.05);
+  }
+  const lfc::Trace t = w.stop_recording();
+  ASSERT_GE(t.frames.size(), 3u);
+  EXPECT_DOUBLE_EQ(t.frames.front().time_s, 0.0);
+  EXPECT_NEAR(t.frames.back().view.azimuth_deg, v.azimuth_deg, 1e-9);
+  lfc::write_trace(path("rec.json"), t);
+  const lfc::Trace back = lfc::read_trace(path("rec.json"));
+  ASSERT_EQ(back.frames.size(), t.frames.size());
+  const std::uint64_t frames = w.frames_shown();
+  w.play_trace(back, 0.0);
+  ASSERT_TRUE(wait_for([&] { return !w.playing(); }, 60.0));
+  EXPECT_EQ(w.replay().frames, back.frames.size());
+  EXPECT_GE(w.frames_shown(), frames + back.frames.size());
+  EXPECT_NEAR(w.view().azimuth_deg, v.azimuth_deg, 1e-9);
+}
+
+TEST_F(Viewer, ComparesThisView) {
+  ViewerWindow w(test_options());
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  ASSERT_TRUE(w.compare_view(path("compare"))) << w.last_error();
+  for (const char* f : {"composed.png", "full.png", "ssim_map.png", "compare.txt"})
+    EXPECT_TRUE(fs::exists(path(std::string("compare/") + f))) << f;
+  std::FILE* f = std::fopen(path("compare/compare.txt").c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  char buf[4096] = {};
+  std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  double score = -2.0;
+  const char* at = std::strstr(buf, "SSIM composed vs full resolution: ");
+  ASSERT_NE(at, nullptr);
+  std::sscanf(at + std::strlen("SSIM composed vs full resolution: "), "%lf", &score);
+  EXPECT_GT(score, 0.5);
+  EXPECT_LE(score, 1.0);
+}
+
+// The event loop's latency: a 5 ms timer's largest gap while the stack loads on the worker
+// thread, and while the engine idles (fallback, pages, the banded resting frame).
+TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
+  const std::string stack = synthetic(384, 384, 64);
+  ViewerWindow w(test_options());
+  w.show();
+  spin(0.2);
+  QElapsedTimer clock;
+  clock.start();
+  qint64 last = 0, worst_loading = 0, worst_idle = 0;
+  enum class Phase { Loading, Setup, Idle } phase = Phase::Loading;
+  QTimer probe;
+  bool was_loading = false;
+  int ticks = 0;  // the first gap holds open_stack itself (thread start, progress bar shown)
+  QObject::connect(&probe, &QTimer::timeout, [&] {
+    const qint64 now = clock.elapsed();
+    const qint64 gap = now - last;
+    last = now;
+    // A gap counts as loading when the reader was running at both of its ends (the gap in
+    // which it finished holds the VTK set-up on the GUI thread, measured apart).
+    const bool loading_now = w.loading();
+    if (phase == Phase::Loading && was_loading && loading_now && ++ticks > 1)
+      worst_loading = std::max(worst_loading, gap);
+    was_loading = loading_now;
+    if (phase == Phase::Idle) worst_idle = std::max(worst_idle, gap);
+  });
+  LoadRequest r;
+  r.path = stack;
+  w.open_stack(r);
+  last = clock.elapsed();
+  probe.start(5);
+  ASSERT_TRUE(wait_for([&] { return !w.loading(); }, 60.0));
+  ASSERT_TRUE(w.ready()) << w.last_error();
+  phase = Phase::Setup;  // VTK's first renders and the engine: on the GUI thread, once
+  ASSERT_TRUE(wait_for([&] { return w.frames_shown() >= 1; }, 60.0));
+  spin(0.5);  // past the rest threshold: idle work only from here
+  last = clock.elapsed();
+  phase = Phase::Idle;
+  spin(4.0);
+  std::printf("event-loop latency: loading %lld ms, idle %lld ms (full frame, fallback, pages: %llu rendered)\n",
+              (long long)worst_loading, (long long)worst_idle,
+              (unsigned long long)w.session()->engine().stats().pages_rendered);
+  RecordProperty("worst_gap_loading_ms", int(worst_loading));
+  RecordProperty("worst_gap_idle_ms", int(worst_idle));
+  EXPECT_GT(w.session()->engine().stats().pages_rendered + w.session()->engine().stats().fallback_images, 0u);
+  EXPECT_LT(worst_loading, 50);
+  // Idle calls are slices of 15 ms, but one VTK render cannot be cut: a fallback image or
+  // a band of two rows. On a GPU that is a few milliseconds; on Mesa's llvmpipe a ray
+  // through the volume costs 15-25 us and a render of a few hundred rays 30-70 ms, so the
+  // 50 ms bound is checked where VTK renders on a GPU (the device run) and only reported
+  // here (docs/viewer.md).
+  const std::string gl = w.session()->renderer_description();
+  if (gl.find("llvmpipe") != std::string::npos || gl.find("softpipe") != std::string::npos) {
+    std::printf("software OpenGL (%s): idle latency %lld ms reported, not held to 50 ms\n",
+                gl.c_str(), (long long)worst_idle);
+    EXPECT_LT(worst_idle, 400);  // no idle call runs away from its slice
+  } else {
+    EXPECT_LT(worst_idle, 50);
+  }
+}
+
+}  // namespace
