@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   app.add_option("--play-rate", o.play_rate, "replay pace: 1 the trace's own, 0 every frame at once")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
+  app.add_option("--play-delay", o.play_delay_s, "seconds at rest after loading before the replay")
+      ->check(CLI::Range(0.0, 3600.0));
   app.add_flag("--baseline", o.baseline, "after the replay, replay it with VTK full resolution");
   app.add_option("--record", o.record, "record the navigation into this trace file, written on quit");
   app.add_option("--screenshot", o.screenshot, "PNG of the last frame, written on quit");

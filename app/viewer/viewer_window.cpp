@@ -268,14 +268,17 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   if (!options_.record.empty() && !recording_) start_recording();
   Q_EMIT stack_ready();
   if (!options_.play.empty()) {
-    try {
-      play_trace(lfc::read_trace(options_.play), options_.play_rate);
-    } catch (const std::exception& e) {
-      fail(e.what());
-      exit_code_ = 1;
-      finish_if_quitting();
-    }
+    const std::string trace = options_.play;
     options_.play.clear();
+    QTimer::singleShot(int(1000 * options_.play_delay_s), this, [this, trace] {
+      try {
+        play_trace(lfc::read_trace(trace), options_.play_rate);
+      } catch (const std::exception& e) {
+        fail(e.what());
+        exit_code_ = 1;
+        finish_if_quitting();
+      }
+    });
   } else if (options_.quit) {
     quit_pending_ = true;
   }

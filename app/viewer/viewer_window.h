@@ -49,6 +49,7 @@ struct ViewerOptions {
   bool sources = false;          ///< start in the source-colour view
   std::string play;              ///< trace to replay once loaded
   double play_rate = 1.0;        ///< 1: the trace's own pace; 0: every frame at once
+  double play_delay_s = 0.0;     ///< idle (at rest) this long after loading before the replay
   bool baseline = false;         ///< after the replay, replay with VTK full resolution
   std::string record;            ///< write the navigation here on quit
   std::string screenshot;        ///< PNG of the last frame, on quit
