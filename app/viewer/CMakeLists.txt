@@ -10,7 +10,7 @@ lfc_target_defaults(lfc_viewer)
 target_compile_definitions(lfc_viewer PUBLIC QT_NO_KEYWORDS)
 
 add_executable(lfcvr-view main.cpp)
-target_link_libraries(lfcvr-view PRIVATE lfc_viewer lfc_cli11)
+target_link_libraries(lfcvr-view PRIVATE lfc_viewer lfc_cli11 X11::X11)
 lfc_target_defaults(lfcvr-view)
 # Beside lfcvr, where `lfcvr view` looks for it.
 set_target_properties(lfcvr-view PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/app)

@@ -16,6 +16,9 @@
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/transfer_function.h"
 
+// Last: Xlib defines macros (None, Always) that the headers above use as names.
+#include <X11/Xlib.h>
+
 namespace {
 
 bool parse_size(const std::string& s, int& w, int& h) {
@@ -103,10 +106,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "lfcvr view: error: %s\n", e.what());
     return 1;
   }
-  if (!std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY")) {
+  const char* display = std::getenv("DISPLAY");
+  if (!display || !*display) {
     std::fprintf(stderr,
                  "lfcvr view: error: no display (DISPLAY is not set). Run it on a desktop, under "
                  "xvfb-run for scripts, or use the headless `lfcvr session`.\n");
+    return 1;
+  }
+  // Qt aborts the process when it cannot reach the display: say which one, and exit.
+  if (Display* x = XOpenDisplay(display)) {
+    XCloseDisplay(x);
+  } else {
+    std::fprintf(stderr, "lfcvr view: error: cannot open the X display '%s'\n", display);
     return 1;
   }
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
