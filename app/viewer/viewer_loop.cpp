@@ -214,7 +214,7 @@ void ViewerWindow::update_hud() {
   std::snprintf(
       buf, sizeof buf,
       "%.1f fps   frame %.1f ms   %s\n"
-      "sources  full %.0f%%  light field %.0f%%  fallback %.0f%%  preview %.0f%%   missing %.1f%%\n"
+      "sources  full %.0f%%  light field %.0f%%  fallback %.0f%%  preview %.0f%%   missing ray weight %.1f%%\n"
       "cache    %d / %d pages (%.0f MiB)   stored %u (+%u empty) of %u   fallback %u / %u\n"
       "idle     %.0f pages/s   strategy %s   budget %s   %s\n"
       "view     az %.1f  el %.1f  dist %.2f  focus %.2f  aperture %.2f   scale bar %s",

@@ -156,8 +156,8 @@ void ViewerWindow::build_menus() {
         "Left drag: orbit. Right drag or wheel: zoom. Arrows: orbit. +/-: zoom.\n"
         "R: reset view. X/Y/Z (Shift: negative): look along an axis.\n"
         "F/Shift+F: focus nearer/farther. A/Shift+A: aperture larger/smaller.\n"
-        "H: HUD. S: source colours (white full volume, green light field, blue fallback,\n"
-        "red preview). Ctrl+O open, Ctrl+S screenshot, Ctrl+K compare this view,\n"
+        "H: HUD. S: source colours (green full volume, grey cached light field, blue\n"
+        "fallback, red preview, black none). Ctrl+O open, Ctrl+S screenshot, Ctrl+K compare this view,\n"
         "Ctrl+R record, Ctrl+P play a trace, Ctrl+Q quit.");
   });
 }

@@ -247,6 +247,33 @@ TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
   EXPECT_EQ(e.composed().colour.pixels, f.renderer.render_full(view_at(50), 64, 48).pixels);
 }
 
+TEST(Engine, ALongRestRendersPagesOfViewsFartherAround) {
+  Fixture f;
+  auto rendered_at_rest = [&](int rings) {
+    EngineSettings s = f.settings;
+    s.rest_rings = rings;
+    Engine e(f.lf, f.renderer, s);
+    e.frame(view_at(30), 0.0);
+    ModelClock clock = page_clock(f.lf);
+    std::uint64_t pages = 0;
+    for (int i = 0; i < 200; ++i) pages += e.idle(clock, clock.now_ms() + 50.0, true).pages_rendered;
+    return std::make_pair(pages, e.store().missing_count());
+  };
+  const auto [ranked_only, left_ranked] = rendered_at_rest(0);
+  const auto [widened, left_widened] = rendered_at_rest(30);
+  EXPECT_GT(ranked_only, 0u);
+  EXPECT_GT(widened, ranked_only);  // the rest went on rendering
+  EXPECT_LT(left_widened, left_ranked);
+  // Moving on to a view 20 degrees away: its pages are already rendered.
+  EngineSettings s = f.settings;
+  Engine e(f.lf, f.renderer, s);
+  e.frame(view_at(30), 0.0);
+  ModelClock clock = page_clock(f.lf);
+  for (int i = 0; i < 200; ++i) e.idle(clock, clock.now_ms() + 50.0, true);
+  const engine::FrameResult& moved = e.frame(view_at(50), 10.0);
+  EXPECT_EQ(moved.cache.not_rendered, 0u);
+}
+
 TEST(Engine, RefusesWhatItCannotServe) {
   Fixture f;
   {

@@ -316,13 +316,13 @@ void Engine::after_pages_rendered(const std::vector<PageIndex>& pages, IdleResul
   }
 }
 
-void Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r) {
+bool Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r) {
   const std::vector<PageIndex>& ranked = driver_->unrendered_ranked();
   std::vector<std::uint8_t> taken(ranked.size(), 0);
   std::vector<PageIndex> run;
   for (std::size_t i = 0; i < ranked.size(); ++i) {
     if (taken[i]) continue;
-    if (clock.now_ms() >= deadline_ms) return;
+    if (clock.now_ms() >= deadline_ms) return false;
     if (store_.state(ranked[i]) != PageState::Missing) {
       taken[i] = 1;
       continue;
@@ -338,17 +338,65 @@ void Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& 
       if (store_.state(ranked[j]) == PageState::Missing) run.push_back(ranked[j]);
     }
     std::sort(run.begin(), run.end());  // page order inside a camera: rectangles
-    const RenderWork w = renderer_.render_pages(run.data(), run.size(), store_);
-    clock.charge(w.renders, w.texels);
-    note_rate(w);
-    if (w.texels > 0 && w.seconds > 0.0) {
-      const double rate = double(w.texels) / (1e3 * w.seconds);
-      page_texels_per_ms_ = page_texels_per_ms_ > 0.0 ? 0.5 * page_texels_per_ms_ + 0.5 * rate : rate;
+    render_run(run, clock, r);
+  }
+  return true;
+}
+
+void Engine::render_run(const std::vector<PageIndex>& run, WorkClock& clock, IdleResult& r) {
+  const RenderWork w = renderer_.render_pages(run.data(), run.size(), store_);
+  clock.charge(w.renders, w.texels);
+  note_rate(w);
+  if (w.texels > 0 && w.seconds > 0.0) {
+    const double rate = double(w.texels) / (1e3 * w.seconds);
+    page_texels_per_ms_ = page_texels_per_ms_ > 0.0 ? 0.5 * page_texels_per_ms_ + 0.5 * rate : rate;
+  }
+  last_run_pages_ = run.size();
+  r.pages_rendered += w.pages;
+  r.renders += w.renders;
+  after_pages_rendered(run, r);
+}
+
+void Engine::render_widening_rings(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  if (ring_ < 0 || !same_view(ring_view_, last_view_)) {
+    ring_view_ = last_view_;
+    ring_ = 0;
+    ring_pages_.clear();
+    ring_next_ = 0;
+  }
+  const double step = settings_.strategy_settings.probability.step[0];
+  std::vector<PageIndex> pages, run;
+  while (clock.now_ms() < deadline_ms) {
+    if (ring_next_ >= ring_pages_.size()) {
+      // The next ring: the eight views `ring_` steps away in azimuth and elevation.
+      if (ring_ >= settings_.rest_rings) return;
+      ++ring_;
+      ring_pages_.clear();
+      ring_next_ = 0;
+      for (int da = -1; da <= 1; ++da)
+        for (int de = -1; de <= 1; ++de) {
+          if (da == 0 && de == 0) continue;
+          ViewParams v = last_view_;
+          v.azimuth_deg = wrap_degrees(v.azimuth_deg + da * ring_ * step);
+          v.elevation_deg = std::clamp(v.elevation_deg + de * ring_ * step, -90.0, 90.0);
+          query_->pages_for_view(v, pages);
+          for (PageIndex p : pages)
+            if (store_.state(p) == PageState::Missing) ring_pages_.push_back(p);
+        }
+      // Camera by camera, in page order: each camera's pages render as rectangles.
+      std::sort(ring_pages_.begin(), ring_pages_.end());
+      ring_pages_.erase(std::unique(ring_pages_.begin(), ring_pages_.end()), ring_pages_.end());
+      continue;
     }
-    last_run_pages_ = run.size();
-    r.pages_rendered += w.pages;
-    r.renders += w.renders;
-    after_pages_rendered(run, r);
+    const std::uint32_t camera = lf_.layout().camera_of(ring_pages_[ring_next_]);
+    const std::size_t cap = run_cap(clock, deadline_ms - clock.now_ms());
+    run.clear();
+    while (ring_next_ < ring_pages_.size() && run.size() < cap &&
+           lf_.layout().camera_of(ring_pages_[ring_next_]) == camera) {
+      const PageIndex p = ring_pages_[ring_next_++];
+      if (store_.state(p) == PageState::Missing) run.push_back(p);
+    }
+    if (!run.empty()) render_run(run, clock, r);
   }
 }
 
@@ -359,7 +407,11 @@ IdleResult Engine::idle(WorkClock& clock, double deadline_ms, bool resting) {
   // Resting: the full-resolution frame first, it is what the user looks at (and on a slow
   // machine the fallback may take many idle slices).
   const bool full_done = !(resting && have_view_) || render_full_frame(clock, deadline_ms, r);
-  if (full_done && render_fallback(clock, deadline_ms, r)) render_page_runs(clock, deadline_ms, r);
+  // Pages of the strategy's ranking; at rest, once those are rendered, pages of views ever
+  // farther around the resting view (the longer the rest, the wider the next views spread).
+  if (full_done && render_fallback(clock, deadline_ms, r) &&
+      render_page_runs(clock, deadline_ms, r) && resting && have_view_ && settings_.rest_rings > 0)
+    render_widening_rings(clock, deadline_ms, r);
   r.clock_ms = clock.now_ms() - c0;
   r.wall_ms = ms_since(t0);
   stats_.pages_rendered += r.pages_rendered;

@@ -54,6 +54,10 @@ struct EngineSettings {
   /// (a viewer: no idle call blocks its event loop for a whole frame render) instead of in
   /// one render that may overrun the deadline (a session).
   bool full_frame_in_bands = false;
+  /// At rest, once the strategy's ranking is rendered: pages of the views on rings 1, 2,
+  /// ... of one neighbourhood step (the probability strategy's azimuth step) around the
+  /// resting view, nearest ring first, up to this many rings (0: none).
+  int rest_rings = 30;
 };
 
 /// What one frame did and cost.
@@ -143,7 +147,9 @@ class Engine {
  private:
   bool render_full_frame(WorkClock& clock, double deadline_ms, IdleResult& r);
   bool render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r);
-  void render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r);
+  bool render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r);
+  void render_run(const std::vector<PageIndex>& run, WorkClock& clock, IdleResult& r);
+  void render_widening_rings(WorkClock& clock, double deadline_ms, IdleResult& r);
   void after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r);
   void note_rate(const RenderWork& w);
   std::size_t run_cap(WorkClock& clock, double remaining_ms) const;
@@ -176,6 +182,11 @@ class Engine {
   ImageRGBA8 band_frame_;
   ViewParams band_view_;
   int band_rows_ = -1;  // -1: none in progress
+  // Widening rings at rest: the view they are around, the ring and its unrendered pages.
+  ViewParams ring_view_;
+  int ring_ = -1;
+  std::vector<PageIndex> ring_pages_;
+  std::size_t ring_next_ = 0;
   int band_last_rows_ = 0;  // the last band of this frame and its wall time
   double band_last_ms_ = 0.0;
   std::vector<std::uint32_t> fallback_order_;  // cameras by distance to the last view
