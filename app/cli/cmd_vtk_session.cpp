@@ -93,7 +93,7 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
 
   lfc::io::CsvTable csv(
       {"frame", "time_s", "azimuth", "elevation", "distance", "fov", "focus", "aperture",
-       "resting", "ssim", "preview_ssim", "missing_fraction", "none_pixels", "full_volume",
+       "resting", "ssim", "preview_ssim", "object_ssim", "preview_object_ssim", "missing_fraction", "none_pixels", "full_volume",
        "full_light_field", "fallback", "preview", "frame_ms", "cache_ms", "light_field_ms", "preview_ms",
        "compose_ms", "required_pages", "missing_pages", "not_rendered_planned", "uploaded",
        "idle_budget", "idle_clock", "idle_wall_ms", "idle_pages_rendered", "idle_pages_loaded",
@@ -113,6 +113,8 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
         .add(int(f.resting))
         .add(f.ssim)
         .add(f.preview_ssim)
+        .add(f.object_ssim)
+        .add(f.preview_object_ssim)
         .add(fr.missing_fraction)
         .add(fr.counts[lfc::CompositorSource::None])
         .add(fr.source_fraction(lfc::CompositorSource::FullVolume))
@@ -168,6 +170,9 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
                   {"mean_ssim", s.mean_ssim},
                   {"min_ssim", s.min_ssim},
                   {"mean_preview_ssim", s.mean_preview_ssim},
+                  {"mean_object_ssim", s.mean_object_ssim},
+                  {"min_object_ssim", s.min_object_ssim},
+                  {"mean_preview_object_ssim", s.mean_preview_object_ssim},
                   {"frames_after_fallback", s.after_fallback},
                   {"frames_below_preview_by_0.01", s.below_preview},
                   {"worst_below_preview", s.worst_below_preview},
@@ -205,6 +210,8 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
   md << "| mean composed SSIM | " << fmt(s.mean_ssim, 4) << " |\n";
   md << "| min composed SSIM | " << fmt(s.min_ssim, 4) << " |\n";
   md << "| mean preview SSIM (lod " << a.lod << ") | " << fmt(s.mean_preview_ssim, 4) << " |\n";
+  md << "| object SSIM: composed mean (min) / preview mean | " << fmt(s.mean_object_ssim, 4) << " ("
+     << fmt(s.min_object_ssim, 4) << ") / " << fmt(s.mean_preview_object_ssim, 4) << " |\n";
   md << "| frames after the fallback was complete | " << s.after_fallback << " |\n";
   md << "| of those below the preview by > 0.01 | " << s.below_preview << " (worst "
      << fmt(s.worst_below_preview, 4) << ") |\n";
@@ -244,6 +251,8 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
   std::printf("\n%-34s %s\n", "figure", "value");
   std::printf("%-34s %.4f (min %.4f)\n", "mean composed SSIM", s.mean_ssim, s.min_ssim);
   std::printf("%-34s %.4f\n", "mean preview SSIM", s.mean_preview_ssim);
+  std::printf("%-34s %.4f (min %.4f), preview %.4f\n", "mean object SSIM", s.mean_object_ssim,
+              s.min_object_ssim, s.mean_preview_object_ssim);
   std::printf("%-34s %zu of %zu (worst %.4f)\n", "below preview by >0.01, fallback done",
               s.below_preview, s.after_fallback, s.worst_below_preview);
   std::printf("%-34s %.2f / %.2f / %.2f\n", "frame ms median / p95 / max", s.median_frame_ms,
@@ -311,6 +320,12 @@ void run_session_command(SessionArgs& a) {
     spec.viewport_height = h;
     lf = lfc::build_light_field(scene->volume().grid(), spec);
   }
+  // Every view of the trace is checked before anything renders: an error refuses the run
+  // (naming the frame), each kind of warning is printed once.
+  ServableViews servable(lf);
+  for (std::size_t i = 0; i < trace.frames.size(); ++i)
+    servable.check(trace.frames[i].view, "trace frame " + std::to_string(i));
+  servable.print_warnings();
   lfc::scene::VtkVolumeRenderer vr(scene, lf, mapper);
   std::printf("volume renderer: %s\n", vr.description().c_str());
   // Warm-up before the engine sizes its cache: the volume's textures (full resolution and

@@ -67,7 +67,12 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
   const std::size_t resting = col("resting"), ssim = col("ssim"), none = col("none_pixels"),
                     full = col("full_volume"), fb_done = col("fallback_complete"),
                     rendered = col("idle_pages_rendered"), view_az = col("azimuth"),
-                    missing = col("missing_pages");
+                    missing = col("missing_pages"), object_ssim = col("object_ssim");
+  // Over the object's footprint the score is lower than over the whole (mostly black) frame.
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double o = std::stod(rows[i][object_ssim]);
+    EXPECT_TRUE(o > 0.0 && o <= std::stod(rows[i][ssim]) + 1e-9) << "frame " << i << ": " << o;
+  }
   // Every pixel has a source from the first frame on.
   for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][none], "0") << "frame " << i;
   EXPECT_EQ(rows[20][fb_done], "1") << "the fallback is complete within the first frames";
@@ -77,6 +82,7 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
     if (rows[i][view_az] != rows[i - 1][view_az] || rows[i - 1][resting] != "1") continue;
     EXPECT_DOUBLE_EQ(std::stod(rows[i][full]), 1.0) << "frame " << i;
     EXPECT_DOUBLE_EQ(std::stod(rows[i][ssim]), 1.0) << "frame " << i;
+    EXPECT_DOUBLE_EQ(std::stod(rows[i][object_ssim]), 1.0) << "frame " << i;
     ++rest_frames;
   }
   EXPECT_EQ(rest_frames, 100);
@@ -96,6 +102,8 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
   const nlohmann::json j = nlohmann::json::parse(js);
   EXPECT_EQ(j["summary"]["frames"].get<int>(), 200);
   EXPECT_GT(j["summary"]["mean_ssim"].get<double>(), 0.95);
+  EXPECT_GT(j["summary"]["mean_object_ssim"].get<double>(), 0.5);
+  EXPECT_LE(j["summary"]["mean_object_ssim"].get<double>(), j["summary"]["mean_ssim"].get<double>());
   EXPECT_EQ(j["summary"]["pages_rendered_idle"].get<std::uint64_t>(), pages);
   EXPECT_TRUE(fs::exists(out + "/summary.md"));
   EXPECT_TRUE(fs::exists(out + "/trace.json"));

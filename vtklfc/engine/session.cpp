@@ -155,11 +155,15 @@ SessionResult run_session(Engine& engine, VolumeRenderer& renderer, const Trace&
       const auto t0 = Clock::now();
       ImageRGBA8 ref = renderer.render_full(sf.frame.view, es.width, es.height);
       sf.reference_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-      sf.ssim = ssim(composed[i], ref, settings.background).mean;
+      const SsimResult sc = ssim(composed[i], ref, settings.background);
+      sf.ssim = sc.mean;
+      sf.object_ssim = sc.object_mean;
       const ImageRGBA8 preview = has_preview[i] ? previews[i]
                                                 : renderer.render_preview(sf.frame.view, es.width,
                                                                           es.height, es.preview_lod);
-      sf.preview_ssim = ssim(preview, ref, settings.background).mean;
+      const SsimResult sp = ssim(preview, ref, settings.background);
+      sf.preview_ssim = sp.mean;
+      sf.preview_object_ssim = sp.object_mean;
       if (keep) {
         out.references.push_back(std::move(ref));
         out.previews.push_back(preview);
@@ -179,6 +183,7 @@ SessionSummary summarize(const SessionResult& r) {
   s.frames = r.frames.size();
   std::vector<double> ms, cache, lf, compose, preview, reference;
   s.min_ssim = 1.0;
+  s.min_object_ssim = 1.0;
   for (const SessionFrame& f : r.frames) {
     ms.push_back(f.frame.total_ms);
     cache.push_back(f.frame.cache_ms);
@@ -199,6 +204,9 @@ SessionSummary summarize(const SessionResult& r) {
     s.mean_ssim += f.ssim;
     s.mean_preview_ssim += f.preview_ssim;
     s.min_ssim = std::min(s.min_ssim, f.ssim);
+    s.mean_object_ssim += f.object_ssim;
+    s.mean_preview_object_ssim += f.preview_object_ssim;
+    s.min_object_ssim = std::min(s.min_object_ssim, f.object_ssim);
     if (f.fallback_complete) {
       ++s.after_fallback;
       const double d = f.preview_ssim - f.ssim;
@@ -213,8 +221,11 @@ SessionSummary summarize(const SessionResult& r) {
   if (s.scored) {
     s.mean_ssim /= double(s.scored);
     s.mean_preview_ssim /= double(s.scored);
+    s.mean_object_ssim /= double(s.scored);
+    s.mean_preview_object_ssim /= double(s.scored);
   } else {
     s.min_ssim = 0.0;
+    s.min_object_ssim = 0.0;
   }
   s.median_frame_ms = percentile(ms, 0.5);
   s.median_cache_ms = percentile(cache, 0.5);

@@ -53,6 +53,9 @@ struct SessionFrame {
   std::uint64_t stored_pages = 0;    ///< in the page store after the idle
   double ssim = -1.0;          ///< composed vs full resolution (-1: not scored)
   double preview_ssim = -1.0;  ///< preview of the same view vs full resolution
+  /// The same over the object's footprint (SsimResult::object_mean): the frame SSIM of a
+  /// small object in a large black frame is mostly the black.
+  double object_ssim = -1.0, preview_object_ssim = -1.0;
   double reference_ms = 0.0;   ///< the full-resolution render for scoring (not in the loop)
 };
 
@@ -72,6 +75,7 @@ SessionResult run_session(Engine& engine, VolumeRenderer& renderer, const Trace&
 struct SessionSummary {
   std::size_t frames = 0, scored = 0;
   double mean_ssim = 0, min_ssim = 0, mean_preview_ssim = 0;
+  double mean_object_ssim = 0, min_object_ssim = 0, mean_preview_object_ssim = 0;
   /// Frames after the fallback was complete whose SSIM is below the preview's by > 0.01.
   std::size_t below_preview = 0, after_fallback = 0;
   double worst_below_preview = 0;  ///< largest preview_ssim - ssim after the fallback
