@@ -29,7 +29,7 @@
 #include "bench/cuda/bench_strategies_backend.cuh"
 #endif
 #if LFC_HAVE_IO
-#include "vtklfc/io/chart.h"
+#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/lightfield_store.h"
 #endif
 
@@ -88,7 +88,7 @@ lfc::io::Chart degradation_chart(const lfc::StrategyBenchResult& r) {
   c.y_label = r.metric == "missing_page_fraction" ? "missing pages, % (not ray-weighted)"
                                                   : "missing ray contribution, %";
   c.width = 1000;
-  c.height = 560;
+  c.height = 500;
   c.y_range = std::make_pair(0.0, 100.0);
   for (const lfc::StrategyBenchRun& run : r.runs) {
     lfc::io::ChartSeries s;
@@ -271,8 +271,8 @@ void run(const Args& a) {
   lfc::write_text_file((out / "summary.md").string(), md);
   lfc::write_text_file((out / "summary.json").string(), lfc::bench_summary_json(r));
 #if LFC_HAVE_IO
-  lfc::io::write_chart_png((out / "degradation.png").string(), degradation_chart(r));
-  const char* chart = ", degradation.png";
+  lfc::io::write_chart_svg((out / "degradation.svg").string(), degradation_chart(r));
+  const char* chart = ", degradation.svg";
 #else
   const char* chart = "";
 #endif

@@ -8,7 +8,7 @@
 // preview and light-field renderings are scored by SSIM against the full-resolution frame
 // of the same view. Output: frames.csv (one row per frame and setting), summary.md and
 // summary.json (per setting: median / p95 time, mean / min SSIM, mean object SSIM over the
-// object's footprint, speed-up over full resolution) and speed_vs_accuracy.png (DESIGN.md §4: time
+// object's footprint, speed-up over full resolution) and speed_vs_accuracy.svg (DESIGN.md §4: time
 // per frame against mean SSIM).
 //
 // Timing: all settings of a frame are rendered one after the other (side by side), each
@@ -42,7 +42,7 @@
 #include "vtklfc/core/trace/trace_json.h"
 #include "vtklfc/core/view.h"
 #include "vtklfc/engine/engine.h"
-#include "vtklfc/io/chart.h"
+#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
@@ -248,7 +248,8 @@ lfc::io::Chart speed_accuracy_chart(const std::vector<Setting>& settings,
                                     const std::vector<Summary>& sums, const std::string& title) {
   lfc::io::Chart c;
   c.title = title;
-  c.x_label = "time per frame, log10(ms) (median over the trace)";
+  c.x_label = "time per frame, ms (median over the trace)";
+  c.log_x = true;
   c.y_label = "mean SSIM vs VTK full resolution";
   c.width = 1100;
   c.height = 650;
@@ -268,7 +269,7 @@ lfc::io::Chart speed_accuracy_chart(const std::vector<Setting>& settings,
       if (settings[i].method != g.method) continue;
       const double ms = g.device ? sums[i].median_device_ms : sums[i].median_ms;
       if (!(ms > 0.0)) continue;
-      s.x.push_back(std::log10(ms));
+      s.x.push_back(ms);
       s.y.push_back(sums[i].mean_ssim);
       // The GPU-event points sit just left of the host-frame points: short labels.
       const std::string t = fmt(ms, ms < 10 ? 2 : 1);
@@ -276,13 +277,13 @@ lfc::io::Chart speed_accuracy_chart(const std::vector<Setting>& settings,
     }
     if (!s.x.empty()) c.series.push_back(std::move(s));
   }
-  // Room on the right for the point labels.
+  // Room on the right for the point labels (a log axis: in decades).
   double lo = 1e300, hi = -1e300;
   for (const auto& s : c.series)
-    for (double x : s.x) lo = std::min(lo, x), hi = std::max(hi, x);
+    for (double x : s.x) lo = std::min(lo, std::log10(x)), hi = std::max(hi, std::log10(x));
   if (lo <= hi) {
     const double span = std::max(hi - lo, 0.5);
-    c.x_range = std::make_pair(lo - 0.05 * span, hi + 0.35 * span);
+    c.x_range = std::make_pair(std::pow(10.0, lo - 0.05 * span), std::pow(10.0, hi + 0.35 * span));
   }
   return c;
 }
@@ -657,12 +658,12 @@ void run_pipeline(PipelineArgs& a) {
   csv.write(out + "frames.csv");
   lfc::write_text_file(out + "summary.json", j.dump(2) + "\n");
   lfc::write_text_file(out + "summary.md", md.str());
-  lfc::io::write_chart_png(
-      out + "speed_vs_accuracy.png",
+  lfc::io::write_chart_svg(
+      out + "speed_vs_accuracy.svg",
       speed_accuracy_chart(settings, sums,
                            "Speed vs accuracy: " + stack_name + " " + a.size + ", " +
                                std::to_string(fviews.size()) + " frames"));
-  std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.png, trace.json%s\n",
+  std::printf("wrote %sframes.csv, summary.md, summary.json, speed_vs_accuracy.svg, trace.json%s\n",
               out.c_str(), a.images ? ", images/" : "");
 
   // The table last.

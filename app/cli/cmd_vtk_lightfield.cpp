@@ -40,7 +40,7 @@
 #include "vtklfc/distributed/distributed_build.h"
 #include "vtklfc/distributed/node_volume.h"
 #endif
-#include "vtklfc/io/chart.h"
+#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
@@ -577,7 +577,8 @@ void run_curve(CurveArgs& a) {
   if (!a.chart.empty()) {
     lfc::io::Chart c;
     c.title = std::string("SSIM vs camera count (") + par + ", " + a.size + ")";
-    c.x_label = "cameras (log2)";
+    c.x_label = "cameras";
+    c.log_x = true;
     c.y_label = "SSIM vs VTK full resolution (lines: frame, points: object)";
     for (std::size_t i = 0; i < a.apertures.size(); ++i) {
       lfc::io::ChartSeries s;
@@ -591,7 +592,7 @@ void run_curve(CurveArgs& a) {
       obj.color = lfc::io::chart_color(int(i));
       s.color = obj.color;
       for (const auto& p : points) {
-        s.x.push_back(std::log2(double(p.cameras)));
+        s.x.push_back(double(p.cameras));
         s.y.push_back(p.ssim[i]);
         obj.x.push_back(s.x.back());
         obj.y.push_back(p.object_ssim[i]);
@@ -599,7 +600,7 @@ void run_curve(CurveArgs& a) {
       c.series.push_back(std::move(s));
       c.series.push_back(std::move(obj));
     }
-    lfc::io::write_chart_png(a.chart, c);
+    lfc::io::write_chart_svg(a.chart, c);
     std::printf("wrote %s\n", a.chart.c_str());
   }
 }
@@ -633,7 +634,8 @@ void add_curve(CLI::App& lf_cmd) {
   cmd->add_option("--threads", a->threads, "CPU light-field renderer threads (0: all)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--csv", a->csv, "CSV of every point")->check(out_file_validator("FILE.csv"));
-  cmd->add_option("--chart", a->chart, "PNG chart of the curve")->check(png_validator());
+  cmd->add_option("--chart", a->chart, "SVG chart of the curve (.svg)")
+      ->check(out_file_validator("FILE.svg"));
   cmd->add_option("--images", a->images, "folder for the reference and light-field PNGs");
   cmd->callback([a] { run_curve(*a); });
 }

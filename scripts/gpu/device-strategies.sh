@@ -37,7 +37,7 @@ for k in orbit session jumps zoom-in; do run "cuda-$k-2ms" 2ms cuda $k $lf $s; d
 for k in orbit session; do run "cuda-$k-8ms" 8ms cuda $k $lf $s; done
 run cpu-session-2ms 2ms cpu session $lf $s
 run cuda-session-2ms-1M 2ms cuda session spherical:cameras=2430,width=640,page=32 lru,probability
-rm -f "$OUT"/*/frames.csv "$OUT"/*/degradation.png  # the device brings back a few files only
+rm -f "$OUT"/*/frames.csv "$OUT"/*/degradation.svg  # the device brings back a few files only
 echo
 for d in "$OUT"/*/; do
   [[ -f "$d/summary.md" ]] || continue

@@ -95,7 +95,7 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
         "views moved between light-field cameras", "vtk-full", "light-field", "aperture 1.5"})
     EXPECT_TRUE(contains(r.output, what)) << what;
   for (const char* f :
-       {"frames.csv", "summary.md", "summary.json", "speed_vs_accuracy.png",
+       {"frames.csv", "summary.md", "summary.json", "speed_vs_accuracy.svg",
         "images/frame0_vtk_full.png", "images/frame0_vtk_lod4.png", "images/frame0_lf_a1.5.png"})
     EXPECT_TRUE(fs::exists(fs::path(o) / f)) << f;
   for (const auto& e : fs::directory_iterator(o))
@@ -151,8 +151,9 @@ TEST_F(CliBenchPipeline, WritesFramesSummaryAndChartWithSaneScores) {
       EXPECT_GT(s, 0.8) << k;
       EXPECT_LT(s, 0.9999) << k;
     }
-  const lfc::ImageRGBA8 chart = lfc::io::read_png((fs::path(o) / "speed_vs_accuracy.png").string());
-  EXPECT_EQ(chart.width, 1100);
+  const std::string chart = read_text(fs::path(o) / "speed_vs_accuracy.svg");
+  EXPECT_TRUE(contains(chart, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1100\""));
+  EXPECT_TRUE(contains(chart, "light field (frame in host memory)")) << "the legend";
   const std::string md = read_text(fs::path(o) / "summary.md");
   for (const char* what :
        {"| vtk-preview | lod 4 |", "| light-field | aperture 0 |", "speed-up vs full",

@@ -10,8 +10,8 @@ add_library(lfc_io
 target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG Threads::Threads)
 lfc_target_defaults(lfc_io)
-# Report writers: PNG charts (own bitmap font, no VTK or X) and CSV tables.
-target_sources(lfc_io PRIVATE chart.cpp chart_font.cpp csv.cpp)
+# Report writers: SVG charts (text, no VTK or X), HTML pages and CSV tables.
+target_sources(lfc_io PRIVATE svg_chart.cpp csv.cpp)
 # The on-disk light field (manifest JSON + page and fallback files).
 target_sources(lfc_io PRIVATE lightfield_store.cpp)
 target_link_libraries(lfc_io PRIVATE lfc_json)
