@@ -11,7 +11,7 @@ target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfc_io PUBLIC lfc_core PRIVATE TIFF::TIFF PNG::PNG Threads::Threads)
 lfc_target_defaults(lfc_io)
 # Report writers: SVG charts (text, no VTK or X), HTML pages and CSV tables.
-target_sources(lfc_io PRIVATE svg_chart.cpp csv.cpp)
+target_sources(lfc_io PRIVATE svg_chart.cpp html_page.cpp csv.cpp)
 # The on-disk light field (manifest JSON + page and fallback files).
 target_sources(lfc_io PRIVATE lightfield_store.cpp)
 target_link_libraries(lfc_io PRIVATE lfc_json)

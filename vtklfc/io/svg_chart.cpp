@@ -337,13 +337,24 @@ std::string chart_svg(const Chart& c) {
     }
   }
   o << "</g>\n";
-  // Point labels, not clipped (they may reach past the plot's edge).
+  // Point labels, not clipped (they may reach past the plot's edge). A label that would
+  // overlap one drawn before is left out (its point keeps its tooltip).
+  struct Box {
+    double x0, y0, x1, y1;
+  };
+  std::vector<Box> drawn;
   for (std::size_t si = 0; si < c.series.size(); ++si) {
     const ChartSeries& s = c.series[si];
     for (std::size_t i = 0; i < s.point_labels.size(); ++i) {
       if (!ax.drawable(s.x[i]) || !ay.drawable(ys[si][i]) || s.point_labels[i].empty()) continue;
-      o << "<text x=\"" << num(f.px(ax.unit(s.x[i])) + 6) << "\" y=\""
-        << num(f.py(ay.unit(ys[si][i])) - 5) << "\" font-size=\"10\" fill=\"#333\">"
+      const double x = f.px(ax.unit(s.x[i])) + 6, y = f.py(ay.unit(ys[si][i])) - 5;
+      const Box b{x, y - 10, x + 5.6 * double(s.point_labels[i].size()), y + 2};
+      const bool overlaps = std::any_of(drawn.begin(), drawn.end(), [&](const Box& d) {
+        return b.x0 < d.x1 && d.x0 < b.x1 && b.y0 < d.y1 && d.y0 < b.y1;
+      });
+      if (overlaps) continue;
+      drawn.push_back(b);
+      o << "<text x=\"" << num(x) << "\" y=\"" << num(y) << "\" font-size=\"10\" fill=\"#333\">"
         << xml_escape(s.point_labels[i]) << "</text>\n";
     }
   }
