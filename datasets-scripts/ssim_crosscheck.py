@@ -10,11 +10,21 @@ footprint, object_footprint / object_footprint_over of make_ssim_fixtures.py, as
         [--data /work/shared/data] [--tolerance 1e-4]
 
 Prints one line per pair and the largest difference; exits 1 when any difference exceeds
-the tolerance. Images go to a temporary folder that is removed afterwards. The luminance
+the tolerance.
+
+    /usr/bin/python3 datasets-scripts/ssim_crosscheck.py --report DIR [--tolerance 1e-4]
+
+checks a report of `lfcvr report --save-frames` instead: every SSIM and object SSIM of its
+frames.csv is recomputed with skimage from the saved frames (frames/<trace>/<method>/NNNN.png,
+premultiplied RGBA as scored, against frames/<trace>/reference/NNNN.png, over black), and
+every method's mean SSIM in summary.json from those; exits 1 on any difference above the
+tolerance, on a frame without its saved images, or when nothing was checked. Images go to a temporary folder that is removed afterwards. The luminance
 and the skimage call are those of make_ssim_fixtures.py.
 """
 import argparse
+import csv
 import glob
+import json
 import os
 import subprocess
 import sys
@@ -55,12 +65,74 @@ def lfcvr_ssim(lfcvr, a, b, background, single):
     return float(out[0].split()[1]), float(obj[1]), int(obj[3])
 
 
+def check_report(folder, tolerance):
+    """Recomputes every SSIM of a report from its saved frames; 0 when all agree."""
+    black = (0.0, 0.0, 0.0)
+    worst, checked, missing = 0.0, 0, 0
+    sums = {}  # (trace, method) -> [sum of skimage SSIM, frames]
+    refs = {}
+    with open(os.path.join(folder, "frames.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        trace, method, frame = row["trace"], row["method"], int(row["frame"])
+        name = f"{frame:04d}.png"
+        ref_path = os.path.join(folder, "frames", trace, "reference", name)
+        img_path = ref_path if method == "vtk-full" else os.path.join(folder, "frames", trace, method, name)
+        if not (os.path.exists(ref_path) and os.path.exists(img_path)):
+            missing += 1
+            print(f"{trace}/{method}/{name}: saved frame missing")
+            continue
+        if refs.get("trace") != trace:  # rows come trace by trace: one trace's references
+            refs = {"trace": trace}
+        if ref_path not in refs:
+            refs[ref_path] = np.asarray(Image.open(ref_path).convert("RGBA"))
+        ref = refs[ref_path]
+        img = np.asarray(Image.open(img_path).convert("RGBA"))
+        mean, smap = structural_similarity(luminance(img, black), luminance(ref, black),
+                                           gaussian_weights=True, sigma=1.5,
+                                           use_sample_covariance=False, data_range=255.0, full=True)
+        obj, n = object_ssim(smap, object_footprint(img, ref))
+        if not n:
+            obj = mean
+        diff = max(abs(float(row["ssim"]) - mean), abs(float(row["ssim_object"]) - obj))
+        worst = max(worst, diff)
+        checked += 1
+        if diff > tolerance:
+            print(f"{trace}/{method}/{name}: report {row['ssim']} / {row['ssim_object']}, skimage "
+                  f"{mean:.9f} / {obj:.9f}  <-- exceeds tolerance")
+        acc = sums.setdefault((trace, method), [0.0, 0])
+        acc[0] += mean
+        acc[1] += 1
+    with open(os.path.join(folder, "summary.json")) as f:
+        summary = json.load(f)
+    means = 0
+    for t in summary["traces"]:
+        for m in t["methods"]:
+            if m["failed"] or (t["name"], m["id"]) not in sums:
+                continue
+            total, n = sums[(t["name"], m["id"])]
+            diff = abs(m["mean_ssim"] - total / n)
+            worst = max(worst, diff)
+            means += 1
+            if diff > tolerance:
+                print(f"{t['name']}/{m['id']}: summary mean SSIM {m['mean_ssim']:.9f}, skimage "
+                      f"{total / n:.9f}  <-- exceeds tolerance")
+    print(f"report {folder}: {checked} frame SSIMs and {means} method means recomputed with skimage, "
+          f"{missing} frames without saved images; largest |report - skimage| = {worst:.3e}")
+    return 0 if checked and not missing and worst <= tolerance else 1
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--lfcvr", required=True)
+    ap.add_argument("--report", help="check this report folder (lfcvr report --save-frames)")
+    ap.add_argument("--lfcvr")
     ap.add_argument("--data", default="/work/shared/data")
     ap.add_argument("--tolerance", type=float, default=1e-4)
     args = ap.parse_args()
+    if args.report:
+        return check_report(args.report, args.tolerance)
+    if not args.lfcvr:
+        ap.error("--lfcvr is required (or --report DIR)")
     rng = np.random.default_rng(7)
     worst = 0.0
     failed = False  # an object pixel count differs

@@ -9,6 +9,7 @@ packages=(
   xvfb xauth libgl1-mesa-dri
   libopenmpi-dev openmpi-bin
   python3-numpy python3-tifffile python3-skimage libtiff-tools
+  chromium  # headless: the test that opens `lfcvr report`'s page in a browser
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -230,6 +230,10 @@ struct Progress {
 };
 
 struct Runner {
+  Runner(ReportArgs& args, std::shared_ptr<lfc::scene::VolumeScene> s, int width, int height,
+         lfc::scene::MapperKind m, StagedFolder& folder, lfc::io::CsvTable& table, Progress& p)
+      : a(args), scene(std::move(s)), w(width), h(height), mapper(m), out(folder), csv(table), progress(p) {}
+
   ReportArgs& a;
   std::shared_ptr<lfc::scene::VolumeScene> scene;
   int w = 0, h = 0;
@@ -239,6 +243,8 @@ struct Runner {
   lfc::io::CsvTable& csv;
   Progress& progress;
   std::string backend_description, vtk_description;
+  // The frame a method is at, so that a failure names it.
+  std::size_t at_frame = 0, of_frames = 0;
 
   // The main light field, fully rendered: the light-field-alone method of every trace.
   lfc::scene::RenderedLightField built;
@@ -304,6 +310,7 @@ struct Runner {
   template <typename Fn>
   void attempt(Method& m, const std::string& trace_name, Fn&& fn) {
     progress.begin(trace_name + ": " + m.label);
+    at_frame = of_frames = 0;
     try {
       fn();
     } catch (const lfc::Cancelled&) {
@@ -315,6 +322,8 @@ struct Runner {
       m.failed = true;
       m.failure = e.what();
     }
+    if (m.failed && of_frames > 0)
+      m.failure = "at frame " + std::to_string(at_frame) + " of " + std::to_string(of_frames) + ": " + m.failure;
     if (m.failed) {
       m.frames.clear();
       m.worst_images.clear();
@@ -332,8 +341,10 @@ struct Runner {
     full.label = "VTK full resolution (reference)";
     full.timing = "VTK render + RGBA read-back";
     attempt(full, t.name, [&] {
+      of_frames = trace.frames.size();
       for (std::size_t i = 0; i < trace.frames.size(); ++i) {
         if (g_interrupted) throw lfc::Cancelled();
+        at_frame = i;
         const auto t0 = Clock::now();
         refs.push_back(vr.render_full(trace.frames[i].view, w, h));
         FrameScore f;
@@ -360,8 +371,10 @@ struct Runner {
       m.timing = "VTK render + RGBA read-back";
       attempt(m, t.name, [&] {
         std::vector<lfc::ImageRGBA8> images;
+        of_frames = trace.frames.size();
         for (const lfc::TraceFrame& tf : trace.frames) {
           if (g_interrupted) throw lfc::Cancelled();
+          at_frame = images.size();
           const auto t0 = Clock::now();
           images.push_back(vr.render_preview(tf.view, w, h, lod));
           FrameScore f;
@@ -370,6 +383,7 @@ struct Runner {
           f.preview = 1.0;
           m.frames.push_back(f);
         }
+        of_frames = 0;  // scoring is not a frame
         score(m, images, refs, t);
       });
       t.methods.push_back(std::move(m));
@@ -399,8 +413,10 @@ struct Runner {
       lfc::scene::VtkVolumeRenderer vr(scene, lfb.lf, mapper);  // renders nothing here
       le::Engine engine(lfb.lf, vr, es, &pages, &fallback);
       std::vector<lfc::ImageRGBA8> images;
+      of_frames = trace.frames.size();
       for (std::size_t i = 0; i < trace.frames.size(); ++i) {
         if (g_interrupted) throw lfc::Cancelled();
+        at_frame = i;
         const le::FrameResult& r = engine.frame(trace.frames[i].view, trace.frames[i].time_s);
         FrameScore f;
         f.time_s = r.time_s;
@@ -411,6 +427,7 @@ struct Runner {
         m.frames.push_back(f);
         images.push_back(engine.composed().colour);
       }
+      of_frames = 0;
       score(m, images, refs, t);
       if (worst_images) save_worst(m, images, refs, t);
     });
@@ -436,11 +453,16 @@ struct Runner {
       ss.score = false;  // scored here against the shared references
       ss.keep_images = true;
       ss.background = background;
-      ss.progress = [](const std::string&, std::size_t, std::size_t) { return !g_interrupted; };
+      ss.progress = [this](const std::string&, std::size_t done, std::size_t) {
+        at_frame = done;  // the frame after the last one done
+        return !g_interrupted;
+      };
       le::Engine engine(lf, vr, es);
       if (backend_description.empty()) backend_description = engine.backend().description();
+      of_frames = trace.frames.size();
       le::SessionResult r = le::run_session(engine, vr, trace, ss);
       if (r.cancelled) throw lfc::Cancelled();
+      of_frames = 0;
       for (const le::SessionFrame& sf : r.frames) {
         FrameScore f;
         f.time_s = sf.frame.time_s;
@@ -599,7 +621,7 @@ void run_report(ReportArgs& a) {
                          "idle_pages_rendered", "pages_uploaded", "missing_fraction"});
   Progress progress;
   progress.quiet = a.stack.quiet;
-  Runner run{a, scene, w, h, mapper, glm::vec3(0.f), out, csv, progress, {}, {}, {}, false, {}};
+  Runner run(a, scene, w, h, mapper, out, csv, progress);
 
   const std::uint32_t default_cameras = a.cameras;
   std::vector<std::uint32_t> sweep = a.camera_sweep;
