@@ -2,7 +2,7 @@
 // the same per-frame budget and cache size (paper sec. 6, fig. 9) and writes, per frame
 // and strategy, the degradation, pages loaded, hit rate and strategy time (frames.csv,
 // timings.csv), a chart of degradation per frame with one line per strategy
-// (degradation.png) and a summary table (summary.md, summary.json; also printed).
+// (degradation.svg) and a summary table (summary.md, summary.json; also printed).
 #include <cerrno>
 #include <cstdio>
 #include <cstring>

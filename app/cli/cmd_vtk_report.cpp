@@ -34,6 +34,8 @@
 #include "app/cli/report_model.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/atomic_file.h"
+#include "vtklfc/core/cache/budget.h"
+#include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/core/trace/trace.h"
@@ -79,6 +81,7 @@ struct ReportArgs {
   std::string idle = "32pages";
   std::vector<std::string> idle_sweep{"8pages", "128pages"};
   std::string budget = "64pages";
+  std::string cache_size = "256MB";
   std::string backend = "auto";
   std::string mapper = "gpu";
   int threads = 0;
@@ -257,6 +260,7 @@ struct Runner {
     es.height = h;
     es.backend = a.backend;
     es.upload_budget = lfc::Budget::parse(a.budget);
+    es.cache_bytes = lfc::parse_byte_size(a.cache_size);
     es.preview_lod = a.lods.front();
     es.threads = a.threads;
     es.frame_rate = t.frame_rate;
@@ -284,6 +288,30 @@ struct Runner {
     lfc::io::write_png((dir / name).string(), image);
   }
 
+  struct Crop {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  };
+  static Crop object_crop(const lfc::ImageRGBA8& a, const lfc::ImageRGBA8& b, int margin) {
+    Crop c{a.width, a.height, -1, -1};
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x) {
+        const std::size_t i = 4 * (std::size_t(y) * std::size_t(a.width) + std::size_t(x)) + 3;
+        if (a.pixels[i] == 0 && b.pixels[i] == 0) continue;
+        c.x0 = std::min(c.x0, x), c.y0 = std::min(c.y0, y);
+        c.x1 = std::max(c.x1, x + 1), c.y1 = std::max(c.y1, y + 1);
+      }
+    if (c.x1 < 0) return {0, 0, a.width, a.height};  // nothing to frame: the whole image
+    return {std::max(0, c.x0 - margin), std::max(0, c.y0 - margin), std::min(a.width, c.x1 + margin),
+            std::min(a.height, c.y1 + margin)};
+  }
+  static lfc::ImageRGBA8 crop(const lfc::ImageRGBA8& img, const Crop& c) {
+    lfc::ImageRGBA8 out(c.x1 - c.x0, c.y1 - c.y0);
+    for (int y = c.y0; y < c.y1; ++y)
+      std::copy_n(&img.pixels[4 * (std::size_t(y) * std::size_t(img.width) + std::size_t(c.x0))],
+                  4 * std::size_t(out.width), &out.pixels[4 * std::size_t(y - c.y0) * std::size_t(out.width)]);
+    return out;
+  }
+
   /// The worst frame's reference, image and SSIM map as PNGs under images/.
   void save_worst(Method& m, const std::vector<lfc::ImageRGBA8>& images,
                   const std::vector<lfc::ImageRGBA8>& refs, const TraceResult& t) {
@@ -299,10 +327,13 @@ struct Runner {
       report::ssim_colour(q.map.pixels[i], &map.pixels[4 * i]);
       map.pixels[4 * i + 3] = 255;
     }
+    // Cropped to the object (either image's alpha > 0) with a margin: a small object on
+    // black would otherwise be a few pixels of a large black frame.
+    const Crop c = object_crop(images[worst], refs[worst], 24);
     const std::string stem = "images/" + t.name + "_" + m.id + "_frame" + std::to_string(worst);
-    lfc::io::write_png(out.path(stem + "_reference.png"), lfc::scene::over_background(refs[worst], 0, 0, 0));
-    lfc::io::write_png(out.path(stem + "_method.png"), lfc::scene::over_background(images[worst], 0, 0, 0));
-    lfc::io::write_png(out.path(stem + "_ssim.png"), map);
+    lfc::io::write_png(out.path(stem + "_reference.png"), crop(lfc::scene::over_background(refs[worst], 0, 0, 0), c));
+    lfc::io::write_png(out.path(stem + "_method.png"), crop(lfc::scene::over_background(images[worst], 0, 0, 0), c));
+    lfc::io::write_png(out.path(stem + "_ssim.png"), crop(map, c));
     m.worst_images = {stem + "_reference.png", stem + "_method.png", stem + "_ssim.png"};
   }
 
@@ -605,6 +636,7 @@ void run_report(ReportArgs& a) {
   le::IdleBudget::parse(a.idle);
   for (const std::string& s : a.idle_sweep) le::IdleBudget::parse(s);
   lfc::Budget::parse(a.budget);
+  lfc::parse_byte_size(a.cache_size);
   const std::vector<TraceJob> jobs = trace_jobs(a);  // bad trace files before the load
   StagedFolder out(a.out);
   if (a.save_frames) {
@@ -811,6 +843,9 @@ void run_report(ReportArgs& a) {
                   {"idle budget (model clock)", a.idle + " per frame interval; a rest is all idle"},
                   {"idle budgets swept (probability, main trace)", join(a.idle_sweep)},
                   {"upload budget per frame", a.budget},
+                  {"LFCVR page cache", a.cache_size + " (" + std::to_string(lf_main.layout().page_count()) +
+                                           " pages of " + std::to_string(lf_main.page_size()) + " x " +
+                                           std::to_string(lf_main.page_size()) + " in the light field)"},
                   {"LFCVR preview", "auto, LOD " + fmt_g(a.lods.front())},
                   {"light-field backend", a.backend},
                   {"VTK mapper", a.mapper},
@@ -896,6 +931,9 @@ void add_report_command(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--budget", a->budget, "upload budget per frame: 64pages, 4MB or 2ms")->capture_default_str();
+  cmd->add_option("--cache-size", a->cache_size,
+                  "LFCVR page cache: 256MB, 2GB (below the light field's size, strategies matter)")
+      ->capture_default_str();
   cmd->add_option("--backend", a->backend, "light-field backend: auto, cpu, cuda")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
       ->capture_default_str();

@@ -94,7 +94,7 @@ std::string facts_table(const Report& a, const Report& b) {
 
 std::string trace_table(const TraceResult* ta, const TraceResult* tb) {
   std::string h = "<table><tr><th>method</th><th>mean SSIM A</th><th>B</th><th>B - A</th>"
-                  "<th>min SSIM A</th><th>B</th><th>B - A</th><th>median ms A</th><th>B</th>"
+                  "<th>min SSIM A</th><th>B</th><th>B - A</th><th>mean ms A</th><th>B</th>"
                   "<th>B / A</th></tr>\n";
   std::vector<std::string> ids;
   std::set<std::string> seen;
@@ -121,7 +121,7 @@ std::string trace_table(const TraceResult* ta, const TraceResult* tb) {
       continue;
     }
     h += ssim_cells(a->mean_ssim, b->mean_ssim) + ssim_cells(a->min_ssim, b->min_ssim) +
-         time_cells(a->median_ms, b->median_ms) + "</tr>\n";
+         time_cells(a->mean_ms, b->mean_ms) + "</tr>\n";
   }
   return h + "</table>\n";
 }

@@ -20,24 +20,26 @@ double percentile(std::vector<double> v, double q) {
 // Below the preview when more than this under its SSIM (the project's 0.01 convention).
 constexpr double kBelowPreview = 0.01;
 
-Stability stability_of(const Method& m, const Method* preview, double fps) {
+// `object`: on the object SSIM instead of the frame SSIM.
+Stability stability_of(const Method& m, const Method* preview, double fps, bool object) {
+  const auto q = [object](const FrameScore& f) { return object ? f.ssim_object : f.ssim; };
   Stability s;
   s.min_ssim = 1e300;
   for (std::size_t i = 0; i < m.frames.size(); ++i)
-    if (m.frames[i].ssim < s.min_ssim) s.min_ssim = m.frames[i].ssim, s.worst_frame = i;
+    if (q(m.frames[i]) < s.min_ssim) s.min_ssim = q(m.frames[i]), s.worst_frame = i;
   if (m.frames.empty()) s.min_ssim = 0;
   const auto floor_at = [&](std::size_t i) {
-    return preview && i < preview->frames.size() ? preview->frames[i].ssim - kBelowPreview : -1e300;
+    return preview && i < preview->frames.size() ? q(preview->frames[i]) - kBelowPreview : -1e300;
   };
   std::size_t below = 0;
   for (std::size_t i = 0; i < m.frames.size(); ++i)
-    if (m.frames[i].ssim < floor_at(i)) ++below;
+    if (q(m.frames[i]) < floor_at(i)) ++below;
   s.seconds_below_preview = double(below) / fps;
   s.frames_to_recover = 0;
-  if (!m.frames.empty() && m.frames[s.worst_frame].ssim < floor_at(s.worst_frame)) {
+  if (!m.frames.empty() && q(m.frames[s.worst_frame]) < floor_at(s.worst_frame)) {
     s.frames_to_recover = -1;
     for (std::size_t i = s.worst_frame + 1; i < m.frames.size(); ++i)
-      if (m.frames[i].ssim >= floor_at(i)) {
+      if (q(m.frames[i]) >= floor_at(i)) {
         s.frames_to_recover = int(i - s.worst_frame);
         break;
       }
@@ -80,7 +82,8 @@ void summarize(TraceResult& t, const std::string& preview_id) {
     m.p95_ms = percentile(ms, 0.95);
     if (m.family != "vtk-full") {
       m.has_stability = true;
-      m.stability = stability_of(m, m.id == preview_id ? nullptr : preview, t.fps);
+      m.stability = stability_of(m, m.id == preview_id ? nullptr : preview, t.fps, false);
+      m.stability_object = stability_of(m, m.id == preview_id ? nullptr : preview, t.fps, true);
     }
   }
 }
@@ -140,11 +143,16 @@ nlohmann::json to_json(const Report& r) {
                            {"fallback", m.share[2]},    {"preview", m.share[3]}};
         if (m.family == "lfcvr")
           mj["pages"] = {{"rendered_idle", m.pages_rendered}, {"uploaded", m.pages_uploaded}};
-        if (m.has_stability)
-          mj["stability"] = {{"min_ssim", m.stability.min_ssim},
-                             {"worst_frame", m.stability.worst_frame},
-                             {"seconds_below_preview", m.stability.seconds_below_preview},
-                             {"frames_to_recover", m.stability.frames_to_recover}};
+        const auto stab = [](const Stability& s) {
+          return nlohmann::json{{"min_ssim", s.min_ssim},
+                                {"worst_frame", s.worst_frame},
+                                {"seconds_below_preview", s.seconds_below_preview},
+                                {"frames_to_recover", s.frames_to_recover}};
+        };
+        if (m.has_stability) {
+          mj["stability"] = stab(m.stability);
+          mj["stability_object"] = stab(m.stability_object);
+        }
         if (!m.worst_images.empty()) mj["worst_images"] = m.worst_images;
       }
       ms.push_back(mj);
@@ -217,6 +225,12 @@ Report report_from_json(const nlohmann::json& j, const std::string& source) {
             m.stability.min_ssim = st.at("min_ssim").get<double>();
             m.stability.seconds_below_preview = st.at("seconds_below_preview").get<double>();
             m.stability.frames_to_recover = st.at("frames_to_recover").get<int>();
+            if (mj.contains("stability_object")) {
+              const auto& so = mj["stability_object"];
+              m.stability_object.min_ssim = so.at("min_ssim").get<double>();
+              m.stability_object.seconds_below_preview = so.at("seconds_below_preview").get<double>();
+              m.stability_object.frames_to_recover = so.at("frames_to_recover").get<int>();
+            }
           }
         }
         t.methods.push_back(std::move(m));

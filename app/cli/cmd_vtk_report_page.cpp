@@ -248,8 +248,9 @@ std::string colour_bar() {
 std::string triplet(const std::string& dir, const Method& m) {
   if (m.worst_images.size() != 3) return "";
   const char* captions[] = {"reference (VTK full resolution)", "method", "SSIM map"};
+  // (cropped to the object with a margin, see cmd_vtk_report.cpp save_worst)
   std::string h = "<h4>" + xml_escape(m.label) + ": worst frame " + std::to_string(m.stability.worst_frame) +
-                  ", SSIM " + fmt(m.stability.min_ssim, 4) + "</h4>\n<div class=\"triplet\">";
+                  ", SSIM " + fmt(m.stability.min_ssim, 4) + " (cropped to the object)</h4>\n<div class=\"triplet\">";
   for (int i = 0; i < 3; ++i)
     h += "<figure><img alt=\"" + std::string(captions[i]) + "\" src=\"" +
          lfc::io::file_data_uri(dir + "/" + m.worst_images[i]) + "\"><figcaption>" + captions[i] +
@@ -262,16 +263,19 @@ std::string stability_section(const Report& r, const std::string& dir) {
   h += "<p class=\"note\">Per trace and method: the minimum SSIM, the time spent more than 0.01 "
        "below the SSIM of the VTK preview of the same frame, and the frames from the worst frame "
        "until the method is back within 0.01 of the preview (0: it never fell below; \"not within "
-       "the trace\": it did not recover). Every run starts cold (empty cache, nothing rendered): "
-       "the first frames of each trace are a cold start.</p>\n";
+       "the trace\": it did not recover); each over the frame and over the object's footprint "
+       "(frame / object: a small object on black compresses the frame SSIM towards 1). Every run "
+       "starts cold (empty cache, nothing rendered): the first frames of each trace are a cold "
+       "start.</p>\n";
   for (const TraceResult& t : r.traces) {
     h += "<h3 id=\"trace-" + xml_escape(t.name) + "\">" + xml_escape(t.name) + ": " +
          xml_escape(t.description) + "</h3>\n<p class=\"note\">" + std::to_string(t.frames) +
          " frames at " + fmt(t.fps, 0) + " fps; " + xml_escape(t.source) + "</p>\n";
     if (!t.main) h += over_time_charts(r, t);
     if (t.failed) continue;
-    h += "<table><tr><th>method</th><th>mean SSIM</th><th>min SSIM</th><th>s below preview</th>"
-         "<th>frames to recover</th><th>median ms</th></tr>\n";
+    h += "<table><tr><th>method</th><th>mean SSIM<br>frame / object</th><th>min SSIM<br>frame / "
+         "object</th><th>s below preview<br>frame / object</th><th>frames to recover<br>frame / "
+         "object</th><th>mean ms</th></tr>\n";
     for (const Method& m : t.methods) {
       if (m.family == "vtk-full") continue;
       if (m.failed) {
@@ -280,10 +284,13 @@ std::string stability_section(const Report& r, const std::string& dir) {
         continue;
       }
       const Stability& s = m.stability;
-      h += "<tr>" + td(m.label) + td(fmt(m.mean_ssim, 4), true) + td(fmt(s.min_ssim, 4), true) +
-           td(fmt(s.seconds_below_preview, 2), true) +
-           td(s.frames_to_recover < 0 ? "not within the trace" : std::to_string(s.frames_to_recover), true) +
-           td(fmt(m.median_ms, 2), true) + "</tr>\n";
+      const Stability& o = m.stability_object;
+      const auto recover = [](int f) { return f < 0 ? std::string("not within the trace") : std::to_string(f); };
+      h += "<tr>" + td(m.label) + td(fmt(m.mean_ssim, 4) + " / " + fmt(m.mean_ssim_object, 4), true) +
+           td(fmt(s.min_ssim, 4) + " / " + fmt(o.min_ssim, 4), true) +
+           td(fmt(s.seconds_below_preview, 2) + " / " + fmt(o.seconds_below_preview, 2), true) +
+           td(recover(s.frames_to_recover) + " / " + recover(o.frames_to_recover), true) +
+           td(fmt(m.mean_ms, 2), true) + "</tr>\n";
     }
     h += "</table>\n";
     for (const Method& m : t.methods)

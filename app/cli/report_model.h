@@ -46,7 +46,8 @@ struct Method {
   double share[4] = {0, 0, 0, 0};  ///< mean source shares (LFCVR)
   std::uint64_t pages_rendered = 0, pages_uploaded = 0;
   bool has_stability = false;
-  Stability stability;
+  Stability stability;         ///< on the frame SSIM
+  Stability stability_object;  ///< on the object SSIM (a small object compresses the frame's)
   std::vector<std::string> worst_images;  ///< reference, method, SSIM map (report-relative)
 };
 

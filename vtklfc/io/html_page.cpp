@@ -61,8 +61,9 @@ tr.front td { background: #eef7ee; }
 .failed { color: #b00020; font-weight: bold; }
 .better { background: #d9f2d9; } .worse { background: #f9d6d6; } .changed { background: #fff3c4; }
 .note { color: #555; font-size: 13px; }
-.triplet { display: flex; gap: 8px; align-items: flex-start; flex-wrap: wrap; margin-bottom: 12px; }
-.triplet figure { margin: 0; } .triplet img { max-width: 400px; height: auto; border: 1px solid #ccc; }
+.triplet { display: flex; gap: 8px; align-items: flex-start; margin-bottom: 12px; }
+.triplet figure { margin: 0; } .triplet img { width: 360px; max-height: 360px; object-fit: contain;
+  background: #000; border: 1px solid #ccc; image-rendering: pixelated; }
 figcaption { font-size: 12px; color: #444; }
 .flex { display: flex; gap: 16px; flex-wrap: wrap; align-items: flex-start; }
 code { background: #f4f4f4; padding: 1px 3px; }
