@@ -61,13 +61,12 @@ target_link_libraries(lfcvr PRIVATE ${LFCVR_LIBS})
 target_compile_definitions(lfcvr PRIVATE ${LFCVR_DEFS})
 lfc_target_defaults(lfcvr)
 
-# The commit a report names (git describe at configure time; "unknown" outside a checkout).
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE LFC_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE git_describe_result)
-if(NOT git_describe_result EQUAL 0 OR NOT LFC_GIT_DESCRIBE)
-  set(LFC_GIT_DESCRIBE "unknown")
-endif()
-set_property(SOURCE cli/cmd_vtk_report.cpp APPEND PROPERTY
-             COMPILE_DEFINITIONS "LFC_GIT_DESCRIBE=\"${LFC_GIT_DESCRIBE}\"")
+# The commit a report names: `git describe` at build time (cmake/LfcGitDescribe.cmake).
+set(LFC_GIT_DESCRIBE_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/lfc_git_describe.h)
+add_custom_target(lfc_git_describe
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${LFC_GIT_DESCRIBE_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/LfcGitDescribe.cmake
+  BYPRODUCTS ${LFC_GIT_DESCRIBE_HEADER}
+  COMMENT "git describe for lfcvr report")
+add_dependencies(lfcvr lfc_git_describe)
+target_include_directories(lfcvr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -49,9 +49,7 @@
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/vtk_volume_renderer.h"
 
-#ifndef LFC_GIT_DESCRIBE
-#define LFC_GIT_DESCRIBE "unknown"
-#endif
+#include "lfc_git_describe.h"  // generated at build time: LFC_GIT_DESCRIBE
 
 namespace lfcvr {
 

@@ -312,10 +312,10 @@ std::string cameras_section(const Report& r) {
   obj_s.name = "mean object SSIM";
   ssim_s.style = obj_s.style = mib_s.style = SeriesStyle::LineAndPoints;
   mib_s.name = "MiB stored";
-  double best = 0;
+  double best = 0, best_object = 0;
   for (const CameraPoint& p : r.sweep)
-    if (!p.failed) best = std::max(best, p.mean_ssim);
-  std::string fewest;
+    if (!p.failed) best = std::max(best, p.mean_ssim), best_object = std::max(best_object, p.mean_ssim_object);
+  std::string fewest, fewest_object;
   for (const CameraPoint& p : r.sweep) {
     if (p.failed) {
       h += "<tr>" + td(std::to_string(p.cameras), true) + "<td colspan=\"9\" class=\"failed\">failed: " +
@@ -332,10 +332,15 @@ std::string cameras_section(const Report& r) {
     mib_s.x.push_back(p.cameras), mib_s.y.push_back(mib);
     if (fewest.empty() && p.mean_ssim >= best - 0.005)
       fewest = std::to_string(p.cameras) + " cameras (" + fmt(mib, 1) + " MiB) reach mean SSIM " +
-               fmt(p.mean_ssim, 4) + ", within 0.005 of the best measured (" + fmt(best, 4) + ").";
+               fmt(p.mean_ssim, 4) + ", within 0.005 of the best measured (" + fmt(best, 4) + ")";
+    if (fewest_object.empty() && p.mean_ssim_object >= best_object - 0.01)
+      fewest_object = std::to_string(p.cameras) + " cameras (" + fmt(mib, 1) + " MiB) reach mean object SSIM " +
+                      fmt(p.mean_ssim_object, 4) + ", within 0.01 of the best (" + fmt(best_object, 4) + ")";
   }
   h += "</table>\n";
-  if (!fewest.empty()) h += "<p><b>" + xml_escape(fewest) + "</b></p>\n";
+  if (!fewest.empty())
+    h += "<p><b>" + xml_escape(fewest) + "; " + xml_escape(fewest_object) +
+         ".</b> (Only the camera counts measured here; the object SSIM is the stricter measure.)</p>\n";
   Chart c;
   c.title = "SSIM against camera count";
   c.x_label = "cameras";
