@@ -734,7 +734,8 @@ void run_report(ReportArgs& a) {
       }
       if (job.main) {
         for (const std::string& idle : a.idle_sweep)
-          t.methods.push_back(run.lfcvr_loop(t, job.trace, lf_main, vr, refs, "probability", idle, "", false));
+          if (idle != a.idle)  // the default budget ran above
+            t.methods.push_back(run.lfcvr_loop(t, job.trace, lf_main, vr, refs, "probability", idle, "", false));
         if (a.few_cameras) {
           const lfc::LightField few = lfc::build_light_field(scene->volume().grid(), spec_for(a.few_cameras));
           lfc::scene::VtkVolumeRenderer vr_few(scene, few, mapper);

@@ -84,6 +84,11 @@ struct Axis {
         }
       return;
     }
+    if (!fixed) {  // a margin, so that no point sits on the plot's frame
+      const double pad = 0.03 * (hi - lo);
+      lo = data_lo == 0.0 ? lo : lo - pad;  // bars and areas keep their zero base
+      hi += pad;
+    }
     const double step = nice_step(hi - lo, 6);
     if (!fixed) {
       lo = std::floor(lo / step + 1e-9) * step;
