@@ -29,8 +29,8 @@
 #include "bench/cuda/bench_strategies_backend.cuh"
 #endif
 #if LFC_HAVE_IO
-#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/io/svg_chart.h"
 #endif
 
 namespace lfcvr {

@@ -40,10 +40,10 @@
 #include "vtklfc/distributed/distributed_build.h"
 #include "vtklfc/distributed/node_volume.h"
 #endif
-#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/lightfield_build.h"
 #include "vtklfc/vtk/lightfield_views.h"

@@ -108,9 +108,12 @@ std::vector<bool> pareto_front(const TraceResult& t) {
 nlohmann::json to_json(const Report& r) {
   nlohmann::json j;
   j["title"] = r.title;
-  j["stack"] = {{"path", r.stack.path},       {"shape", r.stack.shape},
-                {"type", r.stack.type},       {"spacing", r.stack.spacing},
-                {"value_range", r.stack.value_range}, {"histogram_x", r.stack.histogram_x},
+  j["stack"] = {{"path", r.stack.path},
+                {"shape", r.stack.shape},
+                {"type", r.stack.type},
+                {"spacing", r.stack.spacing},
+                {"value_range", r.stack.value_range},
+                {"histogram_x", r.stack.histogram_x},
                 {"histogram_count", r.stack.histogram_count}};
   j["machine"] = r.machine;
   j["settings"] = r.settings;
@@ -122,14 +125,17 @@ nlohmann::json to_json(const Report& r) {
   j["default_method"] = r.default_method;
   nlohmann::json traces = nlohmann::json::array();
   for (const TraceResult& t : r.traces) {
-    nlohmann::json tj = {{"name", t.name},     {"description", t.description},
-                         {"source", t.source}, {"fps", t.fps},
-                         {"frames", t.frames}, {"main", t.main},
+    nlohmann::json tj = {{"name", t.name},     {"description", t.description}, {"source", t.source},
+                         {"fps", t.fps},       {"frames", t.frames},           {"main", t.main},
                          {"failed", t.failed}, {"failure", t.failure}};
     nlohmann::json ms = nlohmann::json::array();
     for (const Method& m : t.methods) {
-      nlohmann::json mj = {{"id", m.id},         {"family", m.family}, {"label", m.label},
-                           {"timing", m.timing}, {"failed", m.failed}, {"failure", m.failure},
+      nlohmann::json mj = {{"id", m.id},
+                           {"family", m.family},
+                           {"label", m.label},
+                           {"timing", m.timing},
+                           {"failed", m.failed},
+                           {"failure", m.failure},
                            {"frames", m.frames.size()}};
       if (!m.failed) {
         mj["mean_ssim"] = m.mean_ssim;
@@ -139,8 +145,10 @@ nlohmann::json to_json(const Report& r) {
         mj["mean_ms"] = m.mean_ms;
         mj["p95_ms"] = m.p95_ms;
         if (m.family == "lfcvr")
-          mj["sources"] = {{"full_volume", m.share[0]}, {"light_field", m.share[1]},
-                           {"fallback", m.share[2]},    {"preview", m.share[3]}};
+          mj["sources"] = {{"full_volume", m.share[0]},
+                           {"light_field", m.share[1]},
+                           {"fallback", m.share[2]},
+                           {"preview", m.share[3]}};
         if (m.family == "lfcvr")
           mj["pages"] = {{"rendered_idle", m.pages_rendered}, {"uploaded", m.pages_uploaded}};
         const auto stab = [](const Stability& s) {
@@ -228,7 +236,8 @@ Report report_from_json(const nlohmann::json& j, const std::string& source) {
             if (mj.contains("stability_object")) {
               const auto& so = mj["stability_object"];
               m.stability_object.min_ssim = so.at("min_ssim").get<double>();
-              m.stability_object.seconds_below_preview = so.at("seconds_below_preview").get<double>();
+              m.stability_object.seconds_below_preview =
+                  so.at("seconds_below_preview").get<double>();
               m.stability_object.frames_to_recover = so.at("frames_to_recover").get<int>();
             }
           }

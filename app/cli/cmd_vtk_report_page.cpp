@@ -89,7 +89,8 @@ std::string stack_section(const Report& r) {
 
 std::string pareto_section(const Report& r, const TraceResult& t) {
   std::string h = "<h2 id=\"speed\">Speed against accuracy</h2>\n";
-  h += "<p class=\"note\">Main trace (" + xml_escape(t.description) + ", " + std::to_string(t.frames) +
+  h += "<p class=\"note\">Main trace (" + xml_escape(t.description) + ", " +
+       std::to_string(t.frames) +
        " frames). Every method and setting is a point: mean frame time (log axis; the interval of "
        "the average frame rate, rests included) against mean SSIM versus VTK full resolution of "
        "the same view. The dashed line is the Pareto front: no "
@@ -131,7 +132,8 @@ std::string pareto_section(const Report& r, const TraceResult& t) {
   for (const auto& p : pts) f.x.push_back(p.first), f.y.push_back(p.second);
   c.series.push_back(f);
   h += lfc::io::chart_svg(c);
-  h += "<table><tr><th>method</th><th>front</th><th>mean ms</th><th>median ms</th><th>p95 ms</th><th>mean SSIM</th>"
+  h += "<table><tr><th>method</th><th>front</th><th>mean ms</th><th>median ms</th><th>p95 "
+       "ms</th><th>mean SSIM</th>"
        "<th>mean object SSIM</th><th>min SSIM</th><th>frame time is</th></tr>\n";
   std::vector<std::size_t> order(t.methods.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -142,14 +144,16 @@ std::string pareto_section(const Report& r, const TraceResult& t) {
   for (std::size_t i : order) {
     const Method& m = t.methods[i];
     if (m.failed) {
-      h += "<tr><td>" + xml_escape(m.label) + "</td><td colspan=\"8\" class=\"failed\">failed: " +
-           xml_escape(m.failure) + "</td></tr>\n";
+      h += "<tr><td>" + xml_escape(m.label) +
+           "</td><td colspan=\"8\" class=\"failed\">failed: " + xml_escape(m.failure) +
+           "</td></tr>\n";
       continue;
     }
-    h += std::string(front[i] ? "<tr class=\"front\">" : "<tr>") + td(m.label) + td(front[i] ? "yes" : "") +
-         td(fmt(m.mean_ms, 2), true) + td(fmt(m.median_ms, 2), true) + td(fmt(m.p95_ms, 2), true) +
-         td(fmt(m.mean_ssim, 4), true) +
-         td(fmt(m.mean_ssim_object, 4), true) + td(fmt(m.min_ssim, 4), true) + td(m.timing) + "</tr>\n";
+    h += std::string(front[i] ? "<tr class=\"front\">" : "<tr>") + td(m.label) +
+         td(front[i] ? "yes" : "") + td(fmt(m.mean_ms, 2), true) + td(fmt(m.median_ms, 2), true) +
+         td(fmt(m.p95_ms, 2), true) + td(fmt(m.mean_ssim, 4), true) +
+         td(fmt(m.mean_ssim_object, 4), true) + td(fmt(m.min_ssim, 4), true) + td(m.timing) +
+         "</tr>\n";
   }
   return h + "</table>\n";
 }
@@ -181,7 +185,7 @@ std::string over_time_charts(const Report& r, const TraceResult& t) {
     if (m.failed || m.family == "vtk-full") continue;
     ChartSeries s;
     s.name = m.id;
-    s.color = m.family == "vtk-preview" ? (k % 2 ? "#ff9896" : "#d62728")
+    s.color = m.family == "vtk-preview"   ? (k % 2 ? "#ff9896" : "#d62728")
               : m.family == "light-field" ? "#7f7f7f"
                                           : lfc::io::chart_color(k + 2);
     if (m.family == "lfcvr") ++k;
@@ -222,18 +226,20 @@ std::string over_time_charts(const Report& r, const TraceResult& t) {
 
 std::string colour_bar() {
   // The SSIM map's scale, as the map is coloured (ssim_colour).
-  std::string h = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"60\" height=\"230\" "
-                  "font-family=\"sans-serif\" font-size=\"11\"><defs><linearGradient id=\"ssimbar\" "
-                  "x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">";
+  std::string h =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"60\" height=\"230\" "
+      "font-family=\"sans-serif\" font-size=\"11\"><defs><linearGradient id=\"ssimbar\" "
+      "x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">";
   for (int i = 0; i <= 10; ++i) {
     std::uint8_t rgb[3];
     ssim_colour(i / 10.0, rgb);
     char stop[96];
-    std::snprintf(stop, sizeof stop, "<stop offset=\"%.1f\" stop-color=\"rgb(%d,%d,%d)\"/>", i / 10.0,
-                  rgb[0], rgb[1], rgb[2]);
+    std::snprintf(stop, sizeof stop, "<stop offset=\"%.1f\" stop-color=\"rgb(%d,%d,%d)\"/>",
+                  i / 10.0, rgb[0], rgb[1], rgb[2]);
     h += stop;
   }
-  h += "</linearGradient></defs><rect x=\"4\" y=\"10\" width=\"18\" height=\"200\" fill=\"url(#ssimbar)\" "
+  h += "</linearGradient></defs><rect x=\"4\" y=\"10\" width=\"18\" height=\"200\" "
+       "fill=\"url(#ssimbar)\" "
        "stroke=\"#555\"/>";
   for (int i = 0; i <= 4; ++i) {
     const double y = 210 - 50.0 * i;
@@ -249,8 +255,10 @@ std::string triplet(const std::string& dir, const Method& m) {
   if (m.worst_images.size() != 3) return "";
   const char* captions[] = {"reference (VTK full resolution)", "method", "SSIM map"};
   // (cropped to the object with a margin, see cmd_vtk_report.cpp save_worst)
-  std::string h = "<h4>" + xml_escape(m.label) + ": worst frame " + std::to_string(m.stability.worst_frame) +
-                  ", SSIM " + fmt(m.stability.min_ssim, 4) + " (cropped to the object)</h4>\n<div class=\"triplet\">";
+  std::string h = "<h4>" + xml_escape(m.label) + ": worst frame " +
+                  std::to_string(m.stability.worst_frame) + ", SSIM " +
+                  fmt(m.stability.min_ssim, 4) +
+                  " (cropped to the object)</h4>\n<div class=\"triplet\">";
   for (int i = 0; i < 3; ++i)
     h += "<figure><img alt=\"" + std::string(captions[i]) + "\" src=\"" +
          lfc::io::file_data_uri(dir + "/" + m.worst_images[i]) + "\"><figcaption>" + captions[i] +
@@ -279,14 +287,17 @@ std::string stability_section(const Report& r, const std::string& dir) {
     for (const Method& m : t.methods) {
       if (m.family == "vtk-full") continue;
       if (m.failed) {
-        h += "<tr>" + td(m.label) + "<td colspan=\"5\" class=\"failed\">failed: " + xml_escape(m.failure) +
-             "</td></tr>\n";
+        h += "<tr>" + td(m.label) +
+             "<td colspan=\"5\" class=\"failed\">failed: " + xml_escape(m.failure) + "</td></tr>\n";
         continue;
       }
       const Stability& s = m.stability;
       const Stability& o = m.stability_object;
-      const auto recover = [](int f) { return f < 0 ? std::string("not within the trace") : std::to_string(f); };
-      h += "<tr>" + td(m.label) + td(fmt(m.mean_ssim, 4) + " / " + fmt(m.mean_ssim_object, 4), true) +
+      const auto recover = [](int f) {
+        return f < 0 ? std::string("not within the trace") : std::to_string(f);
+      };
+      h += "<tr>" + td(m.label) +
+           td(fmt(m.mean_ssim, 4) + " / " + fmt(m.mean_ssim_object, 4), true) +
            td(fmt(s.min_ssim, 4) + " / " + fmt(o.min_ssim, 4), true) +
            td(fmt(s.seconds_below_preview, 2) + " / " + fmt(o.seconds_below_preview, 2), true) +
            td(recover(s.frames_to_recover) + " / " + recover(o.frames_to_recover), true) +
@@ -304,7 +315,8 @@ std::string cameras_section(const Report& r) {
   h += "<p class=\"note\">The light field alone (every page rendered and resident) on the main "
        "trace, for each camera count: its size (EMPTY pages, all alpha zero, are not stored) and "
        "build time through VTK on this machine, and the SSIM it buys.</p>\n";
-  h += "<table><tr><th>cameras</th><th>pages</th><th>stored</th><th>EMPTY (elided)</th><th>MiB (pages + "
+  h += "<table><tr><th>cameras</th><th>pages</th><th>stored</th><th>EMPTY (elided)</th><th>MiB "
+       "(pages + "
        "fallback)</th><th>build s</th><th>mean SSIM</th><th>mean object SSIM</th><th>min SSIM</th>"
        "<th>median ms</th></tr>\n";
   ChartSeries ssim_s, obj_s, mib_s;
@@ -314,19 +326,21 @@ std::string cameras_section(const Report& r) {
   mib_s.name = "MiB stored";
   double best = 0, best_object = 0;
   for (const CameraPoint& p : r.sweep)
-    if (!p.failed) best = std::max(best, p.mean_ssim), best_object = std::max(best_object, p.mean_ssim_object);
+    if (!p.failed)
+      best = std::max(best, p.mean_ssim), best_object = std::max(best_object, p.mean_ssim_object);
   std::string fewest, fewest_object;
   for (const CameraPoint& p : r.sweep) {
     if (p.failed) {
-      h += "<tr>" + td(std::to_string(p.cameras), true) + "<td colspan=\"9\" class=\"failed\">failed: " +
-           xml_escape(p.failure) + "</td></tr>\n";
+      h += "<tr>" + td(std::to_string(p.cameras), true) +
+           "<td colspan=\"9\" class=\"failed\">failed: " + xml_escape(p.failure) + "</td></tr>\n";
       continue;
     }
     const double mib = double(p.bytes) / (1 << 20);
     h += "<tr>" + td(std::to_string(p.cameras), true) + td(std::to_string(p.pages), true) +
-         td(std::to_string(p.stored), true) + td(std::to_string(p.empty), true) + td(fmt(mib, 2), true) +
-         td(fmt(p.build_s, 2), true) + td(fmt(p.mean_ssim, 4), true) + td(fmt(p.mean_ssim_object, 4), true) +
-         td(fmt(p.min_ssim, 4), true) + td(fmt(p.median_ms, 2), true) + "</tr>\n";
+         td(std::to_string(p.stored), true) + td(std::to_string(p.empty), true) +
+         td(fmt(mib, 2), true) + td(fmt(p.build_s, 2), true) + td(fmt(p.mean_ssim, 4), true) +
+         td(fmt(p.mean_ssim_object, 4), true) + td(fmt(p.min_ssim, 4), true) +
+         td(fmt(p.median_ms, 2), true) + "</tr>\n";
     ssim_s.x.push_back(p.cameras), ssim_s.y.push_back(p.mean_ssim);
     obj_s.x.push_back(p.cameras), obj_s.y.push_back(p.mean_ssim_object);
     mib_s.x.push_back(p.cameras), mib_s.y.push_back(mib);
@@ -334,13 +348,15 @@ std::string cameras_section(const Report& r) {
       fewest = std::to_string(p.cameras) + " cameras (" + fmt(mib, 1) + " MiB) reach mean SSIM " +
                fmt(p.mean_ssim, 4) + ", within 0.005 of the best measured (" + fmt(best, 4) + ")";
     if (fewest_object.empty() && p.mean_ssim_object >= best_object - 0.01)
-      fewest_object = std::to_string(p.cameras) + " cameras (" + fmt(mib, 1) + " MiB) reach mean object SSIM " +
-                      fmt(p.mean_ssim_object, 4) + ", within 0.01 of the best (" + fmt(best_object, 4) + ")";
+      fewest_object = std::to_string(p.cameras) + " cameras (" + fmt(mib, 1) +
+                      " MiB) reach mean object SSIM " + fmt(p.mean_ssim_object, 4) +
+                      ", within 0.01 of the best (" + fmt(best_object, 4) + ")";
   }
   h += "</table>\n";
   if (!fewest.empty())
     h += "<p><b>" + xml_escape(fewest) + "; " + xml_escape(fewest_object) +
-         ".</b> (Only the camera counts measured here; the object SSIM is the stricter measure.)</p>\n";
+         ".</b> (Only the camera counts measured here; the object SSIM is the stricter "
+         "measure.)</p>\n";
   Chart c;
   c.title = "SSIM against camera count";
   c.x_label = "cameras";
@@ -369,9 +385,9 @@ std::string key_figures(const Report& r) {
   const Method* full = find(t, "vtk-full");
   std::string h = "<p>";
   if (def) {
-    h += "On the main trace, " + xml_escape(def->label) + " reaches mean SSIM " + fmt(def->mean_ssim, 4) +
-         " (min " + fmt(def->min_ssim, 4) + ") at a mean frame time of " + fmt(def->mean_ms, 2) + " ms (median " +
-         fmt(def->median_ms, 2) + " ms)";
+    h += "On the main trace, " + xml_escape(def->label) + " reaches mean SSIM " +
+         fmt(def->mean_ssim, 4) + " (min " + fmt(def->min_ssim, 4) + ") at a mean frame time of " +
+         fmt(def->mean_ms, 2) + " ms (median " + fmt(def->median_ms, 2) + " ms)";
     if (full) h += " against " + fmt(full->mean_ms, 1) + " ms for VTK full resolution";
     h += ". ";
   }
@@ -388,26 +404,30 @@ void write_report_page(const Report& r, const std::string& dir) {
   b += "<p class=\"note\">" + xml_escape(r.date) + " &middot; commit " + xml_escape(r.commit) +
        " &middot; made in " + fmt(r.run_seconds, 0) + " s</p>\n";
   b += key_figures(r);
-  b += "<p><a href=\"#run\">Run</a> &middot; <a href=\"#stack\">Stack</a> &middot; <a href=\"#speed\">Speed "
+  b += "<p><a href=\"#run\">Run</a> &middot; <a href=\"#stack\">Stack</a> &middot; <a "
+       "href=\"#speed\">Speed "
        "against accuracy</a> &middot; <a href=\"#time\">SSIM over time</a> &middot; <a "
-       "href=\"#stability\">Stability</a> &middot; <a href=\"#cameras\">What the scene needs</a></p>\n";
+       "href=\"#stability\">Stability</a> &middot; <a href=\"#cameras\">What the scene "
+       "needs</a></p>\n";
   b += "<h2 id=\"run\">Run</h2>\n<div class=\"flex\"><div><h3>Machine</h3>" + kv_table(r.machine);
   b += "<h3>Command</h3><p><code>" + xml_escape(r.command_line) + "</code></p>";
-  b += "<p>SSIM: " + xml_escape(r.ssim_variant) + "</p></div><div><h3>Settings</h3>" + kv_table(r.settings) +
-       "</div></div>\n";
+  b += "<p>SSIM: " + xml_escape(r.ssim_variant) + "</p></div><div><h3>Settings</h3>" +
+       kv_table(r.settings) + "</div></div>\n";
   b += stack_section(r);
   if (!r.traces.empty()) b += pareto_section(r, r.traces.front());
   b += "<h2 id=\"time\">SSIM over time</h2>\n";
   for (const TraceResult& t : r.traces)
     if (t.main) {
-      b += "<p class=\"note\">Main trace: " + xml_escape(t.description) +
-           ". Grey bands: rests, where the LFCVR loop's idle time renders the full frame and pages. "
-           "The failure traces' curves are in the stability section.</p>\n";
+      b +=
+          "<p class=\"note\">Main trace: " + xml_escape(t.description) +
+          ". Grey bands: rests, where the LFCVR loop's idle time renders the full frame and pages. "
+          "The failure traces' curves are in the stability section.</p>\n";
       b += over_time_charts(r, t);
     }
   b += stability_section(r, dir);
   b += cameras_section(r);
-  b += "<h2>Files</h2><p class=\"note\">Beside this page: frames.csv (every frame of every method: time, "
+  b += "<h2>Files</h2><p class=\"note\">Beside this page: frames.csv (every frame of every method: "
+       "time, "
        "SSIM, object SSIM, sources, idle pages), summary.json (every figure of this page), images/ "
        "(the worst frames).</p>\n";
   lfc::write_text_file(dir + "/report.html", lfc::io::html_document(r.title, b));

@@ -33,16 +33,16 @@ struct Stability {
 };
 
 struct Method {
-  std::string id;       ///< file-name safe: "lfcvr-probability-32pages"
-  std::string family;   ///< vtk-full, vtk-preview, light-field, lfcvr
-  std::string label;    ///< for the reader: "LFCVR probability, idle 32pages"
-  std::string timing;   ///< what `ms` is
+  std::string id;      ///< file-name safe: "lfcvr-probability-32pages"
+  std::string family;  ///< vtk-full, vtk-preview, light-field, lfcvr
+  std::string label;   ///< for the reader: "LFCVR probability, idle 32pages"
+  std::string timing;  ///< what `ms` is
   bool failed = false;
   std::string failure;  ///< why, with the frame it failed at
   std::vector<FrameScore> frames;
   // Summary (of frames; unset when failed).
   double mean_ssim = 0, mean_ssim_object = 0, min_ssim = 0, median_ms = 0, p95_ms = 0;
-  double mean_ms = 0;  ///< the average frame rate's interval: the Pareto chart's x
+  double mean_ms = 0;              ///< the average frame rate's interval: the Pareto chart's x
   double share[4] = {0, 0, 0, 0};  ///< mean source shares (LFCVR)
   std::uint64_t pages_rendered = 0, pages_uploaded = 0;
   bool has_stability = false;

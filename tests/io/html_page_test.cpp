@@ -30,7 +30,8 @@ TEST(HtmlPage, Base64MatchesRfc4648Vectors) {
 
 TEST(HtmlPage, DataUriEmbedsTheFileAndNamesAMissingOne) {
   const std::string path =
-      (std::filesystem::temp_directory_path() / ("lfc_html_page_" + std::to_string(::getpid()))).string();
+      (std::filesystem::temp_directory_path() / ("lfc_html_page_" + std::to_string(::getpid())))
+          .string();
   std::ofstream(path, std::ios::binary) << "foobar";
   EXPECT_EQ(lfc::io::file_data_uri(path), "data:image/png;base64,Zm9vYmFy");
   std::filesystem::remove(path);

@@ -84,7 +84,8 @@ TEST(SvgChart, StackedAreasAreCumulativeAndBandsAreShaded) {
   // The second area's top edge is at y = 1: the plot's top.
   const std::smatch m = [&] {
     std::smatch r;
-    std::regex_search(svg, r, std::regex("clipPath id=\"[^\"]+\"><rect x=\"[0-9.]+\" y=\"([0-9.]+)\""));
+    std::regex_search(svg, r,
+                      std::regex("clipPath id=\"[^\"]+\"><rect x=\"[0-9.]+\" y=\"([0-9.]+)\""));
     return r;
   }();
   ASSERT_EQ(m.size(), 2u);

@@ -82,9 +82,11 @@ void check_page(const std::string& report) {
   // Nothing to fetch: every src and href is a data: URI or an anchor in the page.
   const std::regex attr("(src|href)=\"([^\"]*)\"");
   int images = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator();
+       ++it) {
     const std::string v = (*it)[2].str();
-    EXPECT_TRUE(v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("#", 0) == 0) << v.substr(0, 80);
+    EXPECT_TRUE(v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("#", 0) == 0)
+        << v.substr(0, 80);
     images += (*it)[1].str() == "src";
   }
   EXPECT_GE(images, 6) << "worst-frame triplets";
@@ -97,8 +99,8 @@ void check_page(const std::string& report) {
     EXPECT_FALSE(m["failed"].get<bool>()) << m.dump();
   }
   for (const char* id : {"vtk-full", "vtk-preview-lod2", "vtk-preview-lod4", "light-field",
-                         "lfcvr-lru-32pages", "lfcvr-probability-32pages", "lfcvr-probability-8pages",
-                         "lfcvr-probability-32pages-8cameras"})
+                         "lfcvr-lru-32pages", "lfcvr-probability-32pages",
+                         "lfcvr-probability-8pages", "lfcvr-probability-32pages-8cameras"})
     EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id;
   EXPECT_EQ(j["camera_sweep"].size(), 2u);
 }
@@ -117,12 +119,15 @@ void check_in_chromium(const std::string& report, const std::string& scratch) {
   std::string dom;
   ASSERT_EQ(shell("chromium" + flags + " --dump-dom " + url, &dom), 0) << dom;
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-images-ok=\"([0-9]+)/([0-9]+)\""))) << dom.substr(0, 2000);
+  ASSERT_TRUE(std::regex_search(dom, m, std::regex("data-images-ok=\"([0-9]+)/([0-9]+)\"")))
+      << dom.substr(0, 2000);
   EXPECT_EQ(m[1].str(), m[2].str()) << "images that did not load";
   EXPECT_GE(std::stoi(m[2].str()), 6);
   const std::string shot = scratch + "/shot.png";
   std::string out;
-  ASSERT_EQ(shell("chromium" + flags + " --window-size=1280,2400 --screenshot=" + shot + " " + url, &out), 0)
+  ASSERT_EQ(
+      shell("chromium" + flags + " --window-size=1280,2400 --screenshot=" + shot + " " + url, &out),
+      0)
       << out;
   const lfc::ImageRGBA8 img = lfc::io::read_png(shot);
   ASSERT_EQ(img.width, 1280);
@@ -145,9 +150,10 @@ void check_against_skimage(const std::string& report) {
     return;
   }
   std::string out;
-  const int rc = shell("/usr/bin/python3 " + std::string(LFC_SOURCE_DIR) +
-                           "/datasets-scripts/ssim_crosscheck.py --report " + report + " --tolerance 1e-4",
-                       &out);
+  const int rc =
+      shell("/usr/bin/python3 " + std::string(LFC_SOURCE_DIR) +
+                "/datasets-scripts/ssim_crosscheck.py --report " + report + " --tolerance 1e-4",
+            &out);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_TRUE(contains(out, " 0 frames without saved images")) << out;
   std::smatch m;
@@ -181,7 +187,8 @@ TEST_F(CliReport, SmallReportOpensInABrowserAndEverySsimAgreesWithScikitImage) {
   EXPECT_TRUE(contains(html, "Comparison of two lfcvr reports"));
   EXPECT_TRUE(contains(html, "lfcvr-probability-32pages"));
   EXPECT_FALSE(contains(html, "class=\"num worse\"")) << "a report against itself differs nowhere";
-  const auto bad = run_lfcvr("report --compare " + report + " " + dir_.string() + " --out " + path("cmp2"));
+  const auto bad =
+      run_lfcvr("report --compare " + report + " " + dir_.string() + " --out " + path("cmp2"));
   EXPECT_NE(bad.status, 0);
   EXPECT_TRUE(contains(bad.output, dir_.string() + "/summary.json")) << bad.output;
   EXPECT_FALSE(fs::exists(path("cmp2")));
@@ -198,7 +205,8 @@ TEST_F(CliReport, BadInputNamesTheFileAndWritesNothing) {
 
   const std::string trace = path("bad_trace.json");
   std::ofstream(trace) << "{\"format\": \"lfcvr-trace\", \"frames\": [ {\"time\": ";
-  r = run_lfcvr("report --stack " + kGolgi + kSmall + " --trace " + trace + " --out " + path("bad2"));
+  r = run_lfcvr("report --stack " + kGolgi + kSmall + " --trace " + trace + " --out " +
+                path("bad2"));
   EXPECT_NE(r.status, 0);
   EXPECT_TRUE(contains(r.output, trace)) << r.output;
   EXPECT_FALSE(fs::exists(path("bad2")));
@@ -212,7 +220,8 @@ TEST_F(CliReport, BadInputNamesTheFileAndWritesNothing) {
 TEST_F(CliReport, CtrlCLeavesNoHalfWrittenReport) {
   const std::string out = path("interrupted");
   // SIGINT 4 s in: past the load and the light-field build, in the middle of the methods.
-  const auto r = run_lfcvr("report --stack " + kGolgi + kSmall + " --out " + out, "timeout --preserve-status -s INT 4");
+  const auto r = run_lfcvr("report --stack " + kGolgi + kSmall + " --out " + out,
+                           "timeout --preserve-status -s INT 4");
   EXPECT_EQ(r.status, 130) << r.output;
   EXPECT_TRUE(contains(r.output, "lfcvr: cancelled")) << r.output;
   EXPECT_FALSE(fs::exists(out));
@@ -224,18 +233,23 @@ TEST_F(CliReport, AMethodFailingMidRunIsReportedAndTheRestMeasured) {
   // A zoom from 3 to 0.15 bounding radii: the last frames' eye is inside the (flat) volume;
   // VTK renders them, the engine refuses them, so the light field and LFCVR fail at frame 8.
   const std::string trace = path("zoom.json");
-  ASSERT_EQ(run_lfcvr("trace generate --kind zoom-in --zoom-factor 20 --frames 10 --out " + trace).status, 0);
+  ASSERT_EQ(
+      run_lfcvr("trace generate --kind zoom-in --zoom-factor 20 --frames 10 --out " + trace).status,
+      0);
   const std::string out = path("failing");
-  const auto r = run_lfcvr("report --stack " + kGolgi +
-                           " --size 128x72 --cameras 32 --camera-sweep 32 --few-cameras 0 --failures none"
-                           " --strategies probability --idle-sweep 8pages -q --trace " + trace + " --out " + out);
+  const auto r =
+      run_lfcvr("report --stack " + kGolgi +
+                " --size 128x72 --cameras 32 --camera-sweep 32 --few-cameras 0 --failures none"
+                " --strategies probability --idle-sweep 8pages -q --trace " +
+                trace + " --out " + out);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(read_text(fs::path(out) / "summary.json"));
   int failed = 0, measured = 0;
   for (const auto& m : j["traces"][0]["methods"]) {
     if (m["failed"].get<bool>()) {
       ++failed;
-      EXPECT_TRUE(contains(m["failure"].get<std::string>(), "at frame 8 of 10: view: the eye")) << m.dump();
+      EXPECT_TRUE(contains(m["failure"].get<std::string>(), "at frame 8 of 10: view: the eye"))
+          << m.dump();
       EXPECT_FALSE(m.contains("mean_ssim")) << "no figure for a failed method";
     } else {
       ++measured;

@@ -115,8 +115,8 @@ void check_chart(const Chart& c) {
   const std::vector<double>* area_x = nullptr;
   for (const ChartSeries& s : c.series) {
     if (s.x.size() != s.y.size())
-      throw Error(who + ", series '" + s.name + "': " + std::to_string(s.x.size()) + " x values but " +
-                  std::to_string(s.y.size()) + " y values");
+      throw Error(who + ", series '" + s.name + "': " + std::to_string(s.x.size()) +
+                  " x values but " + std::to_string(s.y.size()) + " y values");
     if (!s.point_labels.empty() && s.point_labels.size() != s.x.size())
       throw Error(who + ", series '" + s.name + "': " + std::to_string(s.point_labels.size()) +
                   " point labels for " + std::to_string(s.x.size()) + " points");
@@ -127,10 +127,11 @@ void check_chart(const Chart& c) {
     }
   }
   for (const auto* r : {&c.x_range, &c.y_range})
-    if (*r && !(std::isfinite((*r)->first) && std::isfinite((*r)->second) &&
-                (*r)->second > (*r)->first))
+    if (*r &&
+        !(std::isfinite((*r)->first) && std::isfinite((*r)->second) && (*r)->second > (*r)->first))
       throw Error(who + ": a fixed axis range must be finite with max > min");
-  if ((c.log_x && c.x_range && c.x_range->first <= 0) || (c.log_y && c.y_range && c.y_range->first <= 0))
+  if ((c.log_x && c.x_range && c.x_range->first <= 0) ||
+      (c.log_y && c.y_range && c.y_range->first <= 0))
     throw Error(who + ": a fixed range of a log axis must be positive");
 }
 
@@ -144,8 +145,7 @@ std::vector<std::vector<double>> drawn_y(const Chart& c) {
       continue;
     }
     if (stack.empty()) stack.assign(s.y.size(), 0.0);
-    for (std::size_t i = 0; i < s.y.size(); ++i)
-      stack[i] += std::isfinite(s.y[i]) ? s.y[i] : 0.0;
+    for (std::size_t i = 0; i < s.y.size(); ++i) stack[i] += std::isfinite(s.y[i]) ? s.y[i] : 0.0;
     out.push_back(stack);
   }
   return out;
@@ -168,12 +168,23 @@ std::string xml_escape(const std::string& t) {
   out.reserve(t.size());
   for (char ch : t) {
     switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += ch;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -215,7 +226,8 @@ std::string chart_svg(const Chart& c) {
   std::size_t longest = c.band_label.size();
   for (std::size_t i : listed) longest = std::max(longest, c.series[i].name.size());
   const double legend_w = legend ? std::min(0.4 * c.width, 30.0 + 6.5 * double(longest)) : 0.0;
-  Frame f{62.0, c.title.empty() ? 14.0 : 34.0, c.width - 16.0 - legend_w, c.height - 46.0, &ax, &ay};
+  Frame f{62.0, c.title.empty() ? 14.0 : 34.0, c.width - 16.0 - legend_w, c.height - 46.0, &ax,
+          &ay};
 
   std::ostringstream o;
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << c.width << "\" height=\"" << c.height
@@ -286,7 +298,8 @@ std::string chart_svg(const Chart& c) {
           }
         std::ostringstream pts;
         for (std::size_t i = 0; i < s.x.size(); ++i)
-          if (ax.drawable(s.x[i])) pts << num(f.px(ax.unit(s.x[i]))) << ',' << num(f.py(ay.unit(y[i]))) << ' ';
+          if (ax.drawable(s.x[i]))
+            pts << num(f.px(ax.unit(s.x[i]))) << ',' << num(f.py(ay.unit(y[i]))) << ' ';
         for (std::size_t i = s.x.size(); i-- > 0;)
           if (ax.drawable(s.x[i]))
             pts << num(f.px(ax.unit(s.x[i]))) << ','
@@ -368,8 +381,8 @@ std::string chart_svg(const Chart& c) {
     const double x = f.x1 + 12;
     const auto entry = [&](const std::string& colour, const std::string& name, bool box) {
       if (box)
-        o << "<rect x=\"" << num(x) << "\" y=\"" << num(y - 8) << "\" width=\"14\" height=\"10\" fill=\""
-          << xml_escape(colour) << "\"/>\n";
+        o << "<rect x=\"" << num(x) << "\" y=\"" << num(y - 8)
+          << "\" width=\"14\" height=\"10\" fill=\"" << xml_escape(colour) << "\"/>\n";
       else
         o << "<line x1=\"" << num(x) << "\" y1=\"" << num(y - 3) << "\" x2=\"" << num(x + 14)
           << "\" y2=\"" << num(y - 3) << "\" stroke=\"" << xml_escape(colour)
@@ -379,8 +392,9 @@ std::string chart_svg(const Chart& c) {
       y += 17;
     };
     for (std::size_t i : listed)
-      entry(colour_of(c, i), c.series[i].name,
-            c.series[i].style == SeriesStyle::Bars || c.series[i].style == SeriesStyle::StackedArea);
+      entry(
+          colour_of(c, i), c.series[i].name,
+          c.series[i].style == SeriesStyle::Bars || c.series[i].style == SeriesStyle::StackedArea);
     if (has_bands_entry) entry(c.bands.front().color, c.band_label, true);
   }
   o << "</svg>\n";
