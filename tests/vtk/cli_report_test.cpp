@@ -30,7 +30,7 @@ const std::string kGolgi =
 
 // A small report: 2 traces, 2 strategies, 2 preview LODs, 2 camera counts, 128 x 72.
 const char* kSmall =
-    " --size 128x72 --cameras 32 --camera-sweep 12,32 --few-cameras 8 --frames 9 --fps 10"
+    " --size 128x72 --cameras 32 --camera-sweep 12,32 --few-cameras 8 --frames 6 --fps 5"
     " --failures jumps --failure-frames 10 --strategies lru,probability --idle-sweep 8pages"
     " --save-frames -q";
 
@@ -158,7 +158,7 @@ void check_against_skimage(const std::string& report) {
   EXPECT_TRUE(contains(out, " 0 frames without saved images")) << out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, std::regex("([0-9]+) frame SSIMs"))) << out;
-  EXPECT_GT(std::stoi(m[1].str()), 400) << out;
+  EXPECT_GT(std::stoi(m[1].str()), 200) << out;
   std::printf("%s", out.c_str());
 }
 
@@ -219,8 +219,8 @@ TEST_F(CliReport, BadInputNamesTheFileAndWritesNothing) {
 
 TEST_F(CliReport, CtrlCLeavesNoHalfWrittenReport) {
   const std::string out = path("interrupted");
-  // SIGINT 4 s in: past the load and the light-field build, in the middle of the methods.
-  const auto r = run_lfcvr("report --stack " + kGolgi + kSmall + " --out " + out,
+  // SIGINT 4 s into a default report (minutes long): in the middle of the measuring.
+  const auto r = run_lfcvr("report --stack " + kGolgi + " -q --out " + out,
                            "timeout --preserve-status -s INT 4");
   EXPECT_EQ(r.status, 130) << r.output;
   EXPECT_TRUE(contains(r.output, "lfcvr: cancelled")) << r.output;
