@@ -61,6 +61,16 @@ target_link_libraries(lfcvr PRIVATE ${LFCVR_LIBS})
 target_compile_definitions(lfcvr PRIVATE ${LFCVR_DEFS})
 lfc_target_defaults(lfcvr)
 
+# The commit a report names: `git describe` at build time (cmake/LfcGitDescribe.cmake).
+set(LFC_GIT_DESCRIBE_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/lfc_git_describe.h)
+add_custom_target(lfc_git_describe
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${LFC_GIT_DESCRIBE_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/LfcGitDescribe.cmake
+  BYPRODUCTS ${LFC_GIT_DESCRIBE_HEADER}
+  COMMENT "git describe for lfcvr report")
+add_dependencies(lfcvr lfc_git_describe)
+target_include_directories(lfcvr PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
 # The Qt viewer is its own program (lfcvr-view, beside lfcvr): the command line links no Qt.
 if(LFC_WITH_QT)
   add_subdirectory(viewer)
