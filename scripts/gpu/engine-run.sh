@@ -2,17 +2,9 @@
 # ON THE GPU MACHINE (device tool, carry .devkit and .devdata): the engine's GPU tests and
 # the LFCVR loop on the GPU, with the VTK device kit (../shared/device-kit). Prints a short
 # table last; logs and summaries under $OUT. Build the kit here first:
-#   strip copies of build/app/lfcvr and build/tests/cuda/cuda_*_test, then
-#   ../shared/device-kit/make-kit.sh .devkit <them>; tar -C .devkit -cJf .devkit/bin.tar.xz bin
-#   and remove .devkit/bin; golgi copied to .devdata/ (not committed).
+#   bash scripts/gpu/make-kit.sh (it also copies golgi to .devdata/, not committed).
 set -uo pipefail
-cd "$(dirname "$0")/../.."
-OUT=${OUT:-$PWD/out}
-mkdir -p "$OUT"
-# The programs travel compressed (the device tool carries 64 MiB in all).
-[ -f .devkit/bin.tar.xz ] && tar -C .devkit -xJf .devkit/bin.tar.xz
-source .devkit/on-device.sh
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >"$OUT/gpu.txt" 2>&1
+source "$(dirname "$0")/kit-env.sh"
 tests=""
 for t in .devkit/bin/cuda_*_test; do
   n=$(basename "$t")

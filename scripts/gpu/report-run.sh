@@ -1,15 +1,10 @@
 #!/usr/bin/env bash
 # ON THE GPU MACHINE (device tool, carry .devkit): `lfcvr report` of the synthetic
 # 1024x1024x256 stack at 1280x720 with the CUDA backend (docs/report.md, "GPU"). The kit is
-# built here as for scripts/gpu/engine-run.sh (strip build/app/lfcvr, make-kit.sh, tar).
+# built here by scripts/gpu/make-kit.sh.
 # Writes $OUT/report-gpu/ (report.html, frames.csv, summary.json, images/) and its time.
 set -uo pipefail
-cd "$(dirname "$0")/../.."
-OUT=${OUT:-$PWD/out}
-mkdir -p "$OUT"
-[ -f .devkit/bin.tar.xz ] && tar -C .devkit -xJf .devkit/bin.tar.xz
-source .devkit/on-device.sh
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >"$OUT/gpu.txt" 2>&1
+source "$(dirname "$0")/kit-env.sh"
 lfcvr sample --out /tmp/s1024.tif --size 1024x1024x256 >/dev/null || { echo "sample failed"; exit 1; }
 start=$(date +%s)
 timeout 540 lfcvr report --stack /tmp/s1024.tif --size 1280x720 --backend cuda --cache-size 4GB \

@@ -5,12 +5,7 @@
 # stack at 1280x720 — with the engine, then plain VTK full resolution on the same views
 # (--baseline) — at the trace's own pace (60 fps) and as fast as it goes. Table last.
 set -uo pipefail
-cd "$(dirname "$0")/../.."
-OUT=${OUT:-$PWD/out}
-mkdir -p "$OUT"
-[ -f .devkit/bin.tar.xz ] && tar -C .devkit -xJf .devkit/bin.tar.xz
-source .devkit/on-device.sh
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >"$OUT/gpu.txt" 2>&1
+source "$(dirname "$0")/kit-env.sh"
 timeout 240 viewer_viewer_test >"$OUT/viewer_test.log" 2>&1
 echo "viewer_viewer_test rc=$? $(grep -E '^\[  (PASSED|FAILED) |latency' "$OUT/viewer_test.log" | tr '\n' ' ')"
 lfcvr sample --out /tmp/s1024.tif --size 1024x1024x256 >/dev/null 2>&1 || echo "sample 1024 failed"
