@@ -165,6 +165,42 @@ TEST(OffscreenRenderer, VolumeLargerThanAGlTextureIsRendered) {
   EXPECT_GT(lfc::testing::luminance_correlation(a, b), 0.95);
 }
 
+// Two channels shown together (composite): a blob in one channel, red, and a blob in the
+// other, cyan, at opposite ends of the x axis. Seen from -y (x to the right), the left
+// blob is red and the right one cyan (green, no red); MIP keeps the two colours apart too.
+TEST_P(OffscreenRendererTest, CompositeChannelsRenderInTheirOwnColours) {
+  const int n = 32;
+  VolumePtr left = lfc::testing::make_blob(n, glm::dvec3(1.0), glm::dvec3(8, 16, 16), 3.0);
+  VolumePtr right = lfc::testing::make_blob(n, glm::dvec3(1.0), glm::dvec3(23, 16, 16), 3.0);
+  TransferFunction red = default_transfer_function(*left, Preset::Red);
+  TransferFunction green = default_transfer_function(*right, Preset::Cyan);
+  red.window = green.window = {10.0, 900.0};
+  auto scene = std::make_shared<VolumeScene>(std::vector<VolumePtr>{left, right},
+                                             std::vector<TransferFunction>{red, green});
+  ASSERT_EQ(scene->channel_count(), 2);
+  OffscreenRenderer r(scene, GetParam());
+  ViewParams view;
+  view.azimuth_deg = -90.0;  // the eye on the -y side
+  view.elevation_deg = 0.0;
+  for (BlendMode mode : {BlendMode::Composite, BlendMode::MaximumIntensity}) {
+    scene->set_blend_mode(mode);
+    const ImageRGBA8 img = r.render(make_pinhole(view, scene->bounds(), 128, 96));
+    keep(img, tag(std::string("composite_") + to_string(mode)));
+    double red_l = 0, green_l = 0, red_r = 0, green_r = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const std::uint8_t* p = img.at(x, y);
+        (x < img.width / 2 ? red_l : red_r) += p[0];
+        (x < img.width / 2 ? green_l : green_r) += p[1];
+      }
+    SCOPED_TRACE(to_string(mode));
+    EXPECT_GT(red_l, 4.0 * green_l);
+    EXPECT_GT(green_r, 4.0 * red_r);
+    EXPECT_GT(red_l, 1000.0);
+    EXPECT_GT(green_r, 1000.0);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Mappers, OffscreenRendererTest,
                          ::testing::Values(MapperKind::Gpu, MapperKind::Cpu),
                          [](const auto& param_info) {

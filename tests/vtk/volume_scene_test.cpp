@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <vtkColorTransferFunction.h>
+#include <vtkImageData.h>
 #include <vtkDataArray.h>
 #include <vtkPiecewiseFunction.h>
 #include <vtkPointData.h>
@@ -155,6 +156,59 @@ TEST(VolumeScene, DownsampledCopyIsAveragedAndCached) {
   // Voxel 0 of the copy averages x = 0 and 1.
   EXPECT_NEAR(half->GetScalarComponentAsDouble(0, 0, 0, 0), 0.5, 0.51);
   EXPECT_NEAR(half->GetScalarComponentAsDouble(7, 0, 0, 0), 14.5, 0.51);
+}
+
+}  // namespace
+}  // namespace lfc::scene
+
+namespace lfc::scene {
+namespace {
+
+TEST(VolumeScene, ChannelsAreInterleavedWithATransferFunctionEach) {
+  using lfc::testing::make_volume;
+  VolumePtr a = make_volume(4, 3, 2, {1, 1, 1}, [](int x, int, int) { return x; });
+  VolumePtr b = make_volume(4, 3, 2, {1, 1, 1}, [](int, int y, int) { return 10 * y; });
+  TransferFunction ta = default_transfer_function(*a, Preset::Red);
+  TransferFunction tb = default_transfer_function(*b, Preset::Cyan);
+  ta.window = {0.0, 3.0};
+  tb.window = {0.0, 20.0};
+  VolumeScene scene({a, b}, {ta, tb});
+  ASSERT_EQ(scene.channel_count(), 2);
+  vtkImageData* img = scene.image_data();
+  ASSERT_EQ(img->GetNumberOfScalarComponents(), 2);
+  vtkDataArray* s = img->GetPointData()->GetScalars();
+  // Voxel (x, y, z) = x + 4 y + 12 z: component 0 is x, component 1 is 10 y.
+  EXPECT_EQ(s->GetComponent(3 + 4 * 2, 0), 3.0);
+  EXPECT_EQ(s->GetComponent(3 + 4 * 2, 1), 20.0);
+  EXPECT_EQ(scene.transfer_function(1).preset, Preset::Cyan);
+  // Each channel's colour follows its own preset at the top of its window.
+  double rgb[3];
+  scene.property()->GetRGBTransferFunction(0)->GetColor(3.0, rgb);
+  EXPECT_GT(rgb[0], 0.9);
+  EXPECT_LT(rgb[1], 0.1);
+  scene.property()->GetRGBTransferFunction(1)->GetColor(20.0, rgb);
+  EXPECT_LT(rgb[0], 0.1);
+  EXPECT_GT(rgb[2], 0.9);
+  // Changing one channel leaves the other.
+  tb.preset = Preset::Magenta;
+  scene.set_transfer_function(1, tb);
+  EXPECT_EQ(scene.transfer_function(0).preset, Preset::Red);
+  scene.property()->GetRGBTransferFunction(1)->GetColor(20.0, rgb);
+  EXPECT_GT(rgb[0], 0.9);
+  EXPECT_THROW(scene.set_transfer_function(2, ta), lfc::Error);
+  // The preview copy keeps the components.
+  EXPECT_EQ(scene.downsampled(2)->GetNumberOfScalarComponents(), 2);
+}
+
+TEST(VolumeScene, RefusesChannelsThatDoNotFit) {
+  using lfc::testing::make_volume;
+  VolumePtr a = make_volume(4, 4, 4, {1, 1, 1}, [](int, int, int) { return 1; });
+  VolumePtr b = make_volume(4, 4, 5, {1, 1, 1}, [](int, int, int) { return 1; });
+  const TransferFunction t = default_transfer_function(*a);
+  EXPECT_THROW(VolumeScene({a, b}, {t, t}), lfc::Error);
+  EXPECT_THROW(VolumeScene({a, a}, {t}), lfc::Error);
+  EXPECT_THROW(VolumeScene({a, a, a, a, a}, {t, t, t, t, t}), lfc::Error);
+  EXPECT_THROW(VolumeScene(std::vector<VolumePtr>{}, std::vector<TransferFunction>{}), lfc::Error);
 }
 
 }  // namespace

@@ -19,12 +19,20 @@ const char* to_string(Preset preset) {
       return "fire";
     case Preset::Em:
       return "em";
+    case Preset::Red:
+      return "red";
+    case Preset::Blue:
+      return "blue";
+    case Preset::Magenta:
+      return "magenta";
+    case Preset::Cyan:
+      return "cyan";
   }
   return "?";
 }
 
 std::vector<std::string> preset_names() {
-  return {"grey", "green", "fire", "em"};
+  return {"grey", "green", "fire", "em", "red", "blue", "magenta", "cyan"};
 }
 
 Preset parse_preset(const std::string& name) {
@@ -32,7 +40,12 @@ Preset parse_preset(const std::string& name) {
   if (name == "green") return Preset::Green;
   if (name == "fire" || name == "hot") return Preset::Fire;
   if (name == "em") return Preset::Em;
-  throw Error("unknown transfer function preset '" + name + "' (valid: grey, green, fire, em)");
+  if (name == "red") return Preset::Red;
+  if (name == "blue") return Preset::Blue;
+  if (name == "magenta") return Preset::Magenta;
+  if (name == "cyan") return Preset::Cyan;
+  throw Error("unknown transfer function preset '" + name +
+              "' (valid: grey, green, fire, em, red, blue, magenta, cyan)");
 }
 
 std::vector<ColorPoint> preset_colors(Preset preset) {
@@ -48,6 +61,15 @@ std::vector<ColorPoint> preset_colors(Preset preset) {
               {0.33, 0.75, 0.05, 0.0},
               {0.66, 1.0, 0.65, 0.0},
               {1.0, 1.0, 1.0, 0.9}};
+    // Composite channel colours, as Fiji's LUTs: black to the pure colour.
+    case Preset::Red:
+      return {{0.0, 0.0, 0.0, 0.0}, {1.0, 1.0, 0.0, 0.0}};
+    case Preset::Blue:
+      return {{0.0, 0.0, 0.0, 0.0}, {1.0, 0.0, 0.3, 1.0}};
+    case Preset::Magenta:
+      return {{0.0, 0.0, 0.0, 0.0}, {1.0, 1.0, 0.0, 1.0}};
+    case Preset::Cyan:
+      return {{0.0, 0.0, 0.0, 0.0}, {1.0, 0.0, 1.0, 1.0}};
   }
   return {};
 }

@@ -12,9 +12,10 @@
 
 namespace lfc::scene {
 
-enum class Preset { Grey, Green, Fire, Em };
+enum class Preset { Grey, Green, Fire, Em, Red, Blue, Magenta, Cyan };
 
-/// "grey", "green", "fire", "em".
+/// "grey", "green", "fire", "em", and the channel colours of a composite: "red", "blue",
+/// "magenta", "cyan".
 const char* to_string(Preset preset);
 /// Parses a preset name (as to_string writes it; "gray" and "hot" are accepted too).
 /// Throws lfc::Error listing the valid names.

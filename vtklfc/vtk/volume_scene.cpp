@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include <vtkColorTransferFunction.h>
 #include <vtkCommand.h>
@@ -106,22 +107,71 @@ VolumeScene::VolumeScene(VolumePtr volume)
     : VolumeScene(volume, volume ? default_transfer_function(*volume) : TransferFunction{}) {}
 
 VolumeScene::VolumeScene(VolumePtr volume, const TransferFunction& tf)
-    : volume_(std::move(volume)), property_(vtkSmartPointer<vtkVolumeProperty>::New()) {
-  LFC_CHECK_MSG(volume_ != nullptr, "VolumeScene: no volume");
-  image_ = wrap_volume(volume_);
+    : VolumeScene(std::vector<VolumePtr>{std::move(volume)}, std::vector<TransferFunction>{tf}) {}
+
+namespace {
+
+// The channels' voxels interleaved (voxel i's components together), as VTK's multi-
+// component arrays hold them.
+vtkSmartPointer<vtkImageData> interleave(const std::vector<VolumePtr>& channels) {
+  const VolumeGrid& g = channels[0]->grid();
+  const VoxelType type = channels[0]->type();
+  const std::size_t b = voxel_bytes(type);
+  const std::size_t n = std::size_t(g.voxel_count()), c = channels.size();
+  vtkSmartPointer<vtkDataArray> array =
+      vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(vtk_type_of(type)));
+  array->SetNumberOfComponents(int(c));
+  array->SetNumberOfTuples(vtkIdType(n));
+  array->SetName("voxels");
+  auto* dst = static_cast<unsigned char*>(array->GetVoidPointer(0));
+  for (std::size_t k = 0; k < c; ++k) {
+    const auto* src = static_cast<const unsigned char*>(channels[k]->data());
+    for (std::size_t i = 0; i < n; ++i) std::memcpy(dst + (i * c + k) * b, src + i * b, b);
+  }
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(int(g.nx), int(g.ny), int(g.nz));
+  image->SetSpacing(g.spacing.x, g.spacing.y, g.spacing.z);
+  image->SetOrigin(0.0, 0.0, 0.0);
+  image->GetPointData()->SetScalars(array);
+  return image;
+}
+
+}  // namespace
+
+VolumeScene::VolumeScene(const std::vector<VolumePtr>& channels,
+                         const std::vector<TransferFunction>& tfs)
+    : property_(vtkSmartPointer<vtkVolumeProperty>::New()) {
+  LFC_CHECK_MSG(!channels.empty() && channels[0] != nullptr, "VolumeScene: no volume");
+  LFC_CHECK_MSG(channels.size() <= std::size_t(kMaxChannels),
+                "VolumeScene: " << channels.size() << " channels, at most " << kMaxChannels);
+  LFC_CHECK_MSG(tfs.size() == channels.size(),
+                "VolumeScene: " << tfs.size() << " transfer functions for " << channels.size()
+                                << " channels");
+  volume_ = channels[0];
+  const VolumeGrid& g = volume_->grid();
+  for (const VolumePtr& v : channels) {
+    LFC_CHECK_MSG(v != nullptr, "VolumeScene: no volume");
+    LFC_CHECK_MSG(v->grid().nx == g.nx && v->grid().ny == g.ny && v->grid().nz == g.nz &&
+                      v->type() == volume_->type(),
+                  "VolumeScene: channels of different shapes or voxel types");
+  }
+  image_ = channels.size() == 1 ? wrap_volume(volume_) : interleave(channels);
   property_->SetInterpolationTypeToLinear();
   property_->ShadeOff();
   property_->IndependentComponentsOn();
-  set_transfer_function(tf);
+  tfs_.resize(channels.size());
+  for (std::size_t k = 0; k < channels.size(); ++k) set_transfer_function(int(k), tfs[k]);
 }
 
-void VolumeScene::set_transfer_function(const TransferFunction& tf) {
+void VolumeScene::set_transfer_function(int channel, const TransferFunction& tf) {
+  LFC_CHECK_MSG(channel >= 0 && channel < channel_count(),
+                "transfer function of channel " << channel << " of " << channel_count());
   LFC_CHECK_MSG(tf.window.hi > tf.window.lo,
                 "transfer function window [" << tf.window.lo << ", " << tf.window.hi << "]");
   LFC_CHECK_MSG(tf.opacity_start >= 0.0 && tf.opacity_start < 1.0 && tf.opacity_max >= 0.0 &&
                     tf.opacity_gamma > 0.0,
                 "transfer function opacity parameters");
-  tf_ = tf;
+  tfs_[std::size_t(channel)] = tf;
   const double lo = tf.window.lo, span = tf.window.hi - tf.window.lo;
   const bool invert = tf.preset == Preset::Em;
   // Window position t -> voxel value; the Em preset reads the window backwards.
@@ -142,11 +192,11 @@ void VolumeScene::set_transfer_function(const TransferFunction& tf) {
   }
   opacity->ClampingOn();
 
-  property_->SetColor(color);
-  property_->SetScalarOpacity(opacity);
+  property_->SetColor(channel, color);
+  property_->SetScalarOpacity(channel, opacity);
   double unit = tf.opacity_unit_distance;
   if (!(unit > 0.0)) unit = std::max(2.0 * bounds().radius() / 100.0, 1e-12);
-  property_->SetScalarOpacityUnitDistance(unit);
+  property_->SetScalarOpacityUnitDistance(channel, unit);
 }
 
 vtkImageData* VolumeScene::downsampled(int factor) {

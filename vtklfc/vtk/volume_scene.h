@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <vtkImageData.h>
 #include <vtkSmartPointer.h>
@@ -41,6 +42,15 @@ class VolumeScene {
   /// Wraps `volume` with `tf` (default: default_transfer_function(*volume)).
   explicit VolumeScene(VolumePtr volume);
   VolumeScene(VolumePtr volume, const TransferFunction& tf);
+  /// Channels shown together (Fiji's composite): 1 to 4 volumes of one grid and voxel type,
+  /// each with its transfer function (VTK's independent components, blended per sample).
+  /// More than one channel is interleaved into one copy (VTK needs the components
+  /// together); the first channel stays as volume() for its grid and statistics.
+  VolumeScene(const std::vector<VolumePtr>& channels, const std::vector<TransferFunction>& tfs);
+
+  /// Largest number of channels a scene shows together (VTK's independent components).
+  static constexpr int kMaxChannels = 4;
+  int channel_count() const { return int(tfs_.size()); }
 
   const Volume& volume() const { return *volume_; }
   const VolumePtr& volume_ptr() const { return volume_; }
@@ -53,9 +63,13 @@ class VolumeScene {
   /// image_data(). Built on first use and cached.
   vtkImageData* downsampled(int factor);
 
-  const TransferFunction& transfer_function() const { return tf_; }
-  /// Rebuilds the colour and opacity functions; renderers pick the change up next frame.
-  void set_transfer_function(const TransferFunction& tf);
+  /// The first channel's transfer function.
+  const TransferFunction& transfer_function() const { return tfs_[0]; }
+  const TransferFunction& transfer_function(int channel) const { return tfs_.at(std::size_t(channel)); }
+  /// Rebuilds the colour and opacity functions (of the first channel, or of `channel`);
+  /// renderers pick the change up next frame.
+  void set_transfer_function(const TransferFunction& tf) { set_transfer_function(0, tf); }
+  void set_transfer_function(int channel, const TransferFunction& tf);
   /// Shared by every renderer of this scene.
   vtkVolumeProperty* property() const { return property_; }
 
@@ -67,7 +81,7 @@ class VolumeScene {
   VolumePtr volume_;
   vtkSmartPointer<vtkImageData> image_;
   std::map<int, vtkSmartPointer<vtkImageData>> downsampled_;
-  TransferFunction tf_;
+  std::vector<TransferFunction> tfs_;  // one per channel
   vtkSmartPointer<vtkVolumeProperty> property_;
   BlendMode blend_ = BlendMode::Composite;
 };
