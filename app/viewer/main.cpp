@@ -69,6 +69,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--channel", o.load.channel, "hyperstack channel")->check(CLI::NonNegativeNumber);
   app.add_option("--time", o.load.time, "hyperstack time point")->check(CLI::NonNegativeNumber);
+  app.add_flag("--composite", o.load.composite,
+               "show the channels together (up to 4: red, green, blue, grey), as Fiji's composite");
   lfcvr::add_spacing_option(&app, spacing);
   app.add_option("--idle-slice", o.idle_slice_ms, "longest idle call, ms (keeps the window responsive)")
       ->check(CLI::Range(1.0, 1000.0))

@@ -42,7 +42,7 @@ std::string StackLoader::error() const {
   return error_;
 }
 
-void StackLoader::set_stage(const char* s) {
+void StackLoader::set_stage(const std::string& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   stage_ = s;
 }
@@ -70,17 +70,31 @@ void StackLoader::run() {
     };
     set_stage("reading the stack's metadata");
     out->info = lfc::io::probe_stack(request_.path, opt);
-    set_stage("reading slices");
-    lfc::VolumePtr volume = lfc::io::read_stack(request_.path, opt);
-    if (cancel_) throw lfc::Cancelled();
-    set_stage("histogram");
-    out->value_range = lfc::scene::percentile_window(*volume, 0.0, 100.0);
-    lfc::scene::TransferFunction tf = lfc::scene::default_transfer_function(
-        *volume, lfc::scene::parse_preset(request_.preset));
-    if (request_.transfer_function) tf = *request_.transfer_function;
+    const int channels =
+        request_.composite
+            ? int(std::min<std::int64_t>(out->info.channels, lfc::scene::VolumeScene::kMaxChannels))
+            : 1;
+    static const lfc::scene::Preset kComposite[] = {lfc::scene::Preset::Red, lfc::scene::Preset::Green,
+                                                    lfc::scene::Preset::Blue, lfc::scene::Preset::Grey};
+    std::vector<lfc::VolumePtr> volumes;
+    std::vector<lfc::scene::TransferFunction> tfs;
+    for (int c = 0; c < channels; ++c) {
+      set_stage(channels > 1 ? "reading slices (channel " + std::to_string(c + 1) + " of " +
+                                   std::to_string(channels) + ")"
+                             : std::string("reading slices"));
+      if (channels > 1) opt.channel = c;
+      volumes.push_back(lfc::io::read_stack(request_.path, opt));
+      if (cancel_) throw lfc::Cancelled();
+      set_stage("histogram");
+      out->value_ranges.push_back(lfc::scene::percentile_window(*volumes.back(), 0.0, 100.0));
+      tfs.push_back(lfc::scene::default_transfer_function(
+          *volumes.back(), channels > 1 ? kComposite[c] : lfc::scene::parse_preset(request_.preset)));
+    }
+    if (request_.transfer_function && channels == 1) tfs[0] = *request_.transfer_function;
     if (cancel_) throw lfc::Cancelled();
     set_stage("preview copy");
-    out->scene = std::make_shared<lfc::scene::VolumeScene>(volume, tf);
+    out->scene = std::make_shared<lfc::scene::VolumeScene>(volumes, tfs);
+    volumes.clear();  // the scene holds the first channel and the interleaved copy
     // The preview's averaged copy is computed here, not on the first preview frame.
     out->scene->downsampled(lfc::scene::RenderQuality::preview(2.0).volume_downsample);
     out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -27,6 +28,9 @@ struct LoadRequest {
   std::int64_t time = 0;
   std::optional<glm::dvec3> spacing;  ///< micron per voxel replacing the file's
   std::string preset = "green";
+  /// Every channel (up to VolumeScene::kMaxChannels) shown together, each in its own colour
+  /// (red, green, blue, grey as Fiji's composite); `channel` is then the one the controls edit.
+  bool composite = false;
   /// Keep this transfer function (a reload for another channel keeps the user's window
   /// only when the value range allows it); empty: the default from the histogram.
   std::optional<lfc::scene::TransferFunction> transfer_function;
@@ -36,7 +40,8 @@ struct LoadedStack {
   LoadRequest request;
   lfc::io::StackInfo info;  ///< the whole stack (channels, time points, calibration)
   std::shared_ptr<lfc::scene::VolumeScene> scene;
-  lfc::scene::Window value_range;  ///< darkest and brightest voxel (window sliders)
+  /// Per channel of the scene: darkest and brightest voxel (window sliders).
+  std::vector<lfc::scene::Window> value_ranges;
   double seconds = 0.0;
 };
 
@@ -62,7 +67,7 @@ class StackLoader {
 
  private:
   void run();
-  void set_stage(const char* s);
+  void set_stage(const std::string& s);
 
   LoadRequest request_;
   std::atomic<bool> cancel_{false}, finished_{false}, cancelled_{false};

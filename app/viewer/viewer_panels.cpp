@@ -1,6 +1,7 @@
 // The viewer's controls: stack selection (channel, time point, voxel spacing), how voxels
 // look (preset, window, blend mode), the light-field view (focus, aperture) and the cache
 // (strategy, upload budget).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -45,7 +46,17 @@ QWidget* ViewerWindow::build_controls() {
   channel_ = new QSpinBox;
   time_ = new QSpinBox;
   sf->addRow("Channel", channel_);
+  composite_ = new QCheckBox("Composite: channels together (up to 4)");
+  sf->addRow(composite_);
   sf->addRow("Time point", time_);
+  // In a composite the channel chooser picks the channel the appearance controls edit;
+  // otherwise the channel to load (applied with the button below).
+  connect(channel_, QOverload<int>::of(&QSpinBox::valueChanged), this, [this] {
+    if (!syncing_ && stack_ && stack_->request.composite) sync_appearance_to_channel();
+  });
+  connect(composite_, &QCheckBox::toggled, this, [this] {
+    if (!syncing_) reload_with_selection();
+  });
   auto* spacing_row = new QHBoxLayout;
   for (auto*& s : spacing_) {
     s = new QDoubleSpinBox;
@@ -134,32 +145,53 @@ void ViewerWindow::sync_controls_to_stack() {
   time_->setRange(0, int(std::max<std::int64_t>(0, info.frames - 1)));
   time_->setValue(int(stack_->request.time));
   for (int a = 0; a < 3; ++a) spacing_[a]->setValue(g.spacing[a]);
-  const lfc::scene::TransferFunction& tf = stack_->scene->transfer_function();
-  preset_->setCurrentText(lfc::scene::to_string(tf.preset));
+  composite_->setChecked(stack_->request.composite);
+  composite_->setEnabled(info.channels > 1 || stack_->request.composite);
+  if (stack_->request.composite) channel_->setRange(0, stack_->scene->channel_count() - 1);
   blend_->setCurrentText(lfc::scene::to_string(stack_->scene->blend_mode()));
-  const double lo = stack_->value_range.lo, span = stack_->value_range.hi - lo;
+  focus_->setValue(int(std::lround(100 * view_.focus)));
+  aperture_->setValue(int(std::lround(20 * view_.aperture)));
+  syncing_ = false;
+  sync_appearance_to_channel();
+}
+
+int ViewerWindow::active_channel() const {
+  if (!stack_ || !stack_->request.composite) return 0;
+  return std::clamp(channel_->value(), 0, stack_->scene->channel_count() - 1);
+}
+
+void ViewerWindow::sync_appearance_to_channel() {
+  if (!stack_) return;
+  syncing_ = true;
+  const int c = active_channel();
+  const lfc::scene::TransferFunction& tf = stack_->scene->transfer_function(c);
+  const lfc::scene::Window range = stack_->value_ranges.at(std::size_t(c));
+  preset_->setCurrentText(lfc::scene::to_string(tf.preset));
+  const double lo = range.lo, span = range.hi - lo;
   auto pos = [&](double v) { return span > 0 ? int(std::lround(kSliderSteps * (v - lo) / span)) : 0; };
   window_lo_->setValue(pos(tf.window.lo));
   window_hi_->setValue(pos(tf.window.hi));
-  std::snprintf(buf, sizeof buf, "window %.4g .. %.4g (voxels %.4g .. %.4g)", tf.window.lo,
-                tf.window.hi, stack_->value_range.lo, stack_->value_range.hi);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%swindow %.4g .. %.4g (voxels %.4g .. %.4g)",
+                stack_->request.composite ? ("channel " + std::to_string(c) + ": ").c_str() : "",
+                tf.window.lo, tf.window.hi, range.lo, range.hi);
   window_label_->setText(buf);
-  focus_->setValue(int(std::lround(100 * view_.focus)));
-  aperture_->setValue(int(std::lround(20 * view_.aperture)));
   syncing_ = false;
 }
 
 void ViewerWindow::apply_transfer_function() {
   if (!session_ || !stack_) return;
-  lfc::scene::TransferFunction tf = stack_->scene->transfer_function();
+  const int c = active_channel();
+  lfc::scene::TransferFunction tf = stack_->scene->transfer_function(c);
   try {
     tf.preset = lfc::scene::parse_preset(preset_->currentText().toStdString());
-    const double lo = stack_->value_range.lo, span = stack_->value_range.hi - lo;
+    const lfc::scene::Window range = stack_->value_ranges.at(std::size_t(c));
+    const double lo = range.lo, span = range.hi - lo;
     double wlo = lo + span * window_lo_->value() / kSliderSteps;
     double whi = lo + span * window_hi_->value() / kSliderSteps;
     if (!(whi > wlo)) whi = wlo + std::max(1e-6, 1e-3 * span);
     tf.window = {wlo, whi};
-    stack_->scene->set_transfer_function(tf);
+    stack_->scene->set_transfer_function(c, tf);
     session_->invalidate_pages();
     char buf[160];
     std::snprintf(buf, sizeof buf,
@@ -205,7 +237,8 @@ void ViewerWindow::apply_strategy() {
 void ViewerWindow::reload_with_selection() {
   if (!stack_) return;
   LoadRequest r = stack_->request;
-  r.channel = channel_->value();
+  r.composite = composite_->isChecked();
+  r.channel = r.composite ? 0 : channel_->value();
   r.time = time_->value();
   r.spacing = glm::dvec3(spacing_[0]->value(), spacing_[1]->value(), spacing_[2]->value());
   r.preset = preset_->currentText().toStdString();

@@ -145,6 +145,9 @@ class ViewerWindow : public QMainWindow {
   void apply_strategy();
   void reload_with_selection();
   void on_focus_aperture();
+  /// The channel the appearance controls edit: the chosen one in a composite, else 0.
+  int active_channel() const;
+  void sync_appearance_to_channel();
 
   ViewerOptions options_;
   FrameWidget* frame_ = nullptr;
@@ -159,6 +162,7 @@ class ViewerWindow : public QMainWindow {
   // Controls.
   QLabel* stack_label_ = nullptr;
   QSpinBox* channel_ = nullptr;
+  QCheckBox* composite_ = nullptr;
   QSpinBox* time_ = nullptr;
   QComboBox* preset_ = nullptr;
   QComboBox* blend_ = nullptr;

@@ -27,6 +27,8 @@
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/zstack_sample.h"
 
+#include <tiffio.h>
+
 namespace fs = std::filesystem;
 using lfcvr::viewer::LoadRequest;
 using lfcvr::viewer::ViewerOptions;
@@ -157,6 +159,64 @@ TEST_F(Viewer, OpensEveryStackOfTheSharedData) {
     EXPECT_NE(w.windowTitle().toStdString().find(fs::path(s).filename().string()), std::string::npos);
     EXPECT_GT(lit_fraction(w.displayed()), 0.001) << s << ": the resting frame is black";
   }
+}
+
+// An ImageJ hyperstack of two channels (planes in ImageJ's channel-fastest order): channel
+// 0 a blob on the left, channel 1 a blob on the right.
+void write_two_channel_stack(const std::string& path, int n) {
+  TIFF* t = TIFFOpen(path.c_str(), "w");
+  ASSERT_NE(t, nullptr);
+  const std::string desc = "ImageJ=1.53t\nimages=" + std::to_string(2 * n) +
+                           "\nchannels=2\nslices=" + std::to_string(n) +
+                           "\nhyperstack=true\nmode=composite\n";
+  std::vector<std::uint16_t> row(std::size_t(n) * 1);
+  for (int z = 0; z < n; ++z)
+    for (int c = 0; c < 2; ++c) {
+      TIFFSetField(t, TIFFTAG_IMAGEWIDTH, n);
+      TIFFSetField(t, TIFFTAG_IMAGELENGTH, n);
+      TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 16);
+      TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+      TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+      TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+      TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, n);
+      if (z == 0 && c == 0) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, desc.c_str());
+      const double cx = c == 0 ? 0.3 * n : 0.7 * n, h = 0.5 * n;
+      for (int y = 0; y < n; ++y) {
+        for (int x = 0; x < n; ++x) {
+          const double r2 = (x - cx) * (x - cx) + (y - h) * (y - h) + (z - h) * (z - h);
+          row[std::size_t(x)] = std::uint16_t(r2 < 0.04 * n * n ? 3000.0 * (1.0 - r2 / (0.04 * n * n)) : 0.0);
+        }
+        TIFFWriteScanline(t, row.data(), std::uint32_t(y), 0);
+      }
+      TIFFWriteDirectory(t);
+    }
+  TIFFClose(t);
+}
+
+TEST_F(Viewer, ShowsTheChannelsOfAHyperstackTogether) {
+  const std::string stack = path("two_channels.tif");
+  write_two_channel_stack(stack, 48);
+  ViewerWindow w(test_options());
+  w.show();
+  LoadRequest r;
+  r.path = stack;
+  r.composite = true;
+  w.open_stack(r);
+  ASSERT_TRUE(wait_for([&] { return !w.loading(); }, 60.0));
+  ASSERT_TRUE(w.ready()) << w.last_error();
+  EXPECT_EQ(w.session()->scene().channel_count(), 2);
+  ASSERT_TRUE(wait_for([&] {
+    return w.session()->engine().full_frame_valid_for(w.view()) && w.frames_shown() >= 2;
+  }, 60.0));
+  // Red (channel 0) and green (channel 1) both show, in different pixels.
+  std::size_t red = 0, green = 0;
+  const lfc::ImageRGBA8& img = w.displayed();
+  for (std::size_t i = 0; i < img.pixels.size(); i += 4) {
+    if (img.pixels[i] > 40 && img.pixels[i + 1] < img.pixels[i] / 2) ++red;
+    if (img.pixels[i + 1] > 40 && img.pixels[i] < img.pixels[i + 1] / 2) ++green;
+  }
+  EXPECT_GT(red, 50u);
+  EXPECT_GT(green, 50u);
 }
 
 TEST_F(Viewer, MouseDragChangesTheViewAndTheFrame) {
