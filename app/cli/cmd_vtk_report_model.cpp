@@ -5,17 +5,12 @@
 
 #include "app/cli/report_model.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/stats.h"
 
 namespace lfcvr::report {
 
 namespace {
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t rank = std::size_t(std::ceil(q * double(v.size())));
-  return v[std::min(v.size(), std::max<std::size_t>(rank, 1)) - 1];
-}
 
 // Below the preview when more than this under its SSIM (the project's 0.01 convention).
 constexpr double kBelowPreview = 0.01;
@@ -76,10 +71,10 @@ void summarize(TraceResult& t, const std::string& preview_id) {
     m.mean_ssim = s / n;
     m.mean_ssim_object = so / n;
     for (double& v : m.share) v /= n;
-    m.median_ms = percentile(ms, 0.5);
+    m.median_ms = lfc::percentile(ms, 0.5);
     m.mean_ms = 0;
     for (double v : ms) m.mean_ms += v / n;
-    m.p95_ms = percentile(ms, 0.95);
+    m.p95_ms = lfc::percentile(ms, 0.95);
     if (m.family != "vtk-full") {
       m.has_stability = true;
       m.stability = stability_of(m, m.id == preview_id ? nullptr : preview, t.fps, false);

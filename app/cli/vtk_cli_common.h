@@ -26,6 +26,7 @@
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/view_check.h"
+#include "vtklfc/core/stats.h"
 #include "vtklfc/core/view.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/page_renderer.h"
@@ -324,9 +325,6 @@ class ServableViews {
   int views_ = 0;
 };
 
-inline double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using lfc::median;  // the upper median (vtklfc/core/stats.h)
 
 }  // namespace lfcvr::vtkcli

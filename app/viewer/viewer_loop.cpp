@@ -18,20 +18,11 @@
 #include "vtklfc/core/compositor/compositor_cpu.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/stats.h"
 #include "vtklfc/engine/session.h"
 #include "vtklfc/io/image_io.h"
 
 namespace lfcvr::viewer {
-
-namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
 
 void ViewerWindow::wake() {
   if (tick_timer_.interval() != 0) tick_timer_.setInterval(0);
@@ -312,7 +303,7 @@ void ViewerWindow::finish_replay() {
   fig.seconds = std::chrono::duration<double>(Clock::now() - play_t0_).count();
   const char* what = playing_baseline_ ? "VTK full resolution" : "lfcvr engine";
   std::printf("replay %-20s %zu frames in %.2f s: %.1f fps (median frame %.2f ms)\n", what,
-              fig.frames, fig.seconds, fig.fps(), median(fig.frame_ms));
+              fig.frames, fig.seconds, fig.fps(), lfc::median(fig.frame_ms));
   std::fflush(stdout);
   if (!playing_baseline_ && options_.baseline) {
     playing_baseline_ = true;

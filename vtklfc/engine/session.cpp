@@ -9,6 +9,7 @@
 #include "vtklfc/core/compositor/compositor_cpu.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/metrics/ssim.h"
+#include "vtklfc/core/stats.h"
 
 namespace lfc::engine {
 
@@ -27,12 +28,6 @@ bool ends_with(const std::string& s, const std::string& t) {
   return s.size() >= t.size() && s.compare(s.size() - t.size(), t.size(), t) == 0;
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t rank = std::size_t(std::ceil(q * double(v.size())));
-  return v[std::min(v.size(), std::max<std::size_t>(rank, 1)) - 1];
-}
 
 }  // namespace
 
@@ -227,14 +222,14 @@ SessionSummary summarize(const SessionResult& r) {
     s.min_ssim = 0.0;
     s.min_object_ssim = 0.0;
   }
-  s.median_frame_ms = percentile(ms, 0.5);
-  s.median_cache_ms = percentile(cache, 0.5);
-  s.median_light_field_ms = percentile(lf, 0.5);
-  s.median_compose_ms = percentile(compose, 0.5);
-  s.median_preview_ms = percentile(preview, 0.5);
+  s.median_frame_ms = lfc::percentile(ms, 0.5);
+  s.median_cache_ms = lfc::percentile(cache, 0.5);
+  s.median_light_field_ms = lfc::percentile(lf, 0.5);
+  s.median_compose_ms = lfc::percentile(compose, 0.5);
+  s.median_preview_ms = lfc::percentile(preview, 0.5);
   s.preview_frames = preview.size();
-  s.median_reference_ms = percentile(reference, 0.5);
-  s.p95_frame_ms = percentile(ms, 0.95);
+  s.median_reference_ms = lfc::percentile(reference, 0.5);
+  s.p95_frame_ms = lfc::percentile(ms, 0.95);
   s.max_frame_ms = ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end());
   return s;
 }
