@@ -58,6 +58,7 @@ struct SessionArgs {
   std::string preview = "auto";
   double lod = 2.0;
   int threads = 0;
+  int rest_rings = lfc::engine::EngineSettings{}.rest_rings;
   bool images = false;
   int images_every = 0;
   bool no_score = false;
@@ -284,6 +285,7 @@ void run_session_command(SessionArgs& a) {
   es.preview = le::parse_preview_mode(a.preview);
   es.preview_lod = a.lod;
   es.threads = a.threads;
+  es.rest_rings = a.rest_rings;
   le::SessionSettings ss;
   ss.idle = le::IdleBudget::parse(a.idle);
   ss.model_texels_per_ms = a.render_rate;
@@ -420,6 +422,11 @@ void add_session_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lod", a->lod, "preview level of detail (1 to 16)")
       ->check(CLI::Range(1.0, 16.0))
+      ->capture_default_str();
+  cmd->add_option("--rest-rings", a->rest_rings,
+                  "at rest, after the strategy's pages: rings of views around the resting view "
+                  "whose pages are rendered too (0: none)")
+      ->check(CLI::Range(0, 360))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU light-field threads (0: all)")
       ->check(CLI::Range(0, 1024));
