@@ -1,0 +1,82 @@
+// `lfcvr view`: the command line runs the viewer program beside it with the arguments as
+// given, and a scripted viewer run replays a trace and writes its screenshots; without a
+// display it says so in one line instead of aborting.
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/cli_run.h"
+#include "vtklfc/core/trace/trace_json.h"
+#include "vtklfc/io/zstack_sample.h"
+
+namespace fs = std::filesystem;
+using lfc::testing::contains;
+using lfc::testing::run_lfcvr;
+
+namespace {
+
+class CliView : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("lfcvr_cli_view_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(CliView, PassesItsArgumentsToTheViewer) {
+  const auto r = run_lfcvr("view --help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "--play")) << r.output;
+  EXPECT_TRUE(contains(r.output, "--composite")) << r.output;
+}
+
+TEST_F(CliView, WithoutADisplayItSaysSoInOneLine) {
+  const auto r = run_lfcvr("view " + path("none.tif"), "DISPLAY=");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_TRUE(contains(r.output, "no display")) << r.output;
+  const auto bad = run_lfcvr("view " + path("none.tif"), "DISPLAY=:9999");
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_TRUE(contains(bad.output, "cannot open the X display ':9999'")) << bad.output;
+}
+
+TEST_F(CliView, ReplaysATraceAndWritesItsScreenshots) {
+  const std::string stack = path("s.tif");
+  lfc::io::SampleOptions s;
+  s.nx = s.ny = 64;
+  s.nz = 16;
+  lfc::io::write_sample_stack(stack, s);
+  lfc::Trace t;
+  t.name = "three";
+  t.frame_rate = 25.0;
+  for (int i = 0; i < 3; ++i) {
+    lfc::TraceFrame f;
+    f.time_s = i / 25.0;
+    f.view.azimuth_deg = 30.0 + 5.0 * i;
+    t.frames.push_back(f);
+  }
+  lfc::write_trace(path("t.json"), t);
+  const auto r = run_lfcvr("view " + stack + " --size 160x90 --cameras 16 --backend cpu --play " +
+                           path("t.json") + " --play-rate 0 --baseline --quit --no-dialogs" +
+                           " --screenshot " + path("f.png") + " --window-shot " + path("w.png") +
+                           " --record " + path("rec.json"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "replay lfcvr engine         3 frames")) << r.output;
+  EXPECT_TRUE(contains(r.output, "replay VTK full resolution  3 frames")) << r.output;
+  EXPECT_GT(fs::file_size(path("f.png")), 200u);
+  EXPECT_GT(fs::file_size(path("w.png")), 1000u);
+  const lfc::Trace rec = lfc::read_trace(path("rec.json"));
+  EXPECT_GE(rec.frames.size(), 3u);  // what was shown, replay included
+  // A bad stack: one error line naming it, a non-zero exit.
+  const auto bad = run_lfcvr("view " + path("missing.tif") + " --quit --no-dialogs");
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_TRUE(contains(bad.output, "missing.tif")) << bad.output;
+}
+
+}  // namespace
