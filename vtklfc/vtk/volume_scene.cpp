@@ -38,6 +38,16 @@ int vtk_type_of(VoxelType type) {
   throw Error("volume has an unknown voxel type");
 }
 
+/// An image of `grid`'s shape and spacing, origin 0, over `array` (its voxels).
+vtkSmartPointer<vtkImageData> image_over(const VolumeGrid& g, vtkDataArray* array) {
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(int(g.nx), int(g.ny), int(g.nz));
+  image->SetSpacing(g.spacing.x, g.spacing.y, g.spacing.z);
+  image->SetOrigin(0.0, 0.0, 0.0);
+  image->GetPointData()->SetScalars(array);
+  return image;
+}
+
 /// Observer whose only job is to own a reference to the volume: it lives in the
 /// array's observer list and is released when the array is destroyed, after the array
 /// has stopped using the (borrowed, save = 1) buffer.
@@ -69,12 +79,7 @@ vtkSmartPointer<vtkImageData> wrap_volume(const VolumePtr& volume) {
   keep->volume = volume;
   array->AddObserver(vtkCommand::DeleteEvent, keep);
 
-  auto image = vtkSmartPointer<vtkImageData>::New();
-  image->SetDimensions(int(g.nx), int(g.ny), int(g.nz));
-  image->SetSpacing(g.spacing.x, g.spacing.y, g.spacing.z);
-  image->SetOrigin(0.0, 0.0, 0.0);
-  image->GetPointData()->SetScalars(array);
-  return image;
+  return image_over(g, array);
 }
 
 glm::ivec3 downsample_factors(const VolumeGrid& grid, int factor) {
@@ -128,12 +133,7 @@ vtkSmartPointer<vtkImageData> interleave(const std::vector<VolumePtr>& channels)
     const auto* src = static_cast<const unsigned char*>(channels[k]->data());
     for (std::size_t i = 0; i < n; ++i) std::memcpy(dst + (i * c + k) * b, src + i * b, b);
   }
-  auto image = vtkSmartPointer<vtkImageData>::New();
-  image->SetDimensions(int(g.nx), int(g.ny), int(g.nz));
-  image->SetSpacing(g.spacing.x, g.spacing.y, g.spacing.z);
-  image->SetOrigin(0.0, 0.0, 0.0);
-  image->GetPointData()->SetScalars(array);
-  return image;
+  return image_over(g, array);
 }
 
 }  // namespace
