@@ -4,6 +4,7 @@
 # Built with LFC_BUILD_BENCHMARKS; the tests that use these light fields as fixtures link it.
 add_library(lfc_bench
   bench_light_field.cpp
+  spec_items.cpp
   strategy_bench.cpp
   synthetic_light_field.cpp
 )

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "bench/cache/spec_items.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 
@@ -14,16 +15,6 @@ namespace lfc {
 namespace {
 
 constexpr std::uint32_t kPatterns = 16;
-
-std::uint64_t parse_uint(const std::string& key, const std::string& value,
-                         const std::string& text) {
-  char* end = nullptr;
-  const unsigned long long v = std::strtoull(value.c_str(), &end, 10);
-  if (value.empty() || *end != '\0' || value[0] == '-' || v > (1ull << 30))
-    throw Error("benchmark light field '" + text + "': " + key +
-                " must be a whole number (at most 2^30), got '" + value + "'");
-  return v;
-}
 
 std::uint32_t median_width(const LightField& lf) {
   std::vector<std::uint32_t> w;
@@ -50,34 +41,25 @@ BenchLightFieldSpec BenchLightFieldSpec::parse(const std::string& text) {
   if (!matched)
     throw Error("benchmark light field '" + text +
                 "': expected spherical:cameras=N,width=W,page=P or two-plane:...");
-  std::istringstream in(rest);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) continue;
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos)
-      throw Error("benchmark light field '" + text + "': '" + item + "' is not key=value");
-    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+  const SpecItems items{"benchmark light field", text};
+  items.for_each(rest, [&](const std::string& key, const std::string& value) {
     if (key == "cameras" || key == "N") {
-      s.cameras = std::uint32_t(parse_uint(key, value, text));
+      s.cameras = std::uint32_t(items.whole(key, value));
     } else if (key == "width" || key == "W") {
-      s.width = std::uint32_t(parse_uint(key, value, text));
+      s.width = std::uint32_t(items.whole(key, value));
     } else if (key == "page" || key == "P") {
-      s.page_size = std::uint32_t(parse_uint(key, value, text));
+      s.page_size = std::uint32_t(items.whole(key, value));
     } else if (key == "tile") {
-      s.tile_size = std::uint32_t(parse_uint(key, value, text));
+      s.tile_size = std::uint32_t(items.whole(key, value));
     } else if (key == "viewport") {
       const std::size_t x = value.find('x');
-      if (x == std::string::npos)
-        throw Error("benchmark light field '" + text + "': viewport must be WxH, got '" + value +
-                    "'");
-      s.viewport_width = int(parse_uint(key, value.substr(0, x), text));
-      s.viewport_height = int(parse_uint(key, value.substr(x + 1), text));
+      if (x == std::string::npos) items.fail("viewport must be WxH, got '" + value + "'");
+      s.viewport_width = int(items.whole(key, value.substr(0, x)));
+      s.viewport_height = int(items.whole(key, value.substr(x + 1)));
     } else {
-      throw Error("benchmark light field '" + text + "': unknown key '" + key +
-                  "' (cameras, width, page, viewport, tile)");
+      items.fail("unknown key '" + key + "' (cameras, width, page, viewport, tile)");
     }
-  }
+  });
   const auto bad = [&](const std::string& why) {
     return Error("benchmark light field '" + text + "': " + why);
   };

@@ -8,6 +8,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "bench/cache/spec_items.h"
 #include "vtklfc/core/error.h"
 
 namespace lfc {
@@ -16,24 +17,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::uint64_t parse_uint(const std::string& key, const std::string& value,
-                         const std::string& text) {
-  char* end = nullptr;
-  const unsigned long long v = std::strtoull(value.c_str(), &end, 10);
-  if (value.empty() || *end != '\0' || value[0] == '-')
-    throw Error("synthetic light field '" + text + "': " + key + " must be a whole number, got '" +
-                value + "'");
-  return v;
-}
-
-double parse_double(const std::string& key, const std::string& value, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0' || !std::isfinite(v))
-    throw Error("synthetic light field '" + text + "': " + key + " must be a number, got '" +
-                value + "'");
-  return v;
-}
 
 }  // namespace
 
@@ -45,28 +28,21 @@ SyntheticSphereSpec SyntheticSphereSpec::parse(const std::string& text) {
     throw Error("synthetic light field '" + text + "': expected model:cameras=N,width=W,page=P");
   rest = rest.substr(prefix.size());
   if (!rest.empty() && (rest[0] == ':' || rest[0] == ',')) rest = rest.substr(1);
-  std::istringstream in(rest);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) continue;
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos)
-      throw Error("synthetic light field '" + text + "': '" + item + "' is not key=value");
-    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+  const SpecItems items{"synthetic light field", text};
+  items.for_each(rest, [&](const std::string& key, const std::string& value) {
     if (key == "cameras" || key == "N")
-      s.cameras = std::uint32_t(std::min<std::uint64_t>(parse_uint(key, value, text), 1u << 30));
+      s.cameras = std::uint32_t(items.whole(key, value));
     else if (key == "width" || key == "W")
-      s.width = std::uint32_t(std::min<std::uint64_t>(parse_uint(key, value, text), 1u << 30));
+      s.width = std::uint32_t(items.whole(key, value));
     else if (key == "page" || key == "P")
-      s.page_size = std::uint32_t(std::min<std::uint64_t>(parse_uint(key, value, text), 1u << 30));
+      s.page_size = std::uint32_t(items.whole(key, value));
     else if (key == "radius")
-      s.sphere_radius = parse_double(key, value, text);
+      s.sphere_radius = items.number(key, value);
     else if (key == "empty")
-      s.empty_margin = parse_double(key, value, text);
+      s.empty_margin = items.number(key, value);
     else
-      throw Error("synthetic light field '" + text + "': unknown key '" + key +
-                  "' (cameras, width, page, radius, empty)");
-  }
+      items.fail("unknown key '" + key + "' (cameras, width, page, radius, empty)");
+  });
   if (s.cameras < 1) throw Error("synthetic light field '" + text + "': needs at least one camera");
   if (s.page_size < 1 || s.page_size > 4096)
     throw Error("synthetic light field '" + text + "': page size must be 1..4096");

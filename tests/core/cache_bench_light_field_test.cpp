@@ -29,8 +29,15 @@ TEST(CacheBenchLightField, SpecParsing) {
   EXPECT_EQ(BenchLightFieldSpec::parse("spherical").cameras, 1000u);
   for (const char* bad :
        {"", "model:cameras=3", "sphericalx", "spherical:cameras=0", "spherical:width=8,page=16",
-        "spherical:viewport=640", "spherical:viewport=0x5", "spherical:tile=0", "spherical:hue=1"})
+        "spherical:viewport=640", "spherical:viewport=0x5", "spherical:tile=0", "spherical:hue=1",
+        "spherical:cameras", "spherical:cameras=-3", "spherical:cameras=2000000000"})
     EXPECT_THROW(BenchLightFieldSpec::parse(bad), Error) << bad;
+  try {
+    BenchLightFieldSpec::parse("spherical:cameras");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "benchmark light field 'spherical:cameras': 'cameras' is not key=value");
+  }
 }
 
 TEST(CacheBenchLightField, GeometryMatchesTheSpec) {

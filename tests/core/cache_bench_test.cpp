@@ -159,8 +159,15 @@ TEST(CacheSyntheticLightField, SpecParsingAndModel) {
   for (const char* bad :
        {"", "planar:cameras=3", "model:cameras=0", "model:page=0", "model:width=10,page=64",
         "model:cameras=x", "model:colour=red", "model:radius=0.5",
-        "model:cameras=100000,width=65536,page=1", "spherical:cameras=10"})
+        "model:cameras=100000,width=65536,page=1", "spherical:cameras=10", "model:radius",
+        "model:radius=inf", "model:empty=x"})
     EXPECT_THROW(SyntheticSphereSpec::parse(bad), Error) << bad;
+  try {
+    SyntheticSphereSpec::parse("model:radius=big");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "synthetic light field 'model:radius=big': radius must be a number, got 'big'");
+  }
 
   const SyntheticSphereLightField lf = small_sphere();
   std::vector<PageIndex> a, b;
