@@ -10,6 +10,7 @@
 #include <QKeyEvent>
 #include <QLabel>
 #include <QPixmap>
+#include <QProgressBar>
 #include <QSlider>
 
 #include "app/viewer/frame_widget.h"
@@ -180,7 +181,30 @@ void ViewerWindow::show_frame(bool moving) {
 
 QString ViewerWindow::hud_text() const { return hud_->text(); }
 
+void ViewerWindow::update_fallback_progress() {
+  // The fallback light field builds at idle time, image by image: its progress in the
+  // status bar until it is complete (the loader's own progress has the bar while it runs).
+  if (!session_ || loader_) return;
+  const lfc::FallbackLightField& fb = session_->engine().fallback();
+  if (fb.complete()) {
+    if (fallback_progress_shown_) {
+      progress_->setVisible(false);
+      progress_->setFormat("%p%");
+      fallback_progress_shown_ = false;
+    }
+    return;
+  }
+  std::uint32_t filled = 0;
+  for (std::uint32_t k = 0; k < fb.camera_count(); ++k) filled += fb.filled(k) ? 1 : 0;
+  progress_->setFormat("fallback %v / %m");
+  progress_->setRange(0, int(fb.camera_count()));
+  progress_->setValue(int(filled));
+  progress_->setVisible(true);
+  fallback_progress_shown_ = true;
+}
+
 void ViewerWindow::update_hud() {
+  update_fallback_progress();
   if (!session_ || !hud_->isVisible()) return;
   lfc::engine::Engine& e = session_->engine();
   const double t = now_s();

@@ -196,6 +196,9 @@ void ViewerWindow::open_stack(const LoadRequest& request) {
   last_error_.clear();
   loader_ = std::make_unique<StackLoader>(request);
   say("opening " + request.path);
+  progress_->setFormat("%p%");
+  progress_->setRange(0, 1000);
+  fallback_progress_shown_ = false;
   progress_->setValue(0);
   progress_->setVisible(true);
   cancel_->setVisible(true);

@@ -136,6 +136,7 @@ class ViewerWindow : public QMainWindow {
   void reset_view();
   void snap_to_axis(int axis, bool negative);
   void update_hud();
+  void update_fallback_progress();
   void wake();
   // viewer_panels.cpp
   QWidget* build_controls();
@@ -194,6 +195,7 @@ class ViewerWindow : public QMainWindow {
   std::deque<std::pair<double, std::uint64_t>> recent_pages_;  // (time s, pages rendered)
   std::string last_error_, status_;
   bool quit_pending_ = false;
+  bool fallback_progress_shown_ = false;
   int exit_code_ = 0;
 
   // Record and replay.
