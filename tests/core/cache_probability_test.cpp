@@ -8,6 +8,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <thread>
 #include <set>
 
 #include "tests/core/cache_test_support.h"
@@ -256,19 +257,22 @@ TEST(CacheProbability, RejectsBadSettings) {
 }
 
 /// A page query whose batches (the forecast's page tests) wait until released.
+// Page tests from any thread but the test's own (the forecast worker's) wait until open():
+// the forecast is late for certain, however the threads are scheduled. (Gating only the
+// batch call let the worker, which tests one view at a time, finish first on a loaded
+// machine: seen once in a parallel ctest, reproduced beside other tests.)
 class GatedQuery : public ViewPageQuery {
  public:
-  explicit GatedQuery(const ViewPageQuery& q) : q_(q) {}
+  explicit GatedQuery(const ViewPageQuery& q) : q_(q), owner_(std::this_thread::get_id()) {}
   const PageLayout& layout() const override { return q_.layout(); }
   void pages_for_view(const ViewParams& v, std::vector<PageIndex>& out) const override {
+    wait_unless_owner();
     q_.pages_for_view(v, out);
   }
   void pages_for_views(const ViewParams* v, std::size_t n,
                        std::vector<PageIndex>* outs) const override {
-    std::unique_lock<std::mutex> lock(m_);
-    cv_.wait(lock, [&] { return open_; });
-    lock.unlock();
-    ViewPageQuery::pages_for_views(v, n, outs);
+    wait_unless_owner();
+    for (std::size_t i = 0; i < n; ++i) q_.pages_for_view(v[i], outs[i]);
   }
   void open() {
     std::lock_guard<std::mutex> lock(m_);
@@ -277,7 +281,14 @@ class GatedQuery : public ViewPageQuery {
   }
 
  private:
+  void wait_unless_owner() const {
+    if (std::this_thread::get_id() == owner_) return;
+    std::unique_lock<std::mutex> lock(m_);
+    cv_.wait(lock, [&] { return open_; });
+  }
+
   const ViewPageQuery& q_;
+  const std::thread::id owner_;
   mutable std::mutex m_;
   mutable std::condition_variable cv_;
   bool open_ = false;
