@@ -9,6 +9,7 @@
 #include <QSurfaceFormat>
 #include <QVTKOpenGLNativeWidget.h>
 
+#include "app/cli/size_option.h"
 #include "app/cli/spacing_option.h"
 #include "app/viewer/viewer_window.h"
 #include "vtklfc/core/cache/strategy.h"
@@ -19,21 +20,6 @@
 // Last: Xlib defines macros (None, Always) that the headers above use as names.
 #include <X11/Xlib.h>
 
-namespace {
-
-bool parse_size(const std::string& s, int& w, int& h) {
-  char x = 0, extra = 0;
-  long long a = 0, b = 0;
-  if (std::sscanf(s.c_str(), "%lld%c%lld%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X'))
-    return false;
-  if (a < 16 || b < 16 || a > lfc::scene::kMaxRenderSize || b > lfc::scene::kMaxRenderSize)
-    return false;
-  w = int(a);
-  h = int(b);
-  return true;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   lfcvr::viewer::ViewerOptions o;
@@ -43,10 +29,7 @@ int main(int argc, char** argv) {
   app.add_option("stack", o.load.path, "multi-page TIFF or folder of slices to open");
   app.add_option("--size", size, "render resolution WxH (the light field is chosen for it)")
       ->capture_default_str()
-      ->check(CLI::Validator([](std::string& s) -> std::string {
-        int w, h;
-        return parse_size(s, w, h) ? "" : "expected WxH, each 16 to 8192, got '" + s + "'";
-      }, "WxH"));
+      ->check(lfcvr::vtkcli::size_validator(16));
   app.add_option("--cameras,-n", o.session.cameras, "light-field cameras")
       ->check(CLI::Range(3u, 100000u))
       ->capture_default_str();
@@ -99,7 +82,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  parse_size(size, o.session.width, o.session.height);
+  lfcvr::vtkcli::parse_size(size, o.session.width, o.session.height);
   o.hud = !no_hud;
   try {
     if (!spacing.empty()) o.load.spacing = lfc::io::parse_spacing(spacing);

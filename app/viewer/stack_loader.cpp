@@ -86,7 +86,8 @@ void StackLoader::run() {
       volumes.push_back(lfc::io::read_stack(request_.path, opt));
       if (cancel_) throw lfc::Cancelled();
       set_stage("histogram");
-      out->value_ranges.push_back(lfc::scene::percentile_window(*volumes.back(), 0.0, 100.0));
+      const lfc::Volume::Range range = volumes.back()->value_range();  // cached by the volume
+      out->value_ranges.push_back({range.min, range.max});
       tfs.push_back(lfc::scene::default_transfer_function(
           *volumes.back(), channels > 1 ? kComposite[c] : lfc::scene::parse_preset(request_.preset)));
     }

@@ -181,12 +181,12 @@ void ViewerWindow::show_frame(bool moving) {
 
 QString ViewerWindow::hud_text() const { return hud_->text(); }
 
-void ViewerWindow::update_fallback_progress() {
+void ViewerWindow::update_fallback_progress(std::uint32_t filled) {
   // The fallback light field builds at idle time, image by image: its progress in the
   // status bar until it is complete (the loader's own progress has the bar while it runs).
-  if (!session_ || loader_) return;
+  if (loader_) return;
   const lfc::FallbackLightField& fb = session_->engine().fallback();
-  if (fb.complete()) {
+  if (filled == fb.camera_count()) {
     if (fallback_progress_shown_) {
       progress_->setVisible(false);
       progress_->setFormat("%p%");
@@ -194,8 +194,6 @@ void ViewerWindow::update_fallback_progress() {
     }
     return;
   }
-  std::uint32_t filled = 0;
-  for (std::uint32_t k = 0; k < fb.camera_count(); ++k) filled += fb.filled(k) ? 1 : 0;
   progress_->setFormat("fallback %v / %m");
   progress_->setRange(0, int(fb.camera_count()));
   progress_->setValue(int(filled));
@@ -204,9 +202,13 @@ void ViewerWindow::update_fallback_progress() {
 }
 
 void ViewerWindow::update_hud() {
-  update_fallback_progress();
-  if (!session_ || !hud_->isVisible()) return;
+  if (!session_) return;
   lfc::engine::Engine& e = session_->engine();
+  const lfc::FallbackLightField& fb = e.fallback();
+  std::uint32_t filled = 0;
+  for (std::uint32_t k = 0; k < fb.camera_count(); ++k) filled += fb.filled(k) ? 1 : 0;
+  update_fallback_progress(filled);
+  if (!hud_->isVisible()) return;
   const double t = now_s();
   double fps = 0.0, frame_ms = 0.0;
   if (recent_frames_.size() >= 2) {
@@ -218,9 +220,6 @@ void ViewerWindow::update_hud() {
   std::uint64_t pages = 0;
   for (const auto& p : recent_pages_) pages += p.second;
   const lfc::PageCache& cache = e.cache();
-  const lfc::FallbackLightField& fb = e.fallback();
-  std::uint32_t filled = 0;
-  for (std::uint32_t k = 0; k < fb.camera_count(); ++k) filled += fb.filled(k) ? 1 : 0;
   const lfc::engine::FrameResult& fr = e.last_frame();
   char buf[1024];
   const std::string origin = session_->beyond_light_field(view_).empty()

@@ -190,6 +190,13 @@ void ViewerWindow::fail(const std::string& message) {
   if (options_.dialogs) QMessageBox::critical(this, "lfcvr", QString::fromStdString(message));
 }
 
+void ViewerWindow::load_failure(const std::string& message) {
+  fail(message);
+  exit_code_ = 1;
+  Q_EMIT load_failed(QString::fromStdString(message));
+  finish_if_quitting();
+}
+
 void ViewerWindow::open_stack(const LoadRequest& request) {
   if (playing_) finish_replay();
   loader_.reset();  // a load in progress is cancelled and joined
@@ -224,10 +231,7 @@ void ViewerWindow::poll_loader() {
     return;
   }
   if (!done->result()) {
-    fail(done->error());
-    exit_code_ = 1;
-    Q_EMIT load_failed(QString::fromStdString(done->error()));
-    finish_if_quitting();
+    load_failure(done->error());
     return;
   }
   install_stack(done->result());
@@ -240,10 +244,7 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   try {
     session = std::make_unique<ViewerSession>(stack->scene, options_.session, home);
   } catch (const std::exception& e) {
-    fail(stack->request.path + ": " + e.what());
-    exit_code_ = 1;
-    Q_EMIT load_failed(QString::fromStdString(last_error_));
-    finish_if_quitting();
+    load_failure(stack->request.path + ": " + e.what());
     return;
   }
   session_.reset();

@@ -119,6 +119,9 @@ class ViewerWindow : public QMainWindow {
   void poll_loader();
   void install_stack(std::shared_ptr<LoadedStack> stack);
   void fail(const std::string& message);
+  /// A stack that could not be opened: the message, exit code 1, the signal, and quit
+  /// when scripted.
+  void load_failure(const std::string& message);
   void say(const std::string& message);
   void add_recent(const QString& path);
   void refresh_recent_menu();
@@ -136,7 +139,7 @@ class ViewerWindow : public QMainWindow {
   void reset_view();
   void snap_to_axis(int axis, bool negative);
   void update_hud();
-  void update_fallback_progress();
+  void update_fallback_progress(std::uint32_t filled);
   void wake();
   // viewer_panels.cpp
   QWidget* build_controls();
