@@ -12,6 +12,7 @@
 #include <glm/vec4.hpp>
 
 #include "vtklfc/core/image.h"
+#include "vtklfc/core/lightfield/depth_field.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_store.h"
 
@@ -21,6 +22,11 @@ namespace lfc::testing {
 struct Scene {
   virtual ~Scene() = default;
   virtual glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const = 0;
+  /// Ray parameter of the visible surface along the ray (opaque scenes), false: none.
+  virtual bool hit(const glm::dvec3& o, const glm::dvec3& d, double& t) const {
+    (void)o, (void)d, (void)t;
+    return false;
+  }
 };
 
 /// A textured disc in the plane z = centre.z (through the volume centre): smooth colour
@@ -37,13 +43,15 @@ struct DiscScene : Scene {
     return {r, g, b, 1.0};
   }
   glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
-    if (std::abs(d.z) < 1e-12) return glm::dvec4(0.0);
-    const double t = (centre.z - o.z) / d.z;
-    if (t <= 0.0) return glm::dvec4(0.0);
+    double t;
+    return hit(o, d, t) ? colour_at(o + t * d) : glm::dvec4(0.0);
+  }
+  bool hit(const glm::dvec3& o, const glm::dvec3& d, double& t) const override {
+    if (std::abs(d.z) < 1e-12) return false;
+    t = (centre.z - o.z) / d.z;
+    if (t <= 0.0) return false;
     const glm::dvec3 x = o + t * d;
-    const double rr = glm::length(glm::dvec3(x.x - centre.x, x.y - centre.y, 0.0));
-    if (rr > radius) return glm::dvec4(0.0);
-    return colour_at(x);
+    return glm::length(glm::dvec3(x.x - centre.x, x.y - centre.y, 0.0)) <= radius;
   }
 };
 
@@ -55,22 +63,38 @@ struct SpheresScene : Scene {
     glm::dvec3 colour;
   };
   std::vector<Ball> balls;
-  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
-    double best = 1e300;
-    glm::dvec4 out(0.0);
-    for (const Ball& b : balls) {
+  /// A texture on the balls (period in world units; 0: plain Lambert shading).
+  double stripes = 0.0;
+  int nearest(const glm::dvec3& o, const glm::dvec3& d, double& best) const {
+    best = 1e300;
+    int which = -1;
+    for (std::size_t i = 0; i < balls.size(); ++i) {
+      const Ball& b = balls[i];
       const glm::dvec3 m = b.c - o;
       const double bb = glm::dot(m, d), disc = bb * bb - (glm::dot(m, m) - b.r * b.r);
       if (disc < 0.0) continue;
       const double t = bb - std::sqrt(disc);
       if (t <= 0.0 || t >= best) continue;
       best = t;
-      const glm::dvec3 n = glm::normalize(o + t * d - b.c);
-      const double shade =
-          0.35 + 0.65 * std::max(0.0, glm::dot(n, glm::normalize(glm::dvec3(0.3, -0.5, 0.8))));
-      out = glm::dvec4(b.colour * shade, 1.0);
+      which = int(i);
     }
-    return out;
+    return which;
+  }
+  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
+    double t;
+    const int i = nearest(o, d, t);
+    if (i < 0) return glm::dvec4(0.0);
+    const Ball& b = balls[std::size_t(i)];
+    const glm::dvec3 x = o + t * d;
+    const glm::dvec3 n = glm::normalize(x - b.c);
+    double shade =
+        0.35 + 0.65 * std::max(0.0, glm::dot(n, glm::normalize(glm::dvec3(0.3, -0.5, 0.8))));
+    if (stripes > 0.0)
+      shade *= 0.6 + 0.4 * std::sin(2.0 * 3.14159265358979 * (x.x + 0.7 * x.y + 0.4 * x.z) / stripes);
+    return glm::dvec4(b.colour * shade, 1.0);
+  }
+  bool hit(const glm::dvec3& o, const glm::dvec3& d, double& t) const override {
+    return nearest(o, d, t) >= 0;
   }
 };
 
@@ -109,6 +133,31 @@ inline void render_all(RenderedLightField& r, const Scene& scene) {
     r.store.put_camera_image(k, r.images.back());
     r.fallback.set_image(k, render_camera(r.lf.fallback_camera(k), scene));
   }
+}
+
+/// Camera k's depth layer at `factor` from an opaque scene's surfaces (texels that miss
+/// every surface hold the volume centre's depth), into `field`; sets the light field's
+/// depth ranges from the field when it is complete.
+inline void render_depth_layers(LightField& lf, const Scene& scene, DepthField& field) {
+  const std::uint32_t f = field.factor();
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const LFCamera& cam = lf.camera(k);
+    const glm::dvec3 u(cam.centre), n(cam.normal);
+    const double centre_depth = glm::dot(lf.bounds().center() - u, n);
+    std::vector<float> depth(std::size_t(field.width(k)) * field.height(k));
+    for (std::uint32_t y = 0; y < field.height(k); ++y)
+      for (std::uint32_t x = 0; x < field.width(k); ++x) {
+        const glm::dvec3 s(cam.unproject(float((x + 0.5) * f), float((y + 0.5) * f)));
+        const glm::dvec3 d = glm::normalize(s - u);
+        double t;
+        depth[std::size_t(y) * field.width(k) + x] =
+            float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
+      }
+    field.set_image(k, depth.data());
+  }
+  std::vector<float> near(lf.camera_count()), far(lf.camera_count());
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) field.range(k, near[k], far[k]);
+  lf.set_depth_ranges(near, far);
 }
 
 /// A cube volume grid of n^3 unit voxels.

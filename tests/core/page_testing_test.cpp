@@ -58,7 +58,8 @@ enum class Views {
 
 /// Every page ray sampling reads is among the tested pages; collects the tightness.
 void check_conservative(const LightField& lf, std::uint32_t tile, int views, std::uint32_t seed,
-                        Views kind, bool top_down, Tightness& stats) {
+                        Views kind, bool top_down, Tightness& stats,
+                        const DepthView& depth = {}) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   PageTester tester;
@@ -90,7 +91,7 @@ void check_conservative(const LightField& lf, std::uint32_t tile, int views, std
     // Ray sampling always runs on T = 16 lists; page testing may use another T.
     TileCandidates render_tiles;
     build_tile_candidates(lf, p, 16, render_tiles);
-    pages_read_exact(lf, p, render_tiles, read);
+    pages_read_exact(lf, p, render_tiles, read, depth);
     tester.run(lf, p, tile, tested);
     ASSERT_TRUE(std::is_sorted(tested.begin(), tested.end()));
     ASSERT_TRUE(std::adjacent_find(tested.begin(), tested.end()) == tested.end());
@@ -158,6 +159,52 @@ TEST(PageTesting, IsConservativeOnZoomedViews) {
     p.print("two-plane, top-down zoomed", tile);
     EXPECT_GT(s.nonempty, s.views / 2);
     EXPECT_GT(p.nonempty, p.views / 4);
+  }
+}
+
+/// Depth layers of noise: every texel a random depth across the box's depth range in the
+/// camera (far more varied than any real layer, so samples land anywhere in the slab).
+DepthField noise_depth(LightField& lf, std::uint32_t factor, std::uint32_t seed) {
+  DepthField field(lf, factor);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uni(0.f, 1.f);
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const LFCamera& c = lf.camera(k);
+    const double mid = glm::dot(lf.bounds().center() - glm::dvec3(c.centre), glm::dvec3(c.normal));
+    const double r = lf.bounding_radius();
+    std::vector<float> d(std::size_t(field.width(k)) * field.height(k));
+    for (float& x : d) x = float(mid - r + 2.0 * r * uni(rng));
+    field.set_image(k, d.data());
+  }
+  std::vector<float> near(lf.camera_count()), far(lf.camera_count());
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) field.range(k, near[k], far[k]);
+  lf.set_depth_ranges(near, far);
+  return field;
+}
+
+// Depth-aware sampling takes a candidate's sample where the ray meets that camera's depth
+// layer; page testing covers the slab between its depth range's ends beside the focal
+// footprint. Noise layers send samples anywhere in the slab.
+TEST(PageTesting, IsConservativeWithDepthLayers) {
+  for (const Parameterization kind : {Parameterization::Spherical, Parameterization::TwoPlane}) {
+    LightField lf = kind == Parameterization::Spherical ? make_lf(kind, 60, 0.9, 8)
+                                                        : make_lf(kind, 25, 0.7, 8);
+    const LightField plain = lf;
+    const DepthField depth = noise_depth(lf, 2, 7);
+    const bool top = kind == Parameterization::TwoPlane;
+    for (const std::uint32_t tile : {16u, 64u}) {
+      Tightness any, real, zoom, without;
+      check_conservative(lf, tile, 200, 900 + tile, Views::Any, top, any, depth.view());
+      check_conservative(lf, tile, 150, 950 + tile, Views::Realistic, top, real, depth.view());
+      check_conservative(lf, tile, 150, 980 + tile, Views::Zoom, top, zoom, depth.view());
+      check_conservative(plain, tile, 150, 950 + tile, Views::Realistic, top, without);
+      any.print("depth layers, any view", tile);
+      real.print("depth layers, realistic", tile);
+      zoom.print("depth layers, zoomed", tile);
+      std::printf("  pages tested per realistic view: %.1f with depth layers, %.1f without\n",
+                  real.tested / std::max(1, real.views), without.tested / std::max(1, without.views));
+      EXPECT_GT(real.nonempty, real.views / 2);
+    }
   }
 }
 

@@ -2,6 +2,8 @@
 target_sources(lfc_core PRIVATE
   camera_index.cpp
   camera_layout.cpp
+  depth_field.cpp
+  depth_render.cpp
   light_field.cpp
   light_field_page_query.cpp
   page_layout.cpp

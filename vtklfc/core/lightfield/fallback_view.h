@@ -1,11 +1,13 @@
 // The fallback light field as per-pixel code sees it: one dense low-resolution image per
 // camera (same cameras, texel * factor), always complete and resident. Ray sampling reads
-// it wherever a full-resolution page is not resident.
+// it wherever a full-resolution page is not resident. Beside it lie the cameras' depth
+// layers (depth_field.h), as complete and resident.
 #pragma once
 
 #include <cstdint>
 
 #include "vtklfc/core/host_device.h"
+#include "vtklfc/core/lightfield/depth_field.h"
 
 namespace lfc {
 
@@ -21,6 +23,9 @@ struct FallbackView {
   const std::uint8_t* texels = nullptr;  ///< premultiplied RGBA8, row-major per image
   const FallbackImageInfo* images = nullptr;
   std::uint32_t factor = 1;  ///< full-resolution texels per fallback texel, per axis
+  /// The cameras' depth layers, resident beside the fallback (none: every sample on the
+  /// focal plane); independent of `texels`.
+  DepthView depth;
 
   LFC_HOST_DEVICE bool available() const { return texels != nullptr; }
   LFC_HOST_DEVICE const std::uint8_t* texel(std::uint32_t camera, std::uint32_t x,

@@ -27,6 +27,13 @@ struct LFCamera {
   float texel = 1.f;                 ///< texel size on S_k, world units
   std::uint32_t width = 0;           ///< texels
   std::uint32_t height = 0;          ///< texels
+  /// Depth range of the camera's depth layer (depth_field.h): ray sampling may take this
+  /// camera's samples anywhere on the rendering ray between these depths instead of on
+  /// the focal plane, and page testing covers both. depth_far == 0: no depth layer.
+  float depth_near = 0.f;
+  float depth_far = 0.f;
+
+  LFC_HOST_DEVICE bool has_depth() const { return depth_far > 0.f; }
 
   /// Distance from the centre to S_k along the normal (> 0).
   LFC_HOST_DEVICE float plane_distance() const { return glm::dot(origin - centre, normal); }

@@ -113,6 +113,25 @@ LightField::LightField(Parameterization kind, const SurfaceU& surface, const Box
   }
 }
 
+void LightField::set_depth_ranges(const std::vector<float>& near, const std::vector<float>& far) {
+  LFC_CHECK_MSG(near.size() == cameras_.size() && far.size() == cameras_.size(),
+                "depth ranges of " << near.size() << " / " << far.size() << " cameras for "
+                                   << cameras_.size());
+  for (std::size_t k = 0; k < cameras_.size(); ++k) {
+    LFC_CHECK_MSG(far[k] == 0.f || (std::isfinite(near[k]) && std::isfinite(far[k]) &&
+                                    near[k] > 0.f && far[k] >= near[k]),
+                  "camera " << k << ": depth range [" << near[k] << ", " << far[k] << "]");
+    cameras_[k].depth_near = far[k] == 0.f ? 0.f : near[k];
+    cameras_[k].depth_far = far[k];
+  }
+}
+
+bool LightField::has_depth() const {
+  for (const LFCamera& c : cameras_)
+    if (c.has_depth()) return true;
+  return false;
+}
+
 std::uint32_t LightField::fallback_width(std::uint32_t k) const {
   return (cameras_[k].width + fallback_factor_ - 1) / fallback_factor_;
 }

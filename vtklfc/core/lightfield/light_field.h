@@ -80,6 +80,11 @@ class LightField {
   /// Camera k at fallback resolution (for the page renderer).
   LFCamera fallback_camera(std::uint32_t k) const;
 
+  /// Sets each camera's depth range (LFCamera::depth_near/far; far 0: none), as the
+  /// depth layers found them. Throws lfc::Error on a size mismatch or an inverted range.
+  void set_depth_ranges(const std::vector<float>& near, const std::vector<float>& far);
+  bool has_depth() const;
+
   const CameraIndex& index() const { return index_; }
   const LayoutStats& stats() const { return stats_; }
   double mean_spacing() const { return stats_.mean_spacing; }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "vtklfc/core/image.h"
@@ -102,9 +103,20 @@ class FallbackLightField {
   std::size_t bytes() const { return data_.size(); }
   const std::vector<std::uint8_t>& data() const { return data_; }
 
-  FallbackView view() const { return {data_.data(), images_.data(), factor_}; }
+  /// The cameras' depth layers (empty: focal-plane sampling), kept and passed with the
+  /// fallback because they are as complete and resident as it.
+  const DepthField& depth() const { return depth_; }
+  DepthField& depth() { return depth_; }
+  void set_depth(DepthField depth) { depth_ = std::move(depth); }
+
+  FallbackView view() const {
+    FallbackView v{data_.data(), images_.data(), factor_};
+    v.depth = depth_.view();
+    return v;
+  }
 
  private:
+  DepthField depth_;
   std::vector<FallbackImageInfo> images_;
   std::vector<std::uint8_t> data_;
   std::vector<std::uint8_t> filled_;

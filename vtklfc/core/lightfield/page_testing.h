@@ -285,6 +285,11 @@ LFC_HOST_DEVICE inline bool tile_footprint(const LFCamera& cam, const TileFocalQ
 struct FootprintCamera {
   FootprintFrame frame;
   double x[3], y[3], z[3];  ///< coefficients of px, py, 1 of the frame's x, y and z
+  /// eye - u_k in the frame: the pixel's ray is e + sigma (f - u_k - e), f at sigma = 1.
+  double e[3];
+  /// The camera's depth range (LFCamera::depth_near/far) widened by ray sampling's float
+  /// error; far <= 0: no depth layer (samples only on the focal plane).
+  double depth_near, depth_far;
 };
 LFC_HOST_DEVICE inline FootprintCamera footprint_camera(const LFCamera& cam,
                                                         const PinholeCamera& view,
@@ -303,10 +308,17 @@ LFC_HOST_DEVICE inline FootprintCamera footprint_camera(const LFCamera& cam,
   const glm::dvec3 ax = (focal_depth * k) * right, ay = (-focal_depth * k) * up;
   const glm::dvec3 axes[3] = {ex, ey, n};
   double* rows[3] = {fc.x, fc.y, fc.z};
+  const glm::dvec3 e = glm::dvec3(view.eye) - u;
   for (int i = 0; i < 3; ++i) {
     rows[i][0] = glm::dot(ax, axes[i]);
     rows[i][1] = glm::dot(ay, axes[i]);
     rows[i][2] = glm::dot(a0, axes[i]);
+    fc.e[i] = glm::dot(e, axes[i]);
+  }
+  fc.depth_near = fc.depth_far = 0.0;
+  if (cam.has_depth()) {
+    fc.depth_near = double(cam.depth_near) * (1.0 - 1e-5);
+    fc.depth_far = double(cam.depth_far) * (1.0 + 1e-5);
   }
   return fc;
 }
@@ -353,8 +365,8 @@ LFC_HOST_DEVICE inline double rect_polygon(const FootprintCamera& fc, const Foca
 /// expressions in the same order as polygon_footprint, so the same bits; only a rectangle
 /// beyond a side of the image goes on to window_footprint's clipping, and only one that
 /// needs clipping in depth (or has NaNs) to polygon_footprint.
-LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
-                                               TexelRect& out) {
+LFC_HOST_DEVICE LFC_INLINE bool rect_footprint_focal(const FootprintCamera& fc,
+                                                     const FocalRect& r, TexelRect& out) {
   using detail::maxd;
   using detail::mind;
   const FootprintFrame& c = fc.frame;
@@ -411,8 +423,8 @@ LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const 
 
 /// rect_footprint of the single pixel centre (px, py), with the error bound of a
 /// FocalRect holding it (the same arithmetic as a one-vertex polygon).
-LFC_HOST_DEVICE inline bool point_footprint(const FootprintCamera& fc, double px, double py,
-                                            double rect_error, TexelRect& out) {
+LFC_HOST_DEVICE inline bool point_footprint_focal(const FootprintCamera& fc, double px,
+                                                  double py, double rect_error, TexelRect& out) {
   const FootprintFrame& c = fc.frame;
   const double x = fc.x[0] * px + fc.x[1] * py + fc.x[2];
   const double y = fc.y[0] * px + fc.y[1] * py + fc.y[2];
@@ -432,6 +444,81 @@ LFC_HOST_DEVICE inline bool point_footprint(const FootprintCamera& fc, double px
   if (!(ix >= -err && ix <= c.w + err && iy >= -err && iy <= c.h_img + err)) return false;
   detail::tap_rect(c, ix, ix, iy, iy, err, out);
   return true;
+}
+
+namespace detail {
+/// Adds to `out` (a footprint when `any`) the texels depth-aware ray sampling of camera
+/// fc may read for the pixel centres (px[i], py[i]), i < n, the corners of a rectangle
+/// (or one pixel): its samples lie on the pixels' rays between the camera depths
+/// depth_near and depth_far, i.e. in the convex hull of the 2n points where the corner
+/// rays cross those two depths (all in front of the camera), whose projection is the
+/// hull of theirs; its box, widened by the float error, clamped to the window. A corner
+/// ray that does not move away from the camera's plane (or nearly so) makes the whole
+/// window possible. Returns whether any texel may be read.
+LFC_HOST_DEVICE inline bool add_depth_slab(const FootprintCamera& fc, const double* px,
+                                           const double* py, int n, double dv, bool any,
+                                           TexelRect& out) {
+  const FootprintFrame& c = fc.frame;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  double lmax = 0.0, smax = 1.0;
+  const double elen = fabs(fc.e[0]) + fabs(fc.e[1]) + fabs(fc.e[2]);
+  const double depths[2] = {fc.depth_near, fc.depth_far};
+  for (int i = 0; i < n; ++i) {
+    const double fx = fc.x[0] * px[i] + fc.x[1] * py[i] + fc.x[2];
+    const double fy = fc.y[0] * px[i] + fc.y[1] * py[i] + fc.y[2];
+    const double fz = fc.z[0] * px[i] + fc.z[1] * py[i] + fc.z[2];
+    const double dx = fx - fc.e[0], dy = fy - fc.e[1], dz = fz - fc.e[2];
+    if (!(dz > 1e-3 * (fabs(dx) + fabs(dy) + dz))) {
+      out = {0u, 0u, c.width - 1u, c.height - 1u};
+      return true;
+    }
+    for (int j = 0; j < 2; ++j) {
+      const double s = (depths[j] - fc.e[2]) / dz;
+      const double x = fc.e[0] + s * dx, y = fc.e[1] + s * dy;
+      const double ix = (c.pa + (c.h / depths[j]) * x) / c.tau;
+      const double iy = (c.pb + (c.h / depths[j]) * y) / c.tau;
+      xmin = mind(xmin, ix);
+      xmax = maxd(xmax, ix);
+      ymin = mind(ymin, iy);
+      ymax = maxd(ymax, iy);
+      lmax = maxd(lmax, maxd(fabs(x), fabs(y)));
+      smax = maxd(smax, fabs(s));
+    }
+  }
+  // Float sampling: the focal point's error dv (and the eye terms') grows with sigma; the
+  // depth point's own roundings are relative to the coordinates.
+  const double dvs = (dv + 1e-6 * elen) * (1.0 + smax) + 1e-5 * (fc.depth_far + lmax + elen);
+  const double err = projection_error(c, c.h / fc.depth_near, fc.depth_near, lmax, dvs);
+  if (!(xmax >= -err && xmin <= c.w + err && ymax >= -err && ymin <= c.h_img + err)) return any;
+  TexelRect slab;
+  tap_rect(c, xmin, xmax, ymin, ymax, err, slab);
+  if (!any) {
+    out = slab;
+    return true;
+  }
+  out.x0 = out.x0 < slab.x0 ? out.x0 : slab.x0;
+  out.y0 = out.y0 < slab.y0 ? out.y0 : slab.y0;
+  out.x1 = out.x1 > slab.x1 ? out.x1 : slab.x1;
+  out.y1 = out.y1 > slab.y1 ? out.y1 : slab.y1;
+  return true;
+}
+}  // namespace detail
+
+/// The texels of camera fc that ray sampling of any pixel of the rectangle may read:
+/// its focal-plane footprint, and where the camera has a depth layer, its depth slab.
+LFC_HOST_DEVICE LFC_INLINE bool rect_footprint(const FootprintCamera& fc, const FocalRect& r,
+                                               TexelRect& out) {
+  const bool any = rect_footprint_focal(fc, r, out);
+  if (!(fc.depth_far > 0.0)) return any;
+  return detail::add_depth_slab(fc, r.px, r.py, r.n, r.error + 1e-6 * fc.frame.ulen, any, out);
+}
+
+/// rect_footprint of the single pixel centre (px, py).
+LFC_HOST_DEVICE inline bool point_footprint(const FootprintCamera& fc, double px, double py,
+                                            double rect_error, TexelRect& out) {
+  const bool any = point_footprint_focal(fc, px, py, rect_error, out);
+  if (!(fc.depth_far > 0.0)) return any;
+  return detail::add_depth_slab(fc, &px, &py, 1, rect_error + 1e-6 * fc.frame.ulen, any, out);
 }
 
 /// The rectangle tree of page testing (README "Page testing"), one rectangle at a time:

@@ -304,6 +304,8 @@ struct PixelRays {
   float best2;  ///< nearest candidate so far (for the smallest aperture)
   std::uint32_t best;
   bool found;
+  const DepthView* depth;
+  int depth_iterations;
 
   /// Steps 1-2. False: the pixel has no light-field rays (known transparent).
   LFC_HOST_DEVICE bool begin(const RaySamplingInputs& in, int x, int y) {
@@ -324,6 +326,8 @@ struct PixelRays {
     best2 = 0.f;
     best = 0u;
     found = false;
+    depth = &in.fallback.depth;
+    depth_iterations = in.params.depth_iterations;
     return true;
   }
 
@@ -344,16 +348,45 @@ struct PixelRays {
     }
   }
 
-  /// Step 4 for one contributing camera: proj_k(f_i), transparent outside its window or
-  /// behind it, else one bilinear sample.
+  /// Depth-aware sampling (README): moves the sample point (X, Y, Z) of camera k from the
+  /// focal plane along the pixel's ray to where it meets camera k's depth layer, by
+  /// fixed-point steps: project, read the layer's depth D there (clamped to the camera's
+  /// depth range, which page testing covers), put the point at depth D. Leaves the focal
+  /// point when the ray does not move away from camera k's plane.
+  LFC_HOST_DEVICE void depth_point(const SampleCamera& c, std::uint32_t k, float& X, float& Y,
+                                   float& Z) const {
+    const float dX = X - c.xe, dY = Y - c.ye, dZ = Z - c.ze;
+    if (!(dZ > 0.f)) return;
+    const float inv_dz = 1.f / dZ;
+    float sigma = 1.f;
+    for (int i = 0; i < depth_iterations; ++i) {
+      const float Zs = fma_f(sigma, dZ, c.ze);
+      if (!(Zs > c.min_depth)) break;
+      const float rz = 1.f / Zs;
+      const float ix = fma_f(fma_f(sigma, dX, c.xe), rz, c.px);
+      const float iy = fma_f(fma_f(sigma, dY, c.ye), rz, c.py);
+      float D = depth->depth(k, ix, iy);
+      D = D < c.depth_near ? c.depth_near : (D > c.depth_far ? c.depth_far : D);
+      sigma = (D - c.ze) * inv_dz;
+    }
+    X = fma_f(sigma, dX, c.xe);
+    Y = fma_f(sigma, dY, c.ye);
+    Z = fma_f(sigma, dZ, c.ze);
+  }
+
+  /// Step 4 for one contributing camera: proj_k of the sample point (f_i, or where the ray
+  /// meets the camera's depth layer), transparent outside its window or behind it, else
+  /// one bilinear sample.
   template <class Reader>
   LFC_HOST_DEVICE void contribute(const SampleCamera& c, std::uint32_t k, float w,
                                   const Reader& reader) {
     wsum += w;
-    const float Z = fma_f(c.hz0, xc, fma_f(c.hz1, yc, c.hz2));
+    float Z = fma_f(c.hz0, xc, fma_f(c.hz1, yc, c.hz2));
+    float X = fma_f(c.hx0, xc, fma_f(c.hx1, yc, c.hx2));
+    float Y = fma_f(c.hy0, xc, fma_f(c.hy1, yc, c.hy2));
+    if (depth_iterations > 0 && c.depth_far > 0.f && depth->available(k))
+      depth_point(c, k, X, Y, Z);
     if (!(Z > c.min_depth)) return;  // behind camera k: known transparent
-    const float X = fma_f(c.hx0, xc, fma_f(c.hx1, yc, c.hx2));
-    const float Y = fma_f(c.hy0, xc, fma_f(c.hy1, yc, c.hy2));
     const float rz = 1.f / Z;
     const float ix = fma_f(X, rz, c.px), iy = fma_f(Y, rz, c.py);
     if (!(ix >= 0.f && iy >= 0.f && ix <= c.wf && iy <= c.hf)) return;  // outside: needs no page

@@ -112,10 +112,11 @@ void render_view_cpu(const LightField& lf, const ViewParams& view, int width, in
 }
 
 void pages_read_exact(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,
-                      std::vector<PageIndex>& out) {
+                      std::vector<PageIndex>& out, const DepthView& depth) {
   check_tiles(params, tiles);
-  const RaySamplingInputs in =
-      make_ray_sampling_inputs(lf, params, tiles, PageTableView{}, FallbackView{});
+  FallbackView none;
+  none.depth = depth;
+  const RaySamplingInputs in = make_ray_sampling_inputs(lf, params, tiles, PageTableView{}, none);
   std::vector<std::uint8_t> read(lf.layout().page_count(), 0);
   const PageReadRecorder rec{&in, read.data()};
   for (int y = 0; y < params.camera.height; ++y)

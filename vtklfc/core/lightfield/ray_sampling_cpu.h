@@ -54,8 +54,9 @@ void render_view_cpu(const LightField& lf, const ViewParams& view, int width, in
 
 /// The exact set of full-resolution pages ray sampling queries for this view (every page
 /// one of its bilinear taps lies in), sorted: the ground truth that page testing bounds.
+/// With `depth`, as depth-aware sampling reads them.
 void pages_read_exact(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,
-                      std::vector<PageIndex>& out);
+                      std::vector<PageIndex>& out, const DepthView& depth = {});
 
 /// The RaySamplingInputs of a light field for per-pixel code.
 RaySamplingInputs make_ray_sampling_inputs(const LightField& lf, const RenderParams& params,

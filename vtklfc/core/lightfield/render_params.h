@@ -15,6 +15,10 @@ struct RenderParams {
   float focal_depth = 1.f;
   /// r: cameras with |u_k - p_i| < r contribute with tent weights; 0 = nearest camera only.
   float aperture_radius = 0.f;
+  /// Depth-aware sampling (README "Depth-aware sampling"): fixed-point steps from the
+  /// focal plane to each candidate's depth layer, where it has one; 0 = the focal plane.
+  int depth_iterations = kDefaultDepthIterations;
+  static constexpr int kDefaultDepthIterations = 3;
 };
 
 /// Smallest focal depth, in bounding radii: a focus at or beyond the eye is clamped to

@@ -264,9 +264,14 @@ struct alignas(16) SampleCamera {
   std::uint32_t width, height;
   PageIndex first_page;   ///< the camera's page (0, 0)
   std::uint32_t tiles_x;  ///< pages per image row
-  std::uint32_t pad[3];
+  /// The eye's part of X, Y, Z: a point of the pixel's ray at sigma t_F along forward has
+  /// frame coordinates xe + sigma (X - xe) (and so on), sigma = 1 on the focal plane.
+  /// Depth-aware sampling moves sigma to where Z meets the camera's depth layer.
+  float xe, ye, ze;
+  float depth_near, depth_far;  ///< LFCamera::depth_near / far (far 0: no depth layer)
+  std::uint32_t pad[2];
 };
-static_assert(sizeof(SampleCamera) == 96, "SampleCamera: 6 x 16 bytes");
+static_assert(sizeof(SampleCamera) == 112, "SampleCamera: 7 x 16 bytes");
 
 LFC_HOST_DEVICE inline SampleCamera make_sample_camera(const LFCamera& cam,
                                                        const CameraPages& pages,
@@ -303,7 +308,13 @@ LFC_HOST_DEVICE inline SampleCamera make_sample_camera(const LFCamera& cam,
   s.height = cam.height;
   s.first_page = pages.first_page;
   s.tiles_x = pages.tiles_x;
-  s.pad[0] = s.pad[1] = s.pad[2] = 0u;
+  const glm::dvec3 e = glm::dvec3(view.eye) - u;
+  s.xe = float(glm::dot(e, rx));
+  s.ye = float(glm::dot(e, ry));
+  s.ze = float(glm::dot(e, n));
+  s.depth_near = cam.depth_near;
+  s.depth_far = cam.depth_far;
+  s.pad[0] = s.pad[1] = 0u;
   return s;
 }
 

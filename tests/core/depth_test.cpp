@@ -1,0 +1,269 @@
+// Depth layers and depth-aware ray sampling (vtklfc/core/lightfield/depth_field.h,
+// depth_render.h, ray_sampling.h): analytic scenes whose visible surfaces are known.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "lf_test_scene.h"
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/depth_field.h"
+#include "vtklfc/core/lightfield/depth_render.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/lightfield/ray_sampling_cpu.h"
+
+namespace lfc {
+namespace {
+
+LightField spherical_lf(std::uint32_t n, double texel, std::uint32_t page) {
+  LightFieldSpec spec;
+  spec.camera_count = n;
+  spec.texel_size = texel;
+  spec.page_size = page;
+  spec.surface_distance = 3.0;
+  return build_light_field(testing::cube_grid(33), spec);
+}
+
+TEST(DepthField, QuantizesAndInterpolatesWithinACode) {
+  const LightField lf = spherical_lf(12, 0.8, 16);
+  DepthField field(lf, 4);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> uni(40.f, 70.f);
+  std::vector<std::vector<float>> truth(lf.camera_count());
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    if (k == 5) continue;  // camera 5 has no depth image
+    truth[k].resize(std::size_t(field.width(k)) * field.height(k));
+    for (float& d : truth[k]) d = uni(rng);
+    field.set_image(k, truth[k].data());
+  }
+  EXPECT_FALSE(field.complete());
+  const DepthView v = field.view();
+  EXPECT_FALSE(v.available(5));
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    if (k == 5) continue;
+    ASSERT_TRUE(v.available(k));
+    float near, far;
+    field.range(k, near, far);
+    const float lo = *std::min_element(truth[k].begin(), truth[k].end());
+    const float hi = *std::max_element(truth[k].begin(), truth[k].end());
+    EXPECT_NEAR(near, lo, 1e-4f);
+    EXPECT_NEAR(far, hi, 1e-4f);
+    const float code = (hi - lo) / 65535.f;
+    for (std::uint32_t y = 0; y < field.height(k); ++y)
+      for (std::uint32_t x = 0; x < field.width(k); ++x) {
+        // Depth texel centres lie at (i + 0.5) * factor in full-resolution coordinates.
+        const float d = v.depth(k, (x + 0.5f) * 4.f, (y + 0.5f) * 4.f);
+        ASSERT_NEAR(d, truth[k][std::size_t(y) * field.width(k) + x], 0.51f * code + 1e-5f);
+      }
+    // Far outside the image: the edge texel, no overflow.
+    EXPECT_NEAR(v.depth(k, -1e9f, -1e9f), truth[k][0], 0.51f * code + 1e-5f);
+    EXPECT_TRUE(std::isfinite(v.depth(k, 1e30f, 1e30f)));
+  }
+  std::vector<float> bad(std::size_t(field.width(0)) * field.height(0), 50.f);
+  bad[3] = std::nanf("");
+  EXPECT_THROW(field.set_image(0, bad.data()), Error);
+}
+
+/// A 41^3 uint8 volume holding a ball of value 200 (radius 9 voxels) in 0.
+Volume ball_volume(glm::dvec3& centre, double& radius) {
+  VolumeGrid g;
+  g.nx = g.ny = g.nz = 41;
+  g.spacing = glm::dvec3(1.0, 1.0, 1.5);
+  Volume v(g, VoxelType::UInt8);
+  centre = glm::dvec3(20.0, 20.0, 30.0);
+  radius = 13.0;
+  auto* p = static_cast<std::uint8_t*>(v.data());
+  for (int z = 0; z < 41; ++z)
+    for (int y = 0; y < 41; ++y)
+      for (int x = 0; x < 41; ++x) {
+        const glm::dvec3 w(x * 1.0, y * 1.0, z * 1.5);
+        p[(z * 41 + y) * 41 + x] = glm::length(w - centre) <= radius ? 200 : 0;
+      }
+  return v;
+}
+
+OpacityTable step_opacity(float alpha_inside) {
+  OpacityTable t;
+  t.lo = 0.0;
+  t.hi = 255.0;
+  t.alpha.resize(256, 0.f);
+  for (int i = 100; i < 256; ++i) t.alpha[std::size_t(i)] = alpha_inside;
+  t.unit_distance = 1.0;
+  return t;
+}
+
+TEST(DepthRenderer, FindsTheSurfaceOfAnOpaqueBall) {
+  glm::dvec3 centre;
+  double radius;
+  const Volume vol = ball_volume(centre, radius);
+  LightFieldSpec spec;
+  spec.camera_count = 20;
+  spec.texel_size = 0.5;
+  spec.page_size = 32;
+  spec.surface_distance = 3.0;
+  const LightField lf = build_light_field(vol.grid(), spec);
+  for (const DepthEstimate est : {DepthEstimate::MeanDepth, DepthEstimate::HalfOpacity}) {
+    DepthRenderOptions o;
+    o.factor = 4;
+    o.estimate = est;
+    o.threads = 2;
+    const DepthField field = render_depth_field(vol, step_opacity(1.f), lf, o);
+    ASSERT_TRUE(field.complete());
+    const DepthView v = field.view();
+    int hits = 0;
+    double worst = 0.0;
+    for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+      const LFCamera& cam = lf.camera(k);
+      const glm::dvec3 u(cam.centre), n(cam.normal);
+      for (std::uint32_t y = 0; y < field.height(k); ++y)
+        for (std::uint32_t x = 0; x < field.width(k); ++x) {
+          const float ix = (x + 0.5f) * 4.f, iy = (y + 0.5f) * 4.f;
+          const glm::dvec3 d = glm::normalize(glm::dvec3(cam.unproject(ix, iy)) - u);
+          const glm::dvec3 m = centre - u;
+          const double b = glm::dot(m, d), disc = b * b - (glm::dot(m, m) - radius * radius);
+          if (disc < 4.0 * radius) continue;  // misses or grazes the ball
+          const double truth = (b - std::sqrt(disc)) * glm::dot(d, n);
+          worst = std::max(worst, std::abs(double(v.depth(k, ix, iy)) - truth));
+          ++hits;
+        }
+    }
+    std::printf("%s: %d texels on the ball, worst depth error %.3f voxels\n", to_string(est),
+                hits, worst);
+    ASSERT_GT(hits, 500);
+    // Opaque at the first sample inside: within a step (1 voxel) plus half the coarsest
+    // spacing (1.5 / 2: where the trilinear edge of the voxelized ball lies).
+    EXPECT_LT(worst, 1.8);
+  }
+}
+
+TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanDepth) {
+  // A uniform slab of opacity a per unit length seen along its normal: the weights
+  // decay as (1 - a)^i, so the mean depth lies (1 - a) / a behind the entry (within a
+  // step), the half-opacity depth log(0.5 (1 + T)) / log(1 - a) steps behind it.
+  VolumeGrid g;
+  g.nx = g.ny = 33;
+  g.nz = 65;
+  Volume vol(g, VoxelType::UInt8);
+  std::fill_n(static_cast<std::uint8_t*>(vol.data()), vol.bytes(), std::uint8_t(200));
+  LightFieldSpec spec;
+  spec.parameterization = Parameterization::TwoPlane;
+  spec.camera_count = 4;
+  spec.texel_size = 1.0;
+  spec.page_size = 16;
+  spec.surface_distance = 3.0;
+  spec.plane_extent = 0.05;
+  const LightField lf = build_light_field(g, spec);
+  DepthRenderOptions o;
+  o.factor = 2;
+  o.threads = 1;
+  const float a = 0.1f;
+  const DepthField field = render_depth_field(vol, step_opacity(a), lf, o);
+  const LFCamera& cam = lf.camera(0);
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  // The centre texel's ray: nearly along the normal; entry at the box's near face.
+  const float ix = 0.5f * float(cam.width), iy = 0.5f * float(cam.height);
+  const glm::dvec3 d = glm::normalize(glm::dvec3(cam.unproject(ix, iy)) - u);
+  const double entry_t = (64.0 - u.z) / d.z;  // the top face z = 64 (cameras above)
+  ASSERT_GT(entry_t, 0.0);
+  const double entry = entry_t * glm::dot(d, n);
+  const double mean = field.view().depth(0, ix, iy);
+  // Samples at entry + 0.5, 1.5, ...: mean offset 0.5 + (1 - a) / a (65 samples: T ~ 1e-3).
+  EXPECT_NEAR(mean - entry, (0.5 + (1.0 - a) / a) * glm::dot(d, n), 0.3);
+}
+
+/// The rendering views of the registration test: between cameras, focal plane through
+/// the volume centre, the balls in front of and behind it.
+testing::SpheresScene deep_balls(const LightField& lf) {
+  testing::SpheresScene s;
+  const glm::dvec3 c = lf.bounds().center();
+  const double r = lf.bounding_radius();
+  s.balls.push_back({c + glm::dvec3(-0.25, -0.1, 0.35) * r, 0.22 * r, {0.9, 0.4, 0.2}});
+  s.balls.push_back({c + glm::dvec3(0.3, 0.15, -0.3) * r, 0.25 * r, {0.3, 0.8, 0.5}});
+  s.balls.push_back({c + glm::dvec3(0.05, 0.3, 0.1) * r, 0.15 * r, {0.4, 0.5, 0.95}});
+  s.stripes = 0.12 * r;
+  return s;
+}
+
+/// Mean absolute error (per channel, 0..1) of a light-field frame against the analytic
+/// scene traced from the eye.
+double frame_error(const LightFieldFrame& f, const PinholeCamera& cam, const testing::Scene& s) {
+  double sum = 0.0;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      const glm::dvec3 d = glm::normalize(pixel_direction_d(cam, x + 0.5, y + 0.5));
+      const glm::dvec4 truth = s.trace(glm::dvec3(cam.eye), d);
+      const std::uint8_t* got = f.colour.at(x, y);
+      for (int i = 0; i < 4; ++i) sum += std::abs(got[i] / 255.0 - truth[i]);
+    }
+  return sum / (4.0 * cam.width * cam.height);
+}
+
+TEST(DepthSampling, RegistersSurfacesOffTheFocalPlane) {
+  testing::RenderedLightField r{spherical_lf(80, 0.35, 32), {}, {}, {}};
+  const testing::SpheresScene scene = deep_balls(r.lf);
+  testing::render_all(r, scene);
+  // The error hardly depends on the factor (1 to 8) or the iterations (1 to 6) here: what
+  // is left is the light field's own resampling and the occlusion edges.
+  DepthField field(r.lf, 4);
+  testing::render_depth_layers(r.lf, scene, field);
+  r.fallback.set_depth(std::move(field));
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  double focal_sum = 0.0, depth_sum = 0.0;
+  int views = 0;
+  for (const double aperture : {0.0, 1.5})
+    for (int i = 0; i < 4; ++i) {
+      ViewParams v;
+      v.azimuth_deg = 360.0 * uni(rng);
+      v.elevation_deg = -60.0 + 120.0 * uni(rng);
+      v.distance = 3.0;
+      v.fov_deg = 30.0;
+      v.aperture = aperture;
+      const RenderParams p0 = make_render_params(v, r.lf, 96, 72);
+      TileCandidates tiles;
+      build_tile_candidates(r.lf, p0, 16, tiles);
+      RenderParams focal = p0, depth = p0;
+      focal.depth_iterations = 0;
+      LightFieldFrame a, b;
+      render_light_field_cpu(r.lf, focal, tiles, r.store.table_view(), r.fallback.view(), a);
+      render_light_field_cpu(r.lf, depth, tiles, r.store.table_view(), r.fallback.view(), b);
+      const double ea = frame_error(a, p0.camera, scene), eb = frame_error(b, p0.camera, scene);
+      std::printf("aperture %.1f view %d: mean error focal %.4f depth %.4f\n", aperture, i, ea,
+                  eb);
+      focal_sum += ea;
+      depth_sum += eb;
+      ++views;
+      EXPECT_LT(eb, ea) << "view " << i << " aperture " << aperture;
+    }
+  std::printf("mean over %d views: focal %.4f, depth %.4f\n", views, focal_sum / views,
+              depth_sum / views);
+  // Measured: 0.0083 against 0.0164.
+  EXPECT_LT(depth_sum, 0.6 * focal_sum);
+}
+
+TEST(DepthSampling, WithoutIterationsIsTheFocalPlaneBitForBit) {
+  testing::RenderedLightField r{spherical_lf(40, 0.5, 16), {}, {}, {}};
+  const testing::SpheresScene scene = deep_balls(r.lf);
+  testing::render_all(r, scene);
+  LightFieldFrame plain;
+  ViewParams v;
+  v.azimuth_deg = 33.0;
+  v.elevation_deg = 21.0;
+  v.aperture = 1.0;
+  RenderParams p = make_render_params(v, r.lf, 64, 48);
+  TileCandidates tiles;
+  build_tile_candidates(r.lf, p, 16, tiles);
+  render_light_field_cpu(r.lf, p, tiles, r.store.table_view(), r.fallback.view(), plain);
+  DepthField field(r.lf, 2);
+  testing::render_depth_layers(r.lf, scene, field);
+  r.fallback.set_depth(std::move(field));
+  p.depth_iterations = 0;
+  build_tile_candidates(r.lf, p, 16, tiles);  // the records now carry the depth ranges
+  LightFieldFrame off;
+  render_light_field_cpu(r.lf, p, tiles, r.store.table_view(), r.fallback.view(), off);
+  EXPECT_EQ(plain.colour.pixels, off.colour.pixels);
+}
+
+}  // namespace
+}  // namespace lfc

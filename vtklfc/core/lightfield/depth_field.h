@@ -1,0 +1,116 @@
+// Depth layers of a light field (README "Depth-aware sampling", issue 14): for each camera
+// a low-resolution image of the depth at which its texels' rays accumulate their colour,
+// always resident beside the fallback light field (like it, complete and small: 16 bits per
+// depth texel at `factor` full-resolution texels per axis). Ray sampling reads a
+// candidate's depth where the pixel's ray meets that camera's image and samples the colour
+// where the ray meets the camera's depth surface instead of the focal plane; page testing
+// bounds where that can be with the camera's depth range (LFCamera::depth_near/far).
+//
+// Depth is the camera's own depth dot(x - u_k, n_k) (LFCamera::depth), quantized linearly
+// over [z0, z0 + 65535 zscale]. Texels whose rays meet nothing hold a depth filled in from
+// their neighbours (or the volume centre's), so a lookup never needs a "no depth" case.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vtklfc/core/host_device.h"
+#include "vtklfc/core/lightfield/lf_camera.h"
+
+namespace lfc {
+
+struct DepthImageInfo {
+  std::uint64_t offset = 0;  ///< index of texel (0, 0) in DepthView::texels
+  std::uint32_t width = 0;   ///< ceil(W_k / factor), 0: camera k has no depth image
+  std::uint32_t height = 0;  ///< ceil(H_k / factor)
+  float z0 = 0.f;            ///< depth of code 0
+  float zscale = 0.f;        ///< depth per code step
+};
+
+/// Read-only view for per-pixel code; texels == nullptr: no depth (focal-plane sampling).
+struct DepthView {
+  const std::uint16_t* texels = nullptr;
+  const DepthImageInfo* images = nullptr;
+  std::uint32_t factor = 1;  ///< full-resolution texels per depth texel, per axis
+  float inv_factor = 1.f;
+
+  LFC_HOST_DEVICE bool available(std::uint32_t k) const {
+    return texels != nullptr && images[k].width != 0u;
+  }
+
+  /// Camera k's depth at continuous full-resolution image coordinates (ix, iy): bilinear
+  /// over the depth texels, whose centres sit at (i + 0.5) factor; clamped at the edges.
+  LFC_HOST_DEVICE float depth(std::uint32_t k, float ix, float iy) const {
+    const DepthImageInfo& im = images[k];
+    const float gx = ix * inv_factor - 0.5f, gy = iy * inv_factor - 0.5f;
+    const float flx = floorf(gx), fly = floorf(gy);
+    const float fx = gx - flx, fy = gy - fly;
+    const int wm = int(im.width) - 1, hm = int(im.height) - 1;
+    // Clamped before the conversion: far-off coordinates must not overflow int.
+    const float cx = flx < -1.f ? -1.f : (flx > float(wm) ? float(wm) : flx);
+    const float cy = fly < -1.f ? -1.f : (fly > float(hm) ? float(hm) : fly);
+    const int x = int(cx), y = int(cy);
+    const int x0 = x < 0 ? 0 : x, x1 = x + 1 > wm ? wm : x + 1;
+    const int y0 = y < 0 ? 0 : y, y1 = y + 1 > hm ? hm : y + 1;
+    const std::uint16_t* t = texels + im.offset;
+    const float a = float(t[std::uint32_t(y0) * im.width + std::uint32_t(x0)]);
+    const float b = float(t[std::uint32_t(y0) * im.width + std::uint32_t(x1)]);
+    const float c = float(t[std::uint32_t(y1) * im.width + std::uint32_t(x0)]);
+    const float d = float(t[std::uint32_t(y1) * im.width + std::uint32_t(x1)]);
+    const float top = a + fx * (b - a), bottom = c + fx * (d - c);
+    return im.z0 + im.zscale * (top + fy * (bottom - top));
+  }
+};
+
+/// How a texel's depth is estimated from the samples along its ray.
+enum class DepthEstimate : std::uint8_t {
+  MeanDepth,     ///< opacity-weighted mean depth (the sample weights of compositing)
+  HalfOpacity,   ///< where the accumulated weight passes half of the ray's total
+};
+const char* to_string(DepthEstimate e);
+
+class LightField;
+
+/// Host owner of the depth images of a light field's cameras, allocated once for the
+/// light field (image k: ceil(W_k / factor) x ceil(H_k / factor)) and filled per camera.
+class DepthField {
+ public:
+  DepthField() = default;
+  /// Throws lfc::Error for factor 0.
+  DepthField(const LightField& lf, std::uint32_t factor);
+
+  std::uint32_t camera_count() const { return std::uint32_t(images_.size()); }
+  std::uint32_t factor() const { return factor_; }
+  bool empty() const { return images_.empty(); }
+  std::uint32_t width(std::uint32_t k) const { return sizes_[2 * k]; }
+  std::uint32_t height(std::uint32_t k) const { return sizes_[2 * k + 1]; }
+  /// Bytes of the depth images and their records (what a device copy holds).
+  std::uint64_t bytes() const {
+    return texels_.size() * 2u + images_.size() * sizeof(DepthImageInfo);
+  }
+
+  /// Stores camera k's depth image (width(k) x height(k) floats, row-major, finite),
+  /// quantized over its own range. Replaces an earlier image of k.
+  void set_image(std::uint32_t k, const float* depth);
+  bool has_image(std::uint32_t k) const { return images_[k].width != 0u; }
+  bool complete() const { return filled_ == images_.size(); }
+  const DepthImageInfo& image(std::uint32_t k) const { return images_[k]; }
+  /// Smallest and largest depth camera k's image can return (its quantized extremes).
+  void range(std::uint32_t k, float& near, float& far) const {
+    near = near_[k];
+    far = far_[k];
+  }
+  const std::vector<std::uint16_t>& texels() const { return texels_; }
+
+  DepthView view() const;
+
+ private:
+  std::uint32_t factor_ = 1;
+  std::vector<DepthImageInfo> images_;
+  std::vector<std::uint32_t> sizes_;
+  std::vector<std::uint16_t> texels_;
+  std::vector<float> near_, far_;
+  std::size_t filled_ = 0;
+};
+
+}  // namespace lfc

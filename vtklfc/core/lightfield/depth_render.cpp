@@ -1,0 +1,345 @@
+#include "vtklfc/core/lightfield/depth_render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/light_field.h"
+#include "vtklfc/core/worker_pool.h"
+
+namespace lfc {
+
+namespace {
+
+constexpr int kBrick = 8;
+/// Rays that accumulate less opacity than this have no depth of their own.
+constexpr double kMinOpacity = 1.0 / 512.0;
+/// Compositing stops once the transmittance is below this (the rest cannot move the depth).
+constexpr double kStopTransmittance = 0.004;
+
+/// Trilinear voxel values and per-step opacity of one volume of element type T.
+template <class T>
+struct Sampler {
+  const T* v;
+  std::int64_t nx, ny, nz;
+  glm::dvec3 inv_spacing;
+  const std::vector<float>* alpha;  // per step
+  double lo, scale;                 // table index = (value - lo) * scale
+
+  double value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return double(v[(z * ny + y) * nx + x]);
+  }
+  double at(const glm::dvec3& world) const {
+    const glm::dvec3 g = world * inv_spacing;
+    const double gx = std::clamp(g.x, 0.0, double(nx - 1));
+    const double gy = std::clamp(g.y, 0.0, double(ny - 1));
+    const double gz = std::clamp(g.z, 0.0, double(nz - 1));
+    const std::int64_t x0 = std::int64_t(gx), y0 = std::int64_t(gy), z0 = std::int64_t(gz);
+    const std::int64_t x1 = std::min(x0 + 1, nx - 1), y1 = std::min(y0 + 1, ny - 1),
+                       z1 = std::min(z0 + 1, nz - 1);
+    const double fx = gx - double(x0), fy = gy - double(y0), fz = gz - double(z0);
+    auto lerp = [](double a, double b, double f) { return a + f * (b - a); };
+    const double c00 = lerp(value(x0, y0, z0), value(x1, y0, z0), fx);
+    const double c10 = lerp(value(x0, y1, z0), value(x1, y1, z0), fx);
+    const double c01 = lerp(value(x0, y0, z1), value(x1, y0, z1), fx);
+    const double c11 = lerp(value(x0, y1, z1), value(x1, y1, z1), fx);
+    return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+  }
+  double opacity(double value) const {
+    const std::vector<float>& a = *alpha;
+    const double u = std::clamp((value - lo) * scale, 0.0, double(a.size() - 1));
+    const std::size_t i = std::min(std::size_t(u), a.size() - 2);
+    const double f = u - double(i);
+    return double(a[i]) + f * double(a[i + 1] - a[i]);
+  }
+};
+
+/// Which 8^3 bricks can hold opacity (the voxels of a brick and of its +1 border, which
+/// trilinear samples inside it read).
+struct BrickMask {
+  std::int64_t bx = 0, by = 0, bz = 0;
+  std::vector<std::uint8_t> busy;
+  bool at(std::int64_t x, std::int64_t y, std::int64_t z) const {
+    return busy[std::size_t((z * by + y) * bx + x)] != 0;
+  }
+};
+
+template <class T>
+BrickMask brick_mask(const Sampler<T>& s) {
+  BrickMask m;
+  m.bx = (s.nx + kBrick - 1) / kBrick;
+  m.by = (s.ny + kBrick - 1) / kBrick;
+  m.bz = (s.nz + kBrick - 1) / kBrick;
+  m.busy.assign(std::size_t(m.bx * m.by * m.bz), 0);
+  const std::vector<float>& a = *s.alpha;
+  for (std::int64_t z = 0; z < m.bz; ++z)
+    for (std::int64_t y = 0; y < m.by; ++y)
+      for (std::int64_t x = 0; x < m.bx; ++x) {
+        double vmin = 1e300, vmax = -1e300;
+        for (std::int64_t k = z * kBrick; k <= std::min(s.nz - 1, (z + 1) * kBrick); ++k)
+          for (std::int64_t j = y * kBrick; j <= std::min(s.ny - 1, (y + 1) * kBrick); ++j)
+            for (std::int64_t i = x * kBrick; i <= std::min(s.nx - 1, (x + 1) * kBrick); ++i) {
+              const double v = s.value(i, j, k);
+              vmin = std::min(vmin, v);
+              vmax = std::max(vmax, v);
+            }
+        const double u0 = std::clamp((vmin - s.lo) * s.scale, 0.0, double(a.size() - 1));
+        const double u1 = std::clamp((vmax - s.lo) * s.scale, 0.0, double(a.size() - 1));
+        bool any = false;
+        for (std::size_t i = std::size_t(u0); i <= std::min(a.size() - 1, std::size_t(u1) + 1); ++i)
+          any = any || a[i] > 0.f;
+        m.busy[std::size_t((z * m.by + y) * m.bx + x)] = any ? 1 : 0;
+      }
+  return m;
+}
+
+/// Entry and exit parameters of the ray o + t d through the box [lo, hi].
+bool clip_ray(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo,
+              const glm::dvec3& hi, double& t0, double& t1) {
+  t0 = 0.0;
+  t1 = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    if (std::fabs(d[a]) < 1e-300) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t1 > t0;
+}
+
+/// Fills the texels without depth (NaN) from their valid 8-neighbours, ring by ring.
+void fill_holes(std::vector<float>& d, std::uint32_t w, std::uint32_t h, float empty_depth) {
+  std::vector<float> next;
+  bool any_valid = false;
+  for (float v : d) any_valid = any_valid || !std::isnan(v);
+  if (!any_valid) {
+    std::fill(d.begin(), d.end(), empty_depth);
+    return;
+  }
+  for (;;) {
+    bool holes = false;
+    next = d;
+    for (std::uint32_t y = 0; y < h; ++y)
+      for (std::uint32_t x = 0; x < w; ++x) {
+        if (!std::isnan(d[std::size_t(y) * w + x])) continue;
+        double sum = 0.0;
+        int n = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = int(x) + dx, yy = int(y) + dy;
+            if (xx < 0 || yy < 0 || xx >= int(w) || yy >= int(h)) continue;
+            const float v = d[std::size_t(yy) * w + std::size_t(xx)];
+            if (!std::isnan(v)) {
+              sum += v;
+              ++n;
+            }
+          }
+        if (n > 0)
+          next[std::size_t(y) * w + x] = float(sum / n);
+        else
+          holes = true;
+      }
+    d.swap(next);
+    if (!holes) return;
+  }
+}
+
+template <class T>
+void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
+                   const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                   const DepthRenderOptions& o, double step, std::vector<float>& depth) {
+  const LFCamera& cam = lf.camera(k);
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  const double f = double(o.factor);
+  const glm::dvec3 brick_size = glm::dvec3(double(kBrick)) / s.inv_spacing;
+  depth.assign(std::size_t(w) * h, std::nanf(""));
+  std::vector<double> weights;  // HalfOpacity: the samples' weights and ray parameters
+  std::vector<double> params;
+  for (std::uint32_t j = 0; j < h; ++j)
+    for (std::uint32_t i = 0; i < w; ++i) {
+      const glm::dvec3 q(cam.unproject(float((i + 0.5) * f), float((j + 0.5) * f)));
+      const glm::dvec3 d = glm::normalize(q - u);
+      double t0, t1;
+      if (!clip_ray(u, d, box.lo, box.hi, t0, t1)) continue;
+      double transmittance = 1.0, wsum = 0.0, wt = 0.0;
+      weights.clear();
+      params.clear();
+      for (double t = t0 + 0.5 * step; t < t1 && transmittance > kStopTransmittance;) {
+        const glm::dvec3 p = u + t * d;
+        const glm::dvec3 b = p / brick_size;
+        const std::int64_t bx = std::clamp(std::int64_t(b.x), std::int64_t(0), bricks.bx - 1);
+        const std::int64_t by = std::clamp(std::int64_t(b.y), std::int64_t(0), bricks.by - 1);
+        const std::int64_t bz = std::clamp(std::int64_t(b.z), std::int64_t(0), bricks.bz - 1);
+        if (!bricks.at(bx, by, bz)) {
+          // Skip to where the ray leaves this brick, on the step grid.
+          const glm::dvec3 lo = glm::dvec3(double(bx), double(by), double(bz)) * brick_size;
+          double be0, be1;
+          if (clip_ray(p, d, lo, lo + brick_size, be0, be1) && be1 > 0.0) {
+            const double steps = std::ceil(be1 / step);
+            t += std::max(1.0, steps) * step;
+          } else {
+            t += step;
+          }
+          continue;
+        }
+        const double a = s.opacity(s.at(p));
+        if (a > 0.0) {
+          const double wgt = transmittance * a;
+          wsum += wgt;
+          wt += wgt * t;
+          if (o.estimate == DepthEstimate::HalfOpacity) {
+            weights.push_back(wgt);
+            params.push_back(t);
+          }
+          transmittance *= 1.0 - a;
+        }
+        t += step;
+      }
+      if (wsum < kMinOpacity) continue;
+      double t_depth = wt / wsum;
+      if (o.estimate == DepthEstimate::HalfOpacity) {
+        double acc = 0.0;
+        for (std::size_t m = 0; m < weights.size(); ++m) {
+          acc += weights[m];
+          if (acc >= 0.5 * wsum) {
+            t_depth = params[m];
+            break;
+          }
+        }
+      }
+      depth[std::size_t(j) * w + i] = float(t_depth * glm::dot(d, n));
+    }
+  fill_holes(depth, w, h, float(glm::dot(box.center() - u, n)));
+}
+
+template <class T>
+Sampler<T> make_sampler(const Volume& volume, const OpacityTable& opacity,
+                        const std::vector<float>& alpha_step) {
+  const VolumeGrid& g = volume.grid();
+  Sampler<T> s;
+  s.v = static_cast<const T*>(volume.data());
+  s.nx = g.nx;
+  s.ny = g.ny;
+  s.nz = g.nz;
+  s.inv_spacing = 1.0 / g.spacing;
+  s.alpha = &alpha_step;
+  s.lo = opacity.lo;
+  s.scale = double(opacity.alpha.size() - 1) / (opacity.hi - opacity.lo);
+  return s;
+}
+
+}  // namespace
+
+struct DepthRenderer::Impl {
+  virtual ~Impl() = default;
+  virtual void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                      std::vector<float>& depth) const = 0;
+};
+
+namespace {
+
+template <class T>
+struct TypedRenderer final : DepthRenderer::Impl {
+  std::vector<float> alpha_step;
+  Sampler<T> sampler;
+  BrickMask bricks;
+  Box box;
+  DepthRenderOptions options;
+  double step;
+
+  TypedRenderer(const Volume& volume, const OpacityTable& opacity, const DepthRenderOptions& o,
+                double step_)
+      : box(volume.grid().bounds()), options(o), step(step_) {
+    alpha_step.resize(opacity.alpha.size());
+    const double e = step / opacity.unit_distance;
+    for (std::size_t i = 0; i < alpha_step.size(); ++i) {
+      const double a = std::clamp(double(opacity.alpha[i]), 0.0, 1.0);
+      alpha_step[i] = float(a >= 1.0 ? 1.0 : 1.0 - std::pow(1.0 - a, e));
+    }
+    sampler = make_sampler<T>(volume, opacity, alpha_step);
+    bricks = brick_mask(sampler);
+  }
+  void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+              std::vector<float>& depth) const override {
+    render_camera(sampler, bricks, box, lf, k, w, h, options, step, depth);
+  }
+};
+
+}  // namespace
+
+DepthRenderer::DepthRenderer(const Volume& volume, const OpacityTable& opacity,
+                             const DepthRenderOptions& o)
+    : options_(o) {
+  LFC_CHECK_MSG(o.factor >= 1 && o.factor <= 64, "depth factor " << o.factor << " (1 to 64)");
+  LFC_CHECK_MSG(opacity.alpha.size() >= 2 && opacity.hi > opacity.lo &&
+                    opacity.unit_distance > 0.0,
+                "depth rendering: opacity table of " << opacity.alpha.size() << " entries over ["
+                                                     << opacity.lo << ", " << opacity.hi << "]");
+  double step = o.step;
+  if (!(step > 0.0)) {
+    const glm::dvec3 sp = volume.grid().spacing;
+    step = std::min(sp.x, std::min(sp.y, sp.z));
+  }
+  switch (volume.type()) {
+    case VoxelType::UInt8: impl_ = std::make_unique<TypedRenderer<std::uint8_t>>(volume, opacity, o, step); break;
+    case VoxelType::Int8: impl_ = std::make_unique<TypedRenderer<std::int8_t>>(volume, opacity, o, step); break;
+    case VoxelType::UInt16: impl_ = std::make_unique<TypedRenderer<std::uint16_t>>(volume, opacity, o, step); break;
+    case VoxelType::Int16: impl_ = std::make_unique<TypedRenderer<std::int16_t>>(volume, opacity, o, step); break;
+    case VoxelType::UInt32: impl_ = std::make_unique<TypedRenderer<std::uint32_t>>(volume, opacity, o, step); break;
+    case VoxelType::Int32: impl_ = std::make_unique<TypedRenderer<std::int32_t>>(volume, opacity, o, step); break;
+    case VoxelType::Float32: impl_ = std::make_unique<TypedRenderer<float>>(volume, opacity, o, step); break;
+  }
+  LFC_CHECK_MSG(impl_ != nullptr, "depth rendering: unknown voxel type");
+}
+
+DepthRenderer::~DepthRenderer() = default;
+
+void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& field) const {
+  LFC_CHECK_MSG(k < lf.camera_count() && field.camera_count() == lf.camera_count() &&
+                    field.factor() == options_.factor,
+                "depth image of camera " << k << ": field and light field do not match");
+  std::vector<float> depth;
+  impl_->render(lf, k, field.width(k), field.height(k), depth);
+  field.set_image(k, depth.data());
+}
+
+DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
+                              const LightField& lf, const DepthRenderOptions& o,
+                              const std::function<bool(std::uint32_t, std::uint32_t)>& progress) {
+  const DepthRenderer renderer(volume, opacity, o);
+  DepthField field(lf, o.factor);
+  const int threads =
+      o.threads > 0 ? o.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  WorkerPool pool(threads);
+  const std::uint32_t n = lf.camera_count();
+  // Batches of cameras, so progress is reported (and a stop honoured) between them.
+  const std::uint32_t batch = std::uint32_t(std::max(1, threads * 2));
+  std::vector<std::vector<float>> images(batch);
+  for (std::uint32_t first = 0; first < n; first += batch) {
+    const std::uint32_t count = std::min(batch, n - first);
+    pool.run(count, [&](std::size_t i) {
+      const std::uint32_t k = first + std::uint32_t(i);
+      renderer.impl().render(lf, k, field.width(k), field.height(k), images[i]);
+    });
+    for (std::uint32_t i = 0; i < count; ++i) field.set_image(first + i, images[i].data());
+    if (progress && !progress(first + count, n)) break;
+  }
+  return field;
+}
+
+void set_depth_ranges(const DepthField& field, LightField& lf) {
+  LFC_CHECK_MSG(field.camera_count() == lf.camera_count(),
+                "depth field of " << field.camera_count() << " cameras for a light field of "
+                                  << lf.camera_count());
+  std::vector<float> near(lf.camera_count(), 0.f), far(lf.camera_count(), 0.f);
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k)
+    if (field.has_image(k)) field.range(k, near[k], far[k]);
+  lf.set_depth_ranges(near, far);
+}
+
+}  // namespace lfc

@@ -1,0 +1,69 @@
+// Rendering the depth layers (depth_field.h): one ray per depth texel of each camera,
+// marched through the volume with the scene's opacity (front-to-back compositing, the
+// sample weights VTK's ray caster gives the colour), reduced to one depth per texel
+// (DepthEstimate). Pure C++ on the host volume: the depth does not depend on the volume
+// renderer, its mapper or the GPU, and a texel costs a fraction of a colour texel (it is
+// rendered at 1/factor^2 of the texels, with early ray termination and empty-space
+// skipping over 8^3 bricks).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "vtklfc/core/lightfield/depth_field.h"
+#include "vtklfc/core/volume.h"
+
+namespace lfc {
+
+class LightField;
+
+/// Opacity per `unit_distance` of world length as a function of the voxel value: samples
+/// at lo + i (hi - lo) / (n - 1), linear between them, clamped beyond.
+struct OpacityTable {
+  std::vector<float> alpha;
+  double lo = 0.0, hi = 1.0;
+  double unit_distance = 1.0;
+};
+
+struct DepthRenderOptions {
+  std::uint32_t factor = 4;  ///< full-resolution texels per depth texel, per axis
+  DepthEstimate estimate = DepthEstimate::MeanDepth;
+  double step = 0.0;  ///< world units between samples; 0: the smallest voxel spacing
+  int threads = 0;    ///< 0: std::thread::hardware_concurrency()
+};
+
+/// Renders camera images of depth for one volume and opacity (the volume must outlive
+/// it). Thread-safe: render() may run for different cameras at once. Texels whose rays
+/// accumulate less than 1/512 opacity are filled from their neighbours (the volume
+/// centre's depth where the whole image is empty).
+class DepthRenderer {
+ public:
+  /// Throws lfc::Error for a bad factor or opacity table.
+  DepthRenderer(const Volume& volume, const OpacityTable& opacity, const DepthRenderOptions& o);
+  ~DepthRenderer();
+  const DepthRenderOptions& options() const { return options_; }
+  /// Renders camera k's depth image into `field` (made for `lf` at options().factor).
+  void render(const LightField& lf, std::uint32_t k, DepthField& field) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  DepthRenderOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Every camera's depth image. `progress(done, total)` after each camera; returning false
+/// stops (the field then holds the cameras done). `cancel` may be null.
+DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
+                              const LightField& lf, const DepthRenderOptions& o,
+                              const std::function<bool(std::uint32_t, std::uint32_t)>& progress = {});
+
+/// Copies each camera's depth range (DepthField::range) into the light field's cameras
+/// (LFCamera::depth_near/far), where page testing reads it; cameras without a depth image
+/// keep none.
+void set_depth_ranges(const DepthField& field, LightField& lf);
+
+}  // namespace lfc
