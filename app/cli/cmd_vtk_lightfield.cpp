@@ -29,6 +29,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/depth_option.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
@@ -475,6 +476,7 @@ struct CurveArgs {
   std::string mapper = "cpu";
   std::string csv, chart, images;
   int threads = 0;
+  DepthArgs depth;
 };
 
 void run_curve(CurveArgs& a) {
@@ -488,9 +490,13 @@ void run_curve(CurveArgs& a) {
   o.mapper = lfc::scene::parse_mapper(a.mapper);
   o.threads = a.threads;
   o.keep_images = !a.images.empty();
+  o.depth = a.depth.on;
+  o.depth_options = a.depth.options(a.threads);
   if (!a.images.empty() && !std::filesystem::is_directory(a.images))
     throw lfc::Error(a.images + ": no such folder");
   auto scene = load_scene(a.stack);
+  std::string why;
+  if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
   // Every camera count and aperture checked before the first (long) build; the view's eye
   // is moved between cameras on U, which changes nothing the check looks at.
   for (std::uint32_t n : a.cameras) {
@@ -515,7 +521,11 @@ void run_curve(CurveArgs& a) {
               "eye/sp");
   for (double ap : a.apertures) std::printf(" ssim@a=%-4g", ap);
   for (double ap : a.apertures) std::printf(" object@a=%-4g", ap);
-  std::printf(" build_s\n");
+  if (o.depth) {
+    for (double ap : a.apertures) std::printf(" depth@a=%-4g", ap);
+    for (double ap : a.apertures) std::printf(" dobject@a=%-4g", ap);
+  }
+  std::printf(" build_s%s\n", o.depth ? " depth_s depth_MB" : "");
   InterruptGuard interrupt;
   const auto points = lfc::scene::ssim_curve(scene, o, [&](const lfc::scene::CurvePoint& p) {
     char spacing[32];
@@ -528,7 +538,11 @@ void run_curve(CurveArgs& a) {
                 p.stored_pages, spacing, p.eye_to_nearest);
     for (double s : p.ssim) std::printf(" %-11.4f", s);
     for (double s : p.object_ssim) std::printf(" %-13.4f", s);
-    std::printf(" %.1f\n", p.build_seconds);
+    for (double s : p.depth_ssim) std::printf(" %-12.4f", s);
+    for (double s : p.depth_object_ssim) std::printf(" %-14.4f", s);
+    std::printf(" %.1f", p.build_seconds);
+    if (!p.depth_ssim.empty()) std::printf(" %.2f %.2f", p.depth_seconds, p.depth_bytes / 1e6);
+    std::printf("\n");
     std::fflush(stdout);
     if (g_interrupted) throw lfc::Cancelled();
   });
@@ -542,13 +556,20 @@ void run_curve(CurveArgs& a) {
         char name[128];
         std::snprintf(name, sizeof name, "lf_%s_n%u_a%g.png", par, p.cameras, a.apertures[i]);
         lfc::io::write_png(dir + name, lfc::scene::over_background(p.frames[i], 0, 0, 0));
+        if (i < p.depth_frames.size()) {
+          std::snprintf(name, sizeof name, "lf_depth_%s_n%u_a%g.png", par, p.cameras,
+                        a.apertures[i]);
+          lfc::io::write_png(dir + name, lfc::scene::over_background(p.depth_frames[i], 0, 0, 0));
+        }
       }
   }
   if (!a.csv.empty()) {
     lfc::io::CsvTable t({"parameterization", "cameras", "aperture", "ssim", "ssim_object",
                          "object_share", "image_w", "image_h", "page_size", "pages", "stored_pages",
                          "mean_spacing", "mean_spacing_deg", "eye_to_nearest_spacings", "azimuth",
-                         "elevation", "distance", "build_seconds", "render_seconds"});
+                         "elevation", "distance", "build_seconds", "render_seconds",
+                         "depth_ssim", "depth_ssim_object", "depth_render_seconds",
+                         "depth_seconds", "depth_bytes"});
     for (const auto& p : points)
       for (std::size_t i = 0; i < p.ssim.size(); ++i)
         t.row()
@@ -570,7 +591,12 @@ void run_curve(CurveArgs& a) {
             .add(p.view.elevation_deg)
             .add(p.view.distance)
             .add(p.build_seconds)
-            .add(p.render_seconds[i]);
+            .add(p.render_seconds[i])
+            .add(i < p.depth_ssim.size() ? p.depth_ssim[i] : 0.0)
+            .add(i < p.depth_ssim.size() ? p.depth_object_ssim[i] : 0.0)
+            .add(i < p.depth_ssim.size() ? p.depth_render_seconds[i] : 0.0)
+            .add(p.depth_seconds)
+            .add(p.depth_bytes);
     t.write(a.csv);
     std::printf("wrote %s\n", a.csv.c_str());
   }
@@ -637,6 +663,9 @@ void add_curve(CLI::App& lf_cmd) {
   cmd->add_option("--chart", a->chart, "SVG chart of the curve (.svg)")
       ->check(out_file_validator("FILE.svg"));
   cmd->add_option("--images", a->images, "folder for the reference and light-field PNGs");
+  add_depth_options(cmd, a->depth,
+                    "also render depth layers and each aperture with depth-aware sampling "
+                    "(the same pages), beside the focal plane");
   cmd->callback([a] { run_curve(*a); });
 }
 

@@ -248,6 +248,20 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
     d_fallback_images_.upload(info.data(), info.size(), s);
     fallback_factor_ = fallback->factor();
   }
+  if (fallback && !fallback->depth().empty()) {
+    const DepthField& depth = fallback->depth();
+    if (depth.camera_count() != lf.camera_count())
+      throw Error("device light field: the depth layers have " +
+                  std::to_string(depth.camera_count()) + " cameras, the light field " +
+                  std::to_string(lf.camera_count()));
+    d_depth_texels_.resize(std::max<std::size_t>(1, depth.texels().size()), "depth layers");
+    d_depth_texels_.upload(depth.texels().data(), depth.texels().size(), s);
+    std::vector<DepthImageInfo> info(depth.camera_count());
+    for (std::uint32_t k = 0; k < depth.camera_count(); ++k) info[k] = depth.image(k);
+    d_depth_images_.resize(info.size(), "depth layer table");
+    d_depth_images_.upload(info.data(), info.size(), s);
+    depth_factor_ = depth.factor();
+  }
   s.synchronize();
 }
 
@@ -272,6 +286,12 @@ RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const Pag
   in.table = d_table;
   if (has_fallback())
     in.fallback = {d_fallback_texels_.data(), d_fallback_images_.data(), fallback_factor_};
+  if (has_depth()) {
+    in.fallback.depth.texels = d_depth_texels_.data();
+    in.fallback.depth.images = d_depth_images_.data();
+    in.fallback.depth.factor = depth_factor_;
+    in.fallback.depth.inv_factor = 1.f / float(depth_factor_);
+  }
   in.tiles = d_tiles;
   in.params = params;
   return in;

@@ -41,6 +41,9 @@ class DeviceLightField {
   void update_fallback_image(const FallbackLightField& fallback, std::uint32_t k,
                              cudaStream_t stream);
   bool has_fallback() const { return !d_fallback_texels_.empty(); }
+  /// The fallback's depth layers are on the device (uploaded whole at construction).
+  bool has_depth() const { return !d_depth_images_.empty(); }
+  std::uint64_t depth_bytes() const { return d_depth_texels_.bytes() + d_depth_images_.bytes(); }
   const LFCamera* cameras() const { return d_cameras_.data(); }
   const CameraPages* pages() const { return d_pages_.data(); }
   /// Camera centres in double, as the host's CameraIndex holds them.
@@ -54,6 +57,9 @@ class DeviceLightField {
   DeviceBuffer<std::uint8_t> d_fallback_texels_;
   DeviceBuffer<FallbackImageInfo> d_fallback_images_;
   std::uint32_t fallback_factor_ = 1;
+  DeviceBuffer<std::uint16_t> d_depth_texels_;  // the depth layers, when the fallback has them
+  DeviceBuffer<DepthImageInfo> d_depth_images_;
+  std::uint32_t depth_factor_ = 1;
 };
 
 /// Device outputs of one frame, width x height.

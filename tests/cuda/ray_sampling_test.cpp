@@ -52,14 +52,18 @@ LightField two_plane_lf(std::uint32_t n, double texel, std::uint32_t page) {
   return build_light_field(g, spec);
 }
 
-RenderedLightField rendered(LightField lf) {
-  RenderedLightField r{std::move(lf), {}, {}, {}};
+testing::SpheresScene balls_around(const LightField& lf) {
   testing::SpheresScene scene;
-  const glm::dvec3 c = r.lf.bounds().center();
+  const glm::dvec3 c = lf.bounds().center();
   scene.balls = {{c, 8.0, {0.9, 0.3, 0.2}},
                  {c + glm::dvec3(9, 4, 3), 4.0, {0.2, 0.8, 0.3}},
                  {c + glm::dvec3(-6, -7, 1), 5.0, {0.3, 0.4, 0.9}}};
-  testing::render_all(r, scene);
+  return scene;
+}
+
+RenderedLightField rendered(LightField lf) {
+  RenderedLightField r{std::move(lf), {}, {}, {}};
+  testing::render_all(r, balls_around(r.lf));
   return r;
 }
 
@@ -145,6 +149,51 @@ TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
       pixels += d.pixels;
     }
     std::printf("    %s: %zu of %zu pixels bit-identical in colour\n",
+                param ? "two-plane" : "spherical", exact, pixels);
+  }
+}
+
+// Depth-aware sampling is the shared body too: with the fallback's depth layers on the
+// device, the same floats as the host, on random views, apertures and residency.
+TEST(CudaRaySampling, DepthAwareSamplingMatchesCpuBitForBit) {
+  LFC_REQUIRE_GPU();
+  std::mt19937 rng(4242);
+  for (int param = 0; param < 2; ++param) {
+    RenderedLightField r =
+        rendered(param == 0 ? spherical_lf(60, 0.7, 16) : two_plane_lf(25, 0.6, 16));
+    DepthField depth(r.lf, param == 0 ? 4u : 3u);
+    testing::render_depth_layers(r.lf, balls_around(r.lf), depth);
+    r.fallback.set_depth(std::move(depth));
+    const cuda::DeviceLightField dlf(r.lf, &r.fallback);
+    ASSERT_TRUE(dlf.has_depth());
+    const std::uint64_t page_bytes = std::uint64_t(r.lf.page_size()) * r.lf.page_size() * 4;
+    const std::uint64_t slots = r.store.slot_data().size() / page_bytes;
+    std::size_t exact = 0, pixels = 0;
+    for (int view = 0; view < 16; ++view) {
+      ViewParams v = testing::random_view(rng);
+      if (param == 1)
+        v.elevation_deg = 40.0 + 50.0 * std::uniform_real_distribution<double>(0, 1)(rng);
+      const int w = 17 + int(rng() % 100), h = 9 + int(rng() % 80);
+      std::vector<std::int32_t> table = r.store.slots();
+      const double keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
+      for (std::int32_t& e : table)
+        if (e >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) e = kNotResident;
+      const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
+      const RenderParams p = make_render_params(v, r.lf, w, h);
+      TileCandidates tiles;
+      build_tile_candidates(r.lf, p, 16, tiles);
+      LightFieldFrame cpu, gpu;
+      render_light_field_cpu(r.lf, p, tiles, h_table, r.fallback.view(), cpu);
+      cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu);
+      const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
+                               std::to_string(view) + " keep " + std::to_string(keep);
+      expect_close(cpu, gpu, what);
+      const Diff d = compare(cpu, gpu);
+      EXPECT_EQ(d.exact, d.pixels) << what;
+      exact += d.exact;
+      pixels += d.pixels;
+    }
+    std::printf("    depth-aware, %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);
   }
 }

@@ -1,8 +1,11 @@
 #include "vtklfc/vtk/lightfield_build.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -81,6 +84,12 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
   LFC_CHECK_MSG(o.width >= 11 && o.height >= 11,
                 "SSIM curve: viewport " << o.width << " x " << o.height << " (SSIM needs 11 x 11)");
   const VolumeGrid& grid = scene->volume().grid();
+  std::string why;
+  LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
+  std::unique_ptr<DepthRenderer> depth_renderer;
+  if (o.depth)
+    depth_renderer =
+        std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), o.depth_options);
   OffscreenRenderer reference_renderer(scene, o.mapper);
   ImageRGBA8 reference;
   ViewParams reference_view;
@@ -131,6 +140,24 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
     RenderedLightField built = render_light_field(scene, std::move(lf), o.mapper, o.render);
     pt.build_seconds = since(t_build);
     pt.stored_pages = built.pages.stored_count();
+    if (depth_renderer) {
+      const auto t_depth = Clock::now();
+      DepthField field(built.lf, o.depth_options.factor);
+      const std::uint32_t cams = built.lf.camera_count();
+      const int threads = o.threads > 0 ? o.threads
+                                        : std::max(1, int(std::thread::hardware_concurrency()));
+      std::vector<std::thread> pool;
+      std::atomic<std::uint32_t> next{0};
+      for (int t = 0; t < threads; ++t)
+        pool.emplace_back([&] {
+          for (std::uint32_t k = next++; k < cams; k = next++) depth_renderer->render(built.lf, k, field);
+        });
+      for (std::thread& t : pool) t.join();
+      pt.depth_seconds = since(t_depth);
+      pt.depth_bytes = field.bytes();
+      set_depth_ranges(field, built.lf);
+      built.fallback.set_depth(std::move(field));
+    }
 
     if (!have_reference || !same_view(reference_view, pt.view)) {
       ViewParams v = pt.view;
@@ -150,14 +177,29 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       v.aperture = a;
       LightFieldFrame frame;
       const auto t_lf = Clock::now();
-      render_view_cpu(built.lf, v, o.width, o.height, built.pages.table_view(),
-                      built.fallback.view(), frame, 16, cpu);
+      RenderParams params = make_render_params(v, built.lf, o.width, o.height);
+      params.depth_iterations = 0;  // the focal plane (the paper's method)
+      TileCandidates tiles;
+      build_tile_candidates(built.lf, params, 16, tiles);
+      render_light_field_cpu(built.lf, params, tiles, built.pages.table_view(),
+                             built.fallback.view(), frame, cpu);
       pt.render_seconds.push_back(since(t_lf));
       const SsimResult score = ssim(frame.colour, reference, o.background);
       pt.ssim.push_back(score.mean);
       pt.object_ssim.push_back(score.object_mean);
       pt.object_share.push_back(double(score.object_pixels) / double(score.interior_pixels));
       if (o.keep_images) pt.frames.push_back(std::move(frame.colour));
+      if (!depth_renderer) continue;
+      params.depth_iterations = RenderParams::kDefaultDepthIterations;
+      LightFieldFrame dframe;
+      const auto t_d = Clock::now();
+      render_light_field_cpu(built.lf, params, tiles, built.pages.table_view(),
+                             built.fallback.view(), dframe, cpu);
+      pt.depth_render_seconds.push_back(since(t_d));
+      const SsimResult ds = ssim(dframe.colour, reference, o.background);
+      pt.depth_ssim.push_back(ds.mean);
+      pt.depth_object_ssim.push_back(ds.object_mean);
+      if (o.keep_images) pt.depth_frames.push_back(std::move(dframe.colour));
     }
     if (log) log(pt);
     out.push_back(std::move(pt));

@@ -63,6 +63,10 @@ struct CurveOptions {
   int threads = 0;                      ///< CPU light-field renderer threads (0: all)
   /// Keep the reference and every light-field frame in the curve points.
   bool keep_images = false;
+  /// Also render the cameras' depth layers and every aperture with depth-aware sampling
+  /// beside the focal-plane frame (the same pages); the scene must support depth.
+  bool depth = false;
+  DepthRenderOptions depth_options;
 };
 
 /// One camera count of the curve.
@@ -83,6 +87,11 @@ struct CurvePoint {
   double reference_seconds = 0.0;      ///< the VTK reference render (0 when reused)
   ImageRGBA8 reference;                ///< when keep_images: the VTK rendering of the view
   std::vector<ImageRGBA8> frames;      ///< when keep_images: per aperture
+  // With CurveOptions::depth: the depth layers and the depth-aware frames.
+  double depth_seconds = 0.0;            ///< rendering the depth layers
+  std::uint64_t depth_bytes = 0;         ///< their resident size
+  std::vector<double> depth_ssim, depth_object_ssim, depth_render_seconds;  ///< per aperture
+  std::vector<ImageRGBA8> depth_frames;  ///< when keep_images
 };
 
 /// Runs the measurement; `log`, when given, gets one line per camera count as it finishes.

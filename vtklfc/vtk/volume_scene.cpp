@@ -217,3 +217,33 @@ vtkImageData* VolumeScene::downsampled(int factor) {
 }
 
 }  // namespace lfc::scene
+
+namespace lfc::scene {
+
+bool VolumeScene::depth_supported(std::string* why) const {
+  std::string reason;
+  if (channel_count() != 1)
+    reason = "depth layers need a single-channel scene (this one shows " +
+             std::to_string(channel_count()) + " channels)";
+  else if (blend_ != BlendMode::Composite)
+    reason = "depth layers need composite blending (maximum-intensity projection has no depth "
+             "of accumulation)";
+  if (why) *why = reason;
+  return reason.empty();
+}
+
+OpacityTable VolumeScene::opacity_table() const {
+  const TransferFunction& tf = tfs_[0];
+  vtkPiecewiseFunction* f = property_->GetScalarOpacity(0);
+  OpacityTable t;
+  t.lo = tf.window.lo;
+  t.hi = tf.window.hi;
+  constexpr int kEntries = 257;
+  t.alpha.resize(kEntries);
+  for (int i = 0; i < kEntries; ++i)
+    t.alpha[std::size_t(i)] = float(f->GetValue(t.lo + (t.hi - t.lo) * i / double(kEntries - 1)));
+  t.unit_distance = property_->GetScalarOpacityUnitDistance(0);
+  return t;
+}
+
+}  // namespace lfc::scene

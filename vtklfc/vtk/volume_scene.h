@@ -14,6 +14,7 @@
 #include <vtkSmartPointer.h>
 #include <vtkVolumeProperty.h>
 
+#include "vtklfc/core/lightfield/depth_render.h"
 #include "vtklfc/core/volume.h"
 #include "vtklfc/vtk/transfer_function.h"
 
@@ -72,6 +73,14 @@ class VolumeScene {
   void set_transfer_function(int channel, const TransferFunction& tf);
   /// Shared by every renderer of this scene.
   vtkVolumeProperty* property() const { return property_; }
+
+  /// Whether depth layers can be rendered for this scene (depth_render.h): one channel,
+  /// composite blending; otherwise why not.
+  bool depth_supported(std::string* why = nullptr) const;
+  /// The first channel's opacity as the host depth renderer reads it: VTK's piecewise
+  /// function of the property (33 points over the window, clamped) on a 257-entry table,
+  /// with the property's unit distance.
+  OpacityTable opacity_table() const;
 
   BlendMode blend_mode() const { return blend_; }
   /// Renderers of this scene use the new mode from their next render.
