@@ -59,6 +59,8 @@ struct SessionArgs {
   double lod = 2.0;
   int threads = 0;
   int rest_rings = lfc::engine::EngineSettings{}.rest_rings;
+  std::uint32_t depth_factor = lfc::engine::EngineSettings{}.depth_factor;
+  std::string depth_estimate = "half-opacity";
   bool images = false;
   int images_every = 0;
   bool no_score = false;
@@ -150,6 +152,11 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
   j["volume_renderer"] = vtk_desc;
   j["backend"] = engine.backend().description();
   if (!engine.backend_note().empty()) j["backend_note"] = engine.backend_note();
+  j["depth_layers"] = engine.depth_layers()
+                          ? nlohmann::json{{"factor", a.depth_factor},
+                                           {"estimate", a.depth_estimate},
+                                           {"bytes", engine.fallback().depth().bytes()}}
+                          : nlohmann::json(engine.depth_note());
   j["settings"] = {{"strategy", a.strategy},       {"upload_budget", a.budget},
                    {"idle", a.idle},               {"idle_clock", r.clock},
                    {"cache_bytes", engine.cache().slot_count() * engine.cache().page_bytes()},
@@ -286,6 +293,9 @@ void run_session_command(SessionArgs& a) {
   es.preview_lod = a.lod;
   es.threads = a.threads;
   es.rest_rings = a.rest_rings;
+  es.depth_factor = a.depth_factor;
+  es.depth_estimate = a.depth_estimate == "mean" ? lfc::DepthEstimate::MeanDepth
+                                                 : lfc::DepthEstimate::HalfOpacity;
   le::SessionSettings ss;
   ss.idle = le::IdleBudget::parse(a.idle);
   ss.model_texels_per_ms = a.render_rate;
@@ -342,6 +352,12 @@ void run_session_command(SessionArgs& a) {
               seeded ? ("seeded from " + a.lf_dir).c_str() : "nothing precomputed",
               engine.backend().description().c_str(),
               engine.backend_note().empty() ? "" : (" (" + engine.backend_note() + ")").c_str());
+  if (engine.depth_layers())
+    std::printf("depth layers: 1/%u resolution, %s depth, %.1f MiB (rendered with the fallback)\n",
+                a.depth_factor, a.depth_estimate.c_str(),
+                double(engine.fallback().depth().bytes()) / (1 << 20));
+  else
+    std::printf("depth layers: none (%s): focal-plane sampling\n", engine.depth_note().c_str());
   std::printf("trace: %s, %zu frames; strategy %s, upload budget %s, idle %s\n",
               trace.name.c_str(), trace.frames.size(), a.strategy.c_str(), a.budget.c_str(),
               a.idle.c_str());
@@ -427,6 +443,16 @@ void add_session_command(CLI::App& app) {
                   "at rest, after the strategy's pages: rings of views around the resting view "
                   "whose pages are rendered too (0: none)")
       ->check(CLI::Range(0, 360))
+      ->capture_default_str();
+  cmd->add_option("--depth-factor", a->depth_factor,
+                  "depth layers at 1/N resolution for depth-aware sampling (0: none, the "
+                  "focal plane only)")
+      ->check(CLI::Range(0u, 64u))
+      ->capture_default_str();
+  cmd->add_option("--depth-estimate", a->depth_estimate,
+                  "a depth texel: half-opacity (where half the ray's opacity has "
+                  "accumulated) or mean (opacity-weighted mean depth)")
+      ->check(CLI::IsMember({"mean", "half-opacity"}))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU light-field threads (0: all)")
       ->check(CLI::Range(0, 1024));

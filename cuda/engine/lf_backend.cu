@@ -39,7 +39,8 @@ class CudaBackend final : public engine::LightFieldBackend {
   void cache_step_done() override { cache_->publish(); }
   void page_marked_empty(PageIndex page) override { cache_->mark_empty(&page, 1); }
   void fallback_image_updated(const FallbackLightField& fallback, std::uint32_t camera) override {
-    dlf_.update_fallback_image(fallback, camera, stream_.get());
+    if (dlf_.has_fallback()) dlf_.update_fallback_image(fallback, camera, stream_.get());
+    dlf_.update_depth_image(fallback.depth(), camera, stream_.get());
   }
   std::unique_ptr<ViewPageQuery> make_page_query(int width, int height, std::uint32_t tile_size,
                                                  int) override {

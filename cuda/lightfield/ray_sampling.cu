@@ -276,6 +276,20 @@ void DeviceLightField::update_fallback_image(const FallbackLightField& fallback,
                             im.offset);
 }
 
+void DeviceLightField::update_depth_image(const DepthField& depth, std::uint32_t k,
+                                          cudaStream_t stream) {
+  if (!has_depth()) return;
+  if (depth.camera_count() != lf_->camera_count() || depth.factor() != depth_factor_ ||
+      depth.texels().size() > d_depth_texels_.size())
+    throw Error("device light field: depth layer " + std::to_string(k) +
+                " does not belong to this light field's depth layers");
+  const DepthImageInfo& im = depth.image(k);
+  if (im.width != 0u)
+    d_depth_texels_.upload(depth.texels().data() + im.offset,
+                           std::size_t(im.width) * im.height, stream, im.offset);
+  d_depth_images_.upload(&depth.image(k), 1, stream, k);
+}
+
 RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const PageTableView& d_table,
                                            const TileCandidatesView& d_tiles) const {
   RaySamplingInputs in;
@@ -284,8 +298,11 @@ RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const Pag
   in.grid = {d_pages_.data(), lf_->layout().camera_count(), lf_->layout().page_size(),
              lf_->layout().page_count()};
   in.table = d_table;
-  if (has_fallback())
-    in.fallback = {d_fallback_texels_.data(), d_fallback_images_.data(), fallback_factor_};
+  if (has_fallback()) {
+    in.fallback.texels = d_fallback_texels_.data();
+    in.fallback.images = d_fallback_images_.data();
+    in.fallback.factor = fallback_factor_;
+  }
   if (has_depth()) {
     in.fallback.depth.texels = d_depth_texels_.data();
     in.fallback.depth.images = d_depth_images_.data();

@@ -40,6 +40,9 @@ class DeviceLightField {
   /// the device, on `stream`: the engine renders the fallback progressively.
   void update_fallback_image(const FallbackLightField& fallback, std::uint32_t k,
                              cudaStream_t stream);
+  /// Copies camera k's depth layer of `depth` (the fallback's, as given at construction)
+  /// and its record to the device, on `stream`; nothing when there are no depth layers.
+  void update_depth_image(const DepthField& depth, std::uint32_t k, cudaStream_t stream);
   bool has_fallback() const { return !d_fallback_texels_.empty(); }
   /// The fallback's depth layers are on the device (uploaded whole at construction).
   bool has_depth() const { return !d_depth_images_.empty(); }

@@ -138,23 +138,26 @@ inline void render_all(RenderedLightField& r, const Scene& scene) {
 /// Camera k's depth layer at `factor` from an opaque scene's surfaces (texels that miss
 /// every surface hold the volume centre's depth), into `field`; sets the light field's
 /// depth ranges from the field when it is complete.
-inline void render_depth_layers(LightField& lf, const Scene& scene, DepthField& field) {
+inline void render_depth_layer(const LightField& lf, std::uint32_t k, const Scene& scene,
+                               DepthField& field) {
   const std::uint32_t f = field.factor();
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
-    const LFCamera& cam = lf.camera(k);
-    const glm::dvec3 u(cam.centre), n(cam.normal);
-    const double centre_depth = glm::dot(lf.bounds().center() - u, n);
-    std::vector<float> depth(std::size_t(field.width(k)) * field.height(k));
-    for (std::uint32_t y = 0; y < field.height(k); ++y)
-      for (std::uint32_t x = 0; x < field.width(k); ++x) {
-        const glm::dvec3 s(cam.unproject(float((x + 0.5) * f), float((y + 0.5) * f)));
-        const glm::dvec3 d = glm::normalize(s - u);
-        double t;
-        depth[std::size_t(y) * field.width(k) + x] =
-            float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
-      }
-    field.set_image(k, depth.data());
-  }
+  const LFCamera& cam = lf.camera(k);
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  const double centre_depth = glm::dot(lf.bounds().center() - u, n);
+  std::vector<float> depth(std::size_t(field.width(k)) * field.height(k));
+  for (std::uint32_t y = 0; y < field.height(k); ++y)
+    for (std::uint32_t x = 0; x < field.width(k); ++x) {
+      const glm::dvec3 s(cam.unproject(float((x + 0.5) * f), float((y + 0.5) * f)));
+      const glm::dvec3 d = glm::normalize(s - u);
+      double t;
+      depth[std::size_t(y) * field.width(k) + x] =
+          float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
+    }
+  field.set_image(k, depth.data());
+}
+
+inline void render_depth_layers(LightField& lf, const Scene& scene, DepthField& field) {
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) render_depth_layer(lf, k, scene, field);
   std::vector<float> near(lf.camera_count()), far(lf.camera_count());
   for (std::uint32_t k = 0; k < lf.camera_count(); ++k) field.range(k, near[k], far[k]);
   lf.set_depth_ranges(near, far);

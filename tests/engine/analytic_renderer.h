@@ -81,7 +81,22 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
     return w;
   }
 
-  int full_frames = 0, previews = 0, fallback_images = 0;
+  bool can_render_depth(std::string* why) const override {
+    if (!depth && why) *why = "depth layers off in this test";
+    return depth;
+  }
+  engine::RenderWork render_depth_image(std::uint32_t k, DepthField& field,
+                                        DepthEstimate) override {
+    render_depth_layer(lf_, k, scene_, field);
+    ++depth_images;
+    engine::RenderWork w;
+    w.renders = 1;
+    w.texels = std::uint64_t(field.width(k)) * field.height(k);
+    return w;
+  }
+
+  bool depth = false;  ///< whether it renders depth layers (the scene's surfaces)
+  int full_frames = 0, previews = 0, fallback_images = 0, depth_images = 0;
   std::vector<PageIndex> rendered_pages;
 
  private:

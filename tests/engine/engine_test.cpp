@@ -274,6 +274,45 @@ TEST(Engine, ALongRestRendersPagesOfViewsFartherAround) {
   EXPECT_EQ(moved.cache.not_rendered, 0u);
 }
 
+// Depth layers come with the fallback images (the box's depth ranges are on the cameras
+// from the start), and once every page is resident a view whose focal plane misses the
+// scene's surface is registered by them: nearer the full frame than focal-plane sampling.
+TEST(Engine, DepthLayersComeWithTheFallbackAndRegisterOffFocusViews) {
+  Fixture f;
+  f.renderer.depth = true;
+  f.settings.preview = engine::PreviewMode::Never;
+  ViewParams v = view_at(33);
+  v.focus = 0.45;  // the focal plane in front of the disc
+  double error[2] = {0, 0};
+  for (int with_depth = 0; with_depth < 2; ++with_depth) {
+    EngineSettings s = f.settings;
+    s.depth_factor = with_depth ? 4u : 0u;
+    Engine e(f.lf, f.renderer, s);
+    EXPECT_EQ(e.depth_layers(), with_depth == 1);
+    for (std::uint32_t k = 0; k < f.lf.camera_count(); ++k)
+      EXPECT_EQ(e.light_field().camera(k).has_depth(), with_depth == 1);
+    ModelClock clock = page_clock(f.lf);
+    e.frame(v, 0.0);
+    const int depth_before = f.renderer.depth_images;
+    // Everything: the fallback with its layers, then every page of the view.
+    for (int i = 0; i < 400 && (!e.fallback_complete() || e.store().missing_count() > 0); ++i)
+      e.idle(clock, clock.now_ms() + 1e6, false);
+    ASSERT_TRUE(e.fallback_complete());
+    EXPECT_EQ(f.renderer.depth_images - depth_before,
+              with_depth ? int(f.lf.camera_count()) : 0);
+    const engine::FrameResult& r = e.frame(v, 1.0, false);
+    EXPECT_EQ(r.missing_fraction, 0.0);
+    const ImageRGBA8 full = f.renderer.render_full(v, 64, 48);
+    double sum = 0;
+    for (std::size_t i = 0; i < full.pixels.size(); ++i)
+      sum += std::abs(int(full.pixels[i]) - int(e.composed().colour.pixels[i]));
+    error[with_depth] = sum / double(full.pixels.size());
+  }
+  std::printf("mean abs error against the full frame: focal plane %.3f, depth layers %.3f\n",
+              error[0], error[1]);
+  EXPECT_LT(error[1], 0.5 * error[0]);
+}
+
 TEST(Engine, RefusesWhatItCannotServe) {
   Fixture f;
   {

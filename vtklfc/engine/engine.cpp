@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/depth_render.h"
 #include "vtklfc/core/lightfield/render_params.h"
 #include "vtklfc/engine/view_check.h"
 
@@ -43,6 +44,7 @@ double FrameResult::source_fraction(CompositorSource s) const {
 
 IdleResult& IdleResult::operator+=(const IdleResult& o) {
   fallback_images += o.fallback_images;
+  depth_images += o.depth_images;
   pages_rendered += o.pages_rendered;
   pages_stored += o.pages_stored;
   pages_empty += o.pages_empty;
@@ -78,6 +80,20 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
         seed_fallback->factor() != lf_.fallback_factor())
       throw Error("engine: the seed fallback light field does not match the light field");
     fallback_ = std::move(*seed_fallback);
+  }
+  if (settings_.depth_factor > 0) {
+    if (renderer_.can_render_depth(&depth_note_)) {
+      // Ranges first (the box's: what any layer can hold), so page testing covers the
+      // layers as they arrive; the backend's device copy of the cameras includes them.
+      set_box_depth_ranges(lf_);
+      if (fallback_.depth().empty() || fallback_.depth().factor() != settings_.depth_factor ||
+          fallback_.depth().camera_count() != lf_.camera_count())
+        fallback_.set_depth(DepthField(lf_, settings_.depth_factor));
+      depth_note_.clear();
+    }
+  } else {
+    depth_note_ = "depth layers off";
+    fallback_.set_depth(DepthField());
   }
   backend_ = make_backend(settings_.backend, lf_, fallback_, settings_, &backend_note_);
   const std::uint64_t page_bytes = std::uint64_t(lf_.page_size()) * lf_.page_size() * 4u;
@@ -265,8 +281,12 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
   return true;
 }
 
+bool Engine::fallback_complete() const {
+  return fallback_.complete() && (fallback_.depth().empty() || fallback_.depth().complete());
+}
+
 bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r) {
-  if (fallback_.complete()) return true;
+  if (fallback_complete()) return true;
   // Nearest cameras to the current view first: they are what the next frames read.
   if (fallback_order_.empty()) {
     fallback_order_.resize(lf_.camera_count());
@@ -282,16 +302,26 @@ bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r
                        });
     }
   }
+  DepthField& depth = fallback_.depth();
   for (std::uint32_t k : fallback_order_) {
-    if (fallback_.filled(k)) continue;
+    const bool colour = !fallback_.filled(k);
+    const bool layer = !depth.empty() && !depth.has_image(k);
+    if (!colour && !layer) continue;
     if (clock.now_ms() >= deadline_ms) return false;
-    const RenderWork w = renderer_.render_fallback_image(k, fallback_);
-    clock.charge(w.renders, w.texels);
+    if (colour) {
+      const RenderWork w = renderer_.render_fallback_image(k, fallback_);
+      clock.charge(w.renders, w.texels);
+      ++r.fallback_images;
+      r.renders += w.renders;
+    }
+    if (layer) {
+      const RenderWork w = renderer_.render_depth_image(k, depth, settings_.depth_estimate);
+      clock.charge(w.renders, w.texels);
+      ++r.depth_images;
+    }
     backend_->fallback_image_updated(fallback_, k);
-    ++r.fallback_images;
-    r.renders += w.renders;
   }
-  return fallback_.complete();
+  return fallback_complete();
 }
 
 void Engine::after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r) {

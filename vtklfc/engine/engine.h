@@ -58,6 +58,11 @@ struct EngineSettings {
   /// ... of one neighbourhood step (the probability strategy's azimuth step) around the
   /// resting view, nearest ring first, up to this many rings (0: none).
   int rest_rings = 30;
+  /// Depth layers (README "Depth-aware sampling") at this many full-resolution texels per
+  /// depth texel, rendered with the fallback images: ray sampling then takes each
+  /// candidate's sample on its depth layer instead of the focal plane. 0: none.
+  std::uint32_t depth_factor = 4;
+  DepthEstimate depth_estimate = DepthEstimate::HalfOpacity;
 };
 
 /// What one frame did and cost.
@@ -79,6 +84,7 @@ struct FrameResult {
 /// What one idle call did.
 struct IdleResult {
   std::uint64_t fallback_images = 0;
+  std::uint64_t depth_images = 0;  ///< depth layers rendered
   std::uint64_t pages_rendered = 0;
   std::uint64_t pages_stored = 0, pages_empty = 0;
   std::uint64_t pages_loaded = 0;  ///< rendered pages that went straight into the cache
@@ -137,6 +143,11 @@ class Engine {
   const LightFieldBackend& backend() const { return *backend_; }
   /// Why "auto" chose the CPU backend (empty otherwise).
   const std::string& backend_note() const { return backend_note_; }
+  /// Whether frames sample depth layers (as far as they are rendered), and why not.
+  bool depth_layers() const { return !fallback_.depth().empty(); }
+  const std::string& depth_note() const { return depth_note_; }
+  /// The fallback images and, with depth layers, every camera's layer are rendered.
+  bool fallback_complete() const;
   const EngineSettings& settings() const { return settings_; }
   const EngineStats& stats() const { return stats_; }
   /// The full-resolution frame rendered at rest is valid for this view (and viewport).
@@ -167,6 +178,7 @@ class Engine {
   std::unique_ptr<CacheFrameDriver> driver_;
   SourceLods lods_;
   std::string backend_note_;
+  std::string depth_note_;
 
   FrameResult result_;
   ComposedFrame composed_;

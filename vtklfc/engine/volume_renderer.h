@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <string>
 
+#include "vtklfc/core/error.h"
 #include "vtklfc/core/image.h"
+#include "vtklfc/core/lightfield/depth_field.h"
 #include "vtklfc/core/lightfield/page_layout.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/view.h"
@@ -54,6 +56,18 @@ class VolumeRenderer {
   virtual RenderWork render_pages(const PageIndex* pages, std::size_t count, PageStore& store) = 0;
   /// Renders fallback image `camera` into `fallback` and marks it filled.
   virtual RenderWork render_fallback_image(std::uint32_t camera, FallbackLightField& fallback) = 0;
+  /// Whether render_depth_image works for the current scene (else why not).
+  virtual bool can_render_depth(std::string* why) const {
+    if (why) *why = "this volume renderer renders no depth layers";
+    return false;
+  }
+  /// Renders camera `camera`'s depth layer into `depth` (depth_field.h). Texels count as
+  /// the rays cast.
+  virtual RenderWork render_depth_image(std::uint32_t camera, DepthField& depth,
+                                        DepthEstimate estimate) {
+    (void)camera, (void)depth, (void)estimate;
+    throw Error("this volume renderer renders no depth layers");
+  }
 };
 
 }  // namespace lfc::engine

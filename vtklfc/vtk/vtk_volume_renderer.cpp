@@ -22,7 +22,7 @@ engine::RenderWork to_work(const PageRenderResult& r) {
 
 VtkVolumeRenderer::VtkVolumeRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
                                      MapperKind mapper, const PageRenderOptions& options)
-    : scene_(scene), pages_(scene, lf, mapper, options) {
+    : scene_(scene), pages_(scene, lf, mapper, options), lf_(lf) {
   const std::string gl = pages_.renderer().opengl_renderer();
   description_ = mapper == MapperKind::Gpu
                      ? "vtkGPUVolumeRayCastMapper (OpenGL: " + (gl.empty() ? "unknown" : gl) + ")"
@@ -65,6 +65,30 @@ engine::RenderWork VtkVolumeRenderer::render_fallback_image(std::uint32_t camera
   w.pages = 1;
   w.renders = 1;
   w.texels = std::uint64_t(img.width) * std::uint64_t(img.height);
+  w.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return w;
+}
+
+engine::RenderWork VtkVolumeRenderer::render_depth_image(std::uint32_t camera, DepthField& depth,
+                                                         DepthEstimate estimate) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  LFC_CHECK_MSG(scene_->depth_supported(&why), why);
+  const OpacityTable opacity = scene_->opacity_table();
+  if (!depth_ || depth_->options().factor != depth.factor() ||
+      depth_->options().estimate != estimate || opacity.alpha != depth_opacity_.alpha ||
+      opacity.lo != depth_opacity_.lo || opacity.hi != depth_opacity_.hi ||
+      opacity.unit_distance != depth_opacity_.unit_distance) {
+    DepthRenderOptions o;
+    o.factor = depth.factor();
+    o.estimate = estimate;
+    depth_ = std::make_unique<DepthRenderer>(scene_->volume(), opacity, o);
+    depth_opacity_ = opacity;
+  }
+  depth_->render(lf_, camera, depth);
+  engine::RenderWork w;
+  w.renders = 1;
+  w.texels = std::uint64_t(depth.width(camera)) * depth.height(camera);
   w.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return w;
 }

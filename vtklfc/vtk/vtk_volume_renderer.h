@@ -27,6 +27,11 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
                                   PageStore& store) override;
   engine::RenderWork render_fallback_image(std::uint32_t camera,
                                            FallbackLightField& fallback) override;
+  /// Depth layers are marched on the host through the scene's volume with its opacity
+  /// (depth_render.h), not through VTK: single-channel composite scenes.
+  bool can_render_depth(std::string* why) const override { return scene_->depth_supported(why); }
+  engine::RenderWork render_depth_image(std::uint32_t camera, DepthField& depth,
+                                        DepthEstimate estimate) override;
 
   PageRenderer& page_renderer() { return pages_; }
   VolumeScene& scene() { return *scene_; }
@@ -34,7 +39,11 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
  private:
   std::shared_ptr<VolumeScene> scene_;
   PageRenderer pages_;
+  const LightField& lf_;
   std::string description_;
+  // The depth renderer of the current opacity and options (rebuilt when they change).
+  std::unique_ptr<DepthRenderer> depth_;
+  OpacityTable depth_opacity_;
 };
 
 }  // namespace lfc::scene

@@ -149,18 +149,19 @@ void fill_holes(std::vector<float>& d, std::uint32_t w, std::uint32_t h, float e
   }
 }
 
+/// Rows j0, j0 + stride, ... of camera k's depth image (NaN where a ray has no depth).
 template <class T>
-void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
-                   const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
-                   const DepthRenderOptions& o, double step, std::vector<float>& depth) {
+void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
+                 const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                 std::uint32_t j0, std::uint32_t stride, const DepthRenderOptions& o, double step,
+                 std::vector<float>& depth) {
   const LFCamera& cam = lf.camera(k);
   const glm::dvec3 u(cam.centre), n(cam.normal);
   const double f = double(o.factor);
   const glm::dvec3 brick_size = glm::dvec3(double(kBrick)) / s.inv_spacing;
-  depth.assign(std::size_t(w) * h, std::nanf(""));
   std::vector<double> weights;  // HalfOpacity: the samples' weights and ray parameters
   std::vector<double> params;
-  for (std::uint32_t j = 0; j < h; ++j)
+  for (std::uint32_t j = j0; j < h; j += stride)
     for (std::uint32_t i = 0; i < w; ++i) {
       const glm::dvec3 q(cam.unproject(float((i + 0.5) * f), float((j + 0.5) * f)));
       const glm::dvec3 d = glm::normalize(q - u);
@@ -214,7 +215,27 @@ void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
       }
       depth[std::size_t(j) * w + i] = float(t_depth * glm::dot(d, n));
     }
-  fill_holes(depth, w, h, float(glm::dot(box.center() - u, n)));
+}
+
+/// Camera k's depth image on `threads` threads (rows interleaved), holes filled.
+template <class T>
+void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
+                   const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                   const DepthRenderOptions& o, double step, int threads,
+                   std::vector<float>& depth) {
+  depth.assign(std::size_t(w) * h, std::nanf(""));
+  const std::uint32_t t = std::uint32_t(std::max(1, std::min(threads, int(h))));
+  if (t == 1) {
+    render_rows(s, bricks, box, lf, k, w, h, 0, 1, o, step, depth);
+  } else {
+    std::vector<std::thread> pool;
+    for (std::uint32_t i = 0; i < t; ++i)
+      pool.emplace_back([&, i] { render_rows(s, bricks, box, lf, k, w, h, i, t, o, step, depth); });
+    for (std::thread& th : pool) th.join();
+  }
+  const LFCamera& cam = lf.camera(k);
+  fill_holes(depth, w, h,
+             float(glm::dot(box.center() - glm::dvec3(cam.centre), glm::dvec3(cam.normal))));
 }
 
 template <class T>
@@ -238,7 +259,7 @@ Sampler<T> make_sampler(const Volume& volume, const OpacityTable& opacity,
 struct DepthRenderer::Impl {
   virtual ~Impl() = default;
   virtual void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
-                      std::vector<float>& depth) const = 0;
+                      int threads, std::vector<float>& depth) const = 0;
 };
 
 namespace {
@@ -265,8 +286,8 @@ struct TypedRenderer final : DepthRenderer::Impl {
     bricks = brick_mask(sampler);
   }
   void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
-              std::vector<float>& depth) const override {
-    render_camera(sampler, bricks, box, lf, k, w, h, options, step, depth);
+              int threads, std::vector<float>& depth) const override {
+    render_camera(sampler, bricks, box, lf, k, w, h, options, step, threads, depth);
   }
 };
 
@@ -304,8 +325,33 @@ void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& fi
                     field.factor() == options_.factor,
                 "depth image of camera " << k << ": field and light field do not match");
   std::vector<float> depth;
-  impl_->render(lf, k, field.width(k), field.height(k), depth);
+  const int threads = options_.threads > 0
+                          ? options_.threads
+                          : std::max(1, int(std::thread::hardware_concurrency()));
+  impl_->render(lf, k, field.width(k), field.height(k), threads, depth);
   field.set_image(k, depth.data());
+}
+
+void set_box_depth_ranges(LightField& lf) {
+  const Box b = lf.bounds();
+  std::vector<float> near(lf.camera_count(), 0.f), far(lf.camera_count(), 0.f);
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const LFCamera& c = lf.camera(k);
+    double lo = 1e300, hi = -1e300;
+    for (int i = 0; i < 8; ++i) {
+      const glm::dvec3 corner(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
+                              i & 4 ? b.hi.z : b.lo.z);
+      const double z = glm::dot(corner - glm::dvec3(c.centre), glm::dvec3(c.normal));
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+    }
+    // A camera whose plane cuts the box keeps focal-plane sampling.
+    if (lo > 2.0 * double(c.min_depth()) && hi > lo) {
+      near[k] = float(lo);
+      far[k] = float(hi);
+    }
+  }
+  lf.set_depth_ranges(near, far);
 }
 
 DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
@@ -324,7 +370,7 @@ DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
     const std::uint32_t count = std::min(batch, n - first);
     pool.run(count, [&](std::size_t i) {
       const std::uint32_t k = first + std::uint32_t(i);
-      renderer.impl().render(lf, k, field.width(k), field.height(k), images[i]);
+      renderer.impl().render(lf, k, field.width(k), field.height(k), 1, images[i]);
     });
     for (std::uint32_t i = 0; i < count; ++i) field.set_image(first + i, images[i].data());
     if (progress && !progress(first + count, n)) break;

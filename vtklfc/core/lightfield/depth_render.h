@@ -31,7 +31,9 @@ struct DepthRenderOptions {
   std::uint32_t factor = 4;  ///< full-resolution texels per depth texel, per axis
   DepthEstimate estimate = DepthEstimate::MeanDepth;
   double step = 0.0;  ///< world units between samples; 0: the smallest voxel spacing
-  int threads = 0;    ///< 0: std::thread::hardware_concurrency()
+  /// Threads of one image (DepthRenderer::render) or of the cameras (render_depth_field);
+  /// 0: std::thread::hardware_concurrency().
+  int threads = 0;
 };
 
 /// Renders camera images of depth for one volume and opacity (the volume must outlive
@@ -60,6 +62,12 @@ class DepthRenderer {
 DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
                               const LightField& lf, const DepthRenderOptions& o,
                               const std::function<bool(std::uint32_t, std::uint32_t)>& progress = {});
+
+/// Sets each camera's depth range to that of the volume's box (its 8 corners' depths):
+/// what any depth layer of the scene can hold, known before a layer is rendered, so page
+/// testing is conservative while the layers arrive one by one. Cameras whose plane cuts
+/// the box get none.
+void set_box_depth_ranges(LightField& lf);
 
 /// Copies each camera's depth range (DepthField::range) into the light field's cameras
 /// (LFCamera::depth_near/far), where page testing reads it; cameras without a depth image

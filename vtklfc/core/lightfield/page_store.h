@@ -110,7 +110,10 @@ class FallbackLightField {
   void set_depth(DepthField depth) { depth_ = std::move(depth); }
 
   FallbackView view() const {
-    FallbackView v{data_.data(), images_.data(), factor_};
+    FallbackView v;
+    v.texels = data_.data();
+    v.images = images_.data();
+    v.factor = factor_;
     v.depth = depth_.view();
     return v;
   }
