@@ -59,6 +59,7 @@ TEST(DepthField, QuantizesAndInterpolatesWithinACode) {
     // Far outside the image: the edge texel, no overflow.
     EXPECT_NEAR(v.depth(k, -1e9f, -1e9f), truth[k][0], 0.51f * code + 1e-5f);
     EXPECT_TRUE(std::isfinite(v.depth(k, 1e30f, 1e30f)));
+    EXPECT_TRUE(std::isfinite(v.depth(k, -1e30f, 3.f)));
   }
   std::vector<float> bad(std::size_t(field.width(0)) * field.height(0), 50.f);
   bad[3] = std::nanf("");

@@ -46,9 +46,10 @@ struct DepthView {
     const float flx = floorf(gx), fly = floorf(gy);
     const float fx = gx - flx, fy = gy - fly;
     const int wm = int(im.width) - 1, hm = int(im.height) - 1;
-    // Clamped before the conversion: far-off coordinates must not overflow int.
-    const float cx = flx < -1.f ? -1.f : (flx > float(wm) ? float(wm) : flx);
-    const float cy = fly < -1.f ? -1.f : (fly > float(hm) ? float(hm) : fly);
+    // Clamped before the conversion (far-off coordinates must not overflow int; NaN
+    // goes to the edge, -1).
+    const float cx = flx >= -1.f ? (flx <= float(wm) ? flx : float(wm)) : -1.f;
+    const float cy = fly >= -1.f ? (fly <= float(hm) ? fly : float(hm)) : -1.f;
     const int x = int(cx), y = int(cy);
     const int x0 = x < 0 ? 0 : x, x1 = x + 1 > wm ? wm : x + 1;
     const int y0 = y < 0 ? 0 : y, y1 = y + 1 > hm ? hm : y + 1;
