@@ -525,7 +525,7 @@ void run_curve(CurveArgs& a) {
     for (double ap : a.apertures) std::printf(" depth@a=%-4g", ap);
     for (double ap : a.apertures) std::printf(" dobject@a=%-4g", ap);
   }
-  std::printf(" build_s%s\n", o.depth ? " depth_s depth_MB" : "");
+  std::printf(" preview2 pobject2 build_s%s\n", o.depth ? " depth_s depth_MB" : "");
   InterruptGuard interrupt;
   const auto points = lfc::scene::ssim_curve(scene, o, [&](const lfc::scene::CurvePoint& p) {
     char spacing[32];
@@ -540,7 +540,7 @@ void run_curve(CurveArgs& a) {
     for (double s : p.object_ssim) std::printf(" %-13.4f", s);
     for (double s : p.depth_ssim) std::printf(" %-12.4f", s);
     for (double s : p.depth_object_ssim) std::printf(" %-14.4f", s);
-    std::printf(" %.1f", p.build_seconds);
+    std::printf(" %-8.4f %-8.4f %.1f", p.preview_ssim, p.preview_object_ssim, p.build_seconds);
     if (!p.depth_ssim.empty()) std::printf(" %.2f %.2f", p.depth_seconds, p.depth_bytes / 1e6);
     std::printf("\n");
     std::fflush(stdout);
@@ -569,7 +569,8 @@ void run_curve(CurveArgs& a) {
                          "mean_spacing", "mean_spacing_deg", "eye_to_nearest_spacings", "azimuth",
                          "elevation", "distance", "build_seconds", "render_seconds",
                          "depth_ssim", "depth_ssim_object", "depth_render_seconds",
-                         "depth_seconds", "depth_bytes"});
+                         "depth_seconds", "depth_bytes", "preview2_ssim",
+                         "preview2_ssim_object"});
     for (const auto& p : points)
       for (std::size_t i = 0; i < p.ssim.size(); ++i)
         t.row()
@@ -596,7 +597,9 @@ void run_curve(CurveArgs& a) {
             .add(i < p.depth_ssim.size() ? p.depth_object_ssim[i] : 0.0)
             .add(i < p.depth_ssim.size() ? p.depth_render_seconds[i] : 0.0)
             .add(p.depth_seconds)
-            .add(p.depth_bytes);
+            .add(p.depth_bytes)
+            .add(p.preview_ssim)
+            .add(p.preview_object_ssim);
     t.write(a.csv);
     std::printf("wrote %s\n", a.csv.c_str());
   }
@@ -625,6 +628,16 @@ void run_curve(CurveArgs& a) {
       }
       c.series.push_back(std::move(s));
       c.series.push_back(std::move(obj));
+      if (points.front().depth_ssim.empty()) continue;
+      lfc::io::ChartSeries ds;
+      ds.name = std::string(name) + ", depth-aware";
+      ds.style = lfc::io::SeriesStyle::LineAndPoints;
+      ds.color = lfc::io::chart_color(int(a.apertures.size() + i));
+      for (const auto& p : points) {
+        ds.x.push_back(double(p.cameras));
+        ds.y.push_back(p.depth_ssim[i]);
+      }
+      c.series.push_back(std::move(ds));
     }
     lfc::io::write_chart_svg(a.chart, c);
     std::printf("wrote %s\n", a.chart.c_str());

@@ -14,7 +14,7 @@ namespace lfcvr::vtkcli {
 struct DepthArgs {
   bool on = false;
   std::uint32_t factor = 4;
-  std::string estimate = "mean";
+  std::string estimate = "half-opacity";
 
   lfc::DepthRenderOptions options(int threads = 0) const {
     lfc::DepthRenderOptions o;

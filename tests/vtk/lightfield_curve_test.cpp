@@ -71,5 +71,41 @@ TEST(LightFieldCurve, SsimRisesWithTheNumberOfCameras) {
   EXPECT_GT(pts[2].ssim[1], 0.97);
 }
 
+// Depth-aware sampling on the thick stack where the focal plane fails (issue 14): the
+// same pages sampled on the cameras' depth layers register the membranes.
+TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
+  const std::string path =
+      std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_nuclear_envelope_drosophila.tif";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "test stack not found: " << path;
+  auto scene = std::make_shared<VolumeScene>(io::read_stack(path));
+  CurveOptions o;
+  o.camera_counts = {64};
+  o.width = o.height = 160;
+  o.view.azimuth_deg = 35.0;
+  o.view.elevation_deg = 40.0;
+  o.apertures = {0.0, 1.5};
+  o.mapper = MapperKind::Cpu;
+  o.depth = true;
+  o.keep_images = true;
+  const std::vector<CurvePoint> pts = ssim_curve(scene, o);
+  ASSERT_EQ(pts.size(), 1u);
+  const CurvePoint& p = pts[0];
+  ASSERT_EQ(p.depth_ssim.size(), 2u);
+  keep(p.reference, "depth_reference");
+  for (std::size_t a = 0; a < 2; ++a) {
+    keep(p.frames[a], "depth_focal_a" + std::to_string(a));
+    keep(p.depth_frames[a], "depth_layers_a" + std::to_string(a));
+    std::printf("[ depth    ] aperture %.1f: frame SSIM %.4f focal plane, %.4f depth layers; "
+                "object %.4f / %.4f; preview lod 2: %.4f / %.4f; layers %.2f s, %.2f MB\n",
+                o.apertures[a], p.ssim[a], p.depth_ssim[a], p.object_ssim[a],
+                p.depth_object_ssim[a], p.preview_ssim, p.preview_object_ssim, p.depth_seconds,
+                p.depth_bytes / 1e6);
+    // Measured at 256 cameras, 320 x 320: 0.64 -> 0.91 (a = 0), 0.68 -> 0.96 (a = 1.5).
+    EXPECT_GT(p.depth_ssim[a], p.ssim[a] + 0.1) << "aperture " << o.apertures[a];
+    EXPECT_GT(p.depth_object_ssim[a], p.object_ssim[a] + 0.1) << "aperture " << o.apertures[a];
+  }
+  EXPECT_GT(p.depth_bytes, 0u);
+}
+
 }  // namespace
 }  // namespace lfc::scene

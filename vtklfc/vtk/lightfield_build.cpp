@@ -94,6 +94,7 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
   ImageRGBA8 reference;
   ViewParams reference_view;
   bool have_reference = false;
+  SsimResult preview_score;
 
   std::vector<CurvePoint> out;
   for (std::uint32_t n : o.camera_counts) {
@@ -166,10 +167,14 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       const auto t_ref = Clock::now();
       reference = reference_renderer.render(pin, o.render.quality);
       pt.reference_seconds = since(t_ref);
+      preview_score = ssim(reference_renderer.render(pin, RenderQuality::preview(2.0)),
+                           reference, o.background);
       reference_view = pt.view;
       have_reference = true;
     }
     if (o.keep_images) pt.reference = reference;
+    pt.preview_ssim = preview_score.mean;
+    pt.preview_object_ssim = preview_score.object_mean;
     CpuRenderOptions cpu;
     cpu.threads = o.threads;
     for (double a : o.apertures) {

@@ -85,6 +85,8 @@ struct CurvePoint {
   std::vector<double> object_share;    ///< per aperture: footprint / interior pixels
   std::vector<double> render_seconds;  ///< CPU light-field render per aperture
   double reference_seconds = 0.0;      ///< the VTK reference render (0 when reused)
+  /// VTK's lod-2 preview of the same view against the reference (frame, object).
+  double preview_ssim = 0.0, preview_object_ssim = 0.0;
   ImageRGBA8 reference;                ///< when keep_images: the VTK rendering of the view
   std::vector<ImageRGBA8> frames;      ///< when keep_images: per aperture
   // With CurveOptions::depth: the depth layers and the depth-aware frames.

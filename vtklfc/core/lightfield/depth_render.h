@@ -29,7 +29,7 @@ struct OpacityTable {
 
 struct DepthRenderOptions {
   std::uint32_t factor = 4;  ///< full-resolution texels per depth texel, per axis
-  DepthEstimate estimate = DepthEstimate::MeanDepth;
+  DepthEstimate estimate = DepthEstimate::HalfOpacity;
   double step = 0.0;  ///< world units between samples; 0: the smallest voxel spacing
   /// Threads of one image (DepthRenderer::render) or of the cameras (render_depth_field);
   /// 0: std::thread::hardware_concurrency().
