@@ -138,7 +138,7 @@ TEST(DepthRenderer, FindsTheSurfaceOfAnOpaqueBall) {
   }
 }
 
-TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanDepth) {
+TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
   // A uniform slab of opacity a per unit length seen along its normal: the weights
   // decay as (1 - a)^i, so the mean depth lies (1 - a) / a behind the entry (within a
   // step), the half-opacity depth log(0.5 (1 + T)) / log(1 - a) steps behind it.
@@ -158,8 +158,11 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanDepth) {
   DepthRenderOptions o;
   o.factor = 2;
   o.threads = 1;
+  o.estimate = DepthEstimate::MeanDepth;
   const float a = 0.1f;
   const DepthField field = render_depth_field(vol, step_opacity(a), lf, o);
+  o.estimate = DepthEstimate::HalfOpacity;
+  const DepthField half = render_depth_field(vol, step_opacity(a), lf, o);
   const LFCamera& cam = lf.camera(0);
   const glm::dvec3 u(cam.centre), n(cam.normal);
   // The centre texel's ray: nearly along the normal; entry at the box's near face.
@@ -171,6 +174,11 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanDepth) {
   const double mean = field.view().depth(0, ix, iy);
   // Samples at entry + 0.5, 1.5, ...: mean offset 0.5 + (1 - a) / a (65 samples: T ~ 1e-3).
   EXPECT_NEAR(mean - entry, (0.5 + (1.0 - a) / a) * glm::dot(d, n), 0.3);
+  // Half-opacity: the first sample m whose cumulative weight 1 - (1 - a)^(m + 1) reaches
+  // half the total (the total is ~1 here: 65 samples at a = 0.1 leave T ~ 1e-3).
+  int m = 0;
+  while (1.0 - std::pow(1.0 - a, m + 1) < 0.5 * (1.0 - std::pow(1.0 - a, 65))) ++m;
+  EXPECT_NEAR(half.view().depth(0, ix, iy) - entry, (m + 0.5) * glm::dot(d, n), 0.3);
 }
 
 /// The rendering views of the registration test: between cameras, focal plane through
