@@ -679,6 +679,10 @@ void add_curve(CLI::App& lf_cmd) {
   add_depth_options(cmd, a->depth,
                     "also render depth layers and each aperture with depth-aware sampling "
                     "(the same pages), beside the focal plane");
+  cmd->add_option("--focus", a->view.focus,
+                  "focal plane offset from the centre towards the eye, bounding radii")
+      ->check(CLI::Range(-10.0, 10.0))
+      ->capture_default_str();
   cmd->callback([a] { run_curve(*a); });
 }
 
