@@ -237,6 +237,8 @@ TEST(DepthSampling, RegistersSurfacesOffTheFocalPlane) {
       LightFieldFrame a, b;
       render_light_field_cpu(r.lf, focal, tiles, r.store.table_view(), r.fallback.view(), a);
       render_light_field_cpu(r.lf, depth, tiles, r.store.table_view(), r.fallback.view(), b);
+      for (float m : b.missing.pixels) ASSERT_TRUE(std::isfinite(m));
+      ASSERT_TRUE(std::isfinite(b.weight_required) && std::isfinite(b.weight_missing));
       const double ea = frame_error(a, p0.camera, scene), eb = frame_error(b, p0.camera, scene);
       std::printf("aperture %.1f view %d: mean error focal %.4f depth %.4f\n", aperture, i, ea,
                   eb);
