@@ -77,6 +77,7 @@ struct PipelineArgs {
   int repeat = 3;
   int warmup = 2;
   int threads = 0;
+  std::uint32_t depth_factor = lfc::engine::EngineSettings{}.depth_factor;
   bool images = false;
   std::string out;
 };
@@ -407,6 +408,7 @@ void run_pipeline(PipelineArgs& a) {
   es.height = h;
   es.backend = a.lf_renderer;
   es.threads = a.threads;
+  es.depth_factor = a.depth_factor;
   es.strategy = "lru";
   es.preview = lfc::engine::PreviewMode::Never;
   const std::uint64_t page_bytes = std::uint64_t(lf.page_size()) * lf.page_size() * 4u;
@@ -416,6 +418,15 @@ void run_pipeline(PipelineArgs& a) {
   const std::size_t stored_bytes = pages.stored_bytes();       // the engine takes the store
   lfc::scene::VtkVolumeRenderer engine_vr(scene, lf, mapper);  // unused: nothing to render
   lfc::engine::Engine engine(lf, engine_vr, es, &pages, &fallback);
+  {
+    const lfc::engine::IdleResult layers = engine.complete_fallback();
+    if (engine.depth_layers())
+      std::printf("depth layers: %" PRIu64 " rendered in %.2f s, %.2f MB (depth-aware sampling)\n",
+                  layers.depth_images, layers.wall_ms / 1e3,
+                  double(engine.fallback().depth().bytes()) / 1e6);
+    else
+      std::printf("depth layers: none (%s)\n", engine.depth_note().c_str());
+  }
   if (!engine.backend_note().empty())
     std::printf("light field on the CPU: %s\n", engine.backend_note().c_str());
   const std::string lf_desc = engine.backend().description() + "; all " +
@@ -730,6 +741,11 @@ void add_bench_pipeline_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--warmup", a->warmup, "untimed renders of every setting before the trace")
       ->check(CLI::Range(0, 100))
+      ->capture_default_str();
+  cmd->add_option("--depth-factor", a->depth_factor,
+                  "depth layers at 1/N resolution, rendered before the frames (0: none, "
+                  "the focal plane)")
+      ->check(CLI::Range(0u, 64u))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU light-field renderer threads (0: all)")
       ->check(CLI::Range(0, 1024));

@@ -260,6 +260,7 @@ struct Runner {
       lfc::FallbackLightField fallback = lfb.fallback;
       lfc::scene::VtkVolumeRenderer vr(scene, lfb.lf, mapper);  // renders nothing here
       le::Engine engine(lfb.lf, vr, es, &pages, &fallback);
+      engine.complete_fallback();  // the depth layers (the images are seeded)
       std::vector<lfc::ImageRGBA8> images;
       of_frames = trace.frames.size();
       for (std::size_t i = 0; i < trace.frames.size(); ++i) {

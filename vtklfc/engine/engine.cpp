@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/depth_render.h"
@@ -279,6 +280,15 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
   r.full_frame_rendered = true;
   ++stats_.full_frames;
   return true;
+}
+
+IdleResult Engine::complete_fallback() {
+  WallClock clock;
+  IdleResult r;
+  const auto t0 = Clock::now();
+  render_fallback(clock, std::numeric_limits<double>::infinity(), r);
+  r.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  return r;
 }
 
 bool Engine::fallback_complete() const {

@@ -135,6 +135,9 @@ class Engine {
   /// the store and, while slots are free or the last plan names lower-ranked pages to
   /// evict, straight into the cache.
   IdleResult idle(WorkClock& clock, double deadline_ms, bool resting);
+  /// Renders what the fallback light field still lacks (images, depth layers) now, with
+  /// no deadline: for measurements of a complete light field (every page seeded).
+  IdleResult complete_fallback();
 
   const LightField& light_field() const { return lf_; }
   const PageStore& store() const { return store_; }
