@@ -1,4 +1,4 @@
-// `lfcvr lightfield build|info|render|curve|bench`: light fields of a z-stack.
+// `lfcvr lightfield build|info|render|curve|fit|bench`: light fields of a z-stack.
 //   build   renders every page and the fallback light field through VTK and writes a
 //           light-field store (vtklfc/io/lightfield_store.h) atomically; under mpirun the
 //           cameras are split over the ranks (vtklfc/distributed, docs/distributed.md);
@@ -6,9 +6,10 @@
 //   render  renders a view from a store on the CPU (ray sampling), with an optional
 //           partial residency, the source-colour map and the missing-contribution map;
 //   curve   SSIM of a view between cameras against the full-resolution VTK rendering,
-//           for several camera counts (docs/lightfield.md);
+//           for several camera counts, focal plane and depth layers (docs/lightfield.md);
+//   fit     the camera count that reaches a target SSIM between cameras (doubling);
 //   bench   build, light-field render and VTK render times side by side in one run.
-// build, curve and bench need an X display (VTK renders through X here); render and info
+// build, curve, fit and bench need an X display (VTK renders through X here); render and info
 // do not.
 #include <algorithm>
 #include <atomic>
@@ -30,6 +31,7 @@
 
 #include "app/cli/commands.h"
 #include "app/cli/depth_option.h"
+#include "vtklfc/vtk/lightfield_fit.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
@@ -686,6 +688,117 @@ void add_curve(CLI::App& lf_cmd) {
   cmd->callback([a] { run_curve(*a); });
 }
 
+// ------------------------------------------------------------------ fit
+
+struct FitArgs {
+  StackArgs stack;
+  double target = 0.98;
+  bool object = false;
+  std::uint32_t first = 64, max = 4096;
+  int views = 6;
+  std::string size = "320x320";
+  double aperture = 1.5;
+  std::string mapper = "cpu";
+  int threads = 0;
+  DepthArgs depth;
+  bool no_depth = false;
+  std::string csv;
+};
+
+void run_fit(FitArgs& a) {
+  lfc::scene::FitOptions o;
+  o.target_ssim = a.target;
+  o.object = a.object;
+  o.first_cameras = a.first;
+  o.max_cameras = a.max;
+  o.views = a.views;
+  parse_size(a.size, o.width, o.height);
+  o.aperture = a.aperture;
+  o.mapper = lfc::scene::parse_mapper(a.mapper);
+  o.threads = a.threads;
+  o.depth = !a.no_depth;
+  o.depth_options = a.depth.options(a.threads);
+  o.base.distance = 3.0;
+  auto scene = load_scene(a.stack);
+  std::string why;
+  if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
+  std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s, "
+              "%u to %u cameras\n",
+              a.object ? "object" : "frame", a.target, a.views, a.aperture,
+              o.depth ? "depth-aware" : "focal plane", a.first, a.max);
+  std::printf("%-8s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "ssim", "min",
+              "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB", "build_s");
+  InterruptGuard interrupt;
+  const auto steps = lfc::scene::fit_light_field(scene, o, [&](const lfc::scene::FitStep& s) {
+    std::printf("%-8u %-9.4f %-9.4f %-9.4f %-9.4f %-8" PRIu64 " %-9" PRIu64 " %-10.2f %-9.2f %.1f%s\n",
+                s.cameras, s.mean_ssim, s.min_ssim, s.mean_object, s.min_object, s.pages,
+                s.stored_pages, s.stored_bytes / 1e6, s.depth_bytes / 1e6, s.build_seconds,
+                s.reached ? "  <- target reached" : "");
+    std::fflush(stdout);
+    if (g_interrupted) throw lfc::Cancelled();
+  });
+  const auto& last = steps.back();
+  std::printf("fit: %s at %u cameras (mean SSIM %.4f, object %.4f; %.2f MB of pages)\n",
+              last.reached ? "target reached" : "size cap reached before the target",
+              last.cameras, last.mean_ssim, last.mean_object, last.stored_bytes / 1e6);
+  if (!a.csv.empty()) {
+    lfc::io::CsvTable t({"cameras", "mean_ssim", "min_ssim", "mean_object_ssim",
+                         "min_object_ssim", "pages", "stored_pages", "stored_bytes",
+                         "depth_bytes", "build_seconds", "reached"});
+    for (const auto& s : steps)
+      t.row()
+          .add(std::uint64_t(s.cameras))
+          .add(s.mean_ssim)
+          .add(s.min_ssim)
+          .add(s.mean_object)
+          .add(s.min_object)
+          .add(s.pages)
+          .add(s.stored_pages)
+          .add(s.stored_bytes)
+          .add(s.depth_bytes)
+          .add(s.build_seconds)
+          .add(std::uint64_t(s.reached));
+    t.write(a.csv);
+    std::printf("wrote %s\n", a.csv.c_str());
+  }
+}
+
+void add_fit(CLI::App& lf_cmd) {
+  auto a = std::make_shared<FitArgs>();
+  auto* cmd = lf_cmd.add_subcommand(
+      "fit", "The camera count a stack needs: doubles the cameras until views between them "
+             "reach a target SSIM against the VTK rendering (or the cap)");
+  add_stack_options(cmd, a->stack);
+  cmd->add_option("--target-ssim", a->target, "mean SSIM to reach (0 to 1)")
+      ->check(CLI::Range(0.5, 0.99999))
+      ->capture_default_str();
+  cmd->add_flag("--object", a->object, "the target is on the object SSIM, not the frame's");
+  cmd->add_option("--first", a->first, "first camera count")
+      ->check(CLI::Range(12u, 1000000u))
+      ->capture_default_str();
+  cmd->add_option("--max-cameras", a->max, "the size cap")
+      ->check(CLI::Range(12u, 1000000u))
+      ->capture_default_str();
+  cmd->add_option("--views", a->views, "views between cameras scored per step")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  cmd->add_option("--size", a->size, "viewport WxH")->check(size_validator(11))->capture_default_str();
+  cmd->add_option("--aperture", a->aperture, "aperture in mean camera spacings")
+      ->check(CLI::Range(0.0, lfc::kFullAperture))
+      ->capture_default_str();
+  cmd->add_option("--mapper", a->mapper, "VTK ray caster for pages and references")
+      ->check(CLI::IsMember({"gpu", "cpu"}))
+      ->capture_default_str();
+  cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
+  add_depth_options(cmd, a->depth, "(default on; see --no-depth)");
+  cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
+  cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));
+  cmd->callback([a] {
+    if (a->max < a->first) throw lfc::Error("--max-cameras is below --first");
+    run_fit(*a);
+  });
+}
+
 // ------------------------------------------------------------------ bench
 
 struct BenchArgs {
@@ -875,12 +988,13 @@ void add_bench(CLI::App& lf_cmd) {
 
 void add_lightfield_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "lightfield", "Light fields: build (through VTK), info, render (CPU), curve, bench");
+      "lightfield", "Light fields: build (through VTK), info, render (CPU), curve, fit, bench");
   cmd->require_subcommand(1);
   add_build(*cmd);
   add_info(*cmd);
   add_render(*cmd);
   add_curve(*cmd);
+  add_fit(*cmd);
   add_bench(*cmd);
 }
 LFCVR_COMMAND(add_lightfield_command);

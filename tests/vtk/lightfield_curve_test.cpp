@@ -15,6 +15,7 @@
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/lightfield_build.h"
+#include "vtklfc/vtk/lightfield_fit.h"
 
 namespace lfc::scene {
 namespace {
@@ -105,6 +106,41 @@ TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
     EXPECT_GT(p.depth_object_ssim[a], p.object_ssim[a] + 0.1) << "aperture " << o.apertures[a];
   }
   EXPECT_GT(p.depth_bytes, 0u);
+}
+
+// The fitted light field doubles its cameras until the views between them reach the
+// target, and stops there (measured: golgi 64 -> 0.990, 128 -> 0.995, 256 -> 0.998).
+TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
+  if (!std::filesystem::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  auto scene = std::make_shared<VolumeScene>(io::read_stack(kGolgi));
+  FitOptions o;
+  o.target_ssim = 0.993;
+  o.first_cameras = 32;
+  o.max_cameras = 512;
+  o.views = 3;
+  o.width = o.height = 160;
+  o.base.distance = 3.0;
+  RenderedLightField chosen;
+  const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
+  ASSERT_GE(steps.size(), 2u);
+  for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
+    EXPECT_FALSE(steps[i].reached);
+    EXPECT_LT(steps[i].mean_ssim, o.target_ssim);
+    EXPECT_EQ(steps[i + 1].cameras, 2 * steps[i].cameras);
+  }
+  EXPECT_TRUE(steps.back().reached);
+  EXPECT_GE(steps.back().mean_ssim, o.target_ssim);
+  EXPECT_LT(steps.back().cameras, o.max_cameras);
+  EXPECT_EQ(chosen.lf.camera_count(), steps.back().cameras);
+  EXPECT_TRUE(chosen.lf.has_depth());
+  // A target it cannot reach stops at the cap.
+  o.target_ssim = 0.99999;
+  o.first_cameras = 32;
+  o.max_cameras = 64;
+  const std::vector<FitStep> capped = fit_light_field(scene, o);
+  ASSERT_EQ(capped.size(), 2u);
+  EXPECT_FALSE(capped.back().reached);
+  EXPECT_EQ(capped.back().cameras, 64u);
 }
 
 }  // namespace

@@ -13,7 +13,8 @@ target_link_libraries(vtklfc PUBLIC lfc_core ${LFC_VTK_LIBRARIES} PRIVATE X11::X
 lfc_target_defaults(vtklfc)
 vtk_module_autoinit(TARGETS vtklfc MODULES ${LFC_VTK_LIBRARIES})
 # Light-field pages through the VTK scene, complete builds, the SSIM-vs-cameras curve.
-target_sources(vtklfc PRIVATE page_renderer.cpp lightfield_build.cpp lightfield_views.cpp)
+target_sources(vtklfc PRIVATE page_renderer.cpp lightfield_build.cpp lightfield_fit.cpp
+                              lightfield_views.cpp)
 # The engine's volume renderer (engine/volume_renderer.h) through VTK.
 target_sources(vtklfc PRIVATE vtk_volume_renderer.cpp)
 target_link_libraries(vtklfc PUBLIC lfc_engine)
