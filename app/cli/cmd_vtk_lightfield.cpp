@@ -76,6 +76,8 @@ struct BuildArgs {
   std::string out;
   bool force = false;
   std::vector<std::string> displays;  ///< per local rank (--displays)
+  std::uint32_t depth_factor = 4;     ///< depth layers (0: none)
+  std::string depth_estimate = "half-opacity";
 };
 
 lfc::LightFieldSpec build_spec(const BuildArgs& a) {
@@ -144,6 +146,34 @@ void write_store_and_report(const BuildArgs& a, const lfc::scene::VolumeScene& s
   std::printf("wrote %s in %.2f s\n", a.out.c_str(), write_s);
 }
 
+// The depth layers of a built light field (--depth-factor), stored with it; a scene that
+// cannot have them (several channels, MIP) is built without, and says so.
+void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
+                      lfc::scene::RenderedLightField& built) {
+  if (a.depth_factor == 0) return;
+  std::string why;
+  if (!scene.depth_supported(&why)) {
+    std::printf("depth layers: none (%s)\n", why.c_str());
+    return;
+  }
+  DepthArgs d;
+  d.factor = a.depth_factor;
+  d.estimate = a.depth_estimate;
+  const auto t0 = Clock::now();
+  const lfc::DepthRenderOptions o = d.options();  // the cameras over every core
+  lfc::DepthField field = lfc::render_depth_field(
+      scene.volume(), scene.opacity_table(), built.lf, o, [&](std::uint32_t done, std::uint32_t n) {
+        if (!a.stack.quiet) std::fprintf(stderr, "\rdepth layers: %u/%u", done, n);
+        return !g_interrupted;
+      });
+  if (!a.stack.quiet) std::fprintf(stderr, "\n");
+  if (g_interrupted || !field.complete()) throw lfc::Cancelled();
+  lfc::set_depth_ranges(field, built.lf);
+  std::printf("depth layers: 1/%u resolution, %s, %.2f MB in %.2f s\n", a.depth_factor,
+              a.depth_estimate.c_str(), double(field.bytes()) / 1e6, since(t0));
+  built.fallback.set_depth(std::move(field));
+}
+
 void run_build_here(const BuildArgs& a) {
   const auto mapper = lfc::scene::parse_mapper(a.mapper);
   const lfc::LightFieldSpec spec = build_spec(a);
@@ -165,8 +195,9 @@ void run_build_here(const BuildArgs& a) {
       [&](lfc::scene::BuildStage s, const lfc::scene::PageRenderProgress& p) {
         return printer(s == lfc::scene::BuildStage::Fallback ? "fallback images" : "pages", p);
       });
-  const double build_s = since(t0);
   if (!built.complete()) throw lfc::Cancelled();
+  add_depth_layers(a, *scene, built);
+  const double build_s = since(t0);
   write_store_and_report(a, *scene, built, build_s, 1);
 }
 
@@ -296,6 +327,13 @@ void add_build(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--out,-o", a->out, "output folder (the light-field store)")->required();
   cmd->add_flag("--force", a->force, "replace an existing light-field store at --out");
+  cmd->add_option("--depth-factor", a->depth_factor,
+                  "depth layers at 1/N resolution, stored with the light field (0: none)")
+      ->check(CLI::Range(0u, 64u))
+      ->capture_default_str();
+  cmd->add_option("--depth-estimate", a->depth_estimate, "half-opacity or mean")
+      ->check(CLI::IsMember({"mean", "half-opacity"}))
+      ->capture_default_str();
   cmd->add_option("--displays", a->displays,
                   "X displays for the ranks of a node, e.g. :0.0,:0.1 (one X screen per GPU): "
                   "the node's i-th rank renders on entry i mod count (default: $DISPLAY)")
@@ -401,6 +439,11 @@ void run_render(const RenderArgs& a) {
       "(r = %.4g)\n",
       a.view.azimuth_deg, a.view.elevation_deg, a.view.distance, a.view.fov_deg, a.view.focus,
       a.view.aperture, lf.aperture_radius(a.view.aperture));
+  if (d.fallback.depth().empty())
+    std::printf("sampling: the focal plane (the store has no depth layers)\n");
+  else
+    std::printf("sampling: depth-aware (depth layers at 1/%u resolution)\n",
+                d.fallback.depth().factor());
   std::printf("rendered %d x %d on the CPU in %.3f s", w, h, times[0]);
   if (times.size() > 1) std::printf(" (median of %zu: %.3f s)", times.size(), median(times));
   std::printf("; missing ray contribution %.2f %%\n", 100.0 * frame.missing_fraction());

@@ -122,6 +122,78 @@ TEST_F(LightFieldStoreTest, RoundTripsBothParameterizations) {
   }
 }
 
+/// Depth layers of random depths in front of each camera (all cameras, or all but one).
+DepthField random_depth(const LightField& lf, std::uint32_t factor, bool complete,
+                        std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  DepthField d(lf, factor);
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    if (!complete && k == 3) continue;
+    std::vector<float> z(std::size_t(d.width(k)) * d.height(k));
+    for (float& v : z) v = 40.f + float(rng() % 1000) * 0.03f;
+    d.set_image(k, z.data());
+  }
+  return d;
+}
+
+TEST_F(LightFieldStoreTest, RoundTripsDepthLayersAndRefusesCorruptOnes) {
+  const LightField lf = make_lf(Parameterization::Spherical);
+  PageStore pages;
+  FallbackLightField fb;
+  fill(lf, pages, fb, 8);
+  fb.set_depth(random_depth(lf, 2, true, 9));
+  const std::string dir = path("with-depth");
+  write_light_field_store(dir, lf, pages, fb, {"t", "h"});
+  ASSERT_TRUE(fs::exists(dir + "/depth.bin"));
+  const StoredLightField back = read_light_field_store(dir);
+  const DepthField& a = fb.depth();
+  const DepthField& b = back.fallback.depth();
+  ASSERT_EQ(b.camera_count(), a.camera_count());
+  EXPECT_EQ(b.factor(), 2u);
+  EXPECT_TRUE(b.complete());
+  EXPECT_EQ(b.texels(), a.texels());
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    EXPECT_EQ(b.image(k).z0, a.image(k).z0);
+    EXPECT_EQ(b.image(k).zscale, a.image(k).zscale);
+    float n0, f0;
+    a.range(k, n0, f0);
+    EXPECT_TRUE(back.light_field.camera(k).has_depth());
+    EXPECT_EQ(back.light_field.camera(k).depth_near, n0);
+    EXPECT_EQ(back.light_field.camera(k).depth_far, f0);
+  }
+  // A partial set is not stored (it is rendered again where it is used).
+  FallbackLightField partial = fb;
+  partial.set_depth(random_depth(lf, 2, false, 9));
+  write_light_field_store(path("partial"), lf, pages, partial, {"t", "h"});
+  EXPECT_FALSE(fs::exists(path("partial") + "/depth.bin"));
+  EXPECT_TRUE(read_light_field_store(path("partial")).fallback.depth().empty());
+  // A flipped texel byte and a truncated file name the file.
+  const std::string depth = dir + "/depth.bin";
+  {
+    std::fstream f(depth, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(-3, std::ios::end);
+    char c;
+    f.read(&c, 1);
+    c = char(c ^ 0x5a);
+    f.seekp(-3, std::ios::end);
+    f.write(&c, 1);
+  }
+  try {
+    read_light_field_store(dir);
+    FAIL() << "corrupt depth layer accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("depth.bin"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+  fs::resize_file(depth, fs::file_size(depth) - 10);
+  try {
+    read_light_field_store(dir);
+    FAIL() << "truncated depth layer accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("depth.bin"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(LightFieldStoreTest, ReplacesAnExistingStoreAtomically) {
   const LightField lf = make_lf(Parameterization::Spherical);
   PageStore a, b;

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/depth_render.h"
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the store format is little-endian");
 
@@ -33,6 +34,8 @@ constexpr char kPagesFile[] = "pages.bin";
 constexpr char kFallbackFile[] = "fallback.bin";
 constexpr char kPagesMagic[8] = {'L', 'F', 'C', 'P', 'A', 'G', 'E', '1'};
 constexpr char kFallbackMagic[8] = {'L', 'F', 'C', 'F', 'A', 'L', 'L', '1'};
+constexpr char kDepthMagic[8] = {'L', 'F', 'C', 'D', 'E', 'P', 'T', '1'};
+constexpr char kDepthFile[] = "depth.bin";
 constexpr char kFormatName[] = "lfcvr-light-field";
 
 std::atomic<unsigned> temp_counter{0};
@@ -99,6 +102,25 @@ struct FallbackEntry {
   std::uint32_t reserved;
 };
 static_assert(sizeof(FallbackEntry) == 24, "packed entry");
+
+struct DepthHeader {
+  char magic[8];
+  std::uint32_t version;
+  std::uint32_t camera_count;
+  std::uint32_t factor;
+  std::uint32_t reserved;
+  std::uint64_t data_offset;
+};
+static_assert(sizeof(DepthHeader) == 32, "packed header");
+
+struct DepthEntry {
+  std::uint32_t width;
+  std::uint32_t height;
+  float z0;
+  float zscale;
+  std::uint64_t checksum;
+};
+static_assert(sizeof(DepthEntry) == 24, "packed entry");
 
 // ---------------------------------------------------------------- writing
 
@@ -208,6 +230,36 @@ std::uint64_t write_fallback(const std::string& path, const FallbackLightField& 
   Writer w(path);
   w.write(meta.data(), meta.size());
   w.write(fb.data().data(), fb.data().size());
+  bytes = w.bytes();
+  w.close();
+  return checksum64(meta.data(), meta.size());
+}
+
+/// depth.bin: the depth layers (complete), codes per camera with their dequantization.
+std::uint64_t write_depth(const std::string& path, const DepthField& d, std::uint64_t& bytes) {
+  DepthHeader h{};
+  std::memcpy(h.magic, kDepthMagic, 8);
+  h.version = kLightFieldStoreVersion;
+  h.camera_count = d.camera_count();
+  h.factor = d.factor();
+  h.data_offset = sizeof(DepthHeader) + std::uint64_t(d.camera_count()) * sizeof(DepthEntry);
+  std::vector<DepthEntry> entries(d.camera_count());
+  for (std::uint32_t k = 0; k < d.camera_count(); ++k) {
+    const DepthImageInfo& im = d.image(k);
+    entries[k].width = im.width;
+    entries[k].height = im.height;
+    entries[k].z0 = im.z0;
+    entries[k].zscale = im.zscale;
+    entries[k].checksum = checksum64(
+        reinterpret_cast<const std::uint8_t*>(d.texels().data() + im.offset),
+        std::size_t(im.width) * im.height * 2u);
+  }
+  std::vector<std::uint8_t> meta(h.data_offset);
+  std::memcpy(meta.data(), &h, sizeof h);
+  std::memcpy(meta.data() + sizeof h, entries.data(), entries.size() * sizeof(DepthEntry));
+  Writer w(path);
+  w.write(meta.data(), meta.size());
+  w.write(d.texels().data(), d.texels().size() * 2u);
   bytes = w.bytes();
   w.close();
   return checksum64(meta.data(), meta.size());
@@ -406,6 +458,42 @@ void read_fallback(const std::string& path, const json& m, const std::string& mp
   }
 }
 
+void read_depth(const std::string& path, const json& m, const std::string& mpath,
+                const LightField& lf, DepthField& d) {
+  Reader r(path);
+  const auto h = read_header<DepthHeader>(r, path, m, mpath, kDepthMagic, "depth-layer file");
+  if (h.camera_count != lf.camera_count() || h.factor < 1 || h.factor > 64)
+    fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
+                   std::to_string(h.factor) + ", the light field has " +
+                   std::to_string(lf.camera_count()) + " cameras");
+  d = DepthField(lf, h.factor);
+  const std::uint64_t meta_bytes = sizeof h + std::uint64_t(h.camera_count) * sizeof(DepthEntry);
+  if (h.data_offset != meta_bytes || r.size() != meta_bytes + d.texels().size() * 2u)
+    fail(path, "header does not match the file size (truncated or corrupt)");
+  const std::vector<std::uint8_t> meta =
+      read_checked_index(r, h, meta_bytes, path, m, mpath, "depth-layer table");
+  std::vector<DepthEntry> entries(h.camera_count);
+  std::memcpy(entries.data(), meta.data() + sizeof h, entries.size() * sizeof(DepthEntry));
+  std::vector<std::uint16_t> codes;
+  for (std::uint32_t k = 0; k < h.camera_count; ++k) {
+    if (entries[k].width != d.width(k) || entries[k].height != d.height(k))
+      fail(path, "depth layer of camera " + std::to_string(k) + " is " +
+                     std::to_string(entries[k].width) + " x " + std::to_string(entries[k].height) +
+                     ", its camera makes " + std::to_string(d.width(k)) + " x " +
+                     std::to_string(d.height(k)));
+    codes.resize(std::size_t(d.width(k)) * d.height(k));
+    r.read(codes.data(), codes.size() * 2u, "depth texels");
+    if (checksum64(reinterpret_cast<const std::uint8_t*>(codes.data()), codes.size() * 2u) !=
+        entries[k].checksum)
+      fail(path, "checksum mismatch in the depth layer of camera " + std::to_string(k) + ": corrupt");
+    try {
+      d.set_codes(k, entries[k].z0, entries[k].zscale, codes.data());
+    } catch (const Error& e) {
+      fail(path, e.what());
+    }
+  }
+}
+
 bool same_box(const Box& a, const Box& b) {
   const double scale = std::max(
       {glm::length(a.lo), glm::length(a.hi), glm::length(b.lo), glm::length(b.hi), 1e-300});
@@ -447,6 +535,10 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
     const std::uint64_t pages_sum = write_pages(tmp + "/" + kPagesFile, pages, pages_bytes);
     const std::uint64_t fallback_sum =
         write_fallback(tmp + "/" + kFallbackFile, fallback, fallback_bytes);
+    // Depth layers only when complete (a partial set is rendered again where it is used).
+    const bool depth = !fallback.depth().empty() && fallback.depth().complete();
+    std::uint64_t depth_bytes = 0, depth_sum = 0;
+    if (depth) depth_sum = write_depth(tmp + "/" + kDepthFile, fallback.depth(), depth_bytes);
     json cams = json::array();
     for (const LFCamera& c : lf.cameras())
       cams.push_back({{"centre", vec3(c.centre)},
@@ -487,6 +579,11 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
           {"complete", fallback.complete()},
           {"index_checksum", hex64(fallback_sum)}}},
     };
+    if (depth)
+      m["depth"] = {{"file", kDepthFile},
+                    {"bytes", depth_bytes},
+                    {"factor", fallback.depth().factor()},
+                    {"index_checksum", hex64(depth_sum)}};
     const std::string text = m.dump(1) + "\n";
     Writer w(tmp + "/" + kManifest);
     w.write(text.data(), text.size());
@@ -620,6 +717,19 @@ StoredLightField read_light_field_store(const std::string& dir,
     fail(mpath, "page counts differ from the page file");
   out.fallback = FallbackLightField(out.light_field);
   read_fallback((root / kFallbackFile).string(), fj, mpath, out.fallback);
+  if (m.contains("depth")) {
+    const json& dj = field(m, "depth", mpath);
+    if (text(dj, "file", mpath) != kDepthFile)
+      fail(mpath, std::string("depth file must be ") + kDepthFile);
+    DepthField d;
+    read_depth((root / kDepthFile).string(), dj, mpath, out.light_field, d);
+    try {
+      set_depth_ranges(d, out.light_field);
+    } catch (const Error& e) {
+      fail((root / kDepthFile).string(), e.what());
+    }
+    out.fallback.set_depth(std::move(d));
+  }
   return out;
 }
 

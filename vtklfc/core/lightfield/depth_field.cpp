@@ -57,7 +57,30 @@ void DepthField::set_image(std::uint32_t k, const float* depth) {
     const float code = im.zscale > 0.f ? (depth[i] - lo) / im.zscale : 0.f;
     t[i] = std::uint16_t(std::clamp(std::lround(code), 0l, 65535l));
   }
-  // The extremes a bilinear lookup can return: codes 0 and max, dequantized as lookups do.
+  update_range(k);
+}
+
+void DepthField::set_codes(std::uint32_t k, float z0, float zscale, const std::uint16_t* codes) {
+  LFC_CHECK_MSG(k < camera_count(), "depth image of camera " << k << " of " << camera_count());
+  LFC_CHECK_MSG(std::isfinite(z0) && std::isfinite(zscale) && zscale >= 0.f &&
+                    std::isfinite(z0 + 65535.f * zscale),
+                "depth image of camera " << k << ": range " << z0 << " + " << zscale << " per code");
+  DepthImageInfo& im = images_[k];
+  if (im.width == 0u) ++filled_;
+  im.width = width(k);
+  im.height = height(k);
+  im.z0 = z0;
+  im.zscale = zscale;
+  std::copy_n(codes, std::size_t(im.width) * im.height, texels_.data() + im.offset);
+  update_range(k);
+}
+
+void DepthField::update_range(std::uint32_t k) {
+  // The extremes a bilinear lookup can return: the smallest and largest code, dequantized
+  // as lookups do.
+  const DepthImageInfo& im = images_[k];
+  const std::uint16_t* t = texels_.data() + im.offset;
+  const std::size_t n = std::size_t(im.width) * im.height;
   std::uint16_t cmin = 65535, cmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
     cmin = std::min(cmin, t[i]);

@@ -102,10 +102,14 @@ class DepthField {
     far = far_[k];
   }
   const std::vector<std::uint16_t>& texels() const { return texels_; }
+  /// Stores camera k's image as quantized codes (width(k) x height(k)) with their
+  /// dequantization, as image(k) and texels() give them (a store read back).
+  void set_codes(std::uint32_t k, float z0, float zscale, const std::uint16_t* codes);
 
   DepthView view() const;
 
  private:
+  void update_range(std::uint32_t k);
   std::uint32_t factor_ = 1;
   std::vector<DepthImageInfo> images_;
   std::vector<std::uint32_t> sizes_;
