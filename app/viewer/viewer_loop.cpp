@@ -205,8 +205,11 @@ void ViewerWindow::update_hud() {
   if (!session_) return;
   lfc::engine::Engine& e = session_->engine();
   const lfc::FallbackLightField& fb = e.fallback();
+  // A camera counts once its fallback image and, with depth layers, its layer exist.
+  const lfc::DepthField& depth = fb.depth();
   std::uint32_t filled = 0;
-  for (std::uint32_t k = 0; k < fb.camera_count(); ++k) filled += fb.filled(k) ? 1 : 0;
+  for (std::uint32_t k = 0; k < fb.camera_count(); ++k)
+    filled += fb.filled(k) && (depth.empty() || depth.has_image(k)) ? 1 : 0;
   update_fallback_progress(filled);
   if (!hud_->isVisible()) return;
   const double t = now_s();
