@@ -233,8 +233,11 @@ void build_on_ranks(const BuildArgs& a, lfc::dist::MpiSession& mpi) {
                                                              : "pages (all ranks)",
                        p);
       });
-  const double build_s = since(t0);
   if (root) {
+    // The depth layers on rank 0 (the host marcher uses every core of its node), so the
+    // store is the one-process build's byte for byte.
+    add_depth_layers(a, *scene, d.built);
+    const double build_s = since(t0);
     write_store_and_report(a, *scene, d.built, build_s, mpi.size());
     std::printf(
         "ranks: %d on %d %s; cameras split by estimated texels, largest share %.3f x "

@@ -95,6 +95,31 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
     return w;
   }
 
+  std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(std::uint32_t,
+                                                                     DepthEstimate) override {
+    if (!depth) return nullptr;
+    struct Source final : engine::DepthLayerSource {
+      const Scene* scene;
+      std::uint32_t factor;
+      void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                  std::vector<float>& out) const override {
+        DepthField field(lf, factor);
+        (void)w, (void)h;
+        render_depth_layer(lf, k, *scene, field);
+        const DepthImageInfo& im = field.image(k);
+        out.resize(std::size_t(im.width) * im.height);
+        for (std::uint32_t y = 0; y < im.height; ++y)
+          for (std::uint32_t x = 0; x < im.width; ++x)
+            out[std::size_t(y) * im.width + x] =
+                im.z0 + im.zscale * float(field.texels()[im.offset + std::size_t(y) * im.width + x]);
+      }
+    };
+    auto s = std::make_shared<Source>();
+    s->scene = &scene_;
+    s->factor = 4;
+    return s;
+  }
+
   bool depth = false;  ///< whether it renders depth layers (the scene's surfaces)
   int full_frames = 0, previews = 0, fallback_images = 0, depth_images = 0;
   std::vector<PageIndex> rendered_pages;

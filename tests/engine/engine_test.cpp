@@ -313,6 +313,37 @@ TEST(Engine, DepthLayersComeWithTheFallbackAndRegisterOffFocusViews) {
   EXPECT_LT(error[1], 0.5 * error[0]);
 }
 
+// A viewer's engine takes the layers from a background thread at idle calls; the frames
+// are the same as with layers rendered on the idle clock once all are in.
+TEST(Engine, DepthLayersFromABackgroundThreadArriveAtIdleCalls) {
+  Fixture f;
+  f.renderer.depth = true;
+  f.settings.preview = engine::PreviewMode::Never;
+  ViewParams v = view_at(33);
+  v.focus = 0.45;
+  std::vector<std::uint8_t> colour[2];
+  for (int background = 0; background < 2; ++background) {
+    EngineSettings s = f.settings;
+    s.depth_in_background = background == 1;
+    Engine e(f.lf, f.renderer, s);
+    ModelClock clock = page_clock(f.lf);
+    e.frame(v, 0.0);
+    const int before = f.renderer.depth_images;
+    std::uint64_t taken = 0;
+    for (int i = 0; i < 4000 && (!e.fallback_complete() || e.store().missing_count() > 0); ++i) {
+      taken += e.idle(clock, clock.now_ms() + 1e6, false).depth_images;
+      if (background) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_TRUE(e.fallback_complete());
+    EXPECT_EQ(taken, f.lf.camera_count());
+    // In the background the layers come from the source, not render_depth_image.
+    EXPECT_EQ(f.renderer.depth_images - before, background ? 0 : int(f.lf.camera_count()));
+    e.frame(v, 1.0, false);
+    colour[background] = e.composed().colour.pixels;
+  }
+  EXPECT_EQ(colour[0], colour[1]);
+}
+
 TEST(Engine, RefusesWhatItCannotServe) {
   Fixture f;
   {

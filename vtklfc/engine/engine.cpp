@@ -1,9 +1,13 @@
 #include "vtklfc/engine/engine.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <thread>
+#include <utility>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/depth_render.h"
@@ -111,9 +115,70 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
                                                &backend_->uploader());
   driver_->set_render_source(&source_, settings_.idle_queue);
   lods_ = make_source_lods(double(lf_.fallback_factor()), settings_.preview_lod);
+  if (settings_.depth_in_background && !fallback_.depth().empty() &&
+      !fallback_.depth().complete()) {
+    auto source = renderer_.depth_layer_source(settings_.depth_factor, settings_.depth_estimate);
+    if (source)  // the worker reads lf_, which no longer changes
+      depth_worker_ = std::make_unique<DepthWorker>(std::move(source), lf_, fallback_.depth());
+  }
 }
 
+/// The background renderer of depth layers: one thread, cameras in index order, each
+/// finished layer queued for the next idle call (the engine's own thread sets it into the
+/// fallback and the backend); stops at the next camera when the engine goes.
+struct Engine::DepthWorker {
+  std::shared_ptr<const DepthLayerSource> source;
+  std::mutex mutex;
+  std::vector<std::pair<std::uint32_t, std::vector<float>>> done;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> finished{false};  // the thread has queued all it will
+  std::thread thread;
+
+  DepthWorker(std::shared_ptr<const DepthLayerSource> s, const LightField& lf,
+              const DepthField& field)
+      : source(std::move(s)) {
+    std::vector<std::uint32_t> todo, sizes;
+    for (std::uint32_t k = 0; k < lf.camera_count(); ++k)
+      if (!field.has_image(k)) {
+        todo.push_back(k);
+        sizes.push_back(field.width(k));
+        sizes.push_back(field.height(k));
+      }
+    thread = std::thread([this, &lf, todo, sizes] {
+      for (std::size_t i = 0; i < todo.size() && !stop; ++i) {
+        std::vector<float> depth;
+        try {
+          source->render(lf, todo[i], sizes[2 * i], sizes[2 * i + 1], depth);
+        } catch (...) {
+          break;  // the layers stay unrendered: those cameras sample the focal plane
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        done.emplace_back(todo[i], std::move(depth));
+      }
+      finished = true;
+    });
+  }
+  ~DepthWorker() {
+    stop = true;
+    if (thread.joinable()) thread.join();
+  }
+};
+
 Engine::~Engine() = default;
+
+void Engine::take_depth_layers(IdleResult& r) {
+  if (!depth_worker_) return;
+  std::vector<std::pair<std::uint32_t, std::vector<float>>> done;
+  {
+    std::lock_guard<std::mutex> lock(depth_worker_->mutex);
+    done.swap(depth_worker_->done);
+  }
+  for (auto& [k, depth] : done) {
+    fallback_.depth().set_image(k, depth.data());
+    backend_->fallback_image_updated(fallback_, k);
+    ++r.depth_images;
+  }
+}
 
 ImageRGBA8 VolumeRenderer::render_full_rows(const ViewParams& view, int width, int height, int y0,
                                             int y1) {
@@ -287,6 +352,12 @@ IdleResult Engine::complete_fallback() {
   IdleResult r;
   const auto t0 = Clock::now();
   render_fallback(clock, std::numeric_limits<double>::infinity(), r);
+  while (depth_worker_ && !fallback_complete()) {
+    const bool last = depth_worker_->finished;
+    take_depth_layers(r);
+    if (last) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
   r.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return r;
 }
@@ -296,6 +367,7 @@ bool Engine::fallback_complete() const {
 }
 
 bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  take_depth_layers(r);
   if (fallback_complete()) return true;
   // Nearest cameras to the current view first: they are what the next frames read.
   if (fallback_order_.empty()) {
@@ -315,7 +387,7 @@ bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r
   DepthField& depth = fallback_.depth();
   for (std::uint32_t k : fallback_order_) {
     const bool colour = !fallback_.filled(k);
-    const bool layer = !depth.empty() && !depth.has_image(k);
+    const bool layer = !depth_worker_ && !depth.empty() && !depth.has_image(k);
     if (!colour && !layer) continue;
     if (clock.now_ms() >= deadline_ms) return false;
     if (colour) {
@@ -331,7 +403,9 @@ bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r
     }
     backend_->fallback_image_updated(fallback_, k);
   }
-  return fallback_complete();
+  // With a background worker the colour images may be done before the layers: pages go
+  // on meanwhile (a missing layer means focal-plane samples for that camera, not a gap).
+  return depth_worker_ ? fallback_.complete() : fallback_complete();
 }
 
 void Engine::after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r) {

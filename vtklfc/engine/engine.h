@@ -63,6 +63,10 @@ struct EngineSettings {
   /// candidate's sample on its depth layer instead of the focal plane. 0: none.
   std::uint32_t depth_factor = 4;
   DepthEstimate depth_estimate = DepthEstimate::HalfOpacity;
+  /// Render the depth layers on a background thread (a viewer: a layer of a big stack
+  /// takes longer than an idle slice) and take them in at idle calls, instead of at idle
+  /// time on the clock (a session: reproducible). Needs the renderer's depth_layer_source.
+  bool depth_in_background = false;
 };
 
 /// What one frame did and cost.
@@ -182,6 +186,11 @@ class Engine {
   SourceLods lods_;
   std::string backend_note_;
   std::string depth_note_;
+  // Depth layers from a background thread (depth_in_background): finished layers wait in
+  // done_layers_ until an idle call takes them in.
+  struct DepthWorker;
+  std::unique_ptr<DepthWorker> depth_worker_;
+  void take_depth_layers(IdleResult& r);
 
   FrameResult result_;
   ComposedFrame composed_;

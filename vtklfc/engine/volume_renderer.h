@@ -6,11 +6,14 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/image.h"
 #include "vtklfc/core/lightfield/depth_field.h"
+#include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_layout.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/core/view.h"
@@ -34,6 +37,15 @@ struct RenderWork {
     seconds += o.seconds;
     return *this;
   }
+};
+
+/// Renders depth layers on any thread (e.g. a background worker while the volume renderer
+/// keeps rendering on its own): camera k's layer, w x h depths (depth_field.h), into `out`.
+class DepthLayerSource {
+ public:
+  virtual ~DepthLayerSource() = default;
+  virtual void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                      std::vector<float>& out) const = 0;
 };
 
 class VolumeRenderer {
@@ -67,6 +79,13 @@ class VolumeRenderer {
                                         DepthEstimate estimate) {
     (void)camera, (void)depth, (void)estimate;
     throw Error("this volume renderer renders no depth layers");
+  }
+  /// The same layers from a source that may run on another thread (it must stay valid
+  /// while it is held, even after the scene changes); null: only render_depth_image.
+  virtual std::shared_ptr<const DepthLayerSource> depth_layer_source(std::uint32_t factor,
+                                                                     DepthEstimate estimate) {
+    (void)factor, (void)estimate;
+    return nullptr;
   }
 };
 

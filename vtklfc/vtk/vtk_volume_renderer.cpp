@@ -1,6 +1,8 @@
 #include "vtklfc/vtk/vtk_volume_renderer.h"
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 #include <vector>
 
 #include "vtklfc/vtk/projective_camera.h"
@@ -91,6 +93,32 @@ engine::RenderWork VtkVolumeRenderer::render_depth_image(std::uint32_t camera, D
   w.texels = std::uint64_t(depth.width(camera)) * depth.height(camera);
   w.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return w;
+}
+
+namespace {
+class HostDepthSource final : public engine::DepthLayerSource {
+ public:
+  HostDepthSource(VolumePtr volume, const OpacityTable& opacity, const DepthRenderOptions& o)
+      : volume_(std::move(volume)), renderer_(*volume_, opacity, o) {}
+  void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+              std::vector<float>& out) const override {
+    renderer_.render_image(lf, k, w, h, out);
+  }
+
+ private:
+  VolumePtr volume_;  // before renderer_: it reads these voxels
+  DepthRenderer renderer_;
+};
+}  // namespace
+
+std::shared_ptr<const engine::DepthLayerSource> VtkVolumeRenderer::depth_layer_source(
+    std::uint32_t factor, DepthEstimate estimate) {
+  if (!scene_->depth_supported(nullptr)) return nullptr;
+  DepthRenderOptions o;
+  o.factor = factor;
+  o.estimate = estimate;
+  o.threads = std::max(1, int(std::thread::hardware_concurrency()) / 2);
+  return std::make_shared<HostDepthSource>(scene_->volume_ptr(), scene_->opacity_table(), o);
 }
 
 }  // namespace lfc::scene

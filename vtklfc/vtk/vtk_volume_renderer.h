@@ -32,6 +32,10 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
   bool can_render_depth(std::string* why) const override { return scene_->depth_supported(why); }
   engine::RenderWork render_depth_image(std::uint32_t camera, DepthField& depth,
                                         DepthEstimate estimate) override;
+  /// A host depth renderer of the current opacity (it keeps the volume alive), for a
+  /// background thread: half the cores per layer.
+  std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(
+      std::uint32_t factor, DepthEstimate estimate) override;
 
   PageRenderer& page_renderer() { return pages_; }
   VolumeScene& scene() { return *scene_; }

@@ -325,11 +325,17 @@ void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& fi
                     field.factor() == options_.factor,
                 "depth image of camera " << k << ": field and light field do not match");
   std::vector<float> depth;
+  render_image(lf, k, field.width(k), field.height(k), depth);
+  field.set_image(k, depth.data());
+}
+
+void DepthRenderer::render_image(const LightField& lf, std::uint32_t k, std::uint32_t w,
+                                 std::uint32_t h, std::vector<float>& depth) const {
+  LFC_CHECK_MSG(k < lf.camera_count(), "depth image of camera " << k);
   const int threads = options_.threads > 0
                           ? options_.threads
                           : std::max(1, int(std::thread::hardware_concurrency()));
-  impl_->render(lf, k, field.width(k), field.height(k), threads, depth);
-  field.set_image(k, depth.data());
+  impl_->render(lf, k, w, h, threads, depth);
 }
 
 void set_box_depth_ranges(LightField& lf) {

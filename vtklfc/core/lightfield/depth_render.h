@@ -48,6 +48,10 @@ class DepthRenderer {
   const DepthRenderOptions& options() const { return options_; }
   /// Renders camera k's depth image into `field` (made for `lf` at options().factor).
   void render(const LightField& lf, std::uint32_t k, DepthField& field) const;
+  /// Camera k's layer as w x h floats (field.width(k) x field.height(k) of a DepthField
+  /// at options().factor), for callers that set it into the field themselves.
+  void render_image(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
+                    std::vector<float>& depth) const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
