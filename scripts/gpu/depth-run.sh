@@ -6,8 +6,10 @@
 # ms per frame (depth costs lookups) and SSIM against full resolution. Table last.
 set -uo pipefail
 source "$(dirname "$0")/kit-env.sh"
-timeout 120 cuda_ray_sampling_test >"$OUT/cuda_ray_sampling_test.log" 2>&1
-echo "cuda_ray_sampling_test rc=$? $(grep -E '^\[  (PASSED|FAILED) |depth-aware' "$OUT/cuda_ray_sampling_test.log" | tr '\n' ' ')"
+for t in cuda_ray_sampling_test cuda_page_testing_test; do
+  timeout 120 "$t" >"$OUT/$t.log" 2>&1
+  echo "$t rc=$? $(grep -E '^\[  (PASSED|FAILED) |depth-aware' "$OUT/$t.log" | tr '\n' ' ')"
+done
 lfcvr sample --out /tmp/s512.tif --size 512x512x64 >/dev/null 2>&1 || echo "sample 512 failed"
 lfcvr sample --out /tmp/s256.tif --size 256x256x48 >/dev/null 2>&1 || echo "sample 256 failed"
 run() {  # name seconds stack depth_factor
@@ -15,9 +17,8 @@ run() {  # name seconds stack depth_factor
     --cameras 256 --idle 50% --cache-size 4GB --depth-factor "$4" -q --out "$OUT/$1" \
     >"$OUT/$1.log" 2>&1 || echo "$1: FAILED $(tail -2 "$OUT/$1.log")"
 }
-for d in 0 4; do
-  run s256_d$d 100 /tmp/s256.tif $d
-  run s512_d$d 150 /tmp/s512.tif $d
+for d in 0 4; do  # STACKS="s256" for a short run
+  for s in ${STACKS:-s256 s512}; do run ${s}_d$d 150 /tmp/$s.tif $d; done
 done
 echo "GPU: $(cat "$OUT/gpu.txt")"
 printf "%-10s %8s %8s %8s %8s %9s %8s %8s %8s\n" run ssim min object prevobj below lf_ms frame_ms vtk_ms
