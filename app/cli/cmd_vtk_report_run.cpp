@@ -241,7 +241,8 @@ struct Runner {
   Method light_field_alone(const TraceResult& t, const lfc::Trace& trace,
                            const lfc::scene::RenderedLightField& lfb,
                            const std::vector<lfc::ImageRGBA8>& refs, const std::string& id,
-                           const std::string& label, bool worst_images) {
+                           const std::string& label, bool worst_images,
+                           bool depth_layers = true) {
     Method m;
     m.id = id;
     m.family = "light-field";
@@ -253,6 +254,7 @@ struct Runner {
       le::EngineSettings es = engine_settings(trace);
       es.strategy = "lru";
       es.preview = le::PreviewMode::Never;
+      if (!depth_layers) es.depth_factor = 0;
       const std::uint64_t page_bytes = lfb.pages.page_bytes();
       es.cache_bytes = std::max<std::uint64_t>(page_bytes, lfb.pages.stored_count() * page_bytes);
       es.upload_budget = lfc::Budget::pages(double(lfb.lf.layout().page_count()));
@@ -445,6 +447,13 @@ RunFacts measure(ReportArgs& a, const std::vector<TraceJob>& jobs,
       t.methods.push_back(run.light_field_alone(
           t, job.trace, run.built, refs, "light-field",
           "light field alone, " + std::to_string(default_cameras) + " cameras", true));
+      // The same pages sampled on the focal plane (the paper's method): what the depth
+      // layers buy, on the same views and clock.
+      if (scene->depth_supported(nullptr))
+        t.methods.push_back(run.light_field_alone(
+            t, job.trace, run.built, refs, "light-field-focal",
+            "light field alone, focal plane, " + std::to_string(default_cameras) + " cameras",
+            false, false));
       for (const std::string& s : a.strategies) {
         const std::string id = "lfcvr-" + s + "-" + a.idle;
         t.methods.push_back(run.lfcvr_loop(t, job.trace, lf_main, vr, refs, s, a.idle, "",
