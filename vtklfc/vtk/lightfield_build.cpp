@@ -87,9 +87,11 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
   std::unique_ptr<DepthRenderer> depth_renderer;
-  if (o.depth)
-    depth_renderer =
-        std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), o.depth_options);
+  if (o.depth) {
+    DepthRenderOptions one = o.depth_options;
+    one.threads = 1;  // one thread per image: the cameras are spread over the cores below
+    depth_renderer = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), one);
+  }
   OffscreenRenderer reference_renderer(scene, o.mapper);
   ImageRGBA8 reference;
   ViewParams reference_view;

@@ -49,9 +49,11 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
   std::unique_ptr<DepthRenderer> depth;
-  if (o.depth)
-    depth = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(),
-                                            o.depth_options);
+  if (o.depth) {
+    DepthRenderOptions one = o.depth_options;
+    one.threads = 1;  // one thread per image: the cameras are spread over the cores below
+    depth = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), one);
+  }
   OffscreenRenderer reference(scene, o.mapper);
   std::vector<FitStep> steps;
   for (std::uint32_t n = o.first_cameras;; n = std::min(o.max_cameras, 2 * n)) {
