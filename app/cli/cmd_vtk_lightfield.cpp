@@ -589,7 +589,10 @@ void run_curve(CurveArgs& a) {
     for (double s : p.depth_ssim) std::printf(" %-12.4f", s);
     for (double s : p.depth_object_ssim) std::printf(" %-14.4f", s);
     std::printf(" %-8.4f %-8.4f %.1f", p.preview_ssim, p.preview_object_ssim, p.build_seconds);
-    if (!p.depth_ssim.empty()) std::printf(" %.2f %.2f", p.depth_seconds, p.depth_bytes / 1e6);
+    if (!p.depth_ssim.empty())
+      std::printf(" %.2f %.2f  pages tested focal/box/layers %zu/%zu/%zu", p.depth_seconds,
+                  p.depth_bytes / 1e6, p.pages_tested_focal, p.pages_tested_box,
+                  p.pages_tested_layers);
     std::printf("\n");
     std::fflush(stdout);
     if (g_interrupted) throw lfc::Cancelled();

@@ -11,6 +11,7 @@
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/camera_layout.h"
+#include "vtklfc/core/lightfield/page_testing.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
 #include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/core/stats.h"
@@ -158,7 +159,20 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       for (std::thread& t : pool) t.join();
       pt.depth_seconds = since(t_depth);
       pt.depth_bytes = field.bytes();
+      // What the depth slab costs page testing (T = 64, as the strategies test) for the
+      // view at its largest aperture: no ranges, the box's (the engine's), the layers' own.
+      ViewParams tv = pt.view;
+      tv.aperture = *std::max_element(o.apertures.begin(), o.apertures.end());
+      const RenderParams tp = make_render_params(tv, built.lf, o.width, o.height);
+      std::vector<PageIndex> tested;
+      test_pages(built.lf, tp, 64, tested);
+      pt.pages_tested_focal = tested.size();
+      set_box_depth_ranges(built.lf);
+      test_pages(built.lf, tp, 64, tested);
+      pt.pages_tested_box = tested.size();
       set_depth_ranges(field, built.lf);
+      test_pages(built.lf, tp, 64, tested);
+      pt.pages_tested_layers = tested.size();
       built.fallback.set_depth(std::move(field));
     }
 

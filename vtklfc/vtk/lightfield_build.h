@@ -91,6 +91,9 @@ struct CurvePoint {
   std::vector<ImageRGBA8> frames;      ///< when keep_images: per aperture
   // With CurveOptions::depth: the depth layers and the depth-aware frames.
   double depth_seconds = 0.0;            ///< rendering the depth layers
+  /// Pages page testing (T = 64) gives the view at the largest aperture: focal plane only,
+  /// with the box's depth ranges (the engine's), with the layers' own ranges.
+  std::size_t pages_tested_focal = 0, pages_tested_box = 0, pages_tested_layers = 0;
   std::uint64_t depth_bytes = 0;         ///< their resident size
   std::vector<double> depth_ssim, depth_object_ssim, depth_render_seconds;  ///< per aperture
   std::vector<ImageRGBA8> depth_frames;  ///< when keep_images
