@@ -1,11 +1,9 @@
 #include "vtklfc/vtk/lightfield_build.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -88,11 +86,9 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
   std::unique_ptr<DepthRenderer> depth_renderer;
-  if (o.depth) {
-    DepthRenderOptions one = o.depth_options;
-    one.threads = 1;  // one thread per image: the cameras are spread over the cores below
-    depth_renderer = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), one);
-  }
+  if (o.depth)
+    depth_renderer =
+        std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), o.depth_options);
   OffscreenRenderer reference_renderer(scene, o.mapper);
   ImageRGBA8 reference;
   ViewParams reference_view;
@@ -146,17 +142,7 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
     pt.stored_pages = built.pages.stored_count();
     if (depth_renderer) {
       const auto t_depth = Clock::now();
-      DepthField field(built.lf, o.depth_options.factor);
-      const std::uint32_t cams = built.lf.camera_count();
-      const int threads = o.threads > 0 ? o.threads
-                                        : std::max(1, int(std::thread::hardware_concurrency()));
-      std::vector<std::thread> pool;
-      std::atomic<std::uint32_t> next{0};
-      for (int t = 0; t < threads; ++t)
-        pool.emplace_back([&] {
-          for (std::uint32_t k = next++; k < cams; k = next++) depth_renderer->render(built.lf, k, field);
-        });
-      for (std::thread& t : pool) t.join();
+      DepthField field = render_depth_field(*depth_renderer, built.lf, o.threads);
       pt.depth_seconds = since(t_depth);
       pt.depth_bytes = field.bytes();
       // What the depth slab costs page testing (T = 64, as the strategies test) for the

@@ -1,10 +1,8 @@
 #include "vtklfc/vtk/lightfield_fit.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
@@ -49,11 +47,9 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
   std::unique_ptr<DepthRenderer> depth;
-  if (o.depth) {
-    DepthRenderOptions one = o.depth_options;
-    one.threads = 1;  // one thread per image: the cameras are spread over the cores below
-    depth = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(), one);
-  }
+  if (o.depth)
+    depth = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(),
+                                            o.depth_options);
   OffscreenRenderer reference(scene, o.mapper);
   std::vector<FitStep> steps;
   for (std::uint32_t n = o.first_cameras;; n = std::min(o.max_cameras, 2 * n)) {
@@ -68,17 +64,7 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
     RenderedLightField built =
         render_light_field(scene, build_light_field(scene->volume().grid(), spec), o.mapper);
     if (depth) {
-      DepthField field(built.lf, o.depth_options.factor);
-      const int threads = o.threads > 0 ? o.threads
-                                        : std::max(1, int(std::thread::hardware_concurrency()));
-      std::atomic<std::uint32_t> next{0};
-      std::vector<std::thread> pool;
-      for (int t = 0; t < threads; ++t)
-        pool.emplace_back([&] {
-          for (std::uint32_t k = next++; k < built.lf.camera_count(); k = next++)
-            depth->render(built.lf, k, field);
-        });
-      for (std::thread& t : pool) t.join();
+      DepthField field = render_depth_field(*depth, built.lf, o.threads);
       st.depth_bytes = field.bytes();
       set_depth_ranges(field, built.lf);
       built.fallback.set_depth(std::move(field));

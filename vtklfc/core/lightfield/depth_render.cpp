@@ -330,11 +330,10 @@ void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& fi
 }
 
 void DepthRenderer::render_image(const LightField& lf, std::uint32_t k, std::uint32_t w,
-                                 std::uint32_t h, std::vector<float>& depth) const {
+                                 std::uint32_t h, std::vector<float>& depth, int threads) const {
   LFC_CHECK_MSG(k < lf.camera_count(), "depth image of camera " << k);
-  const int threads = options_.threads > 0
-                          ? options_.threads
-                          : std::max(1, int(std::thread::hardware_concurrency()));
+  if (threads <= 0) threads = options_.threads;
+  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
   impl_->render(lf, k, w, h, threads, depth);
 }
 
@@ -363,10 +362,13 @@ void set_box_depth_ranges(LightField& lf) {
 DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
                               const LightField& lf, const DepthRenderOptions& o,
                               const std::function<bool(std::uint32_t, std::uint32_t)>& progress) {
-  const DepthRenderer renderer(volume, opacity, o);
-  DepthField field(lf, o.factor);
-  const int threads =
-      o.threads > 0 ? o.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  return render_depth_field(DepthRenderer(volume, opacity, o), lf, o.threads, progress);
+}
+
+DepthField render_depth_field(const DepthRenderer& renderer, const LightField& lf, int threads,
+                              const std::function<bool(std::uint32_t, std::uint32_t)>& progress) {
+  DepthField field(lf, renderer.options().factor);
+  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
   WorkerPool pool(threads);
   const std::uint32_t n = lf.camera_count();
   // Batches of cameras, so progress is reported (and a stop honoured) between them.
@@ -376,7 +378,7 @@ DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
     const std::uint32_t count = std::min(batch, n - first);
     pool.run(count, [&](std::size_t i) {
       const std::uint32_t k = first + std::uint32_t(i);
-      renderer.impl().render(lf, k, field.width(k), field.height(k), 1, images[i]);
+      renderer.render_image(lf, k, field.width(k), field.height(k), images[i], 1);
     });
     for (std::uint32_t i = 0; i < count; ++i) field.set_image(first + i, images[i].data());
     if (progress && !progress(first + count, n)) break;

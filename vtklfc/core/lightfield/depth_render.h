@@ -49,20 +49,24 @@ class DepthRenderer {
   /// Renders camera k's depth image into `field` (made for `lf` at options().factor).
   void render(const LightField& lf, std::uint32_t k, DepthField& field) const;
   /// Camera k's layer as w x h floats (field.width(k) x field.height(k) of a DepthField
-  /// at options().factor), for callers that set it into the field themselves.
+  /// at options().factor), for callers that set it into the field themselves; on
+  /// `threads` threads (0: options().threads).
   void render_image(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
-                    std::vector<float>& depth) const;
+                    std::vector<float>& depth, int threads = 0) const;
 
-  struct Impl;
-  const Impl& impl() const { return *impl_; }
+  struct Impl;  // the renderer of one voxel type
 
  private:
   DepthRenderOptions options_;
   std::unique_ptr<Impl> impl_;
 };
 
-/// Every camera's depth image. `progress(done, total)` after each camera; returning false
-/// stops (the field then holds the cameras done). `cancel` may be null.
+/// Every camera's depth image, the cameras spread over `threads` threads (0: all cores),
+/// one thread per image. `progress(done, total)` after each batch of cameras; returning
+/// false stops (the field then holds the cameras done).
+DepthField render_depth_field(const DepthRenderer& renderer, const LightField& lf, int threads,
+                              const std::function<bool(std::uint32_t, std::uint32_t)>& progress = {});
+/// The same with a renderer made for the call (o.threads: the cameras' threads).
 DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
                               const LightField& lf, const DepthRenderOptions& o,
                               const std::function<bool(std::uint32_t, std::uint32_t)>& progress = {});
