@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/depth_option.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/error.h"
@@ -742,11 +743,10 @@ void add_bench_pipeline_command(CLI::App& app) {
   cmd->add_option("--warmup", a->warmup, "untimed renders of every setting before the trace")
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
-  cmd->add_option("--depth-factor", a->depth_factor,
-                  "depth layers at 1/N resolution, rendered before the frames (0: none, "
-                  "the focal plane)")
-      ->check(CLI::Range(0u, 64u))
-      ->capture_default_str();
+  add_depth_factor_option(cmd, a->depth_factor,
+                          "depth layers at 1/N resolution, rendered before the frames (0: none, "
+                          "the focal plane)",
+                          0u);
   cmd->add_option("--threads", a->threads, "CPU light-field renderer threads (0: all)")
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--images", a->images, "also write the first frame of every setting as PNGs");

@@ -330,13 +330,10 @@ void add_build(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--out,-o", a->out, "output folder (the light-field store)")->required();
   cmd->add_flag("--force", a->force, "replace an existing light-field store at --out");
-  cmd->add_option("--depth-factor", a->depth_factor,
-                  "depth layers at 1/N resolution, stored with the light field (0: none)")
-      ->check(CLI::Range(0u, 64u))
-      ->capture_default_str();
-  cmd->add_option("--depth-estimate", a->depth_estimate, "half-opacity or mean")
-      ->check(CLI::IsMember({"mean", "half-opacity"}))
-      ->capture_default_str();
+  add_depth_factor_option(cmd, a->depth_factor,
+                          "depth layers at 1/N resolution, stored with the light field (0: none)",
+                          0u);
+  add_depth_estimate_option(cmd, a->depth_estimate);
   cmd->add_option("--displays", a->displays,
                   "X displays for the ranks of a node, e.g. :0.0,:0.1 (one X screen per GPU): "
                   "the node's i-th rank renders on entry i mod count (default: $DISPLAY)")
@@ -839,7 +836,7 @@ void add_fit(CLI::App& lf_cmd) {
       ->check(CLI::IsMember({"gpu", "cpu"}))
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
-  add_depth_options(cmd, a->depth, "(default on; see --no-depth)");
+  add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
   cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
   cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));
   cmd->callback([a] {

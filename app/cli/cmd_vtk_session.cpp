@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/depth_option.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/atomic_file.h"
 #include "vtklfc/core/cache/strategy.h"
@@ -294,8 +295,7 @@ void run_session_command(SessionArgs& a) {
   es.threads = a.threads;
   es.rest_rings = a.rest_rings;
   es.depth_factor = a.depth_factor;
-  es.depth_estimate = a.depth_estimate == "mean" ? lfc::DepthEstimate::MeanDepth
-                                                 : lfc::DepthEstimate::HalfOpacity;
+  es.depth_estimate = lfc::parse_depth_estimate(a.depth_estimate);
   le::SessionSettings ss;
   ss.idle = le::IdleBudget::parse(a.idle);
   ss.model_texels_per_ms = a.render_rate;
@@ -444,16 +444,11 @@ void add_session_command(CLI::App& app) {
                   "whose pages are rendered too (0: none)")
       ->check(CLI::Range(0, 360))
       ->capture_default_str();
-  cmd->add_option("--depth-factor", a->depth_factor,
-                  "depth layers at 1/N resolution for depth-aware sampling (0: none, the "
-                  "focal plane only)")
-      ->check(CLI::Range(0u, 64u))
-      ->capture_default_str();
-  cmd->add_option("--depth-estimate", a->depth_estimate,
-                  "a depth texel: half-opacity (where half the ray's opacity has "
-                  "accumulated) or mean (opacity-weighted mean depth)")
-      ->check(CLI::IsMember({"mean", "half-opacity"}))
-      ->capture_default_str();
+  add_depth_factor_option(cmd, a->depth_factor,
+                          "depth layers at 1/N resolution for depth-aware sampling (0: none, "
+                          "the focal plane only)",
+                          0u);
+  add_depth_estimate_option(cmd, a->depth_estimate);
   cmd->add_option("--threads", a->threads, "CPU light-field threads (0: all)")
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--images", a->images, "also write every frame's composed, source and reference PNGs");

@@ -1,5 +1,6 @@
-// `--depth`, `--depth-factor` and `--depth-estimate` for the commands that can compare
-// depth-aware light-field sampling with the focal plane (README "Depth-aware sampling").
+// The depth-layer options of the commands that render light fields (README "Depth-aware
+// sampling"): `--depth-factor N` and `--depth-estimate`, and for the measuring commands
+// that compare with the focal plane, `--depth`.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,23 @@
 
 namespace lfcvr::vtkcli {
 
+/// `--depth-factor N`: depth layers at 1/N resolution; `min_factor` 0 lets 0 mean "none".
+inline void add_depth_factor_option(CLI::App* cmd, std::uint32_t& factor, const std::string& what,
+                                    std::uint32_t min_factor) {
+  cmd->add_option("--depth-factor", factor, what)
+      ->check(CLI::Range(min_factor, 64u))
+      ->capture_default_str();
+}
+
+/// `--depth-estimate half-opacity|mean` (lfc::parse_depth_estimate's names).
+inline void add_depth_estimate_option(CLI::App* cmd, std::string& estimate) {
+  cmd->add_option("--depth-estimate", estimate,
+                  "a depth texel: half-opacity (where half the ray's opacity has accumulated) "
+                  "or mean (opacity-weighted mean depth)")
+      ->check(CLI::IsMember({"mean", "half-opacity"}))
+      ->capture_default_str();
+}
+
 struct DepthArgs {
   bool on = false;
   std::uint32_t factor = 4;
@@ -19,24 +37,19 @@ struct DepthArgs {
   lfc::DepthRenderOptions options(int threads = 0) const {
     lfc::DepthRenderOptions o;
     o.factor = factor;
-    o.estimate = estimate == "half-opacity" ? lfc::DepthEstimate::HalfOpacity
-                                            : lfc::DepthEstimate::MeanDepth;
+    o.estimate = lfc::parse_depth_estimate(estimate);
     o.threads = threads;
     return o;
   }
 };
 
-inline void add_depth_options(CLI::App* cmd, DepthArgs& a, const char* what) {
-  cmd->add_flag("--depth", a.on, what);
-  cmd->add_option("--depth-factor", a.factor,
-                  "full-resolution texels per depth-layer texel, per axis")
-      ->check(CLI::Range(1u, 64u))
-      ->capture_default_str();
-  cmd->add_option("--depth-estimate", a.estimate,
-                  "a texel's depth: mean (opacity-weighted mean depth) or half-opacity (where "
-                  "half the ray's opacity has accumulated)")
-      ->check(CLI::IsMember({"mean", "half-opacity"}))
-      ->capture_default_str();
+/// The layers' resolution and estimate; with `flag_what`, also `--depth` (measurements that
+/// render depth-aware beside the focal plane only when asked).
+inline void add_depth_options(CLI::App* cmd, DepthArgs& a, const char* flag_what = nullptr) {
+  if (flag_what) cmd->add_flag("--depth", a.on, flag_what);
+  add_depth_factor_option(cmd, a.factor, "full-resolution texels per depth-layer texel, per axis",
+                          1u);
+  add_depth_estimate_option(cmd, a.estimate);
 }
 
 }  // namespace lfcvr::vtkcli

@@ -16,6 +16,12 @@ const char* to_string(DepthEstimate e) {
   return "?";
 }
 
+DepthEstimate parse_depth_estimate(const std::string& name) {
+  if (name == "half-opacity") return DepthEstimate::HalfOpacity;
+  if (name == "mean") return DepthEstimate::MeanDepth;
+  throw Error("depth estimate '" + name + "': expected half-opacity or mean");
+}
+
 DepthField::DepthField(const LightField& lf, std::uint32_t factor) : factor_(factor) {
   LFC_CHECK_MSG(factor >= 1, "depth factor " << factor);
   const std::uint32_t n = lf.camera_count();

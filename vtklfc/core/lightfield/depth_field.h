@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "vtklfc/core/host_device.h"
@@ -68,7 +69,10 @@ enum class DepthEstimate : std::uint8_t {
   MeanDepth,     ///< opacity-weighted mean depth (the sample weights of compositing)
   HalfOpacity,   ///< where the accumulated weight passes half of the ray's total
 };
+/// "half-opacity", "mean".
 const char* to_string(DepthEstimate e);
+/// Inverse of to_string; throws lfc::Error naming the accepted values.
+DepthEstimate parse_depth_estimate(const std::string& name);
 
 class LightField;
 
