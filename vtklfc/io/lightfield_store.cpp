@@ -84,7 +84,9 @@ struct PagesHeader {
 };
 static_assert(sizeof(PagesHeader) == 40, "packed header");
 
-struct FallbackHeader {
+/// The header of the per-camera image files (fallback.bin, depth.bin): a table of one
+/// entry per camera follows it, then the images from data_offset on.
+struct ImageFileHeader {
   char magic[8];
   std::uint32_t version;
   std::uint32_t camera_count;
@@ -92,7 +94,7 @@ struct FallbackHeader {
   std::uint32_t reserved;
   std::uint64_t data_offset;
 };
-static_assert(sizeof(FallbackHeader) == 32, "packed header");
+static_assert(sizeof(ImageFileHeader) == 32, "packed header");
 
 struct FallbackEntry {
   std::uint32_t width;
@@ -102,16 +104,6 @@ struct FallbackEntry {
   std::uint32_t reserved;
 };
 static_assert(sizeof(FallbackEntry) == 24, "packed entry");
-
-struct DepthHeader {
-  char magic[8];
-  std::uint32_t version;
-  std::uint32_t camera_count;
-  std::uint32_t factor;
-  std::uint32_t reserved;
-  std::uint64_t data_offset;
-};
-static_assert(sizeof(DepthHeader) == 32, "packed header");
 
 struct DepthEntry {
   std::uint32_t width;
@@ -208,14 +200,31 @@ std::uint64_t write_pages(const std::string& path, const PageStore& pages, std::
   return checksum64(meta.data(), meta.size());
 }
 
+/// Writes an image file: header (magic, factor, one entry per camera), the entries, then
+/// `bytes` of images; returns the checksum of header and entries (the manifest's).
+template <class Entry>
+std::uint64_t write_image_file(const std::string& path, const char* magic, std::uint32_t factor,
+                               const std::vector<Entry>& entries, const void* images,
+                               std::size_t bytes, std::uint64_t& file_bytes) {
+  ImageFileHeader h{};
+  std::memcpy(h.magic, magic, 8);
+  h.version = kLightFieldStoreVersion;
+  h.camera_count = std::uint32_t(entries.size());
+  h.factor = factor;
+  h.data_offset = sizeof(ImageFileHeader) + std::uint64_t(entries.size()) * sizeof(Entry);
+  std::vector<std::uint8_t> meta(h.data_offset);
+  std::memcpy(meta.data(), &h, sizeof h);
+  std::memcpy(meta.data() + sizeof h, entries.data(), entries.size() * sizeof(Entry));
+  Writer w(path);
+  w.write(meta.data(), meta.size());
+  w.write(images, bytes);
+  file_bytes = w.bytes();
+  w.close();
+  return checksum64(meta.data(), meta.size());
+}
+
 std::uint64_t write_fallback(const std::string& path, const FallbackLightField& fb,
                              std::uint64_t& bytes) {
-  FallbackHeader h{};
-  std::memcpy(h.magic, kFallbackMagic, 8);
-  h.version = kLightFieldStoreVersion;
-  h.camera_count = fb.camera_count();
-  h.factor = fb.factor();
-  h.data_offset = sizeof(FallbackHeader) + std::uint64_t(fb.camera_count()) * sizeof(FallbackEntry);
   std::vector<FallbackEntry> entries(fb.camera_count());
   for (std::uint32_t k = 0; k < fb.camera_count(); ++k) {
     const FallbackImageInfo& im = fb.info(k);
@@ -224,25 +233,12 @@ std::uint64_t write_fallback(const std::string& path, const FallbackLightField& 
     entries[k].checksum = checksum64(fb.image(k), std::size_t(im.width) * im.height * 4u);
     entries[k].filled = fb.filled(k) ? 1u : 0u;
   }
-  std::vector<std::uint8_t> meta(h.data_offset);
-  std::memcpy(meta.data(), &h, sizeof h);
-  std::memcpy(meta.data() + sizeof h, entries.data(), entries.size() * sizeof(FallbackEntry));
-  Writer w(path);
-  w.write(meta.data(), meta.size());
-  w.write(fb.data().data(), fb.data().size());
-  bytes = w.bytes();
-  w.close();
-  return checksum64(meta.data(), meta.size());
+  return write_image_file(path, kFallbackMagic, fb.factor(), entries, fb.data().data(),
+                          fb.data().size(), bytes);
 }
 
 /// depth.bin: the depth layers (complete), codes per camera with their dequantization.
 std::uint64_t write_depth(const std::string& path, const DepthField& d, std::uint64_t& bytes) {
-  DepthHeader h{};
-  std::memcpy(h.magic, kDepthMagic, 8);
-  h.version = kLightFieldStoreVersion;
-  h.camera_count = d.camera_count();
-  h.factor = d.factor();
-  h.data_offset = sizeof(DepthHeader) + std::uint64_t(d.camera_count()) * sizeof(DepthEntry);
   std::vector<DepthEntry> entries(d.camera_count());
   for (std::uint32_t k = 0; k < d.camera_count(); ++k) {
     const DepthImageInfo& im = d.image(k);
@@ -254,15 +250,8 @@ std::uint64_t write_depth(const std::string& path, const DepthField& d, std::uin
         reinterpret_cast<const std::uint8_t*>(d.texels().data() + im.offset),
         std::size_t(im.width) * im.height * 2u);
   }
-  std::vector<std::uint8_t> meta(h.data_offset);
-  std::memcpy(meta.data(), &h, sizeof h);
-  std::memcpy(meta.data() + sizeof h, entries.data(), entries.size() * sizeof(DepthEntry));
-  Writer w(path);
-  w.write(meta.data(), meta.size());
-  w.write(d.texels().data(), d.texels().size() * 2u);
-  bytes = w.bytes();
-  w.close();
-  return checksum64(meta.data(), meta.size());
+  return write_image_file(path, kDepthMagic, d.factor(), entries, d.texels().data(),
+                          d.texels().size() * 2u, bytes);
 }
 
 // ---------------------------------------------------------------- reading
@@ -430,7 +419,7 @@ void read_fallback(const std::string& path, const json& m, const std::string& mp
                    FallbackLightField& fb) {
   Reader r(path);
   const auto h =
-      read_header<FallbackHeader>(r, path, m, mpath, kFallbackMagic, "fallback light-field file");
+      read_header<ImageFileHeader>(r, path, m, mpath, kFallbackMagic, "fallback light-field file");
   if (h.camera_count != fb.camera_count() || h.factor != fb.factor())
     fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
                    std::to_string(h.factor) + ", the manifest says " +
@@ -461,7 +450,7 @@ void read_fallback(const std::string& path, const json& m, const std::string& mp
 void read_depth(const std::string& path, const json& m, const std::string& mpath,
                 const LightField& lf, DepthField& d) {
   Reader r(path);
-  const auto h = read_header<DepthHeader>(r, path, m, mpath, kDepthMagic, "depth-layer file");
+  const auto h = read_header<ImageFileHeader>(r, path, m, mpath, kDepthMagic, "depth-layer file");
   if (h.camera_count != lf.camera_count() || h.factor < 1 || h.factor > 64)
     fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
                    std::to_string(h.factor) + ", the light field has " +
