@@ -17,12 +17,7 @@ namespace lfc {
 namespace {
 
 LightField spherical_lf(std::uint32_t n, double texel, std::uint32_t page) {
-  LightFieldSpec spec;
-  spec.camera_count = n;
-  spec.texel_size = texel;
-  spec.page_size = page;
-  spec.surface_distance = 3.0;
-  return build_light_field(testing::cube_grid(33), spec);
+  return testing::cube_light_field(Parameterization::Spherical, n, texel, page);
 }
 
 TEST(DepthField, QuantizesAndInterpolatesWithinACode) {

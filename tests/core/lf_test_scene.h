@@ -138,22 +138,29 @@ inline void render_all(RenderedLightField& r, const Scene& scene) {
 /// Camera k's depth layer at `factor` from an opaque scene's surfaces (texels that miss
 /// every surface hold the volume centre's depth), into `field`; sets the light field's
 /// depth ranges from the field when it is complete.
-inline void render_depth_layer(const LightField& lf, std::uint32_t k, const Scene& scene,
-                               DepthField& field) {
-  const std::uint32_t f = field.factor();
+/// Camera k's depth layer as w x h floats at `factor` (w x h as DepthField makes them).
+inline std::vector<float> depth_layer_values(const LightField& lf, std::uint32_t k,
+                                             const Scene& scene, std::uint32_t factor,
+                                             std::uint32_t w, std::uint32_t h) {
   const LFCamera& cam = lf.camera(k);
   const glm::dvec3 u(cam.centre), n(cam.normal);
   const double centre_depth = glm::dot(lf.bounds().center() - u, n);
-  std::vector<float> depth(std::size_t(field.width(k)) * field.height(k));
-  for (std::uint32_t y = 0; y < field.height(k); ++y)
-    for (std::uint32_t x = 0; x < field.width(k); ++x) {
-      const glm::dvec3 s(cam.unproject(float((x + 0.5) * f), float((y + 0.5) * f)));
+  std::vector<float> depth(std::size_t(w) * h);
+  for (std::uint32_t y = 0; y < h; ++y)
+    for (std::uint32_t x = 0; x < w; ++x) {
+      const glm::dvec3 s(cam.unproject(float((x + 0.5) * factor), float((y + 0.5) * factor)));
       const glm::dvec3 d = glm::normalize(s - u);
       double t;
-      depth[std::size_t(y) * field.width(k) + x] =
-          float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
+      depth[std::size_t(y) * w + x] = float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
     }
-  field.set_image(k, depth.data());
+  return depth;
+}
+
+inline void render_depth_layer(const LightField& lf, std::uint32_t k, const Scene& scene,
+                               DepthField& field) {
+  field.set_image(k, depth_layer_values(lf, k, scene, field.factor(), field.width(k),
+                                        field.height(k))
+                         .data());
 }
 
 inline void render_depth_layers(LightField& lf, const Scene& scene, DepthField& field) {

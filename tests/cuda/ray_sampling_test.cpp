@@ -107,6 +107,22 @@ void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const 
       << what;
 }
 
+/// Makes each stored page of `table` non-resident with probability 1 - keep.
+void drop_residency(std::vector<std::int32_t>& table, double keep, std::mt19937& rng) {
+  for (std::int32_t& e : table)
+    if (e >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) e = kNotResident;
+}
+
+/// expect_close, and every pixel's colour exactly the host's floats; adds to the counts.
+void expect_bit_identical(const LightFieldFrame& cpu, const LightFieldFrame& gpu,
+                          const std::string& what, std::size_t& exact, std::size_t& pixels) {
+  expect_close(cpu, gpu, what);
+  const Diff d = compare(cpu, gpu);
+  EXPECT_EQ(d.exact, d.pixels) << what;
+  exact += d.exact;
+  pixels += d.pixels;
+}
+
 TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
   LFC_REQUIRE_GPU();
   std::mt19937 rng(2024);
@@ -128,8 +144,7 @@ TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
       const double keep =
           mode == 0 ? 1.0
                     : (mode == 1 ? 0.0 : std::uniform_real_distribution<double>(0.1, 0.9)(rng));
-      for (std::int32_t& s : table)
-        if (s >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) s = kNotResident;
+      drop_residency(table, keep, rng);
       const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
       const bool use_fb = view % 4 != 3;
       const RenderParams p = make_render_params(v, r.lf, w, h);
@@ -142,11 +157,7 @@ TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
       const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
                                std::to_string(view) + " aperture " + std::to_string(v.aperture) +
                                " keep " + std::to_string(keep) + (use_fb ? "" : " no fallback");
-      expect_close(cpu, gpu, what);
-      const Diff d = compare(cpu, gpu);
-      EXPECT_EQ(d.exact, d.pixels) << what;  // Exact: the host's floats
-      exact += d.exact;
-      pixels += d.pixels;
+      expect_bit_identical(cpu, gpu, what, exact, pixels);
     }
     std::printf("    %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);
@@ -176,8 +187,7 @@ TEST(CudaRaySampling, DepthAwareSamplingMatchesCpuBitForBit) {
       const int w = 17 + int(rng() % 100), h = 9 + int(rng() % 80);
       std::vector<std::int32_t> table = r.store.slots();
       const double keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
-      for (std::int32_t& e : table)
-        if (e >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) e = kNotResident;
+      drop_residency(table, keep, rng);
       const PageTableView h_table{table.data(), r.store.slot_data().data(), r.lf.page_size()};
       const RenderParams p = make_render_params(v, r.lf, w, h);
       TileCandidates tiles;
@@ -187,11 +197,7 @@ TEST(CudaRaySampling, DepthAwareSamplingMatchesCpuBitForBit) {
       cuda::render_light_field(dlf, p, tiles, h_table, slots, gpu);
       const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
                                std::to_string(view) + " keep " + std::to_string(keep);
-      expect_close(cpu, gpu, what);
-      const Diff d = compare(cpu, gpu);
-      EXPECT_EQ(d.exact, d.pixels) << what;
-      exact += d.exact;
-      pixels += d.pixels;
+      expect_bit_identical(cpu, gpu, what, exact, pixels);
     }
     std::printf("    depth-aware, %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);
@@ -262,8 +268,7 @@ TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
       const ViewCase c = random_case(rng, param);
       std::vector<std::int32_t> table = r.store.slots();
       const double keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
-      for (std::int32_t& e : table)
-        if (e >= 0 && std::uniform_real_distribution<double>(0, 1)(rng) >= keep) e = kNotResident;
+      drop_residency(table, keep, rng);
       d_table.upload(table.data(), table.size(), s);
       const PageTableView h_table{table.data(), r.store.slot_data().data(), P};
       const PageTableView dv{d_table.data(), d_slots.data(), P};
@@ -278,11 +283,7 @@ TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
       renderer.download(gpu, s);
       const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
                                std::to_string(view) + " keep " + std::to_string(keep);
-      expect_close(cpu, gpu, what);
-      const Diff d = compare(cpu, gpu);
-      EXPECT_EQ(d.exact, d.pixels) << what;
-      exact += d.exact;
-      pixels += d.pixels;
+      expect_bit_identical(cpu, gpu, what, exact, pixels);
     }
     std::printf("    device lists, %s: %zu of %zu pixels bit-identical in colour\n",
                 param ? "two-plane" : "spherical", exact, pixels);

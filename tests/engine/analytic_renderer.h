@@ -95,7 +95,7 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
     return w;
   }
 
-  std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(std::uint32_t,
+  std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(std::uint32_t factor,
                                                                      DepthEstimate) override {
     if (!depth) return nullptr;
     struct Source final : engine::DepthLayerSource {
@@ -103,20 +103,12 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
       std::uint32_t factor;
       void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                   std::vector<float>& out) const override {
-        DepthField field(lf, factor);
-        (void)w, (void)h;
-        render_depth_layer(lf, k, *scene, field);
-        const DepthImageInfo& im = field.image(k);
-        out.resize(std::size_t(im.width) * im.height);
-        for (std::uint32_t y = 0; y < im.height; ++y)
-          for (std::uint32_t x = 0; x < im.width; ++x)
-            out[std::size_t(y) * im.width + x] =
-                im.z0 + im.zscale * float(field.texels()[im.offset + std::size_t(y) * im.width + x]);
+        out = depth_layer_values(lf, k, *scene, factor, w, h);
       }
     };
     auto s = std::make_shared<Source>();
     s->scene = &scene_;
-    s->factor = 4;
+    s->factor = factor;
     return s;
   }
 
