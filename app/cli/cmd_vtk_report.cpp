@@ -314,15 +314,7 @@ void add_report_command(CLI::App& app) {
       "report",
       "SSIM comparison report (report.html): VTK full resolution, previews, the light field and "
       "the LFCVR loop on the same views and clock; speed against accuracy, stability, cameras");
-  cmd->add_option("--stack,-s", a->stack.stack,
-                  "multi-page TIFF, or a folder of single-slice TIFFs");
-  cmd->add_option("--channel,-c", a->stack.channel, "channel")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--time,-t", a->stack.time, "time point (frame)")->check(CLI::NonNegativeNumber);
-  add_spacing_option(cmd, a->stack.spacing);
-  cmd->add_option("--preset", a->stack.preset, "transfer function: green, grey, fire, em")
-      ->check(CLI::IsMember(lfc::scene::preset_names()))
-      ->capture_default_str();
-  cmd->add_flag("--quiet,-q", a->stack.quiet, "no progress lines");
+  add_stack_options(cmd, a->stack, false);  // --compare needs no stack
   cmd->add_option("--trace", a->traces,
                   "navigation trace(s) (JSON); the first is the main trace (default: an orbit with "
                   "rests); more are added to the stability section");

@@ -122,10 +122,12 @@ struct StackArgs {
   bool quiet = false;
 };
 
-inline void add_stack_options(CLI::App* cmd, StackArgs& a) {
-  cmd->add_option("--stack,-s", a.stack, "multi-page TIFF, or a folder of single-slice TIFFs")
-      ->required()
-      ->check(CLI::ExistingPath);
+// `required` false: --stack may be left out (a command with another mode, e.g. report
+// --compare, which then checks the stack itself).
+inline void add_stack_options(CLI::App* cmd, StackArgs& a, bool required = true) {
+  auto* stack =
+      cmd->add_option("--stack,-s", a.stack, "multi-page TIFF, or a folder of single-slice TIFFs");
+  if (required) stack->required()->check(CLI::ExistingPath);
   cmd->add_option("--channel,-c", a.channel, "channel")->check(CLI::NonNegativeNumber);
   cmd->add_option("--time,-t", a.time, "time point (frame)")->check(CLI::NonNegativeNumber);
   add_spacing_option(cmd, a.spacing);
