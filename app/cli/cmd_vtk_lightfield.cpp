@@ -78,6 +78,9 @@ struct BuildArgs {
   std::vector<std::string> displays;  ///< per local rank (--displays)
   std::uint32_t depth_factor = 4;     ///< depth layers (0: none)
   std::string depth_estimate = "half-opacity";
+  bool whole_box = false;
+  double target_ssim = 0.0;          ///< > 0: the camera count fitted to this SSIM
+  std::uint32_t max_cameras = 4096;  ///< its cap
 };
 
 lfc::LightFieldSpec build_spec(const BuildArgs& a) {
@@ -174,13 +177,60 @@ void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
   built.fallback.set_depth(std::move(field));
 }
 
+// `lightfield build --target-ssim T`: the camera count fitted to the scene (lightfield fit
+// with the build's spec, mapper and depth layers), from --cameras up, the store written for
+// the count chosen.
+void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScene> scene,
+                      const lfc::LightFieldSpec& spec) {
+  lfc::scene::FitOptions o;
+  o.target_ssim = a.target_ssim;
+  o.first_cameras = a.cameras;
+  o.max_cameras = a.max_cameras;
+  o.spec = spec;
+  o.mapper = lfc::scene::parse_mapper(a.mapper);
+  o.render.max_render_side = a.max_render;
+  std::string why;
+  o.depth = a.depth_factor > 0 && scene->depth_supported(&why);
+  if (a.depth_factor > 0 && !o.depth) std::printf("depth layers: none (%s)\n", why.c_str());
+  DepthArgs d;
+  d.factor = std::max(1u, a.depth_factor);
+  d.estimate = a.depth_estimate;
+  o.depth_options = d.options();
+  std::printf("fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
+              "%.5g (%s, %s mapper, %d x %d), at most %u cameras\n",
+              a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane",
+              a.mapper.c_str(), spec.viewport_width, spec.viewport_height, a.max_cameras);
+  InterruptGuard interrupt;
+  const auto t0 = Clock::now();
+  lfc::scene::RenderedLightField built;
+  const auto steps = lfc::scene::fit_light_field(
+      scene, o,
+      [&](const lfc::scene::FitStep& s) {
+        std::printf("  %u cameras: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of pages, "
+                    "%.1f s%s\n",
+                    s.cameras, s.mean_ssim, s.min_ssim, s.mean_object, s.stored_bytes / 1e6,
+                    s.build_seconds, s.reached ? "  <- target reached" : "");
+        std::fflush(stdout);
+        if (g_interrupted) throw lfc::Cancelled();
+      },
+      &built);
+  const auto& last = steps.back();
+  if (!last.reached)
+    std::printf("fitting: the cap of %u cameras was reached before SSIM %.5g (%.4f): storing "
+                "%u cameras\n",
+                a.max_cameras, a.target_ssim, last.mean_ssim, last.cameras);
+  write_store_and_report(a, *scene, built, since(t0), 1);
+}
+
 void run_build_here(const BuildArgs& a) {
   const auto mapper = lfc::scene::parse_mapper(a.mapper);
-  const lfc::LightFieldSpec spec = build_spec(a);
+  lfc::LightFieldSpec spec = build_spec(a);
   check_target(a);
   choose_display(a, 0);
 
   auto scene = load_scene(a.stack);
+  fit_content(spec, *scene, a.whole_box, a.stack.quiet);
+  if (a.target_ssim > 0.0) return run_fitted_build(a, scene, spec);
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!a.stack.quiet)
     std::printf("building %u cameras, %u pages of %u x %u with the %s mapper\n", lf.camera_count(),
@@ -207,7 +257,7 @@ void run_build_here(const BuildArgs& a) {
 void build_on_ranks(const BuildArgs& a, lfc::dist::MpiSession& mpi) {
   const bool root = mpi.rank() == 0;
   const auto mapper = lfc::scene::parse_mapper(a.mapper);
-  const lfc::LightFieldSpec spec = build_spec(a);
+  lfc::LightFieldSpec spec = build_spec(a);
   if (root) check_target(a);
   choose_display(a, mpi.node_rank());
   StackArgs stack = a.stack;
@@ -215,6 +265,7 @@ void build_on_ranks(const BuildArgs& a, lfc::dist::MpiSession& mpi) {
   auto scene = load_scene(stack, [&mpi](const std::string& path, const lfc::io::ReadOptions& o) {
     return lfc::dist::read_stack_on_node(mpi, path, o);
   });
+  fit_content(spec, *scene, a.whole_box, stack.quiet);  // every rank: the same voxels
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!stack.quiet)
     std::printf("building %u cameras, %u pages of %u x %u with the %s mapper on %d ranks (%d %s)\n",
@@ -271,6 +322,9 @@ void run_build(const BuildArgs& a) {
   if (lfc::dist::launched_by_mpi()) {
     lfc::dist::MpiSession mpi;
     if (mpi.size() == 1) return run_build_here(a);  // -np 1: the one-process build
+    if (a.target_ssim > 0.0)
+      throw lfc::Error("--target-ssim builds in one process (each step is scored before the "
+                       "next is sized): run it without mpirun");
     try {
       build_on_ranks(a, mpi);
     } catch (const lfc::Cancelled&) {
@@ -334,6 +388,14 @@ void add_build(CLI::App& lf_cmd) {
                           "depth layers at 1/N resolution, stored with the light field (0: none)",
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
+  add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_option("--target-ssim", a->target_ssim,
+                  "fit the camera count to the scene: double from --cameras until views between "
+                  "cameras reach this mean SSIM against full resolution (0: --cameras as given)")
+      ->check(CLI::Range(0.0, 0.99999));
+  cmd->add_option("--max-cameras", a->max_cameras, "the cap of --target-ssim")
+      ->check(CLI::Range(3u, 1000000u))
+      ->capture_default_str();
   cmd->add_option("--displays", a->displays,
                   "X displays for the ranks of a node, e.g. :0.0,:0.1 (one X screen per GPU): "
                   "the node's i-th rank renders on entry i mod count (default: $DISPLAY)")
@@ -522,6 +584,7 @@ struct CurveArgs {
   std::string csv, chart, images;
   int threads = 0;
   DepthArgs depth;
+  bool whole_box = false;
 };
 
 void run_curve(CurveArgs& a) {
@@ -542,6 +605,11 @@ void run_curve(CurveArgs& a) {
   auto scene = load_scene(a.stack);
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
+  {
+    lfc::LightFieldSpec fitted;
+    fit_content(fitted, *scene, a.whole_box, a.stack.quiet);
+    o.content = fitted.content;
+  }
   // Every camera count and aperture checked before the first (long) build; the view's eye
   // is moved between cameras on U, which changes nothing the check looks at.
   for (std::uint32_t n : a.cameras) {
@@ -727,6 +795,7 @@ void add_curve(CLI::App& lf_cmd) {
   add_depth_options(cmd, a->depth,
                     "also render depth layers and each aperture with depth-aware sampling "
                     "(the same pages), beside the focal plane");
+  add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--focus", a->view.focus,
                   "focal plane offset from the centre towards the eye, bounding radii")
       ->check(CLI::Range(-10.0, 10.0))
@@ -748,6 +817,7 @@ struct FitArgs {
   int threads = 0;
   DepthArgs depth;
   bool no_depth = false;
+  bool whole_box = false;
   std::string csv;
 };
 
@@ -758,16 +828,17 @@ void run_fit(FitArgs& a) {
   o.first_cameras = a.first;
   o.max_cameras = a.max;
   o.views = a.views;
-  parse_size(a.size, o.width, o.height);
+  parse_size(a.size, o.spec.viewport_width, o.spec.viewport_height);
+  o.spec.default_view.distance = 3.0;
   o.aperture = a.aperture;
   o.mapper = lfc::scene::parse_mapper(a.mapper);
   o.threads = a.threads;
   o.depth = !a.no_depth;
   o.depth_options = a.depth.options(a.threads);
-  o.base.distance = 3.0;
   auto scene = load_scene(a.stack);
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
+  fit_content(o.spec, *scene, a.whole_box, a.stack.quiet);
   std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s, "
               "%u to %u cameras\n",
               a.object ? "object" : "frame", a.target, a.views, a.aperture,
@@ -838,6 +909,7 @@ void add_fit(CLI::App& lf_cmd) {
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
   add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
   cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
+  add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));
   cmd->callback([a] {
     if (a->max < a->first) throw lfc::Error("--max-cameras is below --first");

@@ -62,6 +62,7 @@ struct SessionArgs {
   int rest_rings = lfc::engine::EngineSettings{}.rest_rings;
   std::uint32_t depth_factor = lfc::engine::EngineSettings{}.depth_factor;
   std::string depth_estimate = "half-opacity";
+  bool whole_box = false;
   bool images = false;
   int images_every = 0;
   bool no_score = false;
@@ -330,6 +331,7 @@ void run_session_command(SessionArgs& a) {
     spec.camera_count = a.cameras;
     spec.viewport_width = w;
     spec.viewport_height = h;
+    fit_content(spec, *scene, a.whole_box, a.stack.quiet);
     lf = lfc::build_light_field(scene->volume().grid(), spec);
   }
   // Every view of the trace is checked before anything renders: an error refuses the run
@@ -449,6 +451,7 @@ void add_session_command(CLI::App& app) {
                           "the focal plane only)",
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
+  add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--threads", a->threads, "CPU light-field threads (0: all)")
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--images", a->images, "also write every frame's composed, source and reference PNGs");

@@ -162,6 +162,32 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
 
 // ------------------------------------------------------------------ progress, Ctrl-C
 
+/// `--whole-box`: camera images over the volume's whole box instead of the part the
+/// transfer function can show (LightFieldSpec::content).
+inline void add_whole_box_flag(CLI::App* cmd, bool& whole_box) {
+  cmd->add_flag("--whole-box", whole_box,
+                "camera images cover the volume's whole box (default: only the part the "
+                "transfer function can show, found from the voxels)");
+}
+
+/// Fits the spec's camera images to what the scene can show (unless whole_box), and says
+/// how much of the box that is.
+inline void fit_content(lfc::LightFieldSpec& spec, const lfc::scene::VolumeScene& scene,
+                        bool whole_box, bool quiet) {
+  if (whole_box) return;
+  const auto t0 = Clock::now();
+  const lfc::Box box = scene.bounds(), c = scene.content_bounds();
+  spec.content = c;
+  if (quiet) return;
+  auto volume = [](const lfc::Box& b) {
+    const glm::dvec3 s = b.size();
+    return std::max(s.x, 1e-300) * std::max(s.y, 1e-300) * std::max(s.z, 1e-300);
+  };
+  std::printf("content: (%.4g, %.4g, %.4g) to (%.4g, %.4g, %.4g), %.1f %% of the box (%.2f s)\n",
+              c.lo.x, c.lo.y, c.lo.z, c.hi.x, c.hi.y, c.hi.z, 100.0 * volume(c) / volume(box),
+              std::chrono::duration<double>(Clock::now() - t0).count());
+}
+
 inline std::atomic<bool> g_interrupted{false};
 extern "C" inline void lfcvr_on_sigint(int) {
   g_interrupted = true;

@@ -264,6 +264,75 @@ TEST(LightFieldSpec, TwoPlaneLightField) {
   EXPECT_THROW(parse_parameterization("cylinder"), Error);
 }
 
+TEST(LightFieldSpec, ContentWindowCoversTheContentAloneAndKeepsTheGeometry) {
+  VolumeGrid grid;
+  grid.nx = 201;
+  grid.ny = 161;
+  grid.nz = 41;
+  grid.spacing = {0.5, 0.5, 1.5};
+  for (Parameterization kind : {Parameterization::Spherical, Parameterization::TwoPlane}) {
+    LightFieldSpec spec;
+    spec.parameterization = kind;
+    spec.camera_count = 49;
+    spec.viewport_width = 640;
+    spec.viewport_height = 360;
+    const LightField whole = build_light_field(grid, spec);
+    Box content;
+    content.lo = {20.0, 10.0, 15.0};
+    content.hi = {60.0, 45.0, 40.0};
+    spec.content = content;
+    const LightField fitted = build_light_field(grid, spec);
+    ASSERT_EQ(fitted.camera_count(), whole.camera_count());
+    EXPECT_EQ(fitted.texel_size(), whole.texel_size());
+    EXPECT_EQ(fitted.surface().centre, whole.surface().centre);
+    EXPECT_EQ(fitted.surface().radius, whole.surface().radius);
+    EXPECT_EQ(fitted.bounds().lo, whole.bounds().lo);  // the views' frame is the volume's
+    EXPECT_EQ(fitted.bounds().hi, whole.bounds().hi);
+    std::uint64_t texels_whole = 0, texels_fitted = 0;
+    for (std::uint32_t k = 0; k < fitted.camera_count(); ++k) {
+      const LFCamera& a = whole.camera(k);
+      const LFCamera& b = fitted.camera(k);
+      EXPECT_EQ(a.centre, b.centre);
+      EXPECT_EQ(a.normal, b.normal);
+      EXPECT_LE(b.width, a.width);
+      EXPECT_LE(b.height, a.height);
+      texels_whole += std::uint64_t(a.width) * a.height;
+      texels_fitted += std::uint64_t(b.width) * b.height;
+      // Every corner of the content projects inside the fitted window.
+      for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 x{(c & 1) ? content.hi.x : content.lo.x,
+                           (c & 2) ? content.hi.y : content.lo.y,
+                           (c & 4) ? content.hi.z : content.lo.z};
+        glm::vec2 im;
+        ASSERT_TRUE(b.project(glm::vec3(x), im));
+        const float ix = im.x, iy = im.y;
+        EXPECT_GE(ix, -1e-3f * float(b.width));
+        EXPECT_GE(iy, -1e-3f * float(b.height));
+        EXPECT_LE(ix, float(b.width) * (1.f + 1e-3f));
+        EXPECT_LE(iy, float(b.height) * (1.f + 1e-3f));
+      }
+    }
+    // The content is about a tenth of the box: far fewer texels.
+    EXPECT_LT(double(texels_fitted), 0.5 * double(texels_whole));
+    EXPECT_LT(fitted.layout().page_count(), whole.layout().page_count());
+  }
+  // Clipped to the box; an inverted box is refused.
+  LightFieldSpec spec;
+  spec.camera_count = 12;
+  Box beyond;
+  beyond.lo = glm::dvec3(-100.0);
+  beyond.hi = glm::dvec3(1000.0);
+  spec.content = beyond;
+  const Box w = light_field_window(grid, spec);
+  EXPECT_EQ(w.lo, grid.bounds().lo);
+  EXPECT_EQ(w.hi, grid.bounds().hi);
+  Box inverted;
+  inverted.lo = glm::dvec3(30.0);
+  inverted.hi = glm::dvec3(10.0);
+  spec.content = inverted;
+  EXPECT_THROW(build_light_field(grid, spec), Error);
+}
+
 TEST(LightFieldSpec, BadSpecsAreRefused) {
   const VolumeGrid grid = [] {
     VolumeGrid g;

@@ -203,6 +203,53 @@ double frame_error(const LightFieldFrame& f, const PinholeCamera& cam, const tes
   return sum / (4.0 * cam.width * cam.height);
 }
 
+TEST(DepthRenderer, OpaqueBoundsHoldEverySampleWithOpacityAndLittleElse) {
+  VolumeGrid g;
+  g.nx = 64;
+  g.ny = 48;
+  g.nz = 40;
+  g.spacing = glm::dvec3(0.5, 0.5, 2.0);
+  Volume v(g, VoxelType::UInt8);
+  auto* p = static_cast<std::uint8_t*>(v.data());
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> faint(0, 99);  // below the step opacity's 100
+  for (std::int64_t i = 0; i < g.voxel_count(); ++i) p[i] = std::uint8_t(faint(rng));
+  // Opaque voxels scattered over [10, 30] x [5, 20] x [12, 33].
+  const int lo[3] = {10, 5, 12}, hi[3] = {30, 20, 33};
+  auto at = [&](int x, int y, int z) -> std::uint8_t& { return p[(z * 48 + y) * 64 + x]; };
+  at(lo[0], 9, 20) = at(hi[0], 7, 15) = at(17, lo[1], 30) = at(12, hi[1], 13) = 200;
+  at(25, 11, lo[2]) = at(14, 18, hi[2]) = 255;
+  const OpacityTable t = step_opacity(0.3f);
+  const Box b = opaque_bounds(v, t);
+  for (int a = 0; a < 3; ++a) {
+    const double sp = g.spacing[a];
+    EXPECT_LE(b.lo[a], lo[a] * sp) << "axis " << a;
+    EXPECT_GE(b.hi[a], hi[a] * sp) << "axis " << a;
+    // Within a brick (8 voxels) and its border of the content.
+    EXPECT_GE(b.lo[a], (lo[a] - 9) * sp) << "axis " << a;
+    EXPECT_LE(b.hi[a], (hi[a] + 9) * sp) << "axis " << a;
+  }
+  // Nothing opaque: the whole box.
+  for (std::int64_t i = 0; i < g.voxel_count(); ++i) p[i] = std::uint8_t(faint(rng));
+  const Box none = opaque_bounds(v, t);
+  EXPECT_EQ(none.lo, g.bounds().lo);
+  EXPECT_EQ(none.hi, g.bounds().hi);
+  // A band-pass opacity (only 100..150): one voxel of 255 in 0 is transparent itself, but
+  // the samples between it and its neighbours pass through the band.
+  std::fill(p, p + g.voxel_count(), std::uint8_t(0));
+  at(40, 30, 25) = 255;
+  OpacityTable band = t;
+  std::fill(band.alpha.begin(), band.alpha.end(), 0.f);
+  for (int i = 100; i <= 150; ++i) band.alpha[std::size_t(i)] = 0.5f;
+  const Box around = opaque_bounds(v, band);
+  const glm::dvec3 voxel(40 * 0.5, 30 * 0.5, 25 * 2.0);
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_LE(around.lo[a], voxel[a] - g.spacing[a]) << "axis " << a;
+    EXPECT_GE(around.hi[a], voxel[a] + g.spacing[a]) << "axis " << a;
+    EXPECT_LT(around.hi[a] - around.lo[a], 0.6 * g.bounds().size()[a]) << "axis " << a;
+  }
+}
+
 TEST(DepthSampling, RegistersSurfacesOffTheFocalPlane) {
   testing::RenderedLightField r{spherical_lf(80, 0.35, 32), {}, {}, {}};
   const testing::SpheresScene scene = deep_balls(r.lf);

@@ -131,6 +131,35 @@ TEST_F(CliLightField, RenderWithAllNoneAndHalfOfThePagesResident) {
   EXPECT_GT(white, 96 * 96 / 20);
 }
 
+TEST_F(CliLightField, BuildFitsTheCameraCountAndTheImagesToTheScene) {
+  if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  // An unreachable target stops at the cap and stores the cap's light field.
+  const std::string lf = out("fitted");
+  const RunResult r = run("lightfield build --stack " + kGolgi +
+                          " --cameras 12 --max-cameras 24 --target-ssim 0.99999 --size 96x96 "
+                          "--mapper cpu --out " + lf);
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* what : {"content: ", "% of the box", "fitting: doubling from 12 cameras",
+                           "  12 cameras: mean SSIM", "  24 cameras: mean SSIM",
+                           "the cap of 24 cameras was reached", "wrote "})
+    EXPECT_TRUE(contains(r.output, what)) << what << "\n" << r.output;
+  const RunResult info = run("lightfield info --lf " + lf);
+  ASSERT_EQ(info.status, 0) << info.output;
+  EXPECT_TRUE(contains(info.output, "spherical, 24 cameras")) << info.output;
+  // --whole-box: no content line; the fitted images are never larger than the box's.
+  const RunResult whole = run("lightfield build --stack " + kGolgi +
+                              " --cameras 12 --size 96x96 --mapper cpu --whole-box --out " +
+                              out("whole"));
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  EXPECT_FALSE(contains(whole.output, "content: ")) << whole.output;
+  const RunResult refused = run("lightfield build -q --stack " + kGolgi +
+                                " --cameras 48 --max-cameras 24 --target-ssim 0.9 --size 96x96 "
+                                "--mapper cpu --out " + out("refused"));
+  EXPECT_EQ(refused.status, 1) << refused.output;
+  EXPECT_TRUE(contains(refused.output, "cameras 48 to 24")) << refused.output;
+  EXPECT_FALSE(fs::exists(out("refused")));
+}
+
 TEST_F(CliLightField, BadArgumentsAndBadStoresGetAMessageAndAnExitCode) {
   const bool have = fs::exists(kGolgi);
   const std::string lf = have ? store() : out("nothing");

@@ -118,8 +118,8 @@ TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
   o.first_cameras = 32;
   o.max_cameras = 512;
   o.views = 3;
-  o.width = o.height = 160;
-  o.base.distance = 3.0;
+  o.spec.viewport_width = o.spec.viewport_height = 160;
+  o.spec.default_view.distance = 3.0;
   RenderedLightField chosen;
   const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
   ASSERT_GE(steps.size(), 2u);

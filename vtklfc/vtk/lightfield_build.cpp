@@ -56,7 +56,9 @@ LightField rotated_spherical_light_field(const VolumeGrid& grid, const LightFiel
   };
   std::vector<glm::dvec3> dirs = fibonacci_directions(spec.camera_count);
   for (glm::dvec3& d : dirs) d = glm::normalize(rotate(d));
-  std::vector<LFCamera> cams = spherical_cameras(base.bounds(), c, ru, dirs, base.texel_size());
+  const Box window = light_field_window(grid, spec);
+  std::vector<LFCamera> cams =
+      spherical_cameras(base.bounds(), c, ru, dirs, base.texel_size(), &window);
   return LightField(Parameterization::Spherical, base.surface(), base.bounds(), std::move(cams),
                     base.texel_size(), base.page_size(), base.fallback_factor());
 }
@@ -104,6 +106,7 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
     spec.viewport_height = o.height;
     spec.default_view = o.view;
     spec.fallback_factor = o.fallback_factor;
+    spec.content = o.content;
     const glm::dvec3 dir = orbit_direction(o.view.azimuth_deg, o.view.elevation_deg);
     LightField lf;
     glm::dvec3 eye;

@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -59,6 +60,7 @@ struct CurveOptions {
   MapperKind mapper = MapperKind::Cpu;      ///< for the pages and the reference alike
   PageRenderOptions render;
   std::uint32_t fallback_factor = 8;
+  std::optional<Box> content;  ///< LightFieldSpec::content of every light field
   glm::vec3 background{0.f, 0.f, 0.f};  ///< SSIM luminance is taken over this
   int threads = 0;                      ///< CPU light-field renderer threads (0: all)
   /// Keep the reference and every light-field frame in the curve points.

@@ -27,7 +27,7 @@ std::vector<ViewParams> views_between(const LightField& lf, const FitOptions& o)
     const double az = 17.0 + 360.0 * i / o.views;
     const double el = i % 2 ? -25.0 : 35.0;
     const glm::dvec3 eye = c + double(lf.surface().radius) * orbit_direction(az, el);
-    ViewParams v = view_from_eye(lf, point_between_cameras(lf, eye), o.base);
+    ViewParams v = view_from_eye(lf, point_between_cameras(lf, eye), o.spec.default_view);
     v.aperture = o.aperture;
     out.push_back(v);
   }
@@ -43,7 +43,8 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
                 "fit: target SSIM " << o.target_ssim << " (0 to 1)");
   LFC_CHECK_MSG(o.first_cameras >= 12 && o.max_cameras >= o.first_cameras,
                 "fit: cameras " << o.first_cameras << " to " << o.max_cameras);
-  LFC_CHECK_MSG(o.views >= 1 && o.width >= 11 && o.height >= 11, "fit: views or viewport");
+  const int width = o.spec.viewport_width, height = o.spec.viewport_height;
+  LFC_CHECK_MSG(o.views >= 1 && width >= 11 && height >= 11, "fit: views or viewport");
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
   std::unique_ptr<DepthRenderer> depth;
@@ -53,16 +54,14 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   OffscreenRenderer reference(scene, o.mapper);
   std::vector<FitStep> steps;
   for (std::uint32_t n = o.first_cameras;; n = std::min(o.max_cameras, 2 * n)) {
-    LightFieldSpec spec;
+    LightFieldSpec spec = o.spec;
     spec.camera_count = n;
-    spec.viewport_width = o.width;
-    spec.viewport_height = o.height;
-    spec.default_view = o.base;
     FitStep st;
     st.cameras = n;
     const auto t0 = std::chrono::steady_clock::now();
     RenderedLightField built =
-        render_light_field(scene, build_light_field(scene->volume().grid(), spec), o.mapper);
+        render_light_field(scene, build_light_field(scene->volume().grid(), spec), o.mapper,
+                           o.render);
     if (depth) {
       DepthField field = render_depth_field(*depth, built.lf, o.threads);
       st.depth_bytes = field.bytes();
@@ -81,10 +80,10 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
       ViewParams rv = v;
       rv.aperture = 0.0;
       const ImageRGBA8 ref =
-          reference.render(make_pinhole(rv, built.lf.bounds(), o.width, o.height),
+          reference.render(make_pinhole(rv, built.lf.bounds(), width, height),
                            RenderQuality::full());
       LightFieldFrame frame;
-      render_view_cpu(built.lf, v, o.width, o.height, built.pages.table_view(),
+      render_view_cpu(built.lf, v, width, height, built.pages.table_view(),
                       built.fallback.view(), frame, 16, cpu);
       const SsimResult s = ssim(frame.colour, ref, glm::vec3(0.f));
       st.mean_ssim += s.mean / double(views.size());

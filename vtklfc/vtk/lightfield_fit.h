@@ -22,10 +22,16 @@ struct FitOptions {
   std::uint32_t first_cameras = 64;
   std::uint32_t max_cameras = 4096;  ///< the size cap (cameras)
   int views = 6;                     ///< views between cameras per step
-  int width = 320, height = 320;     ///< viewport (and the resolution choice)
+  /// Each step's light field: this spec with the step's camera count. Its viewport is the
+  /// views' too, its default view their fov and distance.
+  LightFieldSpec spec = [] {
+    LightFieldSpec s;
+    s.viewport_width = s.viewport_height = 320;
+    return s;
+  }();
   double aperture = 1.5;             ///< in mean camera spacings
-  ViewParams base;                   ///< fov and distance of the views
   MapperKind mapper = MapperKind::Cpu;
+  PageRenderOptions render;  ///< how the pages are rendered
   bool depth = true;  ///< depth-aware sampling (the scene must support it)
   DepthRenderOptions depth_options;
   int threads = 0;

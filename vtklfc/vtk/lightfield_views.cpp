@@ -28,28 +28,31 @@ glm::dvec3 onto_surface(const LightField& lf, const glm::dvec3& x) {
   return x - glm::dot(x - c, n) * n;
 }
 
-// The point of U equidistant from a, b, c (all on U), on the side of `near`; false when the
-// three are (nearly) collinear.
-bool surface_circumcentre(const LightField& lf, const glm::dvec3& a, const glm::dvec3& b,
-                          const glm::dvec3& c, const glm::dvec3& near, glm::dvec3& out) {
+// The points of U equidistant from a, b, c (all on U): two on the sphere (on either side
+// of their plane), one on the plane. Returns how many (0 when the three are (nearly)
+// collinear).
+int surface_circumcentres(const LightField& lf, const glm::dvec3& a, const glm::dvec3& b,
+                          const glm::dvec3& c, glm::dvec3 out[2]) {
   const glm::dvec3 ab = b - a, ac = c - a;
   const glm::dvec3 n = glm::cross(ab, ac);
   const double n2 = glm::dot(n, n);
-  if (!(n2 > 1e-18 * glm::dot(ab, ab) * glm::dot(ac, ac))) return false;
+  if (!(n2 > 1e-18 * glm::dot(ab, ab) * glm::dot(ac, ac))) return 0;
   if (lf.parameterization() == Parameterization::Spherical) {
     // Points equidistant from all three lie on the line through the sphere's centre
-    // perpendicular to their plane; it meets the sphere on two sides.
+    // perpendicular to their plane; it meets the sphere on both sides. Which one is a
+    // Voronoi vertex depends on the other cameras (with few cameras, the far side can be).
     const SurfaceU& s = lf.surface();
     const glm::dvec3 centre(s.centre);
-    glm::dvec3 dir = n / std::sqrt(n2);
-    if (glm::dot(dir, near - centre) < 0.0) dir = -dir;
-    out = centre + double(s.radius) * dir;
-    return true;
+    const glm::dvec3 dir = n / std::sqrt(n2);
+    out[0] = centre + double(s.radius) * dir;
+    out[1] = centre - double(s.radius) * dir;
+    return 2;
   }
   // Circumcentre of the triangle in its plane (the plane U).
-  out = a +
-        (glm::dot(ac, ac) * glm::cross(n, ab) + glm::dot(ab, ab) * glm::cross(ac, n)) / (2.0 * n2);
-  return true;
+  out[0] = a +
+           (glm::dot(ac, ac) * glm::cross(n, ab) + glm::dot(ab, ab) * glm::cross(ac, n)) /
+               (2.0 * n2);
+  return 1;
 }
 
 }  // namespace
@@ -74,19 +77,22 @@ glm::dvec3 point_between_cameras(const LightField& lf, const glm::dvec3& near_in
         for (std::size_t m = j + 1; m < ids.size(); ++m) {
           const glm::dvec3 a = index.point(ids[i]), b = index.point(ids[j]),
                            c = index.point(ids[m]);
-          glm::dvec3 v;
-          if (!surface_circumcentre(lf, a, b, c, near, v)) continue;
-          const double r = glm::length(v - a);
-          double d = 0.0;
-          index.nearest(v, &d);
-          // A Voronoi vertex: no camera closer than the three (up to rounding).
-          if (d < r * (1.0 - 1e-9) - 1e-12) continue;
-          const double to_near = glm::length(v - near);
-          if (!found || to_near < best_to_near) {
-            found = true;
-            best = v;
-            best_to_near = to_near;
-            best_dist = d;
+          glm::dvec3 vs[2];
+          const int nv = surface_circumcentres(lf, a, b, c, vs);
+          for (int q = 0; q < nv; ++q) {
+            const glm::dvec3 v = vs[q];
+            const double r = glm::length(v - a);
+            double d = 0.0;
+            index.nearest(v, &d);
+            // A Voronoi vertex: no camera closer than the three (up to rounding).
+            if (d < r * (1.0 - 1e-9) - 1e-12) continue;
+            const double to_near = glm::length(v - near);
+            if (!found || to_near < best_to_near) {
+              found = true;
+              best = v;
+              best_to_near = to_near;
+              best_dist = d;
+            }
           }
         }
     if (found) {

@@ -232,6 +232,11 @@ bool VolumeScene::depth_supported(std::string* why) const {
   return reason.empty();
 }
 
+Box VolumeScene::content_bounds() const {
+  if (!depth_supported()) return bounds();
+  return opaque_bounds(*volume_, opacity_table());
+}
+
 OpacityTable VolumeScene::opacity_table() const {
   const TransferFunction& tf = tfs_[0];
   vtkPiecewiseFunction* f = property_->GetScalarOpacity(0);

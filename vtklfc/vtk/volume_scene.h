@@ -81,6 +81,11 @@ class VolumeScene {
   /// function of the property (33 points over the window, clamped) on a 257-entry table,
   /// with the property's unit distance.
   OpacityTable opacity_table() const;
+  /// The part of the volume that can show anything under the current transfer function
+  /// (lfc::opaque_bounds of the opacity table; a scan of the voxels): the window a light
+  /// field's images need (LightFieldSpec::content). The whole box where depth layers are
+  /// not supported (several channels, maximum intensity).
+  Box content_bounds() const;
 
   BlendMode blend_mode() const { return blend_; }
   /// Renderers of this scene use the new mode from their next render.

@@ -77,7 +77,8 @@ LFCamera make_window_camera(const glm::dvec3& centre, const glm::dvec3& view_dir
 }
 
 std::vector<LFCamera> spherical_cameras(const Box& box, const glm::dvec3& centre, double radius,
-                                        const std::vector<glm::dvec3>& dirs, double texel) {
+                                        const std::vector<glm::dvec3>& dirs, double texel,
+                                        const Box* window) {
   double box_radius = 0.0;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec3 x{(c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
@@ -95,7 +96,7 @@ std::vector<LFCamera> spherical_cameras(const Box& box, const glm::dvec3& centre
     // right = forward x up with up = the stack axis, as for the rendering camera.
     glm::dvec3 right = glm::cross(n, glm::dvec3(0.0, 0.0, 1.0));
     if (glm::length(right) < 1e-9) right = glm::dvec3(1.0, 0.0, 0.0);
-    cams.push_back(make_window_camera(u, n, centre, right, box, texel));
+    cams.push_back(make_window_camera(u, n, centre, right, window ? *window : box, texel));
   }
   return cams;
 }
@@ -108,7 +109,8 @@ void TwoPlaneGrid::plane_axes(glm::dvec3& ex, glm::dvec3& ey) const {
   ey = glm::cross(n, ex);
 }
 
-std::vector<LFCamera> two_plane_cameras(const Box& box, const TwoPlaneGrid& g, double texel) {
+std::vector<LFCamera> two_plane_cameras(const Box& box, const TwoPlaneGrid& g, double texel,
+                                        const Box* window) {
   LFC_CHECK_MSG(g.grid >= 1, "two-plane grid of " << g.grid << " cameras per side");
   LFC_CHECK_MSG(glm::length(g.axis) > 0.0, "two-plane axis is zero");
   const glm::dvec3 a = glm::normalize(g.axis);
@@ -135,7 +137,7 @@ std::vector<LFCamera> two_plane_cameras(const Box& box, const TwoPlaneGrid& g, d
       const double ox = g.grid > 1 ? -g.extent + s * col : 0.0;
       const double oy = g.grid > 1 ? -g.extent + s * row : 0.0;
       const glm::dvec3 u = c + g.distance * a + ox * ex + oy * ey;
-      cams.push_back(make_window_camera(u, -a, c, ex, box, texel));
+      cams.push_back(make_window_camera(u, -a, c, ex, window ? *window : box, texel));
     }
   return cams;
 }

@@ -30,9 +30,11 @@ LFCamera make_window_camera(const glm::dvec3& centre, const glm::dvec3& view_dir
 
 /// The spherical parameterization: cameras at centre + radius * dirs[k], each looking at
 /// the centre, image plane through the centre. radius must exceed the box's bounding
-/// radius (about the centre).
+/// radius (about the centre). `window` (default: the box) is the part of the box each
+/// camera's image covers: the part of the volume that can show anything.
 std::vector<LFCamera> spherical_cameras(const Box& box, const glm::dvec3& centre, double radius,
-                                        const std::vector<glm::dvec3>& dirs, double texel);
+                                        const std::vector<glm::dvec3>& dirs, double texel,
+                                        const Box* window = nullptr);
 
 /// The two-plane parameterization (sec. 3.1): a grid x grid camera array on the plane
 /// C + distance * axis (axis unit, from C towards U), covering the square of half side
@@ -47,7 +49,9 @@ struct TwoPlaneGrid {
   /// In-plane unit axes of the grid (column, row) directions, matching image ex and ey.
   void plane_axes(glm::dvec3& ex, glm::dvec3& ey) const;
 };
-std::vector<LFCamera> two_plane_cameras(const Box& box, const TwoPlaneGrid& grid, double texel);
+/// `window` as for spherical_cameras.
+std::vector<LFCamera> two_plane_cameras(const Box& box, const TwoPlaneGrid& grid, double texel,
+                                        const Box* window = nullptr);
 
 /// Nearest-neighbour distances of a camera layout (chord distances).
 struct LayoutStats {

@@ -86,8 +86,9 @@ BrickMask brick_mask(const Sampler<T>& s) {
             }
         const double u0 = std::clamp((vmin - s.lo) * s.scale, 0.0, double(a.size() - 1));
         const double u1 = std::clamp((vmax - s.lo) * s.scale, 0.0, double(a.size() - 1));
+        // The table is linear between entries: entries floor(u0) to ceil(u1) decide.
         bool any = false;
-        for (std::size_t i = std::size_t(u0); i <= std::min(a.size() - 1, std::size_t(u1) + 1); ++i)
+        for (std::size_t i = std::size_t(u0); i <= std::min(a.size() - 1, std::size_t(std::ceil(u1))); ++i)
           any = any || a[i] > 0.f;
         m.busy[std::size_t((z * m.by + y) * m.bx + x)] = any ? 1 : 0;
       }
@@ -260,6 +261,7 @@ struct DepthRenderer::Impl {
   virtual ~Impl() = default;
   virtual void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                       int threads, std::vector<float>& depth) const = 0;
+  virtual Box opaque_bounds() const = 0;
 };
 
 namespace {
@@ -288,6 +290,29 @@ struct TypedRenderer final : DepthRenderer::Impl {
   void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
               int threads, std::vector<float>& depth) const override {
     render_camera(sampler, bricks, box, lf, k, w, h, options, step, threads, depth);
+  }
+  Box opaque_bounds() const override {
+    std::int64_t lo[3] = {bricks.bx, bricks.by, bricks.bz}, hi[3] = {-1, -1, -1};
+    for (std::int64_t z = 0; z < bricks.bz; ++z)
+      for (std::int64_t y = 0; y < bricks.by; ++y)
+        for (std::int64_t x = 0; x < bricks.bx; ++x) {
+          if (!bricks.at(x, y, z)) continue;
+          const std::int64_t b[3] = {x, y, z};
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], b[a]);
+            hi[a] = std::max(hi[a], b[a]);
+          }
+        }
+    if (hi[0] < 0) return box;  // nothing can show: the whole box
+    // Brick b spans voxels b * 8 to (b + 1) * 8 (its +1 border, which its samples read).
+    const std::int64_t n[3] = {sampler.nx, sampler.ny, sampler.nz};
+    Box out;
+    for (int a = 0; a < 3; ++a) {
+      const double sp = 1.0 / sampler.inv_spacing[a];
+      out.lo[a] = double(lo[a] * kBrick) * sp;
+      out.hi[a] = double(std::min(n[a] - 1, (hi[a] + 1) * kBrick)) * sp;
+    }
+    return out;
   }
 };
 
@@ -319,6 +344,12 @@ DepthRenderer::DepthRenderer(const Volume& volume, const OpacityTable& opacity,
 }
 
 DepthRenderer::~DepthRenderer() = default;
+
+Box DepthRenderer::opaque_bounds() const { return impl_->opaque_bounds(); }
+
+Box opaque_bounds(const Volume& volume, const OpacityTable& opacity) {
+  return DepthRenderer(volume, opacity, DepthRenderOptions{}).opaque_bounds();
+}
 
 void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& field) const {
   LFC_CHECK_MSG(k < lf.camera_count() && field.camera_count() == lf.camera_count() &&

@@ -54,12 +54,21 @@ class DepthRenderer {
   void render_image(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                     std::vector<float>& depth, int threads = 0) const;
 
+  /// opaque_bounds (below) of this renderer's volume and opacity.
+  Box opaque_bounds() const;
+
   struct Impl;  // the renderer of one voxel type
 
  private:
   DepthRenderOptions options_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The part of the volume that can show anything: the box of the 8^3 bricks whose voxels
+/// (with the +1 border trilinear samples read) reach a non-zero opacity, in world
+/// coordinates, within the volume's box; the whole box when none does. Conservative: no
+/// sample outside it has opacity (LightFieldSpec::content).
+Box opaque_bounds(const Volume& volume, const OpacityTable& opacity);
 
 /// Every camera's depth image, the cameras spread over `threads` threads (0: all cores),
 /// one thread per image. `progress(done, total)` after each batch of cameras; returning

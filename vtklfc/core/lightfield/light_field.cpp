@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #include "vtklfc/core/error.h"
@@ -169,6 +170,20 @@ std::uint32_t choose_page_size(std::uint32_t typical_image_side) {
   return std::uint32_t(p);
 }
 
+Box light_field_window(const VolumeGrid& grid, const LightFieldSpec& spec) {
+  const Box box = grid.bounds();
+  if (!spec.content) return box;
+  Box w;
+  w.lo = glm::clamp(spec.content->lo, box.lo, box.hi);
+  w.hi = glm::clamp(spec.content->hi, box.lo, box.hi);
+  LFC_CHECK_MSG(w.hi.x >= w.lo.x && w.hi.y >= w.lo.y && w.hi.z >= w.lo.z,
+                "light-field content box (" << spec.content->lo.x << ", " << spec.content->lo.y
+                                            << ", " << spec.content->lo.z << ") to ("
+                                            << spec.content->hi.x << ", " << spec.content->hi.y
+                                            << ", " << spec.content->hi.z << ") is inverted");
+  return w;
+}
+
 LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec) {
   LFC_CHECK_MSG(grid.nx > 0 && grid.ny > 0 && grid.nz > 0,
                 "volume grid " << grid.nx << " x " << grid.ny << " x " << grid.nz);
@@ -183,6 +198,8 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
   const glm::dvec3 c = box.center();
   const double texel = choose_texel_size(grid, spec);
   LFC_CHECK_MSG(texel > 0.0 && std::isfinite(texel), "texel size " << texel);
+  const Box window = light_field_window(grid, spec);
+  const Box* win = &window;
   const double dist_r = spec.surface_distance > 0.0 ? spec.surface_distance
                                                     : std::max(spec.default_view.distance, 1.05);
   std::vector<LFCamera> cams;
@@ -193,7 +210,7 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
     const double ru = dist_r * radius;
     surface.centre = glm::vec3(c);
     surface.radius = float(ru);
-    cams = spherical_cameras(box, c, ru, fibonacci_directions(spec.camera_count), texel);
+    cams = spherical_cameras(box, c, ru, fibonacci_directions(spec.camera_count), texel, win);
   } else {
     TwoPlaneGrid g;
     LFC_CHECK_MSG(glm::length(spec.plane_axis) > 0.0, "two-plane axis is zero");
@@ -206,7 +223,7 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
         2, std::uint32_t(std::lround(std::sqrt(double(spec.camera_count)))));
     surface.centre = glm::vec3(c + g.distance * g.axis);
     surface.normal = glm::vec3(-g.axis);
-    cams = two_plane_cameras(box, g, texel);
+    cams = two_plane_cameras(box, g, texel, win);
   }
   std::uint32_t page = spec.page_size;
   if (page == 0) {

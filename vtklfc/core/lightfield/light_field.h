@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct LightFieldSpec {
   std::uint32_t fallback_factor = 8;  ///< fallback texel = texel * factor
   double plane_extent = 1.0;          ///< two-plane: half side of the camera square, bounding radii
   glm::dvec3 plane_axis{0.0, 0.0, 1.0};  ///< two-plane: from C towards U
+  /// The part of the volume that can show anything (e.g. opaque_bounds of its voxels and
+  /// opacity): the camera images cover it alone (clipped to the volume's box). The surface,
+  /// the cameras and the views stay those of the whole volume.
+  std::optional<Box> content;
 };
 
 class LightField {
@@ -120,5 +125,8 @@ std::uint32_t choose_page_size(std::uint32_t typical_image_side);
 /// Builds the light field for a volume grid and spec. Throws lfc::Error on a spec that
 /// cannot work (camera count 0, U inside the box, images too large, ...).
 LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec);
+/// The box the cameras' images of build_light_field cover: spec.content clipped to the
+/// volume's box, or the box. Throws lfc::Error for an inverted content box.
+Box light_field_window(const VolumeGrid& grid, const LightFieldSpec& spec);
 
 }  // namespace lfc
