@@ -585,6 +585,7 @@ struct CurveArgs {
   int threads = 0;
   DepthArgs depth;
   bool whole_box = false;
+  double zoom = 1.0;
 };
 
 void run_curve(CurveArgs& a) {
@@ -600,6 +601,7 @@ void run_curve(CurveArgs& a) {
   o.keep_images = !a.images.empty();
   o.depth = a.depth.on;
   o.depth_options = a.depth.options(a.threads);
+  o.zoom = a.zoom;
   if (!a.images.empty() && !std::filesystem::is_directory(a.images))
     throw lfc::Error(a.images + ": no such folder");
   auto scene = load_scene(a.stack);
@@ -796,6 +798,11 @@ void add_curve(CLI::App& lf_cmd) {
                     "also render depth layers and each aperture with depth-aware sampling "
                     "(the same pages), beside the focal plane");
   add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_option("--zoom", a->zoom,
+                  "frames zoomed Z times into the view, the light field built for the unzoomed "
+                  "view (texels magnified Z times)")
+      ->check(CLI::Range(1.0, 64.0))
+      ->capture_default_str();
   cmd->add_option("--focus", a->view.focus,
                   "focal plane offset from the centre towards the eye, bounding radii")
       ->check(CLI::Range(-10.0, 10.0))

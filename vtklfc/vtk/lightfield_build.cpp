@@ -82,6 +82,7 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
                                    const std::function<void(const CurvePoint&)>& log) {
   LFC_CHECK_MSG(!o.camera_counts.empty(), "SSIM curve: no camera counts");
   LFC_CHECK_MSG(!o.apertures.empty(), "SSIM curve: no apertures");
+  LFC_CHECK_MSG(o.zoom >= 1.0 && o.zoom <= 64.0, "SSIM curve: zoom " << o.zoom << " (1 to 64)");
   LFC_CHECK_MSG(o.width >= 11 && o.height >= 11,
                 "SSIM curve: viewport " << o.width << " x " << o.height << " (SSIM needs 11 x 11)");
   const VolumeGrid& grid = scene->volume().grid();
@@ -138,6 +139,9 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
     lf.index().nearest(eye, &nearest);
     pt.eye_to_nearest = lf.mean_spacing() > 0.0 ? nearest / lf.mean_spacing() : 0.0;
     pt.view = view_from_eye(lf, eye, o.view);
+    if (o.zoom != 1.0)
+      pt.view.fov_deg =
+          2.0 * std::atan(std::tan(0.5 * pt.view.fov_deg * M_PI / 180.0) / o.zoom) * 180.0 / M_PI;
 
     const auto t_build = Clock::now();
     RenderedLightField built = render_light_field(scene, std::move(lf), o.mapper, o.render);

@@ -56,6 +56,10 @@ struct CurveOptions {
   /// (on U, at distance R_U) sits between cameras. Two-plane: the eye moves to the
   /// Voronoi vertex (cell centre) nearest to where this view's eye line meets U.
   ViewParams view;
+  /// The frames zoom this many times into the view (its fov narrowed) while the light
+  /// field keeps the resolution chosen for the view: 1 samples at the texel footprint,
+  /// Z > 1 magnifies the texels Z times (stability past the resolution).
+  double zoom = 1.0;
   std::vector<double> apertures{0.0, 1.0};  ///< in mean camera spacings
   MapperKind mapper = MapperKind::Cpu;      ///< for the pages and the reference alike
   PageRenderOptions render;
