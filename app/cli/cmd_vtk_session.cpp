@@ -63,6 +63,7 @@ struct SessionArgs {
   std::uint32_t depth_factor = lfc::engine::EngineSettings{}.depth_factor;
   std::string depth_estimate = "half-opacity";
   bool whole_box = false;
+  std::string spread_blend = "0.01,0.03";
   bool images = false;
   int images_every = 0;
   bool no_score = false;
@@ -297,6 +298,7 @@ void run_session_command(SessionArgs& a) {
   es.rest_rings = a.rest_rings;
   es.depth_factor = a.depth_factor;
   es.depth_estimate = lfc::parse_depth_estimate(a.depth_estimate);
+  es.spread_blend = parse_spread_blend(a.spread_blend);
   le::SessionSettings ss;
   ss.idle = le::IdleBudget::parse(a.idle);
   ss.model_texels_per_ms = a.render_rate;
@@ -452,6 +454,19 @@ void add_session_command(CLI::App& app) {
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_option("--spread-blend", a->spread_blend,
+                  "LO,HI: light-field pixels whose samples' luminance spreads by more than LO "
+                  "(fraction of full scale) are blended with the preview, fully from HI; "
+                  "'off': never")
+      ->check([](const std::string& s) {
+        try {
+          parse_spread_blend(s);
+          return std::string();
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+      })
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU light-field threads (0: all)")
       ->check(CLI::Range(0, 1024));
   cmd->add_flag("--images", a->images, "also write every frame's composed, source and reference PNGs");

@@ -24,6 +24,7 @@
 
 #include "app/cli/size_option.h"
 #include "app/cli/spacing_option.h"
+#include "vtklfc/core/compositor/compositor.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/view_check.h"
@@ -186,6 +187,24 @@ inline void fit_content(lfc::LightFieldSpec& spec, const lfc::scene::VolumeScene
   std::printf("content: (%.4g, %.4g, %.4g) to (%.4g, %.4g, %.4g), %.1f %% of the box (%.2f s)\n",
               c.lo.x, c.lo.y, c.lo.z, c.hi.x, c.hi.y, c.hi.z, 100.0 * volume(c) / volume(box),
               std::chrono::duration<double>(Clock::now() - t0).count());
+}
+
+/// `--spread-blend LO,HI` (fractions of full scale, 0 <= LO < HI <= 1) or "off", as the
+/// compositor's SpreadBlend in byte units.
+inline lfc::SpreadBlend parse_spread_blend(const std::string& s) {
+  lfc::SpreadBlend b;
+  if (s == "off") {
+    b.lo = b.hi = 0.f;
+    return b;
+  }
+  double lo = 0.0, hi = 0.0;
+  char tail = 0;
+  if (std::sscanf(s.c_str(), "%lf,%lf%c", &lo, &hi, &tail) != 2 || !(lo >= 0.0) || !(hi > lo) ||
+      hi > 1.0)
+    throw lfc::Error("spread blend '" + s + "': expected LO,HI with 0 <= LO < HI <= 1, or off");
+  b.lo = float(lo * 255.0);
+  b.hi = float(hi * 255.0);
+  return b;
 }
 
 inline std::atomic<bool> g_interrupted{false};

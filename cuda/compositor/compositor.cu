@@ -62,11 +62,12 @@ CompositorCounts composite(const CompositorFrame& frame, int width, int height, 
                            ImageGray8& sources, ImageRGBA8* source_view) {
   check_compositor_frame(frame, width, height);
   Stream stream;
-  DeviceBuffer<std::uint8_t> d_full, d_lf, d_lod, d_prev;
+  DeviceBuffer<std::uint8_t> d_full, d_lf, d_lod, d_spread, d_prev;
   CompositorView v = make_compositor_view(frame, width, height);
   v.full_volume = upload_or_null(frame.full_volume, d_full, stream);
   v.light_field = upload_or_null(frame.light_field, d_lf, stream);
   v.light_field_lod = upload_or_null(frame.light_field_lod, d_lod, stream);
+  v.light_field_spread = upload_or_null(frame.light_field_spread, d_spread, stream);
   v.preview = upload_or_null(frame.preview, d_prev, stream);
   const std::size_t n = std::size_t(width) * std::size_t(height);
   DeviceBuffer<std::uint8_t> d_colour(4 * n, "composed colour"), d_sources(n, "source map");

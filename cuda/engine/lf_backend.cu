@@ -58,12 +58,13 @@ class CudaBackend final : public engine::LightFieldBackend {
     renderer_->render(params, cache_->view(), stream_.get());
     cache_->reader_enqueued(stream_.get(), view_pages);
     engine::LightFieldSummary s;
-    renderer_->frame_sums(s.weight_required, s.weight_missing);
+    renderer_->frame_sums(s.weight_required, s.weight_missing, s.uncertain_pixels);
     have_colour_ = false;
     return s;
   }
   void compose(const ImageRGBA8* full_volume, bool full_volume_valid, const ImageRGBA8* preview,
-               const SourceLods& lods, engine::ComposedFrame& out) override {
+               const SourceLods& lods, const SpreadBlend& blend,
+               engine::ComposedFrame& out) override {
     const ImageRGBA8* any = full_volume ? full_volume : preview;
     const int w = any ? any->width : width_, h = any ? any->height : height_;
     const std::size_t n = std::size_t(w) * std::size_t(h);
@@ -71,6 +72,7 @@ class CudaBackend final : public engine::LightFieldBackend {
     v.width = w;
     v.height = h;
     v.lods = lods;
+    v.blend = blend;
     const cudaStream_t s = stream_.get();
     auto to_device = [&](const ImageRGBA8* im, DeviceBuffer<std::uint8_t>& d) -> const std::uint8_t* {
       if (!im) return nullptr;
@@ -85,6 +87,7 @@ class CudaBackend final : public engine::LightFieldBackend {
     if (!full_volume_valid && renderer_ && width_ == w && height_ == h) {
       v.light_field = renderer_->frame().colour.data();
       v.light_field_lod = renderer_->frame().lod.data();
+      v.light_field_spread = renderer_->frame().spread.data();
     }
     if (d_colour_.size() != 4 * n) {
       d_colour_.resize(4 * n, "composed frame");

@@ -327,6 +327,7 @@ LightFieldRenderer::LightFieldRenderer(const DeviceLightField& dlf, int width, i
   frame_.colour.resize(4 * n, "light-field colour");
   frame_.missing.resize(n, "light-field missing contribution");
   frame_.lod.resize(n, "light-field LOD");
+  frame_.spread.resize(n, "light-field sample spread");
   const dim3 g = grid_for(width, height);
   d_block_sums_.resize(2 * std::size_t(g.x) * g.y, "light-field block sums");
   const std::size_t N = dlf.light_field().camera_count();
@@ -339,6 +340,8 @@ LightFieldRenderer::LightFieldRenderer(const DeviceLightField& dlf, int width, i
   d_block_lists_.resize(std::size_t(groups) * N, "device block candidate lists");
   d_sums_.resize(2, "light-field frame sums");
   h_sums_ = PinnedBuffer<double>(2, "light-field frame sums");
+  d_uncertain_.resize(1, "light-field uncertain pixels");
+  h_uncertain_ = PinnedBuffer<unsigned long long>(1, "light-field uncertain pixels");
 }
 
 void LightFieldRenderer::upload_tiles(const TileCandidates& tiles, cudaStream_t stream) {
@@ -420,11 +423,13 @@ void LightFieldRenderer::launch(const RenderParams& params, const PageTableView&
                                 cudaStream_t stream) {
   const RaySamplingInputs in = last_inputs(params, d_table);
   const dim3 g = grid_for(frame_.width, frame_.height);
+  LFC_CUDA_CHECK(cudaMemsetAsync(d_uncertain_.data(), 0, sizeof(unsigned long long), stream));
   detail::launch_render(in, frame_.colour.data(), frame_.missing.data(), frame_.lod.data(),
-                        d_block_sums_.data(), stream);
+                        frame_.spread.data(), d_uncertain_.data(), d_block_sums_.data(), stream);
   frame_sums_kernel<<<1, 256, 0, stream>>>(d_block_sums_.data(), int(g.x * g.y), d_sums_.data());
   LFC_CUDA_CHECK_LAUNCH();
   d_sums_.download(h_sums_.data(), 2, stream);
+  d_uncertain_.download(h_uncertain_.data(), 1, stream);
   done_.record(stream);
   rendered_ = true;
 }
@@ -476,6 +481,7 @@ void LightFieldRenderer::poison(cudaStream_t stream) {
   frame_.colour.fill_bytes(0xcd, stream);
   frame_.missing.fill_bytes(0xff, stream);  // NaN
   frame_.lod.fill_bytes(0xff, stream);
+  frame_.spread.fill_bytes(0xff, stream);
 }
 
 void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing) {
@@ -485,17 +491,25 @@ void LightFieldRenderer::frame_sums(double& weight_required, double& weight_miss
   weight_missing = h_sums_[1];
 }
 
+void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing,
+                                    std::uint64_t& uncertain) {
+  frame_sums(weight_required, weight_missing);
+  uncertain = h_uncertain_[0];
+}
+
 void LightFieldRenderer::download(LightFieldFrame& out, cudaStream_t stream) {
   const int w = frame_.width, h = frame_.height;
   out.colour = ImageRGBA8(w, h);
   out.missing = ImageF(w, h);
   out.lod = ImageGray8(w, h);
+  out.spread = ImageGray8(w, h);
   out.colour_float = ImageRGBAF();
   frame_.colour.download(out.colour.pixels.data(), out.colour.pixels.size(), stream);
   frame_.missing.download(out.missing.pixels.data(), out.missing.pixels.size(), stream);
   frame_.lod.download(out.lod.pixels.data(), out.lod.pixels.size(), stream);
+  frame_.spread.download(out.spread.pixels.data(), out.spread.pixels.size(), stream);
   LFC_CUDA_CHECK(cudaStreamSynchronize(stream));
-  frame_sums(out.weight_required, out.weight_missing);
+  frame_sums(out.weight_required, out.weight_missing, out.uncertain_pixels);
 }
 
 void LightFieldRenderer::pages_read(const RenderParams& params, const TileCandidates& tiles,

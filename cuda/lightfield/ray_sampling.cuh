@@ -71,6 +71,7 @@ struct DeviceFrame {
   DeviceBuffer<std::uint8_t> colour;  ///< RGBA8 premultiplied
   DeviceBuffer<float> missing;        ///< missing weight / required weight per pixel
   DeviceBuffer<std::uint8_t> lod;     ///< PixelLod per pixel
+  DeviceBuffer<std::uint8_t> spread;  ///< spread_code(PixelSample::spread) per pixel
 };
 
 /// Renders frames of one light field for one viewport size; holds the per-frame device
@@ -98,6 +99,8 @@ class LightFieldRenderer {
   const DeviceFrame& frame() const { return frame_; }
   /// Waits for the last frame and returns its sums (required, missing weight).
   void frame_sums(double& weight_required, double& weight_missing);
+  /// The same and the frame's uncertain pixels (LightFieldFrame::uncertain_pixels).
+  void frame_sums(double& weight_required, double& weight_missing, std::uint64_t& uncertain);
   /// Waits and copies the last frame into `out` (colour, missing, lod, sums).
   void download(LightFieldFrame& out, cudaStream_t stream);
 
@@ -137,6 +140,8 @@ class LightFieldRenderer {
   DeviceBuffer<double> d_block_sums_;                               // 2 per block
   DeviceBuffer<double> d_sums_;                                     // 2
   PinnedBuffer<double> h_sums_;
+  DeviceBuffer<unsigned long long> d_uncertain_;  // 1
+  PinnedBuffer<unsigned long long> h_uncertain_;
   Event done_;
   bool rendered_ = false;
 };

@@ -52,17 +52,23 @@ __device__ inline void block_sum2(double& a, double& b, double* scratch) {
   }
 }
 
-// Writes one pixel's outputs and the block's two sums.
+// Writes one pixel's outputs and the block's two sums, and counts the uncertain pixels
+// (one atomic per warp). Every thread of the block calls it.
 __device__ inline void write_pixel(const PixelSample& s, bool active, int x, int y, int w,
                                    std::uint8_t* colour, float* missing, std::uint8_t* lod,
+                                   std::uint8_t* spread, unsigned long long* uncertain,
                                    double* block_sums, double* scratch) {
   double req = 0.0, miss = 0.0;
+  const unsigned ballot = __ballot_sync(0xffffffffu, active && s.spread >= kUncertainSpread);
+  if ((((threadIdx.y * blockDim.x) + threadIdx.x) & 31u) == 0u && ballot != 0u)
+    atomicAdd(uncertain, (unsigned long long)__popc(ballot));
   if (active) {
     const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
     reinterpret_cast<uchar4*>(colour)[i] =
         make_uchar4(to_u8(s.rgba[0]), to_u8(s.rgba[1]), to_u8(s.rgba[2]), to_u8(s.rgba[3]));
     missing[i] = s.required > 0.f ? s.missing / s.required : 0.f;
     lod[i] = s.lod;
+    spread[i] = spread_code(s.spread);
     req = s.required;
     miss = s.missing;
   }
@@ -79,7 +85,8 @@ __device__ inline void write_pixel(const PixelSample& s, bool active, int x, int
 // launcher checks tile_size == 16, and in.tiles.sample_cameras holds the frame's records.
 __global__ void __launch_bounds__(kThreads, kMinBlocks)
     render_tile_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
-                       float* missing, std::uint8_t* lod, double* block_sums) {
+                       float* missing, std::uint8_t* lod, std::uint8_t* spread,
+                       unsigned long long* uncertain, double* block_sums) {
   __shared__ double scratch[2 * kThreads / 32];
   __shared__ uint4 s_records[kChunk * kRecordWords];
   __shared__ std::uint32_t s_index[kChunk];
@@ -115,35 +122,38 @@ __global__ void __launch_bounds__(kThreads, kMinBlocks)
   const PixelSample s =
       has_rays ? rays.finish(in, reader, [&](std::uint32_t k) { return all_records[k]; })
                : PixelSample{};
-  write_pixel(s, active, x, y, w, colour, missing, lod, block_sums, scratch);
+  write_pixel(s, active, x, y, w, colour, missing, lod, spread, uncertain, block_sums, scratch);
 }
 
 // Any tile size: every thread reads its tile's list and records from global memory.
 __global__ void __launch_bounds__(kThreads)
     render_any_tiles_kernel(const __grid_constant__ RaySamplingInputs in, std::uint8_t* colour,
-                            float* missing, std::uint8_t* lod, double* block_sums) {
+                            float* missing, std::uint8_t* lod, std::uint8_t* spread,
+                            unsigned long long* uncertain, double* block_sums) {
   __shared__ double scratch[2 * kThreads / 32];
   const int x = blockIdx.x * kBlockX + threadIdx.x, y = blockIdx.y * kBlockY + threadIdx.y;
   const int w = in.params.camera.width, h = in.params.camera.height;
   const bool active = x < w && y < h;
   const PixelSample s = active ? sample_pixel(in, x, y) : PixelSample{};
-  write_pixel(s, active, x, y, w, colour, missing, lod, block_sums, scratch);
+  write_pixel(s, active, x, y, w, colour, missing, lod, spread, uncertain, block_sums, scratch);
 }
 
 }  // namespace
 
-/// Enqueues the render kernel: colour, missing, LOD per pixel and two sums per block.
+/// Enqueues the render kernel: colour, missing, LOD and spread per pixel, two sums per
+/// block, and the count of uncertain pixels added to *uncertain.
 inline void launch_render(const RaySamplingInputs& in, std::uint8_t* colour, float* missing,
-                          std::uint8_t* lod, double* block_sums, cudaStream_t stream) {
+                          std::uint8_t* lod, std::uint8_t* spread, unsigned long long* uncertain,
+                          double* block_sums, cudaStream_t stream) {
   const dim3 grid((in.params.camera.width + kBlockX - 1) / kBlockX,
                   (in.params.camera.height + kBlockY - 1) / kBlockY);
   if (in.tiles.tile_size == std::uint32_t(kBlockX) && in.tiles.tiles_x == grid.x &&
       in.tiles.sample_cameras != nullptr)
-    render_tile_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(in, colour, missing, lod,
-                                                                    block_sums);
+    render_tile_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(
+        in, colour, missing, lod, spread, uncertain, block_sums);
   else
-    render_any_tiles_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(in, colour, missing, lod,
-                                                                         block_sums);
+    render_any_tiles_kernel<<<grid, dim3(kBlockX, kBlockY), 0, stream>>>(
+        in, colour, missing, lod, spread, uncertain, block_sums);
   LFC_CUDA_CHECK_LAUNCH();
 }
 

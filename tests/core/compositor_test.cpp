@@ -3,6 +3,7 @@
 // expected source is known by construction.
 #include "vtklfc/core/compositor/compositor_cpu.h"
 
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -121,6 +122,63 @@ TEST(Compositor, NoSourceGivesTransparentBlackAndNone) {
     EXPECT_EQ(view.pixels[4 * i + 0], 0);
     EXPECT_EQ(view.pixels[4 * i + 3], 255);
   }
+}
+
+// Light-field pixels whose samples disagree take the preview in, linearly from blend.lo to
+// blend.hi; only where the preview is there, only over light-field pixels, and counted as
+// the preview's once it weighs half or more.
+TEST(Compositor, BlendsThePreviewIntoUncertainLightFieldPixels) {
+  const int w = 256, h = 2;
+  ImageRGBA8 lf(w, h), preview(w, h), full(w, h);
+  ImageGray8 lod(w, h), spread(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      std::fill_n(lf.at(x, y), 4, std::uint8_t(40));
+      std::fill_n(preview.at(x, y), 4, std::uint8_t(240));
+      *lod.at(x, y) = y == 0 ? kLfLodFull : kLfLodFallback;
+      *spread.at(x, y) = std::uint8_t(x);
+    }
+  CompositorFrame f{nullptr, false, &lf, &lod, &preview, {}};
+  f.light_field_spread = &spread;
+  f.blend.lo = 10.f;
+  f.blend.hi = 30.f;
+  f.lods.fallback = 0.f;  // the fallback above the preview too: both rows are light field
+  ImageRGBA8 out;
+  ImageGray8 src;
+  const CompositorCounts counts = composite_cpu(f, w, h, out, src);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double t = std::clamp((x - 10.0) / 20.0, 0.0, 1.0);
+      const double expect = 40.0 + t * 200.0;
+      EXPECT_NEAR(out.at(x, y)[0], expect, 1.0) << x;
+      EXPECT_EQ(out.at(x, y)[0], out.at(x, y)[3]);
+      const CompositorSource lf_source =
+          y == 0 ? CompositorSource::FullLightField : CompositorSource::Fallback;
+      EXPECT_EQ(src.at(x, y)[0],
+                std::uint8_t(t >= 0.5 - 1e-9 ? CompositorSource::Preview : lf_source))
+          << x;
+    }
+  EXPECT_EQ(counts.total(), std::uint64_t(w * h));
+  // No preview this frame: the light field as it is.
+  f.preview = nullptr;
+  composite_cpu(f, w, h, out, src);
+  for (std::size_t i = 0; i < out.pixels.size(); ++i) EXPECT_EQ(out.pixels[i], 40);
+  // Off (hi <= lo), or no spread map: no blending.
+  f.preview = &preview;
+  f.blend.hi = f.blend.lo;
+  composite_cpu(f, w, h, out, src);
+  for (std::size_t i = 0; i < out.pixels.size(); ++i) EXPECT_EQ(out.pixels[i], 40);
+  f.blend.hi = 30.f;
+  f.light_field_spread = nullptr;
+  composite_cpu(f, w, h, out, src);
+  for (std::size_t i = 0; i < out.pixels.size(); ++i) EXPECT_EQ(out.pixels[i], 40);
+  // The full volume, where valid, is never blended.
+  std::fill(full.pixels.begin(), full.pixels.end(), std::uint8_t(90));
+  f.full_volume = &full;
+  f.full_volume_valid = true;
+  f.light_field_spread = &spread;
+  composite_cpu(f, w, h, out, src);
+  for (std::size_t i = 0; i < out.pixels.size(); ++i) EXPECT_EQ(out.pixels[i], 90);
 }
 
 TEST(Compositor, SourceColoursAreTheDesignColours) {

@@ -292,10 +292,16 @@ struct BrutePixel {
   bool ambiguous = false;  // within float error of a decision boundary
   glm::dvec4 colour{0.0};
   double weight = 0.0, required = 0.0, missing = 0.0;
+  double spread = 0.0;  ///< weighted luminance standard deviation of the samples, bytes
 };
+double& lum2_scratch() {
+  static thread_local double v = 0.0;
+  return v;
+}
 BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
                        const std::vector<std::int32_t>* slots, int x, int y) {
   BrutePixel out;
+  lum2_scratch() = 0.0;
   const glm::dvec3 c(p.camera.eye);
   const glm::dvec3 d = pixel_direction_d(p.camera, x + 0.5, y + 0.5);
   const glm::dvec3 f = c + double(p.focal_depth) * d;
@@ -361,6 +367,14 @@ BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
     if (pr.border < 1e-2) out.ambiguous = true;
     out.required += w;
     out.colour += w * camera_colour(k);
+    {
+      // The samples' bytes, as the images hold them.
+      const glm::dvec4 c = camera_colour(k);
+      const double l = 0.299 * testing::to_u8(c[0]) + 0.587 * testing::to_u8(c[1]) +
+                       0.114 * testing::to_u8(c[2]);
+      out.spread += w * l;                 // sum of w l, for now
+      lum2_scratch() += w * l * l;         // sum of w l^2
+    }
     if (slots) {
       const double gx = pr.x - 0.5, gy = pr.y - 0.5;
       if (std::abs(gx - std::round(gx)) < 1e-3 || std::abs(gy - std::round(gy)) < 1e-3)
@@ -377,6 +391,11 @@ BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
     }
   }
   if (out.weight > 0.0) out.colour /= out.weight;
+  if (out.required > 0.0) {
+    const double m = out.spread / out.required;
+    out.spread = std::sqrt(std::max(0.0, lum2_scratch() / out.required - m * m));
+  }
+  lum2_scratch() = 0.0;
   return out;
 }
 
@@ -416,6 +435,63 @@ TEST(RaySampling, TentWeightsAndNearestCameraFallback) {
     EXPECT_GT(nearest_only, 1000);
     EXPECT_GT(blended, 1000);
   }
+}
+
+// The sample spread (PixelSample::spread, what the compositor blends the preview by) is the
+// weighted standard deviation of the contributing samples' luminance: 0 for one sample,
+// the brute-force value where several cameras of different colours blend.
+TEST(RaySampling, SpreadIsTheWeightedLuminanceDeviationOfTheSamples) {
+  std::mt19937 rng(11);
+  const RenderedLightField r = constant_colour_lf(spherical_lf(60, 1.0, 16));
+  int single = 0, blended = 0, uncertain = 0;
+  for (int view = 0; view < 24; ++view) {
+    ViewParams v = testing::random_view(rng);
+    v.aperture = view % 3 == 0 ? 0.0 : 1.5;
+    const RenderParams p = make_render_params(v, r.lf, 40, 30);
+    TileCandidates tiles;
+    build_tile_candidates(r.lf, p, 16, tiles);
+    LightFieldFrame frame;
+    render_light_field_cpu(r.lf, p, tiles, r.store.table_view(), r.fallback.view(), frame,
+                           {1, false});
+    std::uint64_t over = 0;
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x) {
+        const std::uint8_t got = *frame.spread.at(x, y);
+        over += got >= 3 ? 1u : 0u;  // kUncertainSpread 2.55 rounds to 3
+        const BrutePixel b = brute_pixel(r.lf, p, nullptr, x, y);
+        if (b.ambiguous || !b.rays) continue;
+        if (b.weight == 1.0) {
+          EXPECT_EQ(got, 0) << view << " " << x << "," << y;
+          ++single;
+        } else {
+          EXPECT_NEAR(double(got), b.spread, 0.51 + 1e-3 * b.spread) << view << " " << x << "," << y;
+          ++blended;
+        }
+      }
+    // The frame's count uses the unrounded spread: it can differ from the rounded codes
+    // only at the threshold.
+    EXPECT_NEAR(double(frame.uncertain_pixels), double(over), 0.02 * 1200.0) << view;
+    uncertain += int(frame.uncertain_pixels);
+  }
+  EXPECT_GT(single, 1000);
+  EXPECT_GT(blended, 1000);
+  EXPECT_GT(uncertain, 1000);  // cameras of different colours disagree
+  // One colour everywhere: no spread.
+  RenderedLightField same = constant_colour_lf(spherical_lf(60, 1.0, 16));
+  for (std::uint32_t k = 0; k < same.lf.camera_count(); ++k) {
+    ImageRGBA8 im(int(same.lf.camera(k).width), int(same.lf.camera(k).height));
+    std::fill(im.pixels.begin(), im.pixels.end(), std::uint8_t(120));
+    same.store.put_camera_image(k, im);
+  }
+  ViewParams v;
+  v.aperture = 1.5;
+  const RenderParams p = make_render_params(v, same.lf, 40, 30);
+  TileCandidates tiles;
+  build_tile_candidates(same.lf, p, 16, tiles);
+  LightFieldFrame frame;
+  render_light_field_cpu(same.lf, p, tiles, same.store.table_view(), same.fallback.view(), frame);
+  for (std::uint8_t s : frame.spread.pixels) EXPECT_EQ(s, 0);
+  EXPECT_EQ(frame.uncertain_pixels, 0u);
 }
 
 TEST(RaySampling, MissingContributionIsZeroWithEveryPageAndFullWithNone) {

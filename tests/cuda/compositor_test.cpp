@@ -19,8 +19,9 @@ TEST(CudaCompositor, MatchesCpuOnRandomFrames) {
     const int w = 1 + int(rng() % 700), h = 1 + int(rng() % 300);
     ImageRGBA8 full = test::structured_rgba(w, h, rng()), lf = test::structured_rgba(w, h, rng()),
                prev = test::structured_rgba(w, h, rng());
-    ImageGray8 lod(w, h);
+    ImageGray8 lod(w, h), spread(w, h);
     for (auto& v : lod.pixels) v = std::uint8_t(rng() % 3);
+    for (auto& v : spread.pixels) v = std::uint8_t(rng() % 24);  // across the blend's ramp
     CompositorFrame f;
     f.full_volume = (trial % 3 == 0) ? nullptr : &full;
     f.full_volume_valid = trial % 2 == 0;
@@ -28,6 +29,7 @@ TEST(CudaCompositor, MatchesCpuOnRandomFrames) {
     f.light_field_lod = f.light_field ? &lod : nullptr;
     f.preview = (trial % 4 == 3) ? nullptr : &prev;
     f.lods = make_source_lods(double(1 << (rng() % 5)), double(1 << (rng() % 4)));
+    f.light_field_spread = f.light_field && trial % 3 != 1 ? &spread : nullptr;
     ImageRGBA8 c_cpu, c_gpu, v_cpu, v_gpu;
     ImageGray8 s_cpu, s_gpu;
     const CompositorCounts n_cpu = composite_cpu(f, w, h, c_cpu, s_cpu, &v_cpu);

@@ -71,6 +71,7 @@ struct Diff {
   int colour = 0;         // largest channel difference
   double missing = 0.0;   // largest per-pixel difference
   std::size_t lod = 0;    // pixels with another LOD
+  std::size_t spread = 0;  // pixels with another spread code
   std::size_t exact = 0;  // pixels identical in colour
   std::size_t pixels = 0;
 };
@@ -90,6 +91,7 @@ Diff compare(const LightFieldFrame& cpu, const LightFieldFrame& gpu) {
     d.missing = std::max(d.missing, std::isfinite(m) ? double(std::fabs(m - cpu.missing.pixels[i]))
                                                      : 1e30);  // NaN: the poison survived
     d.lod += cpu.lod.pixels[i] != gpu.lod.pixels[i];
+    d.spread += cpu.spread.pixels[i] != gpu.spread.pixels[i];
   }
   return d;
 }
@@ -102,6 +104,8 @@ void expect_close(const LightFieldFrame& cpu, const LightFieldFrame& gpu, const 
   EXPECT_LE(d.colour, 1) << what;
   EXPECT_LE(d.missing, 1e-5) << what;
   EXPECT_EQ(d.lod, 0u) << what;
+  EXPECT_EQ(d.spread, 0u) << what;  // the same floats: the same codes
+  EXPECT_EQ(gpu.uncertain_pixels, cpu.uncertain_pixels) << what;
   EXPECT_NEAR(gpu.missing_fraction(), cpu.missing_fraction(), 1e-5) << what;
   EXPECT_NEAR(gpu.weight_required, cpu.weight_required, weight_rel * (1.0 + cpu.weight_required))
       << what;

@@ -41,10 +41,11 @@ class CpuBackend final : public LightFieldBackend {
     LightFieldSummary s;
     s.weight_required = frame_.weight_required;
     s.weight_missing = frame_.weight_missing;
+    s.uncertain_pixels = frame_.uncertain_pixels;
     return s;
   }
   void compose(const ImageRGBA8* full_volume, bool full_volume_valid, const ImageRGBA8* preview,
-               const SourceLods& lods, ComposedFrame& out) override {
+               const SourceLods& lods, const SpreadBlend& blend, ComposedFrame& out) override {
     CompositorFrame f;
     f.full_volume = full_volume;
     f.full_volume_valid = full_volume_valid;
@@ -52,8 +53,10 @@ class CpuBackend final : public LightFieldBackend {
     const bool lf = !full_volume_valid && !frame_.colour.pixels.empty();
     f.light_field = lf ? &frame_.colour : nullptr;
     f.light_field_lod = lf ? &frame_.lod : nullptr;
+    f.light_field_spread = lf ? &frame_.spread : nullptr;
     f.preview = preview;
     f.lods = lods;
+    f.blend = blend;
     int w = 0, h = 0;
     for (const ImageRGBA8* im : {full_volume, f.light_field, preview})
       if (im) w = im->width, h = im->height;

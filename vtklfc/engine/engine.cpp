@@ -71,6 +71,11 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
     throw Error("engine: the frame rate must be a positive number");
   if (!(settings_.preview_lod >= 1.0) || settings_.preview_lod > 16.0)
     throw Error("engine: the preview level of detail must be 1 to 16");
+  const SpreadBlend& b = settings_.spread_blend;
+  if (!std::isfinite(b.lo) || !std::isfinite(b.hi) || b.lo < 0.f || b.hi > 255.f ||
+      !(settings_.uncertain_share >= 0.0 && settings_.uncertain_share <= 1.0))
+    throw Error("engine: the spread blend must lie in 0 to 255 (byte units) and the uncertain "
+                "share in 0 to 1");
   if (settings_.max_batch_pages < 1) settings_.max_batch_pages = 1;
   store_ = PageStore(lf_.layout());
   if (seed) {
@@ -218,7 +223,7 @@ const FrameResult& Engine::frame(const ViewParams& view, double time_s, bool use
   if (full_valid) {
     // The resting frame wins every pixel: nothing else needs rendering.
     const Clock::time_point tc = Clock::now();
-    backend_->compose(&full_frame_, true, nullptr, lods_, composed_);
+    backend_->compose(&full_frame_, true, nullptr, lods_, settings_.spread_blend, composed_);
     result_.compose_ms = ms_since(tc);
     result_.full_volume_used = true;
     result_.counts = composed_.counts;
@@ -232,11 +237,16 @@ const FrameResult& Engine::frame(const ViewParams& view, double time_s, bool use
   result_.light_field_ms = ms_since(tl);
   result_.light_field_rendered = true;
   result_.missing_fraction = lfs.missing_fraction();
+  result_.uncertain_pixels = lfs.uncertain_pixels;
 
-  // 3. The preview where the light field has no full-resolution page for a pixel.
+  // 3. The preview where the light field has no full-resolution page for a pixel, or where
+  // its samples disagree (translucent layers it cannot register).
+  const bool uncertain =
+      settings_.spread_blend.on() &&
+      double(lfs.uncertain_pixels) >= settings_.uncertain_share * double(w) * double(h);
   const bool need_preview =
       settings_.preview == PreviewMode::Always ||
-      (settings_.preview == PreviewMode::Auto && lfs.weight_missing > 0.0);
+      (settings_.preview == PreviewMode::Auto && (lfs.weight_missing > 0.0 || uncertain));
   if (need_preview) {
     const Clock::time_point tp = Clock::now();
     preview_ = renderer_.render_preview(view, w, h, settings_.preview_lod);
@@ -246,7 +256,8 @@ const FrameResult& Engine::frame(const ViewParams& view, double time_s, bool use
 
   // 4. Per pixel, the source of highest level of detail.
   const Clock::time_point tc = Clock::now();
-  backend_->compose(nullptr, false, need_preview ? &preview_ : nullptr, lods_, composed_);
+  backend_->compose(nullptr, false, need_preview ? &preview_ : nullptr, lods_,
+                    settings_.spread_blend, composed_);
   result_.compose_ms = ms_since(tc);
   result_.counts = composed_.counts;
   result_.total_ms = ms_since(t0);

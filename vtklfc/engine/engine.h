@@ -43,6 +43,11 @@ struct EngineSettings {
   std::uint64_t cache_bytes = 256ull << 20;   ///< requested slot pool
   double preview_lod = 2.0;
   PreviewMode preview = PreviewMode::Auto;
+  /// Light-field pixels whose samples disagree are blended with the preview (compositor.h
+  /// SpreadBlend; hi <= lo: never). In Auto mode the preview is rendered for a frame when
+  /// at least `uncertain_share` of its pixels are uncertain (spread >= blend.lo).
+  SpreadBlend spread_blend;
+  double uncertain_share = 0.002;
   std::uint32_t render_tile = 16;      ///< ray-sampling candidate tiles (16: exact lists)
   std::uint32_t page_test_tile = 64;   ///< the strategy's page testing tiles
   int threads = 0;                     ///< CPU renderer and page-test threads (0: all)
@@ -76,6 +81,7 @@ struct FrameResult {
   ViewParams view;
   FrameReport cache;               ///< the frame driver's report
   double missing_fraction = 0.0;   ///< missing ray contribution of the light-field render
+  std::uint64_t uncertain_pixels = 0;  ///< light-field pixels whose samples disagree
   bool light_field_rendered = false;
   bool preview_rendered = false;
   bool full_volume_used = false;   ///< the resting frame covered it

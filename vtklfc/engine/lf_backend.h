@@ -27,6 +27,9 @@ namespace lfc::engine {
 struct LightFieldSummary {
   double weight_required = 0.0;
   double weight_missing = 0.0;
+  /// Pixels whose samples disagree (spread >= kUncertainSpread): where the compositor
+  /// blends in the preview, if it is rendered.
+  std::uint64_t uncertain_pixels = 0;
   double missing_fraction() const {
     return weight_required > 0.0 ? weight_missing / weight_required : 0.0;
   }
@@ -73,7 +76,8 @@ class LightFieldBackend {
   /// Composes the last rendered light-field frame with the other sources (null: not
   /// available this frame) into `out`; with a valid full volume the light field is not used.
   virtual void compose(const ImageRGBA8* full_volume, bool full_volume_valid,
-                       const ImageRGBA8* preview, const SourceLods& lods, ComposedFrame& out) = 0;
+                       const ImageRGBA8* preview, const SourceLods& lods,
+                       const SpreadBlend& blend, ComposedFrame& out) = 0;
   /// The last rendered light-field frame's colour on the host (for diagnostics).
   virtual const ImageRGBA8& light_field_colour() = 0;
 };

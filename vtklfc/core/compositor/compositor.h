@@ -43,6 +43,23 @@ struct SourceLods {
   float preview = -1.f;   ///< -log2(preview sample distance): 2 -> -1
 };
 
+/// Where the light field's samples of a pixel disagree (its spread, byte units of
+/// luminance standard deviation: ray_sampling.h PixelSample::spread) the preview is
+/// blended in: weight 0 up to `lo`, rising linearly to 1 at `hi`. hi <= lo: off.
+/// Measured (docs/engine.md, "Uncertain pixels"): with 1 % to 3 % of full scale the blend
+/// is at least as good as the better of light field and preview on thin and thick stacks.
+struct SpreadBlend {
+  float lo = 2.55f;  ///< 1 % of full scale (kUncertainSpread)
+  float hi = 7.65f;  ///< 3 %
+
+  LFC_HOST_DEVICE bool on() const { return hi > lo; }
+  /// The preview's weight for a pixel of spread code `s`.
+  LFC_HOST_DEVICE float preview_weight(std::uint8_t s) const {
+    const float t = (float(s) - lo) / (hi - lo);
+    return t > 0.f ? (t < 1.f ? t : 1.f) : 0.f;
+  }
+};
+
 /// The sources of one frame as flat views; a null image means "not available this frame".
 /// All images are premultiplied RGBA8, width x height, row-major, row 0 at the top.
 struct CompositorView {
@@ -55,8 +72,11 @@ struct CompositorView {
   /// Light-field rendering and its per-pixel level of detail (kLfLod*).
   const std::uint8_t* light_field = nullptr;
   const std::uint8_t* light_field_lod = nullptr;
+  /// The light field's spread codes per pixel (null: no blending).
+  const std::uint8_t* light_field_spread = nullptr;
   const std::uint8_t* preview = nullptr;
   SourceLods lods;
+  SpreadBlend blend;
 };
 
 /// The source-colour view (DESIGN.md): green full volume, red preview, grey full light
@@ -111,10 +131,25 @@ LFC_HOST_DEVICE inline CompositorSource choose_source(const CompositorView& in, 
 }
 
 /// Composes pixel i: writes its RGBA8 colour (premultiplied) to out_rgba, and returns the
-/// source it came from.
+/// source it came from. A light-field pixel whose samples disagree is blended with the
+/// preview (SpreadBlend), where the preview is available; it counts as the preview's
+/// once the preview's weight reaches one half.
 LFC_HOST_DEVICE inline CompositorSource composite_pixel(const CompositorView& in, std::size_t i,
                                                         std::uint8_t* out_rgba) {
-  const CompositorSource s = choose_source(in, i);
+  CompositorSource s = choose_source(in, i);
+  if ((s == CompositorSource::FullLightField || s == CompositorSource::Fallback) && in.preview &&
+      in.light_field_spread && in.blend.on()) {
+    // The weight in 1/256 steps and an integer blend: the same bytes on host and device.
+    const std::uint32_t w =
+        std::uint32_t(in.blend.preview_weight(in.light_field_spread[i]) * 256.f + 0.5f);
+    if (w > 0u) {
+      for (int c = 0; c < 4; ++c) {
+        const std::uint32_t a = in.light_field[4 * i + c], b = in.preview[4 * i + c];
+        out_rgba[c] = std::uint8_t((a * (256u - w) + b * w + 128u) >> 8);
+      }
+      return w >= 128u ? CompositorSource::Preview : s;
+    }
+  }
   const std::uint8_t* src = nullptr;
   switch (s) {
     case CompositorSource::FullVolume:

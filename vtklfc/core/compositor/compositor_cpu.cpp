@@ -54,6 +54,7 @@ void check_compositor_frame(const CompositorFrame& frame, int width, int height)
   check_size(frame.full_volume, "full volume", width, height);
   check_size(frame.light_field, "light field", width, height);
   check_size(frame.light_field_lod, "light-field LOD", width, height);
+  check_size(frame.light_field_spread, "light-field spread", width, height);
   check_size(frame.preview, "preview", width, height);
   const bool has_lf = frame.light_field && !frame.light_field->empty();
   const bool has_lod = frame.light_field_lod && !frame.light_field_lod->empty();
@@ -69,8 +70,10 @@ CompositorView make_compositor_view(const CompositorFrame& frame, int width, int
   v.full_volume_valid = frame.full_volume_valid;
   v.light_field = pixels_or_null(frame.light_field);
   v.light_field_lod = pixels_or_null(frame.light_field_lod);
+  v.light_field_spread = pixels_or_null(frame.light_field_spread);
   v.preview = pixels_or_null(frame.preview);
   v.lods = frame.lods;
+  v.blend = frame.blend;
   return v;
 }
 

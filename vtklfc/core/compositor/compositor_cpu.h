@@ -22,6 +22,9 @@ struct CompositorFrame {
   const ImageGray8* light_field_lod = nullptr;  ///< kLfLod* per pixel
   const ImageRGBA8* preview = nullptr;
   SourceLods lods;
+  /// LightFieldFrame::spread per pixel (null or empty: no blending with the preview).
+  const ImageGray8* light_field_spread = nullptr;
+  SpreadBlend blend;
 };
 
 /// Pixels taken from each source (indexed by CompositorSource).

@@ -66,7 +66,22 @@ struct PixelSample {
   float required = 0.f;  ///< ... of those that read texels (inside a camera window)
   float missing = 0.f;   ///< ... of those whose full-resolution page was missing
   std::uint8_t lod = kLodFull;
+  /// Disagreement of the pixel's samples: the weighted standard deviation of their
+  /// luminance (0.299 r + 0.587 g + 0.114 b of the premultiplied colour), byte units. Where
+  /// the candidates disagree their registration failed (translucent layers at several
+  /// depths, README "Sample spread"): the compositor trusts the preview more there.
+  float spread = 0.f;
 };
+
+/// Spread (byte units) from which a pixel counts as uncertain (LightFieldFrame, the
+/// compositor's default blend start): 1 % of full scale.
+constexpr float kUncertainSpread = 2.55f;
+
+/// The spread as a byte (LightFieldFrame::spread), rounded, at most 255.
+LFC_HOST_DEVICE inline std::uint8_t spread_code(float spread) {
+  const float c = spread > 0.f ? (spread < 255.f ? spread : 255.f) : 0.f;
+  return std::uint8_t(c + 0.5f);
+}
 
 /// Bilinear taps for continuous image coordinates (texel centres at +0.5), clamped to
 /// the edge of a w x h image.
@@ -300,7 +315,7 @@ struct PixelRays {
   float r2, inv_r;
   bool aperture;  ///< r > 0: tent weights
   glm::vec4 acc;  ///< sum of w * colour, colour in byte units
-  float wsum, wreq, wmiss;
+  float wsum, wreq, wmiss, accl, accl2;
   float best2;  ///< nearest candidate so far (for the smallest aperture)
   std::uint32_t best;
   bool found;
@@ -322,7 +337,7 @@ struct PixelRays {
     r2 = r * r;
     inv_r = aperture ? 1.f / r : 0.f;
     acc = glm::vec4(0.f);
-    wsum = wreq = wmiss = 0.f;
+    wsum = wreq = wmiss = accl = accl2 = 0.f;
     best2 = 0.f;
     best = 0u;
     found = false;
@@ -381,19 +396,35 @@ struct PixelRays {
   LFC_HOST_DEVICE void contribute(const SampleCamera& c, std::uint32_t k, float w,
                                   const Reader& reader) {
     wsum += w;
+    float ix, iy;
+    if (!sample_point(c, k, ix, iy)) return;  // outside its window or behind: needs no page
+    wreq += w;
+    glm::vec4 colour;
+    if (reader.read(k, c, ix, iy, colour)) wmiss += w;
+    for (int i = 0; i < 4; ++i) acc[i] = fma_f(w, colour[i], acc[i]);
+    const float l = luminance(colour);
+    accl = fma_f(w, l, accl);
+    accl2 = fma_f(w * l, l, accl2);
+  }
+
+  /// Where this pixel's ray samples camera k (the focal point, or on its depth layer), in
+  /// its image; false behind the camera or outside its window (known transparent).
+  LFC_HOST_DEVICE bool sample_point(const SampleCamera& c, std::uint32_t k, float& ix,
+                                    float& iy) const {
     float Z = fma_f(c.hz0, xc, fma_f(c.hz1, yc, c.hz2));
     float X = fma_f(c.hx0, xc, fma_f(c.hx1, yc, c.hx2));
     float Y = fma_f(c.hy0, xc, fma_f(c.hy1, yc, c.hy2));
     if (depth_iterations > 0 && c.depth_far > 0.f && depth->available(k))
       depth_point(c, k, X, Y, Z);
-    if (!(Z > c.min_depth)) return;  // behind camera k: known transparent
+    if (!(Z > c.min_depth)) return false;
     const float rz = 1.f / Z;
-    const float ix = fma_f(X, rz, c.px), iy = fma_f(Y, rz, c.py);
-    if (!(ix >= 0.f && iy >= 0.f && ix <= c.wf && iy <= c.hf)) return;  // outside: needs no page
-    wreq += w;
-    glm::vec4 colour;
-    if (reader.read(k, c, ix, iy, colour)) wmiss += w;
-    for (int i = 0; i < 4; ++i) acc[i] = fma_f(w, colour[i], acc[i]);
+    ix = fma_f(X, rz, c.px);
+    iy = fma_f(Y, rz, c.py);
+    return ix >= 0.f && iy >= 0.f && ix <= c.wf && iy <= c.hf;
+  }
+
+  LFC_HOST_DEVICE static float luminance(const glm::vec4& colour) {
+    return fma_f(0.299f, colour[0], fma_f(0.587f, colour[1], 0.114f * colour[2]));
   }
 
   /// The nearest candidate alone if no tent weight was positive, then step 5.
@@ -411,6 +442,11 @@ struct PixelRays {
     out.weight = wsum;
     out.required = wreq;
     out.missing = wmiss;
+    if (wreq > 0.f) {  // one sample (the smallest aperture): no spread
+      const float m = accl / wreq;
+      const float v = fma_f(-m, m, accl2 / wreq);
+      out.spread = v > 0.f ? sqrtf(v) : 0.f;
+    }
     out.lod = wmiss > 0.f ? (in.fallback.available() ? kLodFallback : kLodNone) : kLodFull;
     return out;
   }

@@ -31,9 +31,11 @@ void check_tiles(const RenderParams& params, const TileCandidates& tiles) {
 /// One image row: the hot loop, cloned for AVX2 + FMA (the shared body's fma_f is then an
 /// instruction rather than a libm call; results are identical).
 LFC_CPU_CLONES LFC_FLATTEN void render_row(const RaySamplingInputs& in, int y, bool float_colour,
-                                           LightFieldFrame& out, double& total, double& missing) {
+                                           LightFieldFrame& out, double& total, double& missing,
+                                           std::uint64_t& uncertain) {
   total = 0.0;
   missing = 0.0;
+  uncertain = 0;
   for (int x = 0; x < in.params.camera.width; ++x) {
     const PixelSample s = sample_pixel(in, x, y);
     std::uint8_t* c = out.colour.at(x, y);
@@ -42,6 +44,8 @@ LFC_CPU_CLONES LFC_FLATTEN void render_row(const RaySamplingInputs& in, int y, b
       for (int i = 0; i < 4; ++i) out.colour_float.at(x, y)[i] = s.rgba[i];
     *out.missing.at(x, y) = s.required > 0.f ? s.missing / s.required : 0.f;
     *out.lod.at(x, y) = s.lod;
+    *out.spread.at(x, y) = spread_code(s.spread);
+    uncertain += s.spread >= kUncertainSpread ? 1u : 0u;
     total += s.required;
     missing += s.missing;
   }
@@ -77,13 +81,15 @@ void render_light_field_cpu(const LightField& lf, const RenderParams& params,
   out.colour = ImageRGBA8(w, h);
   out.missing = ImageF(w, h);
   out.lod = ImageGray8(w, h);
+  out.spread = ImageGray8(w, h);
   out.colour_float = options.float_colour ? ImageRGBAF(w, h) : ImageRGBAF();
   const RaySamplingInputs in = make_ray_sampling_inputs(lf, params, tiles, table, fallback);
   std::vector<double> row_total(std::size_t(h), 0.0), row_missing(std::size_t(h), 0.0);
+  std::vector<std::uint64_t> row_uncertain(std::size_t(h), 0);
   auto run_rows = [&](int first, int step) {
     for (int y = first; y < h; y += step)
       render_row(in, y, options.float_colour, out, row_total[std::size_t(y)],
-                 row_missing[std::size_t(y)]);
+                 row_missing[std::size_t(y)], row_uncertain[std::size_t(y)]);
   };
   int threads = options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency());
   threads = std::max(1, std::min(threads, h));
@@ -96,9 +102,11 @@ void render_light_field_cpu(const LightField& lf, const RenderParams& params,
   }
   out.weight_required = 0.0;
   out.weight_missing = 0.0;
+  out.uncertain_pixels = 0;
   for (int y = 0; y < h; ++y) {
     out.weight_required += row_total[std::size_t(y)];
     out.weight_missing += row_missing[std::size_t(y)];
+    out.uncertain_pixels += row_uncertain[std::size_t(y)];
   }
 }
 

@@ -24,10 +24,13 @@ struct LightFieldFrame {
   ImageRGBAF colour_float;  ///< the same before rounding (filled when asked for)
   ImageF missing;           ///< per pixel: missing weight / required weight (0 if none)
   ImageGray8 lod;           ///< PixelLod per pixel
+  ImageGray8 spread;        ///< spread_code(PixelSample::spread) per pixel
   /// Sum over pixels of the weights of the rays that read light-field texels (rays
   /// outside every window are known transparent and need no page).
   double weight_required = 0.0;
   double weight_missing = 0.0;  ///< ... of those whose full-resolution page was missing
+  /// Pixels whose samples disagree by at least kUncertainSpread.
+  std::uint64_t uncertain_pixels = 0;
   /// Missing ray contribution of the frame (DESIGN.md §3), in [0, 1]; 0 if no ray
   /// needed a page.
   double missing_fraction() const {
