@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# ON THE GPU MACHINE (device tool, carry .devkit; kit from scripts/gpu/make-kit.sh):
+# ON THE GPU MACHINE (device tool, carry .devkit; kit from LEAN=1 scripts/gpu/make-kit.sh):
 # depth-aware sampling on the card (issue 14). The CUDA ray-sampling tests (depth-aware
 # frames bit-identical to the CPU), then `lfcvr session --backend cuda` at 1280x720,
 # 60 fps, with and without depth layers on golgi-like and thick stacks: the light-field
 # ms per frame (depth costs lookups) and SSIM against full resolution. Table last.
 set -uo pipefail
 source "$(dirname "$0")/kit-env.sh"
-for t in cuda_ray_sampling_test cuda_page_testing_test; do
+for t in cuda_ray_sampling_test cuda_page_testing_test cuda_compositor_test cuda_engine_backend_test; do
   timeout 120 "$t" >"$OUT/$t.log" 2>&1
   echo "$t rc=$? $(grep -E '^\[  (PASSED|FAILED) |depth-aware' "$OUT/$t.log" | tr '\n' ' ')"
 done

@@ -9,7 +9,11 @@ cd "$(dirname "$0")/../.."
 build=${1:-build}
 bins=$(mktemp -d)
 cp "$build"/app/lfcvr "$bins"/
-for f in "$build"/app/lfcvr-view "$build"/tests/viewer/viewer_viewer_test "$build"/tests/cuda/cuda_*_test; do
+# LEAN=1: no viewer programs (depth-run.sh and engine-run.sh do not use them), so that kit
+# and tree stay under the 64 MiB a device call carries.
+viewer="$build/app/lfcvr-view $build/tests/viewer/viewer_viewer_test"
+[ "${LEAN:-0}" = 1 ] && viewer=""
+for f in $viewer "$build"/tests/cuda/cuda_*_test; do
   [ -x "$f" ] && cp "$f" "$bins"/
 done
 strip "$bins"/*
