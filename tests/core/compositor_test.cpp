@@ -44,7 +44,7 @@ Sources make_sources(int w, int h, unsigned seed) {
 TEST(Compositor, FullVolumeWinsWhenValid) {
   const int w = 7, h = 5;
   Sources s = make_sources(w, h, 1);
-  CompositorFrame f{&s.full, true, &s.lf, &s.lod, &s.preview, {}};
+  CompositorFrame f{&s.full, true, &s.lf, &s.lod, &s.preview, {}, nullptr, {}};
   ImageRGBA8 out;
   ImageGray8 src;
   const CompositorCounts counts = composite_cpu(f, w, h, out, src);
@@ -57,7 +57,7 @@ TEST(Compositor, InvalidFullVolumeFallsBackPerPixelByLod) {
   const int w = 13, h = 11;
   Sources s = make_sources(w, h, 2);
   // Default LODs: full LF 0 > preview -1 > fallback -3.
-  CompositorFrame f{&s.full, false, &s.lf, &s.lod, &s.preview, {}};
+  CompositorFrame f{&s.full, false, &s.lf, &s.lod, &s.preview, {}, nullptr, {}};
   ImageRGBA8 out, view;
   ImageGray8 src;
   const CompositorCounts counts = composite_cpu(f, w, h, out, src, &view);
@@ -82,7 +82,8 @@ TEST(Compositor, InvalidFullVolumeFallsBackPerPixelByLod) {
 TEST(Compositor, FallbackBeatsACoarserPreview) {
   const int w = 9, h = 4;
   Sources s = make_sources(w, h, 3);
-  CompositorFrame f{nullptr, false, &s.lf, &s.lod, &s.preview, make_source_lods(4.0, 8.0)};
+  CompositorFrame f{nullptr, false,   &s.lf,   &s.lod, &s.preview, make_source_lods(4.0, 8.0),
+                    nullptr, {}};
   ImageRGBA8 out;
   ImageGray8 src;
   composite_cpu(f, w, h, out, src);
@@ -98,13 +99,14 @@ TEST(Compositor, TiesGoToTheVolumeRenderer) {
   const int w = 6, h = 6;
   Sources s = make_sources(w, h, 4);
   // Preview at full rate ties the full light field (0) and the fallback ties nothing.
-  CompositorFrame f{nullptr, false, &s.lf, &s.lod, &s.preview, make_source_lods(8.0, 1.0)};
+  CompositorFrame f{nullptr, false,   &s.lf,   &s.lod, &s.preview, make_source_lods(8.0, 1.0),
+                    nullptr, {}};
   ImageRGBA8 out;
   ImageGray8 src;
   const CompositorCounts counts = composite_cpu(f, w, h, out, src);
   EXPECT_EQ(counts[CompositorSource::Preview], std::uint64_t(w * h));
   // Full volume and full light field tie at 0 too: the full volume wins.
-  CompositorFrame g{&s.full, true, &s.lf, &s.lod, nullptr, {}};
+  CompositorFrame g{&s.full, true, &s.lf, &s.lod, nullptr, {}, nullptr, {}};
   EXPECT_EQ(composite_cpu(g, w, h, out, src)[CompositorSource::FullVolume], std::uint64_t(w * h));
 }
 
@@ -112,7 +114,7 @@ TEST(Compositor, NoSourceGivesTransparentBlackAndNone) {
   const int w = 5, h = 3;
   Sources s = make_sources(w, h, 5);
   for (auto& v : s.lod.pixels) v = kLfLodNone;
-  CompositorFrame f{&s.full, false, &s.lf, &s.lod, nullptr, {}};
+  CompositorFrame f{&s.full, false, &s.lf, &s.lod, nullptr, {}, nullptr, {}};
   ImageRGBA8 out, view;
   ImageGray8 src;
   const CompositorCounts counts = composite_cpu(f, w, h, out, src, &view);
@@ -138,7 +140,7 @@ TEST(Compositor, BlendsThePreviewIntoUncertainLightFieldPixels) {
       *lod.at(x, y) = y == 0 ? kLfLodFull : kLfLodFallback;
       *spread.at(x, y) = std::uint8_t(x);
     }
-  CompositorFrame f{nullptr, false, &lf, &lod, &preview, {}};
+  CompositorFrame f{nullptr, false, &lf, &lod, &preview, {}, nullptr, {}};
   f.light_field_spread = &spread;
   f.blend.lo = 10.f;
   f.blend.hi = 30.f;
@@ -197,9 +199,9 @@ TEST(Compositor, RejectsMismatchedImages) {
   Sources s = make_sources(8, 8, 6);
   ImageRGBA8 small = tagged(4, 8, 1), out;
   ImageGray8 src;
-  CompositorFrame bad_size{nullptr, false, &s.lf, &s.lod, &small, {}};
+  CompositorFrame bad_size{nullptr, false, &s.lf, &s.lod, &small, {}, nullptr, {}};
   EXPECT_THROW(composite_cpu(bad_size, 8, 8, out, src), Error);
-  CompositorFrame lf_without_lod{nullptr, false, &s.lf, nullptr, nullptr, {}};
+  CompositorFrame lf_without_lod{nullptr, false, &s.lf, nullptr, nullptr, {}, nullptr, {}};
   EXPECT_THROW(composite_cpu(lf_without_lod, 8, 8, out, src), Error);
   EXPECT_THROW(make_source_lods(0.5, 2.0), Error);
   EXPECT_THROW(make_source_lods(8.0, std::nan("")), Error);

@@ -293,15 +293,11 @@ struct BrutePixel {
   glm::dvec4 colour{0.0};
   double weight = 0.0, required = 0.0, missing = 0.0;
   double spread = 0.0;  ///< weighted luminance standard deviation of the samples, bytes
+  double sum_l = 0.0, sum_l2 = 0.0;  ///< sums of w l and w l^2 over the samples
 };
-double& lum2_scratch() {
-  static thread_local double v = 0.0;
-  return v;
-}
 BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
                        const std::vector<std::int32_t>* slots, int x, int y) {
   BrutePixel out;
-  lum2_scratch() = 0.0;
   const glm::dvec3 c(p.camera.eye);
   const glm::dvec3 d = pixel_direction_d(p.camera, x + 0.5, y + 0.5);
   const glm::dvec3 f = c + double(p.focal_depth) * d;
@@ -372,8 +368,8 @@ BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
       const glm::dvec4 c = camera_colour(k);
       const double l = 0.299 * testing::to_u8(c[0]) + 0.587 * testing::to_u8(c[1]) +
                        0.114 * testing::to_u8(c[2]);
-      out.spread += w * l;                 // sum of w l, for now
-      lum2_scratch() += w * l * l;         // sum of w l^2
+      out.sum_l += w * l;
+      out.sum_l2 += w * l * l;
     }
     if (slots) {
       const double gx = pr.x - 0.5, gy = pr.y - 0.5;
@@ -392,10 +388,9 @@ BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
   }
   if (out.weight > 0.0) out.colour /= out.weight;
   if (out.required > 0.0) {
-    const double m = out.spread / out.required;
-    out.spread = std::sqrt(std::max(0.0, lum2_scratch() / out.required - m * m));
+    const double m = out.sum_l / out.required;
+    out.spread = std::sqrt(std::max(0.0, out.sum_l2 / out.required - m * m));
   }
-  lum2_scratch() = 0.0;
   return out;
 }
 
@@ -464,7 +459,8 @@ TEST(RaySampling, SpreadIsTheWeightedLuminanceDeviationOfTheSamples) {
           EXPECT_EQ(got, 0) << view << " " << x << "," << y;
           ++single;
         } else {
-          EXPECT_NEAR(double(got), b.spread, 0.51 + 1e-3 * b.spread) << view << " " << x << "," << y;
+          EXPECT_NEAR(double(got), b.spread, 0.51 + 1e-3 * b.spread)
+              << view << " " << x << "," << y;
           ++blended;
         }
       }

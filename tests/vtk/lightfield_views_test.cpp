@@ -45,7 +45,8 @@ TEST(LightFieldViews, PointBetweenCamerasIsAVoronoiVertexOnTheSphere) {
     // the far-side circumcentre of three cameras: 12 cameras failed at some of these).
     std::vector<glm::dvec3> dirs{glm::dvec3(1, 0, 0), glm::dvec3(0.3, -0.5, 0.8)};
     for (int i = 0; i < 12; ++i)
-      for (double el : {-60.0, -25.0, 35.0, 80.0}) dirs.push_back(orbit_direction(17.0 + 30.0 * i, el));
+      for (double el : {-60.0, -25.0, 35.0, 80.0})
+        dirs.push_back(orbit_direction(17.0 + 30.0 * i, el));
     for (const glm::dvec3& dir : dirs) {
       double nearest = 0.0;
       const glm::dvec3 v = point_between_cameras(lf, c + 2.0 * dir, &nearest);

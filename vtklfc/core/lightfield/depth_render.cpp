@@ -88,7 +88,8 @@ BrickMask brick_mask(const Sampler<T>& s) {
         const double u1 = std::clamp((vmax - s.lo) * s.scale, 0.0, double(a.size() - 1));
         // The table is linear between entries: entries floor(u0) to ceil(u1) decide.
         bool any = false;
-        for (std::size_t i = std::size_t(u0); i <= std::min(a.size() - 1, std::size_t(std::ceil(u1))); ++i)
+        const std::size_t last = std::min(a.size() - 1, std::size_t(std::ceil(u1)));
+        for (std::size_t i = std::size_t(u0); i <= last; ++i)
           any = any || a[i] > 0.f;
         m.busy[std::size_t((z * m.by + y) * m.bx + x)] = any ? 1 : 0;
       }
