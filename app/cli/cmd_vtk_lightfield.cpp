@@ -79,6 +79,7 @@ struct BuildArgs {
   std::uint32_t depth_factor = 4;     ///< depth layers (0: none)
   std::string depth_estimate = "half-opacity";
   bool whole_box = false;
+  bool no_quartiles = false;
   double target_ssim = 0.0;          ///< > 0: the camera count fitted to this SSIM
   std::uint32_t max_cameras = 4096;  ///< its cap
 };
@@ -163,7 +164,8 @@ void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
   d.factor = a.depth_factor;
   d.estimate = a.depth_estimate;
   const auto t0 = Clock::now();
-  const lfc::DepthRenderOptions o = d.options();  // the cameras over every core
+  lfc::DepthRenderOptions o = d.options();  // the cameras over every core
+  o.quartiles = !a.no_quartiles;
   lfc::DepthField field = lfc::render_depth_field(
       scene.volume(), scene.opacity_table(), built.lf, o, [&](std::uint32_t done, std::uint32_t n) {
         if (!a.stack.quiet) std::fprintf(stderr, "\rdepth layers: %u/%u", done, n);
@@ -196,6 +198,7 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   d.factor = std::max(1u, a.depth_factor);
   d.estimate = a.depth_estimate;
   o.depth_options = d.options();
+  o.depth_options.quartiles = !a.no_quartiles;
   std::printf("fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
               "%.5g (%s, %s mapper, %d x %d), at most %u cameras\n",
               a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane",
@@ -389,6 +392,9 @@ void add_build(CLI::App& lf_cmd) {
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_flag("--no-depth-quartiles", a->no_quartiles,
+                "depth layers without their quartile planes (the sample spread at aperture 0: "
+                "where the compositor blends in the preview)");
   cmd->add_option("--target-ssim", a->target_ssim,
                   "fit the camera count to the scene: double from --cameras until views between "
                   "cameras reach this mean SSIM against full resolution (0: --cameras as given)")

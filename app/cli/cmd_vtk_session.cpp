@@ -63,6 +63,7 @@ struct SessionArgs {
   std::uint32_t depth_factor = lfc::engine::EngineSettings{}.depth_factor;
   std::string depth_estimate = "half-opacity";
   bool whole_box = false;
+  bool no_quartiles = false;
   std::string spread_blend = "0.01,0.03";
   bool images = false;
   int images_every = 0;
@@ -299,6 +300,7 @@ void run_session_command(SessionArgs& a) {
   es.depth_factor = a.depth_factor;
   es.depth_estimate = lfc::parse_depth_estimate(a.depth_estimate);
   es.spread_blend = parse_spread_blend(a.spread_blend);
+  es.depth_quartiles = !a.no_quartiles;
   le::SessionSettings ss;
   ss.idle = le::IdleBudget::parse(a.idle);
   ss.model_texels_per_ms = a.render_rate;
@@ -454,6 +456,8 @@ void add_session_command(CLI::App& app) {
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_flag("--no-depth-quartiles", a->no_quartiles,
+                "depth layers without their quartile planes (no sample spread at aperture 0)");
   cmd->add_option("--spread-blend", a->spread_blend,
                   "LO,HI: light-field pixels whose samples' luminance spreads by more than LO "
                   "(fraction of full scale) are blended with the preview, fully from HI; "

@@ -88,6 +88,12 @@ struct TexelTouchRecorder {
     mark(fallback_bits, base + std::uint64_t(f.y1) * im.width + f.x1);
     return true;
   }
+  // The spread's samples touch texels too.
+  __device__ glm::vec4 probe(std::uint32_t k, const SampleCamera& cam, float ix, float iy) const {
+    glm::vec4 colour;
+    read(k, cam, ix, iy, colour);
+    return colour;
+  }
 };
 
 __global__ void __launch_bounds__(kThreads)
@@ -261,6 +267,7 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
     d_depth_images_.resize(info.size(), "depth layer table");
     d_depth_images_.upload(info.data(), info.size(), s);
     depth_factor_ = depth.factor();
+    depth_planes_ = depth.planes();
   }
   s.synchronize();
 }
@@ -280,13 +287,14 @@ void DeviceLightField::update_depth_image(const DepthField& depth, std::uint32_t
                                           cudaStream_t stream) {
   if (!has_depth()) return;
   if (depth.camera_count() != lf_->camera_count() || depth.factor() != depth_factor_ ||
+      depth.planes() != depth_planes_ ||
       depth.texels().size() > d_depth_texels_.size())
     throw Error("device light field: depth layer " + std::to_string(k) +
                 " does not belong to this light field's depth layers");
   const DepthImageInfo& im = depth.image(k);
   if (im.width != 0u)
     d_depth_texels_.upload(depth.texels().data() + im.offset,
-                           std::size_t(im.width) * im.height, stream, im.offset);
+                           depth.image_codes(k), stream, im.offset);
   d_depth_images_.upload(&depth.image(k), 1, stream, k);
 }
 
@@ -308,6 +316,7 @@ RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const Pag
     in.fallback.depth.images = d_depth_images_.data();
     in.fallback.depth.factor = depth_factor_;
     in.fallback.depth.inv_factor = 1.f / float(depth_factor_);
+    in.fallback.depth.planes = depth_planes_;
   }
   in.tiles = d_tiles;
   in.params = params;

@@ -63,6 +63,7 @@ class DeviceLightField {
   DeviceBuffer<std::uint16_t> d_depth_texels_;  // the depth layers, when the fallback has them
   DeviceBuffer<DepthImageInfo> d_depth_images_;
   std::uint32_t depth_factor_ = 1;
+  std::uint32_t depth_planes_ = 1;
 };
 
 /// Device outputs of one frame, width x height.

@@ -174,6 +174,35 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
   int m = 0;
   while (1.0 - std::pow(1.0 - a, m + 1) < 0.5 * (1.0 - std::pow(1.0 - a, 65))) ++m;
   EXPECT_NEAR(half.view().depth(0, ix, iy) - entry, (m + 0.5) * glm::dot(d, n), 0.3);
+  // The quartile planes: the first samples whose cumulative weight reaches a quarter and
+  // three quarters of the total; plane 0 stays the estimate (within a code: one range
+  // quantizes all planes).
+  o.quartiles = true;
+  const DepthField quart = render_depth_field(vol, step_opacity(a), lf, o);
+  ASSERT_EQ(quart.planes(), DepthField::kPlanesWithQuartiles);
+  EXPECT_EQ(quart.view().planes, DepthField::kPlanesWithQuartiles);
+  EXPECT_NEAR(quart.view().depth(0, ix, iy, 0), half.view().depth(0, ix, iy),
+              quart.image(0).zscale + half.image(0).zscale);
+  const double total = 1.0 - std::pow(1.0 - a, 65);
+  for (int q = 1; q <= 2; ++q) {
+    const double share = q == 1 ? 0.25 : 0.75;
+    int mq = 0;
+    while (1.0 - std::pow(1.0 - a, mq + 1) < share * total) ++mq;
+    EXPECT_NEAR(quart.view().depth(0, ix, iy, std::uint32_t(q)) - entry,
+                (mq + 0.5) * glm::dot(d, n), 0.3)
+        << "quartile plane " << q;
+  }
+  EXPECT_LT(quart.view().depth(0, ix, iy, 1), quart.view().depth(0, ix, iy, 2));
+  EXPECT_EQ(quart.bytes() - quart.camera_count() * sizeof(DepthImageInfo),
+            3 * (half.bytes() - half.camera_count() * sizeof(DepthImageInfo)));
+  // An opaque surface: every plane on it (the quartiles coincide, no spread).
+  glm::dvec3 centre;
+  double radius = 0.0;
+  const Volume ball = ball_volume(centre, radius);
+  const LightField blf = build_light_field(ball.grid(), spec);
+  const DepthField opaque = render_depth_field(ball, step_opacity(1.f), blf, o);
+  for (std::uint32_t k = 0; k < blf.camera_count(); ++k)
+    EXPECT_NEAR(opaque.view().depth(k, ix, iy, 1), opaque.view().depth(k, ix, iy, 2), 1e-3);
 }
 
 /// The rendering views of the registration test: between cameras, focal plane through
@@ -293,6 +322,61 @@ TEST(DepthSampling, RegistersSurfacesOffTheFocalPlane) {
               depth_sum / views);
   // Measured: 0.0083 against 0.0164.
   EXPECT_LT(depth_sum, 0.6 * focal_sum);
+}
+
+// With one sample per pixel (aperture 0), the spread is the difference between the camera's
+// samples where the ray meets its quartile planes: 0 on an opaque scene (the quartiles are
+// the surface), > 0 where they lie apart over a textured image; the colour is plane 0's.
+TEST(DepthSampling, QuartilePlanesGiveTheSpreadOfOneSample) {
+  testing::RenderedLightField r{spherical_lf(40, 0.5, 16), {}, {}, {}};
+  const testing::SpheresScene scene = deep_balls(r.lf);
+  testing::render_all(r, scene);
+  DepthField one(r.lf, 4), three(r.lf, 4, DepthField::kPlanesWithQuartiles);
+  testing::render_depth_layers(r.lf, scene, one);
+  testing::render_depth_layers(r.lf, scene, three);  // opaque: all planes the surface
+  ViewParams v;
+  v.azimuth_deg = 41.0;
+  v.elevation_deg = 23.0;
+  v.aperture = 0.0;
+  const RenderParams p = make_render_params(v, r.lf, 64, 48);
+  TileCandidates tiles;
+  build_tile_candidates(r.lf, p, 16, tiles);
+  auto render = [&](DepthField field) {
+    r.fallback.set_depth(std::move(field));
+    LightFieldFrame f;
+    render_light_field_cpu(r.lf, p, tiles, r.store.table_view(), r.fallback.view(), f);
+    return f;
+  };
+  const LightFieldFrame a = render(one), b = render(three);
+  int close = 0;
+  for (std::size_t i = 0; i < a.colour.pixels.size(); ++i)
+    close += std::abs(int(a.colour.pixels[i]) - int(b.colour.pixels[i])) <= 1;
+  EXPECT_EQ(close, int(a.colour.pixels.size()));  // plane 0: the same depth within a code
+  for (std::uint8_t s : a.spread.pixels) EXPECT_EQ(s, 0);  // one plane, one sample: none
+  std::uint64_t opaque_uncertain = b.uncertain_pixels;
+  // Quartiles pulled apart by a sixth of the volume's radius in front and behind.
+  DepthField apart(r.lf, 4, DepthField::kPlanesWithQuartiles);
+  const float shift = float(r.lf.bounding_radius() / 6.0);
+  for (std::uint32_t k = 0; k < r.lf.camera_count(); ++k) {
+    std::vector<float> d = testing::depth_planes(
+        testing::depth_layer_values(r.lf, k, scene, 4, apart.width(k), apart.height(k)), 3);
+    const std::size_t n = std::size_t(apart.width(k)) * apart.height(k);
+    for (std::size_t i = 0; i < n; ++i) {
+      d[n + i] -= shift;
+      d[2 * n + i] += shift;
+    }
+    apart.set_image(k, d.data());
+  }
+  set_depth_ranges(apart, r.lf);
+  const LightFieldFrame c = render(std::move(apart));
+  std::uint64_t spread_pixels = 0;
+  for (std::size_t i = 0; i < c.spread.pixels.size(); ++i) spread_pixels += c.spread.pixels[i] > 0;
+  std::printf("pixels with spread: opaque quartiles %zu uncertain, pulled apart %zu of %zu "
+              "(%zu uncertain)\n",
+              std::size_t(opaque_uncertain), std::size_t(spread_pixels), c.spread.pixels.size(),
+              std::size_t(c.uncertain_pixels));
+  EXPECT_LT(double(opaque_uncertain), 0.02 * double(a.spread.pixels.size()));
+  EXPECT_GT(double(c.uncertain_pixels), 5.0 * double(opaque_uncertain) + 50.0);
 }
 
 TEST(DepthSampling, WithoutIterationsIsTheFocalPlaneBitForBit) {

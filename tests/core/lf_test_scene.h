@@ -156,10 +156,20 @@ inline std::vector<float> depth_layer_values(const LightField& lf, std::uint32_t
   return depth;
 }
 
+/// The same depth in each of `planes` planes (an opaque scene's quartiles are its surface).
+inline std::vector<float> depth_planes(std::vector<float> one, std::uint32_t planes) {
+  const std::size_t n = one.size();
+  one.resize(n * planes);
+  for (std::uint32_t p = 1; p < planes; ++p)
+    std::copy(one.begin(), one.begin() + std::ptrdiff_t(n), one.begin() + std::ptrdiff_t(p * n));
+  return one;
+}
+
 inline void render_depth_layer(const LightField& lf, std::uint32_t k, const Scene& scene,
                                DepthField& field) {
-  field.set_image(k, depth_layer_values(lf, k, scene, field.factor(), field.width(k),
-                                        field.height(k))
+  field.set_image(k, depth_planes(depth_layer_values(lf, k, scene, field.factor(), field.width(k),
+                                                     field.height(k)),
+                                  field.planes())
                          .data());
 }
 

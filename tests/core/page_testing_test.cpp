@@ -164,15 +164,17 @@ TEST(PageTesting, IsConservativeOnZoomedViews) {
 
 /// Depth layers of noise: every texel a random depth across the box's depth range in the
 /// camera (far more varied than any real layer, so samples land anywhere in the slab).
+// With the quartile planes: at aperture 0 ray sampling also reads where the ray meets them
+// (the spread), and page testing must cover those reads too.
 DepthField noise_depth(LightField& lf, std::uint32_t factor, std::uint32_t seed) {
-  DepthField field(lf, factor);
+  DepthField field(lf, factor, DepthField::kPlanesWithQuartiles);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> uni(0.f, 1.f);
   for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
     const LFCamera& c = lf.camera(k);
     const double mid = glm::dot(lf.bounds().center() - glm::dvec3(c.centre), glm::dvec3(c.normal));
     const double r = lf.bounding_radius();
-    std::vector<float> d(std::size_t(field.width(k)) * field.height(k));
+    std::vector<float> d(std::size_t(field.planes()) * field.width(k) * field.height(k));
     for (float& x : d) x = float(mid - r + 2.0 * r * uni(rng));
     field.set_image(k, d.data());
   }

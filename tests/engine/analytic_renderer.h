@@ -96,18 +96,20 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
   }
 
   std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(std::uint32_t factor,
-                                                                     DepthEstimate) override {
+                                                                     DepthEstimate,
+                                                                     std::uint32_t planes) override {
     if (!depth) return nullptr;
     struct Source final : engine::DepthLayerSource {
       const Scene* scene;
-      std::uint32_t factor;
+      std::uint32_t factor, planes;
       void render(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                   std::vector<float>& out) const override {
-        out = depth_layer_values(lf, k, *scene, factor, w, h);
+        out = depth_planes(depth_layer_values(lf, k, *scene, factor, w, h), planes);
       }
     };
     auto s = std::make_shared<Source>();
     s->scene = &scene_;
+    s->planes = planes;
     s->factor = factor;
     return s;
   }

@@ -124,16 +124,40 @@ TEST_F(LightFieldStoreTest, RoundTripsBothParameterizations) {
 
 /// Depth layers of random depths in front of each camera (all cameras, or all but one).
 DepthField random_depth(const LightField& lf, std::uint32_t factor, bool complete,
-                        std::uint32_t seed) {
+                        std::uint32_t seed, std::uint32_t planes = 1) {
   std::mt19937 rng(seed);
-  DepthField d(lf, factor);
+  DepthField d(lf, factor, planes);
   for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
     if (!complete && k == 3) continue;
-    std::vector<float> z(std::size_t(d.width(k)) * d.height(k));
+    std::vector<float> z(std::size_t(planes) * d.width(k) * d.height(k));
     for (float& v : z) v = 40.f + float(rng() % 1000) * 0.03f;
     d.set_image(k, z.data());
   }
   return d;
+}
+
+TEST_F(LightFieldStoreTest, RoundTripsTheQuartilePlanes) {
+  const LightField lf = make_lf(Parameterization::Spherical);
+  PageStore pages;
+  FallbackLightField fb;
+  fill(lf, pages, fb, 8);
+  fb.set_depth(random_depth(lf, 2, true, 5, DepthField::kPlanesWithQuartiles));
+  const std::string dir = path("with-quartiles");
+  write_light_field_store(dir, lf, pages, fb, {"t", "h"});
+  const StoredLightField back = read_light_field_store(dir);
+  const DepthField& b = back.fallback.depth();
+  EXPECT_EQ(b.planes(), DepthField::kPlanesWithQuartiles);
+  EXPECT_EQ(b.texels(), fb.depth().texels());
+  // One plane: the file as before (its header's spare word 0).
+  fb.set_depth(random_depth(lf, 2, true, 5));
+  write_light_field_store(path("one-plane"), lf, pages, fb, {"t", "h"});
+  EXPECT_EQ(read_light_field_store(path("one-plane")).fallback.depth().planes(), 1u);
+  std::ifstream f(path("one-plane") + "/depth.bin", std::ios::binary);
+  char header[32];
+  f.read(header, 32);
+  std::uint32_t spare = 1;
+  std::memcpy(&spare, header + 20, 4);
+  EXPECT_EQ(spare, 0u);
 }
 
 TEST_F(LightFieldStoreTest, RoundTripsDepthLayersAndRefusesCorruptOnes) {

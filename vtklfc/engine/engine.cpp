@@ -96,9 +96,12 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
       // Ranges first (the box's: what any layer can hold), so page testing covers the
       // layers as they arrive; the backend's device copy of the cameras includes them.
       set_box_depth_ranges(lf_);
+      const std::uint32_t planes =
+          settings_.depth_quartiles ? DepthField::kPlanesWithQuartiles : 1u;
       if (fallback_.depth().empty() || fallback_.depth().factor() != settings_.depth_factor ||
+          fallback_.depth().planes() != planes ||
           fallback_.depth().camera_count() != lf_.camera_count())
-        fallback_.set_depth(DepthField(lf_, settings_.depth_factor));
+        fallback_.set_depth(DepthField(lf_, settings_.depth_factor, planes));
       depth_note_.clear();
     }
   } else {
@@ -122,7 +125,8 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
   lods_ = make_source_lods(double(lf_.fallback_factor()), settings_.preview_lod);
   if (settings_.depth_in_background && !fallback_.depth().empty() &&
       !fallback_.depth().complete()) {
-    auto source = renderer_.depth_layer_source(settings_.depth_factor, settings_.depth_estimate);
+    auto source = renderer_.depth_layer_source(settings_.depth_factor, settings_.depth_estimate,
+                                               fallback_.depth().planes());
     if (source)  // the worker reads lf_, which no longer changes
       depth_worker_ = std::make_unique<DepthWorker>(std::move(source), lf_, fallback_.depth());
   }

@@ -68,6 +68,9 @@ struct EngineSettings {
   /// candidate's sample on its depth layer instead of the focal plane. 0: none.
   std::uint32_t depth_factor = 4;
   DepthEstimate depth_estimate = DepthEstimate::HalfOpacity;
+  /// The layers' quartile planes too (DepthField::kPlanesWithQuartiles): the sample spread
+  /// of pixels that read one camera (aperture 0), where the compositor trusts the preview.
+  bool depth_quartiles = true;
   /// Render the depth layers on a background thread (a viewer: a layer of a big stack
   /// takes longer than an idle slice) and take them in at idle calls, instead of at idle
   /// time on the clock (a session: reproducible). Needs the renderer's depth_layer_source.

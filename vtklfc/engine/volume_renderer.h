@@ -82,9 +82,11 @@ class VolumeRenderer {
   }
   /// The same layers from a source that may run on another thread (it must stay valid
   /// while it is held, even after the scene changes); null: only render_depth_image.
+  /// `planes`: DepthField::planes of the images it renders.
   virtual std::shared_ptr<const DepthLayerSource> depth_layer_source(std::uint32_t factor,
-                                                                     DepthEstimate estimate) {
-    (void)factor, (void)estimate;
+                                                                     DepthEstimate estimate,
+                                                                     std::uint32_t planes) {
+    (void)factor, (void)estimate, (void)planes;
     return nullptr;
   }
 };

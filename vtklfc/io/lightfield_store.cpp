@@ -205,12 +205,14 @@ std::uint64_t write_pages(const std::string& path, const PageStore& pages, std::
 template <class Entry>
 std::uint64_t write_image_file(const std::string& path, const char* magic, std::uint32_t factor,
                                const std::vector<Entry>& entries, const void* images,
-                               std::size_t bytes, std::uint64_t& file_bytes) {
+                               std::size_t bytes, std::uint64_t& file_bytes,
+                               std::uint32_t reserved = 0) {
   ImageFileHeader h{};
   std::memcpy(h.magic, magic, 8);
   h.version = kLightFieldStoreVersion;
   h.camera_count = std::uint32_t(entries.size());
   h.factor = factor;
+  h.reserved = reserved;
   h.data_offset = sizeof(ImageFileHeader) + std::uint64_t(entries.size()) * sizeof(Entry);
   std::vector<std::uint8_t> meta(h.data_offset);
   std::memcpy(meta.data(), &h, sizeof h);
@@ -248,10 +250,11 @@ std::uint64_t write_depth(const std::string& path, const DepthField& d, std::uin
     entries[k].zscale = im.zscale;
     entries[k].checksum = checksum64(
         reinterpret_cast<const std::uint8_t*>(d.texels().data() + im.offset),
-        std::size_t(im.width) * im.height * 2u);
+        d.image_codes(k) * 2u);
   }
+  // The header's spare word holds the planes beyond one (0: one plane, as files before).
   return write_image_file(path, kDepthMagic, d.factor(), entries, d.texels().data(),
-                          d.texels().size() * 2u, bytes);
+                          d.texels().size() * 2u, bytes, d.planes() == 1 ? 0u : d.planes());
 }
 
 // ---------------------------------------------------------------- reading
@@ -455,7 +458,11 @@ void read_depth(const std::string& path, const json& m, const std::string& mpath
     fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
                    std::to_string(h.factor) + ", the light field has " +
                    std::to_string(lf.camera_count()) + " cameras");
-  d = DepthField(lf, h.factor);
+  const std::uint32_t planes = h.reserved == 0 ? 1u : h.reserved;
+  if (planes != 1 && planes != DepthField::kPlanesWithQuartiles)
+    fail(path, "holds " + std::to_string(planes) + " depth planes per camera (1 or " +
+                   std::to_string(DepthField::kPlanesWithQuartiles) + " expected): corrupt");
+  d = DepthField(lf, h.factor, planes);
   const std::uint64_t meta_bytes = sizeof h + std::uint64_t(h.camera_count) * sizeof(DepthEntry);
   if (h.data_offset != meta_bytes || r.size() != meta_bytes + d.texels().size() * 2u)
     fail(path, "header does not match the file size (truncated or corrupt)");
@@ -470,7 +477,7 @@ void read_depth(const std::string& path, const json& m, const std::string& mpath
                      std::to_string(entries[k].width) + " x " + std::to_string(entries[k].height) +
                      ", its camera makes " + std::to_string(d.width(k)) + " x " +
                      std::to_string(d.height(k)));
-    codes.resize(std::size_t(d.width(k)) * d.height(k));
+    codes.resize(d.image_codes(k));
     r.read(codes.data(), codes.size() * 2u, "depth texels");
     if (checksum64(reinterpret_cast<const std::uint8_t*>(codes.data()), codes.size() * 2u) !=
         entries[k].checksum)
@@ -573,6 +580,7 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
                     {"bytes", depth_bytes},
                     {"factor", fallback.depth().factor()},
                     {"index_checksum", hex64(depth_sum)}};
+    if (depth && fallback.depth().planes() > 1) m["depth"]["planes"] = fallback.depth().planes();
     const std::string text = m.dump(1) + "\n";
     Writer w(tmp + "/" + kManifest);
     w.write(text.data(), text.size());

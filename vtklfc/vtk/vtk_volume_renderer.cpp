@@ -78,12 +78,13 @@ engine::RenderWork VtkVolumeRenderer::render_depth_image(std::uint32_t camera, D
   LFC_CHECK_MSG(scene_->depth_supported(&why), why);
   const OpacityTable opacity = scene_->opacity_table();
   if (!depth_ || depth_->options().factor != depth.factor() ||
-      depth_->options().estimate != estimate || opacity.alpha != depth_opacity_.alpha ||
+      depth_->options().estimate != estimate || depth_->options().planes() != depth.planes() || opacity.alpha != depth_opacity_.alpha ||
       opacity.lo != depth_opacity_.lo || opacity.hi != depth_opacity_.hi ||
       opacity.unit_distance != depth_opacity_.unit_distance) {
     DepthRenderOptions o;
     o.factor = depth.factor();
     o.estimate = estimate;
+    o.quartiles = depth.planes() == DepthField::kPlanesWithQuartiles;
     depth_ = std::make_unique<DepthRenderer>(scene_->volume(), opacity, o);
     depth_opacity_ = opacity;
   }
@@ -112,11 +113,12 @@ class HostDepthSource final : public engine::DepthLayerSource {
 }  // namespace
 
 std::shared_ptr<const engine::DepthLayerSource> VtkVolumeRenderer::depth_layer_source(
-    std::uint32_t factor, DepthEstimate estimate) {
+    std::uint32_t factor, DepthEstimate estimate, std::uint32_t planes) {
   if (!scene_->depth_supported(nullptr)) return nullptr;
   DepthRenderOptions o;
   o.factor = factor;
   o.estimate = estimate;
+  o.quartiles = planes == DepthField::kPlanesWithQuartiles;
   o.threads = std::max(1, int(std::thread::hardware_concurrency()) / 2);
   return std::make_shared<HostDepthSource>(scene_->volume_ptr(), scene_->opacity_table(), o);
 }

@@ -35,7 +35,7 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
   /// A host depth renderer of the current opacity (it keeps the volume alive), for a
   /// background thread: half the cores per layer.
   std::shared_ptr<const engine::DepthLayerSource> depth_layer_source(
-      std::uint32_t factor, DepthEstimate estimate) override;
+      std::uint32_t factor, DepthEstimate estimate, std::uint32_t planes) override;
 
   PageRenderer& page_renderer() { return pages_; }
   VolumeScene& scene() { return *scene_; }

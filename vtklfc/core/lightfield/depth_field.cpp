@@ -22,8 +22,12 @@ DepthEstimate parse_depth_estimate(const std::string& name) {
   throw Error("depth estimate '" + name + "': expected half-opacity or mean");
 }
 
-DepthField::DepthField(const LightField& lf, std::uint32_t factor) : factor_(factor) {
+DepthField::DepthField(const LightField& lf, std::uint32_t factor, std::uint32_t planes)
+    : factor_(factor), planes_(planes) {
   LFC_CHECK_MSG(factor >= 1, "depth factor " << factor);
+  LFC_CHECK_MSG(planes == 1 || planes == kPlanesWithQuartiles,
+                "depth planes " << planes << " (1, or " << kPlanesWithQuartiles
+                                << " with the quartiles)");
   const std::uint32_t n = lf.camera_count();
   images_.resize(n);
   sizes_.resize(2 * std::size_t(n));
@@ -35,7 +39,7 @@ DepthField::DepthField(const LightField& lf, std::uint32_t factor) : factor_(fac
     sizes_[2 * k] = (c.width + factor - 1) / factor;
     sizes_[2 * k + 1] = (c.height + factor - 1) / factor;
     images_[k].offset = offset;
-    offset += std::uint64_t(sizes_[2 * k]) * sizes_[2 * k + 1];
+    offset += std::uint64_t(planes) * sizes_[2 * k] * sizes_[2 * k + 1];
   }
   texels_.assign(offset, 0);
 }
@@ -43,7 +47,7 @@ DepthField::DepthField(const LightField& lf, std::uint32_t factor) : factor_(fac
 void DepthField::set_image(std::uint32_t k, const float* depth) {
   LFC_CHECK_MSG(k < camera_count(), "depth image of camera " << k << " of " << camera_count());
   const std::uint32_t w = width(k), h = height(k);
-  const std::size_t n = std::size_t(w) * h;
+  const std::size_t n = image_texels(k);
   float lo = INFINITY, hi = -INFINITY;
   for (std::size_t i = 0; i < n; ++i) {
     LFC_CHECK_MSG(std::isfinite(depth[i]), "depth image of camera " << k << ": texel " << i
@@ -77,7 +81,7 @@ void DepthField::set_codes(std::uint32_t k, float z0, float zscale, const std::u
   im.height = height(k);
   im.z0 = z0;
   im.zscale = zscale;
-  std::copy_n(codes, std::size_t(im.width) * im.height, texels_.data() + im.offset);
+  std::copy_n(codes, image_texels(k), texels_.data() + im.offset);
   update_range(k);
 }
 
@@ -86,7 +90,7 @@ void DepthField::update_range(std::uint32_t k) {
   // as lookups do.
   const DepthImageInfo& im = images_[k];
   const std::uint16_t* t = texels_.data() + im.offset;
-  const std::size_t n = std::size_t(im.width) * im.height;
+  const std::size_t n = image_texels(k);
   std::uint16_t cmin = 65535, cmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
     cmin = std::min(cmin, t[i]);
@@ -103,6 +107,7 @@ DepthView DepthField::view() const {
   v.images = images_.data();
   v.factor = factor_;
   v.inv_factor = 1.f / float(factor_);
+  v.planes = planes_;
   return v;
 }
 

@@ -34,14 +34,17 @@ struct DepthView {
   const DepthImageInfo* images = nullptr;
   std::uint32_t factor = 1;  ///< full-resolution texels per depth texel, per axis
   float inv_factor = 1.f;
+  /// Planes per image (DepthField::planes): 1, or 3 with the quartile planes.
+  std::uint32_t planes = 1;
 
   LFC_HOST_DEVICE bool available(std::uint32_t k) const {
     return texels != nullptr && images[k].width != 0u;
   }
 
-  /// Camera k's depth at continuous full-resolution image coordinates (ix, iy): bilinear
-  /// over the depth texels, whose centres sit at (i + 0.5) factor; clamped at the edges.
-  LFC_HOST_DEVICE float depth(std::uint32_t k, float ix, float iy) const {
+  /// Camera k's depth (of plane `plane`) at continuous full-resolution image coordinates
+  /// (ix, iy): bilinear over the depth texels, whose centres sit at (i + 0.5) factor;
+  /// clamped at the edges.
+  LFC_HOST_DEVICE float depth(std::uint32_t k, float ix, float iy, std::uint32_t plane = 0) const {
     const DepthImageInfo& im = images[k];
     const float gx = ix * inv_factor - 0.5f, gy = iy * inv_factor - 0.5f;
     const float flx = floorf(gx), fly = floorf(gy);
@@ -54,7 +57,8 @@ struct DepthView {
     const int x = int(cx), y = int(cy);
     const int x0 = x < 0 ? 0 : x, x1 = x + 1 > wm ? wm : x + 1;
     const int y0 = y < 0 ? 0 : y, y1 = y + 1 > hm ? hm : y + 1;
-    const std::uint16_t* t = texels + im.offset;
+    const std::uint16_t* t =
+        texels + im.offset + std::uint64_t(plane) * (std::uint64_t(im.width) * im.height);
     const float a = float(t[std::uint32_t(y0) * im.width + std::uint32_t(x0)]);
     const float b = float(t[std::uint32_t(y0) * im.width + std::uint32_t(x1)]);
     const float c = float(t[std::uint32_t(y1) * im.width + std::uint32_t(x0)]);
@@ -81,11 +85,16 @@ class LightField;
 class DepthField {
  public:
   DepthField() = default;
-  /// Throws lfc::Error for factor 0.
-  DepthField(const LightField& lf, std::uint32_t factor);
+  /// planes: 1 (the estimate), or kPlanesWithQuartiles: plane 0 the estimate, planes 1 and
+  /// 2 the depths where a quarter and three quarters of the ray's opacity have accumulated
+  /// (ray sampling's spread with one sample per pixel: how much a sample depends on where in
+  /// a translucent extent it lands). Throws lfc::Error for factor 0 or other plane counts.
+  DepthField(const LightField& lf, std::uint32_t factor, std::uint32_t planes = 1);
+  static constexpr std::uint32_t kPlanesWithQuartiles = 3;
 
   std::uint32_t camera_count() const { return std::uint32_t(images_.size()); }
   std::uint32_t factor() const { return factor_; }
+  std::uint32_t planes() const { return planes_; }
   bool empty() const { return images_.empty(); }
   std::uint32_t width(std::uint32_t k) const { return sizes_[2 * k]; }
   std::uint32_t height(std::uint32_t k) const { return sizes_[2 * k + 1]; }
@@ -94,19 +103,21 @@ class DepthField {
     return texels_.size() * 2u + images_.size() * sizeof(DepthImageInfo);
   }
 
-  /// Stores camera k's depth image (width(k) x height(k) floats, row-major, finite),
-  /// quantized over its own range. Replaces an earlier image of k.
+  /// Stores camera k's depth image (planes() planes of width(k) x height(k) floats,
+  /// row-major, finite), quantized over its own range. Replaces an earlier image of k.
   void set_image(std::uint32_t k, const float* depth);
   bool has_image(std::uint32_t k) const { return images_[k].width != 0u; }
   bool complete() const { return filled_ == images_.size(); }
   const DepthImageInfo& image(std::uint32_t k) const { return images_[k]; }
+  /// Codes of camera k's image (all its planes).
+  std::size_t image_codes(std::uint32_t k) const { return image_texels(k); }
   /// Smallest and largest depth camera k's image can return (its quantized extremes).
   void range(std::uint32_t k, float& near, float& far) const {
     near = near_[k];
     far = far_[k];
   }
   const std::vector<std::uint16_t>& texels() const { return texels_; }
-  /// Stores camera k's image as quantized codes (width(k) x height(k)) with their
+  /// Stores camera k's image as quantized codes (planes() x width(k) x height(k)) with their
   /// dequantization, as image(k) and texels() give them (a store read back).
   void set_codes(std::uint32_t k, float z0, float zscale, const std::uint16_t* codes);
 
@@ -114,7 +125,11 @@ class DepthField {
 
  private:
   void update_range(std::uint32_t k);
+  std::size_t image_texels(std::uint32_t k) const {
+    return std::size_t(planes_) * width(k) * height(k);
+  }
   std::uint32_t factor_ = 1;
+  std::uint32_t planes_ = 1;
   std::vector<DepthImageInfo> images_;
   std::vector<std::uint32_t> sizes_;
   std::vector<std::uint16_t> texels_;

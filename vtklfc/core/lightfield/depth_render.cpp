@@ -161,8 +161,10 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
   const glm::dvec3 u(cam.centre), n(cam.normal);
   const double f = double(o.factor);
   const glm::dvec3 brick_size = glm::dvec3(double(kBrick)) / s.inv_spacing;
-  std::vector<double> weights;  // HalfOpacity: the samples' weights and ray parameters
+  std::vector<double> weights;  // HalfOpacity, quartiles: the samples' weights and ray parameters
   std::vector<double> params;
+  const bool keep = o.estimate == DepthEstimate::HalfOpacity || o.quartiles;
+  const std::size_t plane = std::size_t(w) * h;
   for (std::uint32_t j = j0; j < h; j += stride)
     for (std::uint32_t i = 0; i < w; ++i) {
       const glm::dvec3 q(cam.unproject(float((i + 0.5) * f), float((j + 0.5) * f)));
@@ -195,7 +197,7 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
           const double wgt = transmittance * a;
           wsum += wgt;
           wt += wgt * t;
-          if (o.estimate == DepthEstimate::HalfOpacity) {
+          if (keep) {
             weights.push_back(wgt);
             params.push_back(t);
           }
@@ -216,6 +218,24 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
         }
       }
       depth[std::size_t(j) * w + i] = float(t_depth * glm::dot(d, n));
+      if (o.quartiles) {
+        // Where a quarter and three quarters of the weight have accumulated.
+        double acc = 0.0, t25 = params.back(), t75 = params.back();
+        bool have25 = false;
+        for (std::size_t m = 0; m < weights.size(); ++m) {
+          acc += weights[m];
+          if (!have25 && acc >= 0.25 * wsum) {
+            t25 = params[m];
+            have25 = true;
+          }
+          if (acc >= 0.75 * wsum) {
+            t75 = params[m];
+            break;
+          }
+        }
+        depth[plane + std::size_t(j) * w + i] = float(t25 * glm::dot(d, n));
+        depth[2 * plane + std::size_t(j) * w + i] = float(t75 * glm::dot(d, n));
+      }
     }
 }
 
@@ -225,7 +245,7 @@ void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
                    const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                    const DepthRenderOptions& o, double step, int threads,
                    std::vector<float>& depth) {
-  depth.assign(std::size_t(w) * h, std::nanf(""));
+  depth.assign(std::size_t(o.planes()) * w * h, std::nanf(""));
   const std::uint32_t t = std::uint32_t(std::max(1, std::min(threads, int(h))));
   if (t == 1) {
     render_rows(s, bricks, box, lf, k, w, h, 0, 1, o, step, depth);
@@ -236,8 +256,19 @@ void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
     for (std::thread& th : pool) th.join();
   }
   const LFCamera& cam = lf.camera(k);
-  fill_holes(depth, w, h,
-             float(glm::dot(box.center() - glm::dvec3(cam.centre), glm::dvec3(cam.normal))));
+  const float empty_depth =
+      float(glm::dot(box.center() - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
+  if (o.planes() == 1) {
+    fill_holes(depth, w, h, empty_depth);
+    return;
+  }
+  std::vector<float> one;
+  for (std::uint32_t l = 0; l < o.planes(); ++l) {
+    const auto first = depth.begin() + std::ptrdiff_t(l) * w * h;
+    one.assign(first, first + std::ptrdiff_t(w) * h);
+    fill_holes(one, w, h, empty_depth);
+    std::copy(one.begin(), one.end(), first);
+  }
 }
 
 template <class T>
@@ -354,7 +385,7 @@ Box opaque_bounds(const Volume& volume, const OpacityTable& opacity) {
 
 void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& field) const {
   LFC_CHECK_MSG(k < lf.camera_count() && field.camera_count() == lf.camera_count() &&
-                    field.factor() == options_.factor,
+                    field.factor() == options_.factor && field.planes() == options_.planes(),
                 "depth image of camera " << k << ": field and light field do not match");
   std::vector<float> depth;
   render_image(lf, k, field.width(k), field.height(k), depth);
@@ -399,7 +430,7 @@ DepthField render_depth_field(const Volume& volume, const OpacityTable& opacity,
 
 DepthField render_depth_field(const DepthRenderer& renderer, const LightField& lf, int threads,
                               const std::function<bool(std::uint32_t, std::uint32_t)>& progress) {
-  DepthField field(lf, renderer.options().factor);
+  DepthField field(lf, renderer.options().factor, renderer.options().planes());
   if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
   WorkerPool pool(threads);
   const std::uint32_t n = lf.camera_count();

@@ -30,6 +30,10 @@ struct OpacityTable {
 struct DepthRenderOptions {
   std::uint32_t factor = 4;  ///< full-resolution texels per depth texel, per axis
   DepthEstimate estimate = DepthEstimate::HalfOpacity;
+  /// Also the quartile planes (DepthField::kPlanesWithQuartiles): the depths where a
+  /// quarter and three quarters of each ray's opacity have accumulated.
+  bool quartiles = false;
+  std::uint32_t planes() const { return quartiles ? DepthField::kPlanesWithQuartiles : 1u; }
   double step = 0.0;  ///< world units between samples; 0: the smallest voxel spacing
   /// Threads of one image (DepthRenderer::render) or of the cameras (render_depth_field);
   /// 0: std::thread::hardware_concurrency().
@@ -48,8 +52,8 @@ class DepthRenderer {
   const DepthRenderOptions& options() const { return options_; }
   /// Renders camera k's depth image into `field` (made for `lf` at options().factor).
   void render(const LightField& lf, std::uint32_t k, DepthField& field) const;
-  /// Camera k's layer as w x h floats (field.width(k) x field.height(k) of a DepthField
-  /// at options().factor), for callers that set it into the field themselves; on
+  /// Camera k's layer as planes() x w x h floats (field.width(k) x field.height(k) of a
+  /// DepthField at options().factor), for callers that set it into the field themselves; on
   /// `threads` threads (0: options().threads).
   void render_image(const LightField& lf, std::uint32_t k, std::uint32_t w, std::uint32_t h,
                     std::vector<float>& depth, int threads = 0) const;

@@ -270,6 +270,15 @@ struct TexelReader {
     return load_rgba8(in->table.slot_texels + (std::uint64_t(entry) * page_texels + offset) * 4u);
   }
 
+  /// A sample for the spread alone (PixelRays::finish): read as any other, its missing
+  /// state not counted.
+  LFC_HOST_DEVICE glm::vec4 probe(std::uint32_t k, const SampleCamera& c, float ix,
+                                  float iy) const {
+    glm::vec4 colour;
+    read(k, c, ix, iy, colour);
+    return colour;
+  }
+
   LFC_HOST_DEVICE glm::vec4 fallback(std::uint32_t k, float ix, float iy) const {
     const FallbackView& fb = in->fallback;
     if (!fb.available()) return glm::vec4(0.f);
@@ -294,6 +303,13 @@ struct PageReadRecorder {
     for (int i = 0; i < 4; ++i) pages_read[pt.page[i]] = 1;
     colour = glm::vec4(0.f);
     return false;
+  }
+  /// The spread's samples query pages too.
+  LFC_HOST_DEVICE glm::vec4 probe(std::uint32_t k, const SampleCamera& c, float ix,
+                                  float iy) const {
+    glm::vec4 colour;
+    read(k, c, ix, iy, colour);
+    return colour;
   }
 };
 
@@ -369,7 +385,7 @@ struct PixelRays {
   /// depth range, which page testing covers), put the point at depth D. Leaves the focal
   /// point when the ray does not move away from camera k's plane.
   LFC_HOST_DEVICE void depth_point(const SampleCamera& c, std::uint32_t k, float& X, float& Y,
-                                   float& Z) const {
+                                   float& Z, std::uint32_t plane = 0) const {
     const float dX = X - c.xe, dY = Y - c.ye, dZ = Z - c.ze;
     if (!(dZ > 0.f)) return;
     const float inv_dz = 1.f / dZ;
@@ -380,7 +396,7 @@ struct PixelRays {
       const float rz = 1.f / Zs;
       const float ix = fma_f(fma_f(sigma, dX, c.xe), rz, c.px);
       const float iy = fma_f(fma_f(sigma, dY, c.ye), rz, c.py);
-      float D = depth->depth(k, ix, iy);
+      float D = depth->depth(k, ix, iy, plane);
       D = D < c.depth_near ? c.depth_near : (D > c.depth_far ? c.depth_far : D);
       sigma = (D - c.ze) * inv_dz;
     }
@@ -410,12 +426,12 @@ struct PixelRays {
   /// Where this pixel's ray samples camera k (the focal point, or on its depth layer), in
   /// its image; false behind the camera or outside its window (known transparent).
   LFC_HOST_DEVICE bool sample_point(const SampleCamera& c, std::uint32_t k, float& ix,
-                                    float& iy) const {
+                                    float& iy, std::uint32_t plane = 0) const {
     float Z = fma_f(c.hz0, xc, fma_f(c.hz1, yc, c.hz2));
     float X = fma_f(c.hx0, xc, fma_f(c.hx1, yc, c.hx2));
     float Y = fma_f(c.hy0, xc, fma_f(c.hy1, yc, c.hy2));
     if (depth_iterations > 0 && c.depth_far > 0.f && depth->available(k))
-      depth_point(c, k, X, Y, Z);
+      depth_point(c, k, X, Y, Z, plane);
     if (!(Z > c.min_depth)) return false;
     const float rz = 1.f / Z;
     ix = fma_f(X, rz, c.px);
@@ -433,16 +449,33 @@ struct PixelRays {
   LFC_HOST_DEVICE PixelSample finish(const RaySamplingInputs& in, const Reader& reader,
                                      const Records& record) {
     PixelSample out;
+    float quartile_spread = -1.f;
     if (!(wsum > 0.f)) {
       if (!found) return out;  // cannot happen for a tile whose region has rays
-      contribute(record(best), best, 1.f, reader);
+      const SampleCamera cb = record(best);
+      contribute(cb, best, 1.f, reader);
+      // One sample has no spread of its own: the camera's samples where the ray meets its
+      // quartile planes (a quarter and three quarters of the opacity) tell how much it
+      // depends on where in a translucent extent it lands. Their difference stands for
+      // the spread (two samples 2 s apart have deviation s, but the quartiles bound only
+      // the middle half of the extent; measured in docs/engine.md).
+      float x1, y1, x2, y2;
+      if (wreq > 0.f && depth->planes >= DepthField::kPlanesWithQuartiles &&
+          depth_iterations > 0 && cb.depth_far > 0.f && depth->available(best) &&
+          sample_point(cb, best, x1, y1, 1u) && sample_point(cb, best, x2, y2, 2u)) {
+        const float d = luminance(reader.probe(best, cb, x1, y1)) -
+                        luminance(reader.probe(best, cb, x2, y2));
+        quartile_spread = d < 0.f ? -d : d;
+      }
     }
     // 5. Normalized premultiplied colour, missing contribution, level of detail.
     out.rgba = acc * (1.f / (255.f * wsum));
     out.weight = wsum;
     out.required = wreq;
     out.missing = wmiss;
-    if (wreq > 0.f) {  // one sample (the smallest aperture): no spread
+    if (quartile_spread >= 0.f) {
+      out.spread = quartile_spread;
+    } else if (wreq > 0.f) {
       const float m = accl / wreq;
       const float v = fma_f(-m, m, accl2 / wreq);
       out.spread = v > 0.f ? sqrtf(v) : 0.f;
