@@ -174,8 +174,9 @@ void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
   if (!a.stack.quiet) std::fprintf(stderr, "\n");
   if (g_interrupted || !field.complete()) throw lfc::Cancelled();
   lfc::set_depth_ranges(field, built.lf);
-  std::printf("depth layers: 1/%u resolution, %s, %.2f MB in %.2f s\n", a.depth_factor,
-              a.depth_estimate.c_str(), double(field.bytes()) / 1e6, since(t0));
+  std::printf("depth layers: 1/%u resolution, %s%s, %.2f MB in %.2f s\n", a.depth_factor,
+              a.depth_estimate.c_str(), field.planes() > 1 ? " and quartile planes" : "",
+              double(field.bytes()) / 1e6, since(t0));
   built.fallback.set_depth(std::move(field));
 }
 
