@@ -150,6 +150,17 @@ void write_store_and_report(const BuildArgs& a, const lfc::scene::VolumeScene& s
   std::printf("wrote %s in %.2f s\n", a.out.c_str(), write_s);
 }
 
+// The build's depth layers: --depth-factor (at least 1), --depth-estimate, the quartile
+// planes unless --no-depth-quartiles; the cameras over every core.
+lfc::DepthRenderOptions depth_options(const BuildArgs& a) {
+  DepthArgs d;
+  d.factor = std::max(1u, a.depth_factor);
+  d.estimate = a.depth_estimate;
+  lfc::DepthRenderOptions o = d.options();
+  o.quartiles = !a.no_quartiles;
+  return o;
+}
+
 // The depth layers of a built light field (--depth-factor), stored with it; a scene that
 // cannot have them (several channels, MIP) is built without, and says so.
 void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
@@ -160,14 +171,9 @@ void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
     std::printf("depth layers: none (%s)\n", why.c_str());
     return;
   }
-  DepthArgs d;
-  d.factor = a.depth_factor;
-  d.estimate = a.depth_estimate;
   const auto t0 = Clock::now();
-  lfc::DepthRenderOptions o = d.options();  // the cameras over every core
-  o.quartiles = !a.no_quartiles;
   lfc::DepthField field = lfc::render_depth_field(
-      scene.volume(), scene.opacity_table(), built.lf, o, [&](std::uint32_t done, std::uint32_t n) {
+      scene.volume(), scene.opacity_table(), built.lf, depth_options(a), [&](std::uint32_t done, std::uint32_t n) {
         if (!a.stack.quiet) std::fprintf(stderr, "\rdepth layers: %u/%u", done, n);
         return !g_interrupted;
       });
@@ -195,11 +201,7 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   std::string why;
   o.depth = a.depth_factor > 0 && scene->depth_supported(&why);
   if (a.depth_factor > 0 && !o.depth) std::printf("depth layers: none (%s)\n", why.c_str());
-  DepthArgs d;
-  d.factor = std::max(1u, a.depth_factor);
-  d.estimate = a.depth_estimate;
-  o.depth_options = d.options();
-  o.depth_options.quartiles = !a.no_quartiles;
+  o.depth_options = depth_options(a);
   std::printf("fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
               "%.5g (%s, %s mapper, %d x %d), at most %u cameras\n",
               a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane",
@@ -233,7 +235,7 @@ void run_build_here(const BuildArgs& a) {
   choose_display(a, 0);
 
   auto scene = load_scene(a.stack);
-  fit_content(spec, *scene, a.whole_box, a.stack.quiet);
+  spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
   if (a.target_ssim > 0.0) return run_fitted_build(a, scene, spec);
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!a.stack.quiet)
@@ -269,7 +271,7 @@ void build_on_ranks(const BuildArgs& a, lfc::dist::MpiSession& mpi) {
   auto scene = load_scene(stack, [&mpi](const std::string& path, const lfc::io::ReadOptions& o) {
     return lfc::dist::read_stack_on_node(mpi, path, o);
   });
-  fit_content(spec, *scene, a.whole_box, stack.quiet);  // every rank: the same voxels
+  spec.content = content_window(*scene, a.whole_box, stack.quiet);  // every rank: the same voxels
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!stack.quiet)
     std::printf("building %u cameras, %u pages of %u x %u with the %s mapper on %d ranks (%d %s)\n",
@@ -393,9 +395,7 @@ void add_build(CLI::App& lf_cmd) {
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
-  cmd->add_flag("--no-depth-quartiles", a->no_quartiles,
-                "depth layers without their quartile planes (the sample spread at aperture 0: "
-                "where the compositor blends in the preview)");
+  add_no_depth_quartiles_flag(cmd, a->no_quartiles);
   cmd->add_option("--target-ssim", a->target_ssim,
                   "fit the camera count to the scene: double from --cameras until views between "
                   "cameras reach this mean SSIM against full resolution (0: --cameras as given)")
@@ -614,11 +614,7 @@ void run_curve(CurveArgs& a) {
   auto scene = load_scene(a.stack);
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
-  {
-    lfc::LightFieldSpec fitted;
-    fit_content(fitted, *scene, a.whole_box, a.stack.quiet);
-    o.content = fitted.content;
-  }
+  o.content = content_window(*scene, a.whole_box, a.stack.quiet);
   // Every camera count and aperture checked before the first (long) build; the view's eye
   // is moved between cameras on U, which changes nothing the check looks at.
   for (std::uint32_t n : a.cameras) {
@@ -852,7 +848,7 @@ void run_fit(FitArgs& a) {
   auto scene = load_scene(a.stack);
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
-  fit_content(o.spec, *scene, a.whole_box, a.stack.quiet);
+  o.spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
   std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s, "
               "%u to %u cameras\n",
               a.object ? "object" : "frame", a.target, a.views, a.aperture,

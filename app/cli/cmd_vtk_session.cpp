@@ -335,7 +335,7 @@ void run_session_command(SessionArgs& a) {
     spec.camera_count = a.cameras;
     spec.viewport_width = w;
     spec.viewport_height = h;
-    fit_content(spec, *scene, a.whole_box, a.stack.quiet);
+    spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
     lf = lfc::build_light_field(scene->volume().grid(), spec);
   }
   // Every view of the trace is checked before anything renders: an error refuses the run
@@ -456,8 +456,7 @@ void add_session_command(CLI::App& app) {
                           0u);
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
-  cmd->add_flag("--no-depth-quartiles", a->no_quartiles,
-                "depth layers without their quartile planes (no sample spread at aperture 0)");
+  add_no_depth_quartiles_flag(cmd, a->no_quartiles);
   cmd->add_option("--spread-blend", a->spread_blend,
                   "LO,HI: light-field pixels whose samples' luminance spreads by more than LO "
                   "(fraction of full scale) are blended with the preview, fully from HI; "

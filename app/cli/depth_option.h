@@ -29,6 +29,13 @@ inline void add_depth_estimate_option(CLI::App* cmd, std::string& estimate) {
       ->capture_default_str();
 }
 
+/// `--no-depth-quartiles`: depth layers without their quartile planes (lfc::DepthField).
+inline void add_no_depth_quartiles_flag(CLI::App* cmd, bool& no_quartiles) {
+  cmd->add_flag("--no-depth-quartiles", no_quartiles,
+                "depth layers without their quartile planes (the sample spread at aperture 0, "
+                "where the compositor blends in the preview)");
+}
+
 struct DepthArgs {
   bool on = false;
   std::uint32_t factor = 4;

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -171,15 +172,14 @@ inline void add_whole_box_flag(CLI::App* cmd, bool& whole_box) {
                 "transfer function can show, found from the voxels)");
 }
 
-/// Fits the spec's camera images to what the scene can show (unless whole_box), and says
-/// how much of the box that is.
-inline void fit_content(lfc::LightFieldSpec& spec, const lfc::scene::VolumeScene& scene,
-                        bool whole_box, bool quiet) {
-  if (whole_box) return;
+/// What the scene can show, for LightFieldSpec::content (none with whole_box), saying how
+/// much of the box that is.
+inline std::optional<lfc::Box> content_window(const lfc::scene::VolumeScene& scene,
+                                              bool whole_box, bool quiet) {
+  if (whole_box) return std::nullopt;
   const auto t0 = Clock::now();
   const lfc::Box box = scene.bounds(), c = scene.content_bounds();
-  spec.content = c;
-  if (quiet) return;
+  if (quiet) return c;
   auto volume = [](const lfc::Box& b) {
     const glm::dvec3 s = b.size();
     return std::max(s.x, 1e-300) * std::max(s.y, 1e-300) * std::max(s.z, 1e-300);
@@ -187,6 +187,7 @@ inline void fit_content(lfc::LightFieldSpec& spec, const lfc::scene::VolumeScene
   std::printf("content: (%.4g, %.4g, %.4g) to (%.4g, %.4g, %.4g), %.1f %% of the box (%.2f s)\n",
               c.lo.x, c.lo.y, c.lo.z, c.hi.x, c.hi.y, c.hi.z, 100.0 * volume(c) / volume(box),
               std::chrono::duration<double>(Clock::now() - t0).count());
+  return c;
 }
 
 /// `--spread-blend LO,HI` (fractions of full scale, 0 <= LO < HI <= 1) or "off", as the

@@ -449,7 +449,8 @@ void bench_lf_render(const GpuBenchOptions& options, GpuBenchReport& report) {
           r.render(params, tiles, table, stream);
       });
       double req = 0.0, miss = 0.0;
-      r.frame_sums(req, miss);
+      std::uint64_t uncertain = 0;
+      r.frame_sums(req, miss, uncertain);
       const std::string what = std::string("LF ") + a.name + ", exact" +
                                (device_lists ? ", GPU lists, " : ", host lists, ") +
                                (half ? "half " : "all ") + res;

@@ -88,12 +88,6 @@ struct TexelTouchRecorder {
     mark(fallback_bits, base + std::uint64_t(f.y1) * im.width + f.x1);
     return true;
   }
-  // The spread's samples touch texels too.
-  __device__ glm::vec4 probe(std::uint32_t k, const SampleCamera& cam, float ix, float iy) const {
-    glm::vec4 colour;
-    read(k, cam, ix, iy, colour);
-    return colour;
-  }
 };
 
 __global__ void __launch_bounds__(kThreads)
@@ -493,16 +487,12 @@ void LightFieldRenderer::poison(cudaStream_t stream) {
   frame_.spread.fill_bytes(0xff, stream);
 }
 
-void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing) {
+void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing,
+                                    std::uint64_t& uncertain) {
   LFC_CHECK_MSG(rendered_, "light-field renderer: no frame rendered yet");
   done_.synchronize();
   weight_required = h_sums_[0];
   weight_missing = h_sums_[1];
-}
-
-void LightFieldRenderer::frame_sums(double& weight_required, double& weight_missing,
-                                    std::uint64_t& uncertain) {
-  frame_sums(weight_required, weight_missing);
   uncertain = h_uncertain_[0];
 }
 

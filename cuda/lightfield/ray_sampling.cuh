@@ -98,9 +98,8 @@ class LightFieldRenderer {
   void poison(cudaStream_t stream);
 
   const DeviceFrame& frame() const { return frame_; }
-  /// Waits for the last frame and returns its sums (required, missing weight).
-  void frame_sums(double& weight_required, double& weight_missing);
-  /// The same and the frame's uncertain pixels (LightFieldFrame::uncertain_pixels).
+  /// Waits for the last frame and returns its sums (required, missing weight) and its
+  /// uncertain pixels (LightFieldFrame::uncertain_pixels).
   void frame_sums(double& weight_required, double& weight_missing, std::uint64_t& uncertain);
   /// Waits and copies the last frame into `out` (colour, missing, lod, sums).
   void download(LightFieldFrame& out, cudaStream_t stream);

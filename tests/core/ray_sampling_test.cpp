@@ -365,9 +365,9 @@ BrutePixel brute_pixel(const LightField& lf, const RenderParams& p,
     out.colour += w * camera_colour(k);
     {
       // The samples' bytes, as the images hold them.
-      const glm::dvec4 c = camera_colour(k);
-      const double l = 0.299 * testing::to_u8(c[0]) + 0.587 * testing::to_u8(c[1]) +
-                       0.114 * testing::to_u8(c[2]);
+      const glm::dvec4 kc = camera_colour(k);
+      const double l = 0.299 * testing::to_u8(kc[0]) + 0.587 * testing::to_u8(kc[1]) +
+                       0.114 * testing::to_u8(kc[2]);
       out.sum_l += w * l;
       out.sum_l2 += w * l * l;
     }
@@ -442,12 +442,10 @@ TEST(RaySampling, SpreadIsTheWeightedLuminanceDeviationOfTheSamples) {
   for (int view = 0; view < 24; ++view) {
     ViewParams v = testing::random_view(rng);
     v.aperture = view % 3 == 0 ? 0.0 : 1.5;
-    const RenderParams p = make_render_params(v, r.lf, 40, 30);
-    TileCandidates tiles;
-    build_tile_candidates(r.lf, p, 16, tiles);
+    const RenderParams p = make_render_params(v, r.lf, 40, 30);  // as render_view_cpu's
     LightFieldFrame frame;
-    render_light_field_cpu(r.lf, p, tiles, r.store.table_view(), r.fallback.view(), frame,
-                           {1, false});
+    render_view_cpu(r.lf, v, 40, 30, r.store.table_view(), r.fallback.view(), frame, 16,
+                    {1, false});
     std::uint64_t over = 0;
     for (int y = 0; y < 30; ++y)
       for (int x = 0; x < 40; ++x) {
@@ -481,11 +479,8 @@ TEST(RaySampling, SpreadIsTheWeightedLuminanceDeviationOfTheSamples) {
   }
   ViewParams v;
   v.aperture = 1.5;
-  const RenderParams p = make_render_params(v, same.lf, 40, 30);
-  TileCandidates tiles;
-  build_tile_candidates(same.lf, p, 16, tiles);
   LightFieldFrame frame;
-  render_light_field_cpu(same.lf, p, tiles, same.store.table_view(), same.fallback.view(), frame);
+  render_view_cpu(same.lf, v, 40, 30, same.store.table_view(), same.fallback.view(), frame);
   for (std::uint8_t s : frame.spread.pixels) EXPECT_EQ(s, 0);
   EXPECT_EQ(frame.uncertain_pixels, 0u);
 }

@@ -196,7 +196,7 @@ class Engine {
   std::string backend_note_;
   std::string depth_note_;
   // Depth layers from a background thread (depth_in_background): finished layers wait in
-  // done_layers_ until an idle call takes them in.
+  // the worker until an idle call takes them in.
   struct DepthWorker;
   std::unique_ptr<DepthWorker> depth_worker_;
   void take_depth_layers(IdleResult& r);

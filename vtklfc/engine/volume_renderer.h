@@ -40,7 +40,8 @@ struct RenderWork {
 };
 
 /// Renders depth layers on any thread (e.g. a background worker while the volume renderer
-/// keeps rendering on its own): camera k's layer, w x h depths (depth_field.h), into `out`.
+/// keeps rendering on its own): camera k's layer, its planes of w x h depths each
+/// (depth_field.h), into `out`.
 class DepthLayerSource {
  public:
   virtual ~DepthLayerSource() = default;

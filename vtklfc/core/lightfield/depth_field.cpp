@@ -47,7 +47,7 @@ DepthField::DepthField(const LightField& lf, std::uint32_t factor, std::uint32_t
 void DepthField::set_image(std::uint32_t k, const float* depth) {
   LFC_CHECK_MSG(k < camera_count(), "depth image of camera " << k << " of " << camera_count());
   const std::uint32_t w = width(k), h = height(k);
-  const std::size_t n = image_texels(k);
+  const std::size_t n = image_codes(k);
   float lo = INFINITY, hi = -INFINITY;
   for (std::size_t i = 0; i < n; ++i) {
     LFC_CHECK_MSG(std::isfinite(depth[i]), "depth image of camera " << k << ": texel " << i
@@ -81,7 +81,7 @@ void DepthField::set_codes(std::uint32_t k, float z0, float zscale, const std::u
   im.height = height(k);
   im.z0 = z0;
   im.zscale = zscale;
-  std::copy_n(codes, image_texels(k), texels_.data() + im.offset);
+  std::copy_n(codes, image_codes(k), texels_.data() + im.offset);
   update_range(k);
 }
 
@@ -90,7 +90,7 @@ void DepthField::update_range(std::uint32_t k) {
   // as lookups do.
   const DepthImageInfo& im = images_[k];
   const std::uint16_t* t = texels_.data() + im.offset;
-  const std::size_t n = image_texels(k);
+  const std::size_t n = image_codes(k);
   std::uint16_t cmin = 65535, cmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
     cmin = std::min(cmin, t[i]);

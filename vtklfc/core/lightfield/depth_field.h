@@ -110,7 +110,9 @@ class DepthField {
   bool complete() const { return filled_ == images_.size(); }
   const DepthImageInfo& image(std::uint32_t k) const { return images_[k]; }
   /// Codes of camera k's image (all its planes).
-  std::size_t image_codes(std::uint32_t k) const { return image_texels(k); }
+  std::size_t image_codes(std::uint32_t k) const {
+    return std::size_t(planes_) * width(k) * height(k);
+  }
   /// Smallest and largest depth camera k's image can return (its quantized extremes).
   void range(std::uint32_t k, float& near, float& far) const {
     near = near_[k];
@@ -125,9 +127,6 @@ class DepthField {
 
  private:
   void update_range(std::uint32_t k);
-  std::size_t image_texels(std::uint32_t k) const {
-    return std::size_t(planes_) * width(k) * height(k);
-  }
   std::uint32_t factor_ = 1;
   std::uint32_t planes_ = 1;
   std::vector<DepthImageInfo> images_;

@@ -151,6 +151,18 @@ void fill_holes(std::vector<float>& d, std::uint32_t w, std::uint32_t h, float e
   }
 }
 
+/// The ray parameter of the first sample by which the accumulated weight reaches `target`
+/// (the last sample's if rounding keeps it short).
+double param_at_weight(const std::vector<double>& weights, const std::vector<double>& params,
+                       double target) {
+  double acc = 0.0;
+  for (std::size_t m = 0; m < weights.size(); ++m) {
+    acc += weights[m];
+    if (acc >= target) return params[m];
+  }
+  return params.back();
+}
+
 /// Rows j0, j0 + stride, ... of camera k's depth image (NaN where a ray has no depth).
 template <class T>
 void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
@@ -206,35 +218,15 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
         t += step;
       }
       if (wsum < kMinOpacity) continue;
-      double t_depth = wt / wsum;
-      if (o.estimate == DepthEstimate::HalfOpacity) {
-        double acc = 0.0;
-        for (std::size_t m = 0; m < weights.size(); ++m) {
-          acc += weights[m];
-          if (acc >= 0.5 * wsum) {
-            t_depth = params[m];
-            break;
-          }
-        }
-      }
-      depth[std::size_t(j) * w + i] = float(t_depth * glm::dot(d, n));
+      const double t_depth = o.estimate == DepthEstimate::HalfOpacity
+                                 ? param_at_weight(weights, params, 0.5 * wsum)
+                                 : wt / wsum;
+      const std::size_t at = std::size_t(j) * w + i;
+      depth[at] = float(t_depth * glm::dot(d, n));
       if (o.quartiles) {
-        // Where a quarter and three quarters of the weight have accumulated.
-        double acc = 0.0, t25 = params.back(), t75 = params.back();
-        bool have25 = false;
-        for (std::size_t m = 0; m < weights.size(); ++m) {
-          acc += weights[m];
-          if (!have25 && acc >= 0.25 * wsum) {
-            t25 = params[m];
-            have25 = true;
-          }
-          if (acc >= 0.75 * wsum) {
-            t75 = params[m];
-            break;
-          }
-        }
-        depth[plane + std::size_t(j) * w + i] = float(t25 * glm::dot(d, n));
-        depth[2 * plane + std::size_t(j) * w + i] = float(t75 * glm::dot(d, n));
+        depth[plane + at] = float(param_at_weight(weights, params, 0.25 * wsum) * glm::dot(d, n));
+        depth[2 * plane + at] =
+            float(param_at_weight(weights, params, 0.75 * wsum) * glm::dot(d, n));
       }
     }
 }
@@ -258,10 +250,6 @@ void render_camera(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
   const LFCamera& cam = lf.camera(k);
   const float empty_depth =
       float(glm::dot(box.center() - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
-  if (o.planes() == 1) {
-    fill_holes(depth, w, h, empty_depth);
-    return;
-  }
   std::vector<float> one;
   for (std::uint32_t l = 0; l < o.planes(); ++l) {
     const auto first = depth.begin() + std::ptrdiff_t(l) * w * h;

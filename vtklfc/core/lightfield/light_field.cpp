@@ -199,7 +199,6 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
   const double texel = choose_texel_size(grid, spec);
   LFC_CHECK_MSG(texel > 0.0 && std::isfinite(texel), "texel size " << texel);
   const Box window = light_field_window(grid, spec);
-  const Box* win = &window;
   const double dist_r = spec.surface_distance > 0.0 ? spec.surface_distance
                                                     : std::max(spec.default_view.distance, 1.05);
   std::vector<LFCamera> cams;
@@ -210,7 +209,7 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
     const double ru = dist_r * radius;
     surface.centre = glm::vec3(c);
     surface.radius = float(ru);
-    cams = spherical_cameras(box, c, ru, fibonacci_directions(spec.camera_count), texel, win);
+    cams = spherical_cameras(box, c, ru, fibonacci_directions(spec.camera_count), texel, &window);
   } else {
     TwoPlaneGrid g;
     LFC_CHECK_MSG(glm::length(spec.plane_axis) > 0.0, "two-plane axis is zero");
@@ -223,7 +222,7 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
         2, std::uint32_t(std::lround(std::sqrt(double(spec.camera_count)))));
     surface.centre = glm::vec3(c + g.distance * g.axis);
     surface.normal = glm::vec3(-g.axis);
-    cams = two_plane_cameras(box, g, texel, win);
+    cams = two_plane_cameras(box, g, texel, &window);
   }
   std::uint32_t page = spec.page_size;
   if (page == 0) {

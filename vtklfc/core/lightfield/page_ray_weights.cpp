@@ -36,8 +36,6 @@ struct RayWeightRecorder {
     colour = glm::vec4(0.f);
     return false;
   }
-  // The spread's samples carry no ray weight.
-  glm::vec4 probe(std::uint32_t, const SampleCamera&, float, float) const { return glm::vec4(0.f); }
 };
 
 }  // namespace

@@ -270,15 +270,6 @@ struct TexelReader {
     return load_rgba8(in->table.slot_texels + (std::uint64_t(entry) * page_texels + offset) * 4u);
   }
 
-  /// A sample for the spread alone (PixelRays::finish): read as any other, its missing
-  /// state not counted.
-  LFC_HOST_DEVICE glm::vec4 probe(std::uint32_t k, const SampleCamera& c, float ix,
-                                  float iy) const {
-    glm::vec4 colour;
-    read(k, c, ix, iy, colour);
-    return colour;
-  }
-
   LFC_HOST_DEVICE glm::vec4 fallback(std::uint32_t k, float ix, float iy) const {
     const FallbackView& fb = in->fallback;
     if (!fb.available()) return glm::vec4(0.f);
@@ -303,13 +294,6 @@ struct PageReadRecorder {
     for (int i = 0; i < 4; ++i) pages_read[pt.page[i]] = 1;
     colour = glm::vec4(0.f);
     return false;
-  }
-  /// The spread's samples query pages too.
-  LFC_HOST_DEVICE glm::vec4 probe(std::uint32_t k, const SampleCamera& c, float ix,
-                                  float iy) const {
-    glm::vec4 colour;
-    read(k, c, ix, iy, colour);
-    return colour;
   }
 };
 
@@ -443,6 +427,16 @@ struct PixelRays {
     return fma_f(0.299f, colour[0], fma_f(0.587f, colour[1], 0.114f * colour[2]));
   }
 
+  /// A sample read for the spread alone: through the reader like any other (page tests
+  /// see it), its weight and missing state not counted.
+  template <class Reader>
+  LFC_HOST_DEVICE static float spread_sample(const Reader& reader, const SampleCamera& c,
+                                             std::uint32_t k, float ix, float iy) {
+    glm::vec4 colour;
+    reader.read(k, c, ix, iy, colour);
+    return luminance(colour);
+  }
+
   /// The nearest candidate alone if no tent weight was positive, then step 5.
   /// `record(k)` gives camera k's SampleCamera.
   template <class Reader, class Records>
@@ -463,8 +457,8 @@ struct PixelRays {
       if (wreq > 0.f && depth->planes >= DepthField::kPlanesWithQuartiles &&
           depth_iterations > 0 && cb.depth_far > 0.f && depth->available(best) &&
           sample_point(cb, best, x1, y1, 1u) && sample_point(cb, best, x2, y2, 2u)) {
-        const float d = luminance(reader.probe(best, cb, x1, y1)) -
-                        luminance(reader.probe(best, cb, x2, y2));
+        const float d = spread_sample(reader, cb, best, x1, y1) -
+                        spread_sample(reader, cb, best, x2, y2);
         quartile_spread = d < 0.f ? -d : d;
       }
     }
