@@ -56,6 +56,13 @@ TEST(ZStackSample, SameSeedSameStackWhateverTheThreads) {
   EXPECT_NE(stack_checksum(a), stack_checksum(c));
 }
 
+// The figures in docs/ were measured on stacks of this generator: a faster generator must
+// give the same voxels. The value is the checksum of the generator as first measured
+// (0x6aa07f6231eda3f5 from the TIFF written by main at 93880f0, recomputed with tifffile).
+TEST(ZStackSample, VoxelsStayThoseTheRecordedFiguresWereMeasuredOn) {
+  EXPECT_EQ(stack_checksum(small()), 0x6aa07f6231eda3f5ull);
+}
+
 TEST(ZStackSample, LooksLikeCellsOverANoisyBackground) {
   SampleOptions o;  // the default demo stack
   SampleStack s(o);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <thread>
 
 #include <glm/geometric.hpp>
@@ -41,22 +42,41 @@ struct Rng {
   double range(double lo, double hi) { return lo + (hi - lo) * uniform(); }
 };
 
-// Smooth value noise in [0, 1] on a lattice of `cell` micron.
-double value_noise(std::uint64_t seed, const glm::dvec3& p, double cell) {
-  const glm::dvec3 q = p / cell;
-  const glm::dvec3 f = glm::floor(q);
-  glm::dvec3 t = q - f;
-  t = t * t * (3.0 - 2.0 * t);
-  const auto i = std::int64_t(f.x), j = std::int64_t(f.y), k = std::int64_t(f.z);
-  double v = 0.0;
-  for (int c = 0; c < 8; ++c) {
-    const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
-    const double w = (dx ? t.x : 1 - t.x) * (dy ? t.y : 1 - t.y) * (dz ? t.z : 1 - t.z);
-    v += w * unit_double(
-                 hash4(seed, std::uint64_t(i + dx), std::uint64_t(j + dy), std::uint64_t(k + dz)));
+// Smooth value noise in [0, 1] on a lattice of `cell` micron. The hashes of the last
+// lattice cell's corners are kept: neighbouring voxels share a lattice cell (it is several
+// voxels wide), and the sum is the same, in the same order, either way.
+class ValueNoise {
+ public:
+  ValueNoise(std::uint64_t seed, double cell) : seed_(seed), cell_(cell) {}
+  double operator()(const glm::dvec3& p) {
+    const glm::dvec3 q = p / cell_;
+    const glm::dvec3 f = glm::floor(q);
+    glm::dvec3 t = q - f;
+    t = t * t * (3.0 - 2.0 * t);
+    const auto i = std::int64_t(f.x), j = std::int64_t(f.y), k = std::int64_t(f.z);
+    if (!valid_ || i != i_ || j != j_ || k != k_) {
+      for (int c = 0; c < 8; ++c)
+        corner_[c] = unit_double(hash4(seed_, std::uint64_t(i + (c & 1)),
+                                       std::uint64_t(j + ((c >> 1) & 1)),
+                                       std::uint64_t(k + ((c >> 2) & 1))));
+      i_ = i, j_ = j, k_ = k, valid_ = true;
+    }
+    double v = 0.0;
+    for (int c = 0; c < 8; ++c) {
+      const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+      const double w = (dx ? t.x : 1 - t.x) * (dy ? t.y : 1 - t.y) * (dz ? t.z : 1 - t.z);
+      v += w * corner_[c];
+    }
+    return v;
   }
-  return v;
-}
+
+ private:
+  std::uint64_t seed_;
+  double cell_;
+  bool valid_ = false;
+  std::int64_t i_ = 0, j_ = 0, k_ = 0;
+  double corner_[8] = {};
+};
 
 // Optics and camera, in micron and photo-electrons.
 constexpr double kPsfXY = 0.14;        // PSF sigma in x/y
@@ -69,6 +89,7 @@ constexpr double kAutofluorescence = 25.0;
 constexpr double kOffset = 100.0;      // camera offset (counts)
 constexpr double kReadNoise = 3.0;     // counts
 constexpr double kAttenuation = 80.0;  // micron: signal falls off with depth
+constexpr std::int64_t kSampleTile = 16;
 
 double edge_sigma(double intrinsic, const glm::dvec3& n) {
   return std::sqrt(intrinsic * intrinsic + kPsfXY * kPsfXY * (n.x * n.x + n.y * n.y) +
@@ -87,7 +108,12 @@ SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitud
 }
 
 double smooth_step_erf(double u) {
-  return 0.5 * (1.0 + std::erf(u * 0.7071067811865476));
+  const double x = u * 0.7071067811865476;
+  // erf is exactly +-1 in double from |x| = 6 on (most voxels lie that deep inside or
+  // outside an edge): the same bits without the call.
+  if (x >= 6.0) return 1.0;
+  if (x <= -6.0) return 0.0;
+  return 0.5 * (1.0 + std::erf(x));
 }
 
 }  // namespace
@@ -181,22 +207,33 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
   }
 }
 
-double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& near,
-                           const std::vector<NearSpot>& spots_near,
-                           std::vector<char>& in_reach) const {
+struct SampleStack::Tile {
+  struct NearSpot {
+    const Spot* spot;
+    int slot;  // index of its cell in `near`
+  };
+  std::vector<const Cell*> near;
+  std::vector<NearSpot> spots_near;
+  std::vector<char> in_reach;  // per cell of `near`, for the voxel at hand
+  ValueNoise texture;
+  explicit Tile(std::uint64_t seed) : texture(seed ^ 0xC0FFEEull, 0.45) {}
+};
+
+double SampleStack::signal(const glm::dvec3& p, Tile& tile) const {
   // Power-diagram cells (Voronoi weighted by radius) clipped by each cell's sphere: the
   // nearest and second-nearest cells decide which boundary is closest.
   const Cell* c1 = nullptr;
   const Cell* c2 = nullptr;
   double p1 = 1e300, p2 = 1e300;
-  in_reach.assign(near.size(), 0);
-  for (std::size_t k = 0; k < near.size(); ++k) {
-    const Cell* c = near[k];
+  const std::size_t ncells = tile.near.size();
+  char* in_reach = tile.in_reach.data();
+  for (std::size_t k = 0; k < ncells; ++k) {
+    const Cell* c = tile.near[k];
     const glm::dvec3 d = p - c->center;
     const double d2 = glm::dot(d, d);
     const double reach = c->radius + kMargin;
-    if (d2 > reach * reach) continue;
-    in_reach[k] = 1;
+    in_reach[k] = d2 <= reach * reach;
+    if (!in_reach[k]) continue;
     const double pw = d2 - c->radius * c->radius;
     if (pw < p1) {
       p2 = p1;
@@ -211,7 +248,7 @@ double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& 
   // Spots of the cells in reach (a spot lies inside its cell): Gaussian blobs convolved with
   // the PSF, whose peak drops as the blur spreads the same light.
   double spots = 0.0;
-  for (const NearSpot& ns : spots_near) {
+  for (const Tile::NearSpot& ns : tile.spots_near) {
     if (!in_reach[std::size_t(ns.slot)]) continue;
     const Spot& sp = *ns.spot;
     const glm::dvec3 e = p - sp.pos;
@@ -251,7 +288,7 @@ double SampleStack::signal(const glm::dvec3& p, const std::vector<const Cell*>& 
     const double lg = std::sqrt(glm::dot(g, g));
     g = lg > 1e-12 ? g / lg : glm::dvec3(0, 0, 1);
     const double wn = edge_sigma(kNucleusEdge, g);
-    const double texture = 0.7 + 0.45 * value_noise(opt_.seed ^ 0xC0FFEEull, p, 0.45);
+    const double texture = 0.7 + 0.45 * tile.texture(p);
     v += c1->nucleus * texture * smooth_step_erf(sd / wn);
   }
   return v + spots;
@@ -262,10 +299,12 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
   const glm::dvec3 sp = opt_.spacing;
   const double pz = double(z) * sp.z;
   const double atten = std::exp(-pz / kAttenuation);
-  constexpr std::int64_t kTile = 32;
-  std::vector<const Cell*> near;
-  std::vector<NearSpot> spots_near;
-  std::vector<char> in_reach;
+  // Tiles of kTile^2 voxels: smaller tiles keep fewer cells and spots to test per voxel, at
+  // more grid walks; any size gives the same voxels (the per-voxel tests decide).
+  constexpr std::int64_t kTile = kSampleTile;
+  Tile tile(opt_.seed);
+  // The noise hash, hash4(seed, x, y, z), with its z and y stages hoisted out of the rows.
+  const std::uint64_t hz = mix64(std::uint64_t(z));
   for (std::int64_t ty = y0; ty < y1; ty += kTile) {
     const std::int64_t ty1 = std::min(y1, ty + kTile);
     for (std::int64_t tx = 0; tx < opt_.nx; tx += kTile) {
@@ -273,6 +312,7 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
       // Cells whose reach (radius + margin) can touch this tile at depth z.
       const glm::dvec3 lo(double(tx) * sp.x, double(ty) * sp.y, pz);
       const glm::dvec3 hi(double(tx1 - 1) * sp.x, double(ty1 - 1) * sp.y, pz);
+      std::vector<const Cell*>& near = tile.near;
       near.clear();
       const double reach_max = 4.3 + kMargin;
       auto clampb = [](double v, double b, std::int64_t n) {
@@ -297,23 +337,24 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
       // The cells are visited in index order whatever the tile, so sums do not depend on
       // the tiling or the threads.
       std::sort(near.begin(), near.end());
+      tile.in_reach.assign(near.size(), 0);
       // Spots whose support (q <= 25) can touch this tile, in cell then spot order.
-      spots_near.clear();
+      tile.spots_near.clear();
       for (std::size_t k = 0; k < near.size(); ++k)
         for (const Spot& spot : near[k]->spots) {
           const double rxy = 5.0 * std::sqrt(spot.vxy), rz = 5.0 * std::sqrt(spot.vz);
           const double dx = std::max({lo.x - spot.pos.x, 0.0, spot.pos.x - hi.x});
           const double dy = std::max({lo.y - spot.pos.y, 0.0, spot.pos.y - hi.y});
           if (dx <= rxy && dy <= rxy && std::abs(pz - spot.pos.z) <= rz)
-            spots_near.push_back({&spot, int(k)});
+            tile.spots_near.push_back({&spot, int(k)});
         }
       for (std::int64_t y = ty; y < ty1; ++y) {
+        const std::uint64_t hy = mix64(std::uint64_t(y) ^ hz);
         for (std::int64_t x = tx; x < tx1; ++x) {
           const glm::dvec3 p(double(x) * sp.x, double(y) * sp.y, pz);
-          const double v = near.empty() ? 0.0 : signal(p, near, spots_near, in_reach);
+          const double v = near.empty() ? 0.0 : signal(p, tile);
           const double lambda = kAutofluorescence + kGain * atten * v;
-          const std::uint64_t h =
-              hash4(opt_.seed, std::uint64_t(x), std::uint64_t(y), std::uint64_t(z));
+          const std::uint64_t h = mix64(opt_.seed ^ mix64(std::uint64_t(x) ^ hy));
           const double u1 = std::max(unit_double(h), 1e-300), u2 = unit_double(mix64(h));
           const double rad = std::sqrt(-2.0 * std::log(u1));
           const double g1 = rad * std::cos(6.283185307179586 * u2),
@@ -351,12 +392,20 @@ void write_sample_stack(const std::string& path, const SampleOptions& options,
   w.spacing = options.spacing;
   w.unit = "micron";
   ZStackWriter writer(path, options.nx, options.ny, options.nz, VoxelType::UInt16, w);
-  std::vector<std::uint16_t> slice(std::size_t(options.nx) * std::size_t(options.ny));
+  // Slice z is written on a second thread while slice z + 1 is computed: two buffers, and
+  // the write of a buffer finishes before it is computed into again.
+  const std::size_t voxels = std::size_t(options.nx) * std::size_t(options.ny);
+  std::vector<std::uint16_t> computing(voxels), writing(voxels);
+  std::future<void> write;  // declared after the buffers: its destructor waits first
   for (std::int64_t z = 0; z < options.nz; ++z) {
-    stack.slice(z, slice.data());
-    writer.write_slice(slice.data());
+    stack.slice(z, computing.data());
+    if (write.valid()) write.get();
+    std::swap(computing, writing);
+    write = std::async(std::launch::async,
+                       [&writer, data = writing.data()] { writer.write_slice(data); });
     if (progress && !progress(z + 1, options.nz)) throw Cancelled();
   }
+  write.get();
   writer.commit();
 }
 

@@ -50,12 +50,8 @@ class SampleStack {
 
  private:
   void render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1, std::uint16_t* dst) const;
-  struct NearSpot {
-    const Spot* spot;
-    int slot;  // index of its cell in the tile's cell list
-  };
-  double signal(const glm::dvec3& p, const std::vector<const Cell*>& near,
-                const std::vector<NearSpot>& spots_near, std::vector<char>& in_reach) const;
+  struct Tile;  // the cells and spots that can touch one tile of a slice
+  double signal(const glm::dvec3& p, Tile& tile) const;
 
   SampleOptions opt_;
   std::vector<Cell> cells_;
