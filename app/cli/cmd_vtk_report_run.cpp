@@ -375,8 +375,11 @@ RunFacts measure(ReportArgs& a, const std::vector<TraceJob>& jobs,
   sweep.erase(std::remove(sweep.begin(), sweep.end(), default_cameras), sweep.end());
   const std::size_t lfcvr_runs =
       a.strategies.size() + a.idle_sweep.size() + (a.few_cameras ? 1 : 0);
+  // Per trace: the reference, the previews, the light field alone (and its focal-plane
+  // row where the scene has depth layers), the strategies.
+  const std::size_t light_field_rows = scene->depth_supported(nullptr) ? 2 : 1;
   progress.total = 1 + 2 * sweep.size() +
-                   jobs.size() * (1 + a.lods.size() + 1 + a.strategies.size()) +
+                   jobs.size() * (1 + a.lods.size() + light_field_rows + a.strategies.size()) +
                    (lfcvr_runs - a.strategies.size());
 
   const auto spec_for = [&](std::uint32_t n) {
