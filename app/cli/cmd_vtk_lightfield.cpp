@@ -593,6 +593,7 @@ struct CurveArgs {
   DepthArgs depth;
   bool whole_box = false;
   double zoom = 1.0;
+  std::uint32_t slabs = 0;
 };
 
 void run_curve(CurveArgs& a) {
@@ -609,6 +610,9 @@ void run_curve(CurveArgs& a) {
   o.depth = a.depth.on;
   o.depth_options = a.depth.options(a.threads);
   o.zoom = a.zoom;
+  o.slabs = a.slabs;
+  if (o.slabs >= 2 && !o.depth)
+    throw lfc::Error("--slabs needs --depth (each slab has its own depth layer)");
   if (!a.images.empty() && !std::filesystem::is_directory(a.images))
     throw lfc::Error(a.images + ": no such folder");
   auto scene = load_scene(a.stack);
@@ -664,6 +668,16 @@ void run_curve(CurveArgs& a) {
                   p.depth_bytes / 1e6, p.pages_tested_focal, p.pages_tested_box,
                   p.pages_tested_layers);
     std::printf("\n");
+    if (!p.slab_ssim.empty()) {
+      std::printf("%-8s %u slabs: stored %" PRIu64 ", build %.1f s; frame", "", o.slabs,
+                  p.slab_stored_pages, p.slab_build_seconds);
+      for (std::size_t i = 0; i < p.slab_ssim.size(); ++i)
+        std::printf(" %.4f@a=%g", p.slab_ssim[i], a.apertures[i]);
+      std::printf("; object");
+      for (std::size_t i = 0; i < p.slab_object_ssim.size(); ++i)
+        std::printf(" %.4f@a=%g", p.slab_object_ssim[i], a.apertures[i]);
+      std::printf("\n");
+    }
     std::fflush(stdout);
     if (g_interrupted) throw lfc::Cancelled();
   });
@@ -681,6 +695,11 @@ void run_curve(CurveArgs& a) {
           std::snprintf(name, sizeof name, "lf_depth_%s_n%u_a%g.png", par, p.cameras,
                         a.apertures[i]);
           lfc::io::write_png(dir + name, lfc::scene::over_background(p.depth_frames[i], 0, 0, 0));
+        }
+        if (i < p.slab_frames.size()) {
+          std::snprintf(name, sizeof name, "lf_slabs_%s_n%u_a%g.png", par, p.cameras,
+                        a.apertures[i]);
+          lfc::io::write_png(dir + name, lfc::scene::over_background(p.slab_frames[i], 0, 0, 0));
         }
       }
   }
@@ -801,6 +820,10 @@ void add_curve(CLI::App& lf_cmd) {
                     "also render depth layers and each aperture with depth-aware sampling "
                     "(the same pages), beside the focal plane");
   add_whole_box_flag(cmd, a->whole_box);
+  cmd->add_option("--slabs", a->slabs,
+                  "with --depth: also every camera as N depth slabs (a multi-plane image, up to "
+                  "N times the pages), composited front to back")
+      ->check(CLI::Range(2u, 8u));
   cmd->add_option("--zoom", a->zoom,
                   "frames zoomed Z times into the view, the light field built for the unzoomed "
                   "view (texels magnified Z times)")

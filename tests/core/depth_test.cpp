@@ -205,6 +205,84 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
     EXPECT_NEAR(opaque.view().depth(k, ix, iy, 1), opaque.view().depth(k, ix, iy, 2), 1e-3);
 }
 
+TEST(DepthSlabs, CutTheBoxDepthRangeIntoEqualSlabsThatHoldEverything) {
+  const LightField lf = spherical_lf(12, 0.5, 16);
+  const Box& box = lf.bounds();
+  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+    const LFCamera& cam = lf.camera(k);
+    double near0, far0, near1, far1, near2, far2;
+    slab_depths(cam, box, DepthSlab{0, 3}, near0, far0);
+    slab_depths(cam, box, DepthSlab{1, 3}, near1, far1);
+    slab_depths(cam, box, DepthSlab{2, 3}, near2, far2);
+    EXPECT_LT(near0, -1e299);  // open toward the camera
+    EXPECT_GT(far2, 1e299);    // and away from it
+    EXPECT_EQ(far0, near1);
+    EXPECT_EQ(far1, near2);
+    // Two slabs: the cut is the plane through the box centre (a box is symmetric about it).
+    double n2, f2;
+    slab_depths(cam, box, DepthSlab{0, 2}, n2, f2);
+    EXPECT_NEAR(f2, cam.depth(glm::vec3(box.center())), 1e-4 * lf.bounding_radius());
+    // Equal thickness between the box's nearest and farthest corner.
+    double lo = 1e300, hi = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec3 x((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
+                         (c & 4) ? box.hi.z : box.lo.z);
+      lo = std::min(lo, glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
+      hi = std::max(hi, glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
+    }
+    EXPECT_NEAR(far0, lo + (hi - lo) / 3.0, 1e-9 * (hi - lo));
+    EXPECT_NEAR(far1, lo + 2.0 * (hi - lo) / 3.0, 1e-9 * (hi - lo));
+  }
+  // A ray's parameter range split by the slabs: the pieces tile the original range.
+  const glm::dvec3 n(0, 0, 1), d = glm::normalize(glm::dvec3(0.2, -0.1, 1.0));
+  double a0 = 0.5, a1 = 9.0, b0 = 0.5, b1 = 9.0;
+  ASSERT_TRUE(clip_to_slab(-1e300, 4.0, d, n, a0, a1));
+  ASSERT_TRUE(clip_to_slab(4.0, 1e300, d, n, b0, b1));
+  EXPECT_DOUBLE_EQ(a0, 0.5);
+  EXPECT_DOUBLE_EQ(a1, b0);
+  EXPECT_DOUBLE_EQ(b1, 9.0);
+  EXPECT_NEAR(a1 * glm::dot(d, n), 4.0, 1e-12);
+  double c0 = 0.5, c1 = 3.0;  // a ray ending before the cut has nothing behind it
+  EXPECT_FALSE(clip_to_slab(4.0, 1e300, d, n, c0, c1));
+}
+
+TEST(DepthRenderer, EachSlabGetsTheDepthOfItsOwnLayer) {
+  // Two translucent plates, z in [8, 12) and [50, 54), seen from above: the whole ray's
+  // half-opacity depth lies on one plate; the front slab's on the near plate (z ~ 52), the
+  // back slab's on the far one (z ~ 10).
+  VolumeGrid g;
+  g.nx = g.ny = 33;
+  g.nz = 65;
+  Volume vol(g, VoxelType::UInt8);
+  auto* v = static_cast<std::uint8_t*>(vol.data());
+  for (std::int64_t z = 0; z < g.nz; ++z)
+    if ((z >= 8 && z < 12) || (z >= 50 && z < 54))
+      std::fill_n(v + z * g.nx * g.ny, g.nx * g.ny, std::uint8_t(200));
+  LightFieldSpec spec;
+  spec.parameterization = Parameterization::TwoPlane;
+  spec.camera_count = 4;
+  spec.texel_size = 1.0;
+  spec.page_size = 16;
+  spec.surface_distance = 3.0;
+  spec.plane_extent = 0.05;
+  const LightField lf = build_light_field(g, spec);
+  DepthRenderOptions o;
+  o.factor = 2;
+  o.threads = 1;
+  const LFCamera& cam = lf.camera(0);
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  const float ix = 0.5f * float(cam.width), iy = 0.5f * float(cam.height);
+  const glm::dvec3 d = glm::normalize(glm::dvec3(cam.unproject(ix, iy)) - u);
+  const auto depth_at_z = [&](double z) { return (z - u.z) / d.z * glm::dot(d, n); };
+  const double tol = 1.5 * glm::dot(d, n) / std::abs(d.z) + 0.3;
+  o.slab = DepthSlab{0, 2};
+  const DepthField front = render_depth_field(vol, step_opacity(0.3f), lf, o);
+  o.slab = DepthSlab{1, 2};
+  const DepthField back = render_depth_field(vol, step_opacity(0.3f), lf, o);
+  EXPECT_NEAR(front.view().depth(0, ix, iy), depth_at_z(52.0), tol);
+  EXPECT_NEAR(back.view().depth(0, ix, iy), depth_at_z(10.0), tol);
+}
+
 /// The rendering views of the registration test: between cameras, focal plane through
 /// the volume centre, the balls in front of and behind it.
 testing::SpheresScene deep_balls(const LightField& lf) {

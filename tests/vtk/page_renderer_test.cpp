@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -223,6 +224,46 @@ TEST_P(PageRendererTest, TiledCameraImageEqualsTheWholeRender) {
     tiles += std::uint64_t((c.tiles_x + 1) / 2) * ((c.tiles_y + 1) / 2);
   EXPECT_EQ(res.renders, tiles);
   EXPECT_EQ(res.pages, f.lf.layout().page_count());
+}
+
+// A camera's depth slabs composited front to back (premultiplied: F + (1 - aF) B) are its
+// whole image: the clip planes split each ray's integral and drop nothing.
+TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
+  Fixture f;
+  PageRenderer whole_r(f.scene, f.lf, GetParam());
+  for (std::uint32_t count : {2u, 3u}) {
+    std::vector<std::unique_ptr<PageRenderer>> slab_r;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      PageRenderOptions o;
+      o.slab = DepthSlab{i, count};
+      slab_r.push_back(std::make_unique<PageRenderer>(f.scene, f.lf, GetParam(), o));
+    }
+    for (std::uint32_t k : {0u, 4u}) {
+      const ImageRGBA8 whole = whole_r.render_camera_image(k);
+      ImageRGBA8 over(whole.width, whole.height);  // transparent
+      int slabs_seen = 0;
+      double worst_alone = 1e9;
+      for (std::uint32_t i = count; i-- > 0;) {
+        const ImageRGBA8 s = slab_r[i]->render_camera_image(k);
+        keep(s, tag("slab" + std::to_string(i) + "of" + std::to_string(count)));
+        if (lfc::testing::count_alpha_above(s, 8) > whole.width * whole.height / 20) ++slabs_seen;
+        worst_alone = std::min(worst_alone, lfc::testing::rmse(whole, s));
+        for (std::size_t p = 0; p < over.pixels.size(); p += 4) {
+          const int keep_back = 255 - s.pixels[p + 3];
+          for (std::size_t c = 0; c < 4; ++c)
+            over.pixels[p + c] = std::uint8_t(std::min(
+                255, int(std::lround(s.pixels[p + c] + keep_back * over.pixels[p + c] / 255.0))));
+        }
+      }
+      const double e = lfc::testing::rmse(whole, over);
+      std::printf("[ pages    ] %s camera %u, %u slabs: whole vs the closest slab alone RMSE %.2f, "
+                  "vs all slabs composited %.2f\n",
+                  to_string(GetParam()), k, count, worst_alone, e);
+      EXPECT_GE(slabs_seen, 2);        // the cut falls through the object
+      EXPECT_GT(worst_alone, 4.0 * e);  // no slab alone is the image
+      EXPECT_LT(e, 2.5);               // together they are
+    }
+  }
 }
 
 TEST_P(PageRendererTest, EveryPageIsStoredOrEmptyAndEmptyMeansTransparent) {

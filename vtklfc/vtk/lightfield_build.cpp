@@ -78,6 +78,23 @@ bool same_view(const ViewParams& a, const ViewParams& b) {
 
 }  // namespace
 
+namespace {
+
+// Premultiplied `front` over `back`: F + (1 - aF) B per channel, rounded.
+ImageRGBA8 composite_over(const ImageRGBA8& front, const ImageRGBA8& back) {
+  LFC_CHECK(front.width == back.width && front.height == back.height);
+  ImageRGBA8 out(front.width, front.height);
+  for (std::size_t i = 0; i < out.pixels.size(); i += 4) {
+    const int keep = 255 - front.pixels[i + 3];
+    for (std::size_t c = 0; c < 4; ++c)
+      out.pixels[i + c] = std::uint8_t(
+          std::min(255, front.pixels[i + c] + (keep * back.pixels[i + c] + 127) / 255));
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const CurveOptions& o,
                                    const std::function<void(const CurvePoint&)>& log) {
   LFC_CHECK_MSG(!o.camera_counts.empty(), "SSIM curve: no camera counts");
@@ -168,6 +185,25 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       pt.pages_tested_layers = tested.size();
       built.fallback.set_depth(std::move(field));
     }
+    std::vector<RenderedLightField> slabs;  // nearest the cameras first
+    if (depth_renderer && o.slabs >= 2) {
+      const auto t_slabs = Clock::now();
+      for (std::uint32_t i = 0; i < o.slabs; ++i) {
+        const DepthSlab slab{i, o.slabs};
+        PageRenderOptions ro = o.render;
+        ro.slab = slab;
+        slabs.push_back(render_light_field(scene, built.lf, o.mapper, ro));
+        RenderedLightField& part = slabs.back();
+        DepthRenderOptions dopt = o.depth_options;
+        dopt.slab = slab;
+        const DepthRenderer slab_depth(scene->volume(), scene->opacity_table(), dopt);
+        DepthField field = render_depth_field(slab_depth, part.lf, o.threads);
+        set_depth_ranges(field, part.lf);
+        part.fallback.set_depth(std::move(field));
+        pt.slab_stored_pages += part.pages.stored_count();
+      }
+      pt.slab_build_seconds = since(t_slabs);
+    }
 
     if (!have_reference || !same_view(reference_view, pt.view)) {
       ViewParams v = pt.view;
@@ -214,6 +250,18 @@ std::vector<CurvePoint> ssim_curve(std::shared_ptr<VolumeScene> scene, const Cur
       pt.depth_ssim.push_back(ds.mean);
       pt.depth_object_ssim.push_back(ds.object_mean);
       if (o.keep_images) pt.depth_frames.push_back(std::move(dframe.colour));
+      if (slabs.empty()) continue;
+      ImageRGBA8 over;
+      for (std::size_t i = slabs.size(); i-- > 0;) {  // back to front
+        LightFieldFrame f;
+        render_light_field_cpu(slabs[i].lf, params, tiles, slabs[i].pages.table_view(),
+                               slabs[i].fallback.view(), f, cpu);
+        over = over.pixels.empty() ? std::move(f.colour) : composite_over(f.colour, over);
+      }
+      const SsimResult ss = ssim(over, reference, o.background);
+      pt.slab_ssim.push_back(ss.mean);
+      pt.slab_object_ssim.push_back(ss.object_mean);
+      if (o.keep_images) pt.slab_frames.push_back(std::move(over));
     }
     if (log) log(pt);
     out.push_back(std::move(pt));

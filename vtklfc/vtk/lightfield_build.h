@@ -73,6 +73,10 @@ struct CurveOptions {
   /// beside the focal-plane frame (the same pages); the scene must support depth.
   bool depth = false;
   DepthRenderOptions depth_options;
+  /// With depth and slabs >= 2: also build every camera as that many depth slabs
+  /// (depth_slab.h), each with its own pages and depth layer, and composite the slabs'
+  /// depth-aware frames front to back (the slab rows: up to `slabs` times the pages).
+  std::uint32_t slabs = 0;
 };
 
 /// One camera count of the curve.
@@ -103,6 +107,11 @@ struct CurvePoint {
   std::uint64_t depth_bytes = 0;         ///< their resident size
   std::vector<double> depth_ssim, depth_object_ssim, depth_render_seconds;  ///< per aperture
   std::vector<ImageRGBA8> depth_frames;  ///< when keep_images
+  // With CurveOptions::slabs: the light field of depth slabs.
+  double slab_build_seconds = 0.0;       ///< every slab's pages, fallback and layers
+  std::uint64_t slab_stored_pages = 0;   ///< all slabs
+  std::vector<double> slab_ssim, slab_object_ssim;  ///< per aperture
+  std::vector<ImageRGBA8> slab_frames;   ///< when keep_images
 };
 
 /// Runs the measurement; `log`, when given, gets one line per camera count as it finishes.

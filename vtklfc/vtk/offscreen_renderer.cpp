@@ -16,6 +16,7 @@
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkOpenGLState.h>
 #include <vtkOutputWindow.h>
+#include <vtkPlane.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
@@ -355,6 +356,13 @@ ImageRGBA8 OffscreenRenderer::render(const ProjectiveCamera& camera, const Texel
                            ? vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND
                            : vtkVolumeMapper::COMPOSITE_BLEND);
   if (v.volume->GetMapper() != mapper) v.volume->SetMapper(mapper);
+  mapper->RemoveAllClippingPlanes();
+  for (const ClipPlane& c : clip_) {
+    vtkNew<vtkPlane> plane;
+    plane->SetOrigin(c.origin.x, c.origin.y, c.origin.z);
+    plane->SetNormal(c.normal.x, c.normal.y, c.normal.z);
+    mapper->AddClippingPlane(plane);
+  }
   v.set_camera(pw);
 
   ErrorCapture* errors = ErrorCapture::install();

@@ -9,6 +9,9 @@
 
 #include <memory>
 #include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
 
 #include "vtklfc/core/image.h"
 #include "vtklfc/core/view.h"
@@ -27,6 +30,11 @@ MapperKind parse_mapper(const std::string& name);
 
 /// Largest image side a single render accepts.
 constexpr int kMaxRenderSize = 8192;
+
+/// A plane keeping the half space its normal points into.
+struct ClipPlane {
+  glm::dvec3 origin, normal;
+};
 
 class OffscreenRenderer {
  public:
@@ -48,6 +56,9 @@ class OffscreenRenderer {
   ImageRGBA8 render(const ProjectiveCamera& camera, const TexelRect& rect,
                     const RenderQuality& quality = RenderQuality::full());
 
+  /// Renders only the intersection of the half spaces {x : dot(x - origin, normal) >= 0}
+  /// from now on (a depth slab of a light-field camera, depth_slab.h); none: everything.
+  void set_clip_planes(std::vector<ClipPlane> planes) { clip_ = std::move(planes); }
   /// Wall time of the last render (VTK render and read-back), seconds.
   double last_render_seconds() const { return last_seconds_; }
   MapperKind mapper() const { return mapper_; }
@@ -63,6 +74,7 @@ class OffscreenRenderer {
   MapperKind mapper_;
   std::unique_ptr<Vtk> vtk_;
   double last_seconds_ = 0.0;
+  std::vector<ClipPlane> clip_;
 };
 
 /// Composites premultiplied `image` over an opaque background colour (0..1 per channel);

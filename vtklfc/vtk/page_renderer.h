@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "vtklfc/core/image.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_store.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
@@ -60,6 +61,9 @@ struct PageRenderOptions {
   /// A camera's pages are rendered as one rectangle when they fill at least this fraction
   /// of their bounding rectangle of pages, else one render per page.
   double min_fill = 0.5;
+  /// Renders each camera's depth slab (depth_slab.h) instead of the whole volume: the
+  /// pages of one layer of a two-slab light field.
+  DepthSlab slab;
 };
 
 /// Renders pages and fallback images of one light field through one offscreen renderer.

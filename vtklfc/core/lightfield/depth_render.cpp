@@ -177,12 +177,15 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
   std::vector<double> params;
   const bool keep = o.estimate == DepthEstimate::HalfOpacity || o.quartiles;
   const std::size_t plane = std::size_t(w) * h;
+  double slab_near = -1e300, slab_far = 1e300;
+  if (!o.slab.whole()) slab_depths(cam, lf.bounds(), o.slab, slab_near, slab_far);
   for (std::uint32_t j = j0; j < h; j += stride)
     for (std::uint32_t i = 0; i < w; ++i) {
       const glm::dvec3 q(cam.unproject(float((i + 0.5) * f), float((j + 0.5) * f)));
       const glm::dvec3 d = glm::normalize(q - u);
       double t0, t1;
       if (!clip_ray(u, d, box.lo, box.hi, t0, t1)) continue;
+      if (!clip_to_slab(slab_near, slab_far, d, n, t0, t1)) continue;
       double transmittance = 1.0, wsum = 0.0, wt = 0.0;
       weights.clear();
       params.clear();

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vtklfc/core/lightfield/depth_field.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 #include "vtklfc/core/volume.h"
 
 namespace lfc {
@@ -34,6 +35,8 @@ struct DepthRenderOptions {
   /// quarter and three quarters of each ray's opacity have accumulated.
   bool quartiles = false;
   std::uint32_t planes() const { return quartiles ? DepthField::kPlanesWithQuartiles : 1u; }
+  /// The part of each camera's rays that is marched (depth_slab.h): the layers of one slab.
+  DepthSlab slab;
   double step = 0.0;  ///< world units between samples; 0: the smallest voxel spacing
   /// Threads of one image (DepthRenderer::render) or of the cameras (render_depth_field);
   /// 0: std::thread::hardware_concurrency().
