@@ -382,7 +382,10 @@ struct PixelRays {
       const float iy = fma_f(fma_f(sigma, dY, c.ye), rz, c.py);
       float D = depth->depth(k, ix, iy, plane);
       D = D < c.depth_near ? c.depth_near : (D > c.depth_far ? c.depth_far : D);
-      sigma = (D - c.ze) * inv_dz;
+      const float next = (D - c.ze) * inv_dz;
+      // A fixed point reached exactly: the remaining steps would repeat this one.
+      if (next == sigma) break;
+      sigma = next;
     }
     X = fma_f(sigma, dX, c.xe);
     Y = fma_f(sigma, dY, c.ye);
