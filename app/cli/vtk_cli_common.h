@@ -153,6 +153,16 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
   if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
   auto scene = lfc::scene::load_stack_scene(load, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
+  if (!a.quiet && !read) {
+    // What `lfcvr info` notes (uncalibrated, a flat stack, ignored tags): worth a line on
+    // every load, since it can change what the user is looking at.
+    lfc::io::ReadOptions probe;
+    probe.channel = a.channel;
+    probe.time = a.time;
+    if (load.spacing) probe.spacing = load.spacing;
+    for (const std::string& n : lfc::io::probe_stack(a.stack, probe).notes)
+      std::fprintf(stderr, "note: %s: %s\n", a.stack.c_str(), n.c_str());
+  }
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
                 " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",

@@ -198,6 +198,39 @@ std::vector<std::uint8_t> plane16(const TiffBuilder& b, std::uint32_t w, std::ui
   return b.stored(host, 16);
 }
 
+// A z-stack whose planes the metadata calls channels opens as one flat slice: the reader
+// says so (lfcvr info and every command that loads a stack print the notes).
+TEST(ZStackReader, OneSliceWithManyChannelsIsNoted) {
+  TiffBuilder b(false);
+  std::vector<BuilderPage> pages;
+  for (int i = 0; i < 6; ++i) {
+    BuilderPage p;
+    p.width = 5;
+    p.height = 4;
+    p.bits = 16;
+    p.data = plane16(b, 5, 4, std::uint16_t(100 * i));
+    if (i == 0)
+      p.description = "ImageJ=1.53f\nimages=6\nchannels=6\nslices=1\nframes=1\nhyperstack=true\n";
+    pages.push_back(p);
+  }
+  const fs::path path = temp_dir() / "flat_channels.tif";
+  TiffBuilder::save(path.string(), b.build(pages));
+  const StackInfo info = probe_stack(path.string());
+  ASSERT_EQ(info.nz, 1);
+  ASSERT_EQ(info.channels, 6);
+  bool noted = false;
+  for (const std::string& n : info.notes)
+    noted = noted || n.find("one z-slice with 6 channel(s)") != std::string::npos;
+  EXPECT_TRUE(noted);
+  // A real stack of one channel: no such note.
+  const fs::path stack = temp_dir() / "plain_stack.tif";
+  std::vector<BuilderPage> planes(pages.begin(), pages.begin() + 3);
+  planes[0].description.clear();
+  TiffBuilder::save(stack.string(), b.build(planes));
+  for (const std::string& n : probe_stack(stack.string()).notes)
+    EXPECT_EQ(n.find("one z-slice"), std::string::npos) << n;
+}
+
 TEST(ZStackReader, ImageJHyperstackOrderIsChannelThenSliceThenFrame) {
   for (bool be : {false, true}) {
     TiffBuilder b(be);

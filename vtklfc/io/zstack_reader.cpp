@@ -717,9 +717,16 @@ void StackReader::Impl::calibrate_uncalibrated_or_override() {
 
 void StackReader::Impl::finish_probe() {
   const PageFormat& f = format;
-  for (const auto& [msg, count] : warnings)
+  for (const auto& [msg, count] : warnings) {
+    // ImageJ's own metadata tags (IJMetadataByteCounts 50838, IJMetadata 50839) are
+    // unknown to libtiff but not to ImageJ files: no news for the user.
+    if (info.flavour == Flavour::ImageJ &&
+        (msg.find("tag 50838 (0xc696)") != std::string::npos ||
+         msg.find("tag 50839 (0xc697)") != std::string::npos))
+      continue;
     info.notes.push_back("libtiff warning: " + msg +
                          (count > 1 ? " (" + std::to_string(count) + " pages)" : ""));
+  }
   calibrate_uncalibrated_or_override();
   info.nx = f.width;
   info.ny = f.height;
@@ -736,6 +743,13 @@ void StackReader::Impl::finish_probe() {
   info.tile_height = f.tile_height;
   info.rows_per_strip = f.rows_per_strip;
   info.planar_separate = f.planar_separate;
+  if (info.nz == 1 && (info.channels > 1 || info.frames > 1))
+    // A z-stack saved with its planes labelled channels or time points (a common slip in
+    // ImageJ's hyperstack dialog) would otherwise open as one flat image without a word.
+    info.notes.push_back("one z-slice with " + std::to_string(info.channels) + " channel(s) and " +
+                         std::to_string(info.frames) +
+                         " time point(s): a flat volume; if those planes are z-slices, the "
+                         "file's metadata labels them wrongly (re-save them as slices)");
   if (f.photometric == PHOTOMETRIC_MINISWHITE)
     info.notes.push_back("min-is-white: values are read as stored (not inverted)");
   if (f.orientation != ORIENTATION_TOPLEFT && !f.rgba_path)
