@@ -137,6 +137,7 @@ void run_render(const RenderArgs& a) {
   };
   lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
   const double load_s = vtkcli::since(t_load);
+  if (!a.quiet) vtkcli::print_stack_notes(a.stack, opt);
   const lfc::VolumeGrid& g = volume->grid();
 
   lfc::scene::TransferFunction tf = lfc::scene::default_transfer_function(*volume, preset);

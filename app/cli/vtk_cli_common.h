@@ -139,6 +139,23 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a, bool required = true)
   cmd->add_flag("--quiet,-q", a.quiet, "no progress lines");
 }
 
+// What `lfcvr info` notes about a stack (uncalibrated, no z spacing, a flat stack, ignored
+// tags), one line each on stderr: worth saying on every load, since it can change what the
+// user is looking at.
+inline void print_stack_notes(const std::string& path, const lfc::io::ReadOptions& options) {
+  for (const std::string& n : lfc::io::probe_stack(path, options).notes)
+    std::fprintf(stderr, "note: %s: %s\n", path.c_str(), n.c_str());
+}
+
+// The reader options of a scene load (channel, time point, spacing), for probe_stack.
+inline lfc::io::ReadOptions load_read_options(const lfc::scene::StackSceneOptions& load) {
+  lfc::io::ReadOptions o;
+  o.channel = load.channel;
+  o.time = load.time;
+  if (load.spacing) o.spacing = load.spacing;
+  return o;
+}
+
 // `read`: how the stack is read (empty: lfc::io::read_stack).
 inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
     const StackArgs& a, const lfc::scene::StackReadFn& read = {}) {
@@ -153,16 +170,7 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
   if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
   auto scene = lfc::scene::load_stack_scene(load, &seconds);
   const lfc::VolumeGrid& g = scene->volume().grid();
-  if (!a.quiet && !read) {
-    // What `lfcvr info` notes (uncalibrated, a flat stack, ignored tags): worth a line on
-    // every load, since it can change what the user is looking at.
-    lfc::io::ReadOptions probe;
-    probe.channel = a.channel;
-    probe.time = a.time;
-    if (load.spacing) probe.spacing = load.spacing;
-    for (const std::string& n : lfc::io::probe_stack(a.stack, probe).notes)
-      std::fprintf(stderr, "note: %s: %s\n", a.stack.c_str(), n.c_str());
-  }
+  if (!a.quiet && !read) print_stack_notes(a.stack, load_read_options(load));
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
                 " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",
