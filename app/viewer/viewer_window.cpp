@@ -264,7 +264,16 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
                 (long long)g.ny, (long long)g.nz, stack_->seconds,
                 session_->light_field().camera_count(),
                 session_->engine().backend().description().c_str());
-  say(buf);
+  // The reader's notes (no z spacing, a flat stack, ...) can change what the user is
+  // looking at: in the status line, every one in its tooltip and on stderr.
+  std::string status = buf, all_notes;
+  for (const std::string& n : stack_->info.notes) {
+    if (all_notes.empty()) status += "; note: " + n;
+    all_notes += (all_notes.empty() ? "" : "\n") + n;
+    std::fprintf(stderr, "lfcvr view: note: %s: %s\n", stack_->request.path.c_str(), n.c_str());
+  }
+  say(status);
+  status_label_->setToolTip(QString::fromStdString(all_notes));
   dirty_ = true;
   shown_at_rest_ = false;
   last_input_ = Clock::now() - std::chrono::seconds(10);  // at rest: the full frame first
