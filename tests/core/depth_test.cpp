@@ -133,6 +133,19 @@ TEST(DepthRenderer, FindsTheSurfaceOfAnOpaqueBall) {
   }
 }
 
+/// Four two-plane cameras close together above the volume, looking down z, one texel per
+/// voxel: their centre rays run nearly along z.
+LightField looking_down_z(const VolumeGrid& g) {
+  LightFieldSpec spec;
+  spec.parameterization = Parameterization::TwoPlane;
+  spec.camera_count = 4;
+  spec.texel_size = 1.0;
+  spec.page_size = 16;
+  spec.surface_distance = 3.0;
+  spec.plane_extent = 0.05;
+  return build_light_field(g, spec);
+}
+
 TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
   // A uniform slab of opacity a per unit length seen along its normal: the weights
   // decay as (1 - a)^i, so the mean depth lies (1 - a) / a behind the entry (within a
@@ -142,14 +155,7 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
   g.nz = 65;
   Volume vol(g, VoxelType::UInt8);
   std::fill_n(static_cast<std::uint8_t*>(vol.data()), vol.bytes(), std::uint8_t(200));
-  LightFieldSpec spec;
-  spec.parameterization = Parameterization::TwoPlane;
-  spec.camera_count = 4;
-  spec.texel_size = 1.0;
-  spec.page_size = 16;
-  spec.surface_distance = 3.0;
-  spec.plane_extent = 0.05;
-  const LightField lf = build_light_field(g, spec);
+  const LightField lf = looking_down_z(g);
   DepthRenderOptions o;
   o.factor = 2;
   o.threads = 1;
@@ -199,7 +205,7 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
   glm::dvec3 centre;
   double radius = 0.0;
   const Volume ball = ball_volume(centre, radius);
-  const LightField blf = build_light_field(ball.grid(), spec);
+  const LightField blf = looking_down_z(ball.grid());
   const DepthField opaque = render_depth_field(ball, step_opacity(1.f), blf, o);
   for (std::uint32_t k = 0; k < blf.camera_count(); ++k)
     EXPECT_NEAR(opaque.view().depth(k, ix, iy, 1), opaque.view().depth(k, ix, iy, 2), 1e-3);
@@ -255,17 +261,11 @@ TEST(DepthRenderer, EachSlabGetsTheDepthOfItsOwnLayer) {
   g.nz = 65;
   Volume vol(g, VoxelType::UInt8);
   auto* v = static_cast<std::uint8_t*>(vol.data());
+  std::fill_n(v, vol.bytes(), std::uint8_t(0));  // a new volume is not zeroed
   for (std::int64_t z = 0; z < g.nz; ++z)
     if ((z >= 8 && z < 12) || (z >= 50 && z < 54))
       std::fill_n(v + z * g.nx * g.ny, g.nx * g.ny, std::uint8_t(200));
-  LightFieldSpec spec;
-  spec.parameterization = Parameterization::TwoPlane;
-  spec.camera_count = 4;
-  spec.texel_size = 1.0;
-  spec.page_size = 16;
-  spec.surface_distance = 3.0;
-  spec.plane_extent = 0.05;
-  const LightField lf = build_light_field(g, spec);
+  const LightField lf = looking_down_z(g);
   DepthRenderOptions o;
   o.factor = 2;
   o.threads = 1;
