@@ -710,7 +710,8 @@ void run_curve(CurveArgs& a) {
                          "elevation", "distance", "build_seconds", "render_seconds",
                          "depth_ssim", "depth_ssim_object", "depth_render_seconds",
                          "depth_seconds", "depth_bytes", "preview2_ssim",
-                         "preview2_ssim_object"});
+                         "preview2_ssim_object", "slabs", "slab_ssim", "slab_ssim_object",
+                         "slab_stored_pages", "slab_build_seconds"});
     for (const auto& p : points)
       for (std::size_t i = 0; i < p.ssim.size(); ++i)
         t.row()
@@ -739,7 +740,12 @@ void run_curve(CurveArgs& a) {
             .add(p.depth_seconds)
             .add(p.depth_bytes)
             .add(p.preview_ssim)
-            .add(p.preview_object_ssim);
+            .add(p.preview_object_ssim)
+            .add(std::uint64_t(p.slab_ssim.empty() ? 0 : a.slabs))
+            .add(i < p.slab_ssim.size() ? p.slab_ssim[i] : 0.0)
+            .add(i < p.slab_ssim.size() ? p.slab_object_ssim[i] : 0.0)
+            .add(p.slab_stored_pages)
+            .add(p.slab_build_seconds);
     t.write(a.csv);
     std::printf("wrote %s\n", a.csv.c_str());
   }

@@ -14,6 +14,7 @@
 
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/zstack_reader.h"
+#include "vtklfc/io/zstack_sample.h"
 #include "vtklfc/vtk/lightfield_build.h"
 #include "vtklfc/vtk/lightfield_fit.h"
 
@@ -106,6 +107,56 @@ TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
     EXPECT_GT(p.depth_object_ssim[a], p.object_ssim[a] + 0.1) << "aperture " << o.apertures[a];
   }
   EXPECT_GT(p.depth_bytes, 0u);
+}
+
+// Depth slabs (a two-layer multi-plane image) on a thick translucent stack: each slab
+// registered at its own depth beats one depth for the whole ray (docs/lightfield.md,
+// "Depth slabs"), for more stored pages.
+TEST(LightFieldCurve, TwoDepthSlabsRegisterAThickStackBetterThanOneDepth) {
+  io::SampleOptions so;
+  so.nx = so.ny = 192;
+  so.nz = 32;
+  const io::SampleStack sample(so);
+  VolumeGrid g;
+  g.nx = so.nx;
+  g.ny = so.ny;
+  g.nz = so.nz;
+  g.spacing = so.spacing;
+  auto volume = std::make_shared<Volume>(g, VoxelType::UInt16);
+  for (std::int64_t z = 0; z < g.nz; ++z)
+    sample.slice(z, static_cast<std::uint16_t*>(volume->data()) + z * g.nx * g.ny);
+  auto scene = std::make_shared<VolumeScene>(volume);
+  CurveOptions o;
+  o.camera_counts = {128};
+  o.width = o.height = 160;
+  o.view.azimuth_deg = 35.0;
+  o.view.elevation_deg = 40.0;
+  o.apertures = {0.0, 1.5};
+  o.mapper = MapperKind::Cpu;
+  o.depth = true;
+  o.slabs = 2;
+  o.keep_images = true;
+  const std::vector<CurvePoint> pts = ssim_curve(scene, o);
+  ASSERT_EQ(pts.size(), 1u);
+  const CurvePoint& p = pts[0];
+  ASSERT_EQ(p.slab_ssim.size(), 2u);
+  for (std::size_t a = 0; a < 2; ++a) {
+    keep(p.slab_frames[a], "slabs_a" + std::to_string(a));
+    std::printf("[ slabs    ] aperture %.1f: frame SSIM %.4f one depth, %.4f two slabs; object "
+                "%.4f / %.4f; preview %.4f / %.4f; stored pages %" PRIu64 " / %" PRIu64 "\n",
+                o.apertures[a], p.depth_ssim[a], p.slab_ssim[a], p.depth_object_ssim[a],
+                p.slab_object_ssim[a], p.preview_ssim, p.preview_object_ssim, p.stored_pages,
+                p.slab_stored_pages);
+  }
+  // Measured here: a = 0 0.9667 -> 0.9680 (object 0.9117 -> 0.9151), a = 1.5 0.9680 ->
+  // 0.9757 (0.9153 -> 0.9356); on 512 x 512 x 64 at 256 cameras 0.904 -> 0.943 (a = 1.5).
+  // The gain is where several cameras are blended; the nearest camera alone gains little.
+  EXPECT_GT(p.slab_ssim[1], p.depth_ssim[1] + 0.004);
+  EXPECT_GT(p.slab_object_ssim[1], p.depth_object_ssim[1] + 0.01);
+  EXPECT_GT(p.slab_ssim[0], p.depth_ssim[0]);
+  EXPECT_GT(p.slab_object_ssim[0], p.depth_object_ssim[0]);
+  EXPECT_GT(p.slab_stored_pages, p.stored_pages);
+  EXPECT_LE(p.slab_stored_pages, 2 * p.stored_pages);
 }
 
 // The fitted light field doubles its cameras until the views between them reach the
