@@ -73,15 +73,11 @@ TEST(LightFieldCurve, SsimRisesWithTheNumberOfCameras) {
   EXPECT_GT(pts[2].ssim[1], 0.97);
 }
 
-// Depth-aware sampling on the thick stack where the focal plane fails (issue 14): the
-// same pages sampled on the cameras' depth layers register the membranes.
-TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
-  const std::string path =
-      std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_nuclear_envelope_drosophila.tif";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "test stack not found: " << path;
-  auto scene = std::make_shared<VolumeScene>(io::read_stack(path));
+/// One camera count of the depth-aware curve: 160 x 160, the view between cameras at
+/// azimuth 35, elevation 40, apertures 0 and 1.5, the fixed-point mapper, images kept.
+CurveOptions depth_curve(std::uint32_t cameras) {
   CurveOptions o;
-  o.camera_counts = {64};
+  o.camera_counts = {cameras};
   o.width = o.height = 160;
   o.view.azimuth_deg = 35.0;
   o.view.elevation_deg = 40.0;
@@ -89,6 +85,17 @@ TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
   o.mapper = MapperKind::Cpu;
   o.depth = true;
   o.keep_images = true;
+  return o;
+}
+
+// Depth-aware sampling on the thick stack where the focal plane fails (issue 14): the
+// same pages sampled on the cameras' depth layers register the membranes.
+TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
+  const std::string path =
+      std::string(LFC_SHARED_DATA_DIR) + "/stacks/xyz_nuclear_envelope_drosophila.tif";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "test stack not found: " << path;
+  auto scene = std::make_shared<VolumeScene>(io::read_stack(path));
+  const CurveOptions o = depth_curve(64);
   const std::vector<CurvePoint> pts = ssim_curve(scene, o);
   ASSERT_EQ(pts.size(), 1u);
   const CurvePoint& p = pts[0];
@@ -126,16 +133,8 @@ TEST(LightFieldCurve, TwoDepthSlabsRegisterAThickStackBetterThanOneDepth) {
   for (std::int64_t z = 0; z < g.nz; ++z)
     sample.slice(z, static_cast<std::uint16_t*>(volume->data()) + z * g.nx * g.ny);
   auto scene = std::make_shared<VolumeScene>(volume);
-  CurveOptions o;
-  o.camera_counts = {128};
-  o.width = o.height = 160;
-  o.view.azimuth_deg = 35.0;
-  o.view.elevation_deg = 40.0;
-  o.apertures = {0.0, 1.5};
-  o.mapper = MapperKind::Cpu;
-  o.depth = true;
+  CurveOptions o = depth_curve(128);
   o.slabs = 2;
-  o.keep_images = true;
   const std::vector<CurvePoint> pts = ssim_curve(scene, o);
   ASSERT_EQ(pts.size(), 1u);
   const CurvePoint& p = pts[0];
