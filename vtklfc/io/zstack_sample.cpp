@@ -370,16 +370,17 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
 void SampleStack::slice(std::int64_t z, std::uint16_t* dst) const {
   LFC_CHECK(z >= 0 && z < opt_.nz);
   unsigned n = opt_.threads ? opt_.threads : std::max(1u, std::thread::hardware_concurrency());
-  n = unsigned(std::min<std::int64_t>(n, (opt_.ny + 31) / 32));
+  const std::int64_t tiles = (opt_.ny + kSampleTile - 1) / kSampleTile;
+  n = unsigned(std::min<std::int64_t>(n, tiles));
   if (n <= 1) {
     render_rows(z, 0, opt_.ny, dst);
     return;
   }
-  // Bands of whole 32-row tiles per thread.
-  const std::int64_t tiles = (opt_.ny + 31) / 32;
+  // Bands of whole rows of tiles per thread.
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < n; ++t) {
-    const std::int64_t a = tiles * t / n * 32, b = std::min(opt_.ny, tiles * (t + 1) / n * 32);
+    const std::int64_t a = tiles * t / n * kSampleTile,
+                       b = std::min(opt_.ny, tiles * (t + 1) / n * kSampleTile);
     if (a < b) pool.emplace_back([=] { render_rows(z, a, b, dst); });
   }
   for (auto& th : pool) th.join();
