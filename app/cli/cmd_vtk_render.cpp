@@ -135,9 +135,10 @@ void run_render(const RenderArgs& a) {
                  tty && done < total ? "" : "\n");
     return true;
   };
-  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt);
+  lfc::io::StackInfo info;
+  lfc::VolumePtr volume = lfc::io::read_stack(a.stack, opt, &info);
   const double load_s = vtkcli::since(t_load);
-  if (!a.quiet) vtkcli::print_stack_notes(a.stack, opt);
+  if (!a.quiet) vtkcli::print_stack_notes(a.stack, info.notes);
   const lfc::VolumeGrid& g = volume->grid();
 
   lfc::scene::TransferFunction tf = lfc::scene::default_transfer_function(*volume, preset);

@@ -142,18 +142,9 @@ inline void add_stack_options(CLI::App* cmd, StackArgs& a, bool required = true)
 // What `lfcvr info` notes about a stack (uncalibrated, no z spacing, a flat stack, ignored
 // tags), one line each on stderr: worth saying on every load, since it can change what the
 // user is looking at.
-inline void print_stack_notes(const std::string& path, const lfc::io::ReadOptions& options) {
-  for (const std::string& n : lfc::io::probe_stack(path, options).notes)
+inline void print_stack_notes(const std::string& path, const std::vector<std::string>& notes) {
+  for (const std::string& n : notes)
     std::fprintf(stderr, "note: %s: %s\n", path.c_str(), n.c_str());
-}
-
-// The reader options of a scene load (channel, time point, spacing), for probe_stack.
-inline lfc::io::ReadOptions load_read_options(const lfc::scene::StackSceneOptions& load) {
-  lfc::io::ReadOptions o;
-  o.channel = load.channel;
-  o.time = load.time;
-  if (load.spacing) o.spacing = load.spacing;
-  return o;
 }
 
 // `read`: how the stack is read (empty: lfc::io::read_stack).
@@ -168,9 +159,10 @@ inline std::shared_ptr<lfc::scene::VolumeScene> load_scene(
   load.preset = a.preset;
   load.read = read;
   if (!a.spacing.empty()) load.spacing = lfc::io::parse_spacing(a.spacing);
-  auto scene = lfc::scene::load_stack_scene(load, &seconds);
+  std::vector<std::string> notes;
+  auto scene = lfc::scene::load_stack_scene(load, &seconds, &notes);
   const lfc::VolumeGrid& g = scene->volume().grid();
-  if (!a.quiet && !read) print_stack_notes(a.stack, load_read_options(load));
+  if (!a.quiet) print_stack_notes(a.stack, notes);
   if (!a.quiet)
     std::printf("stack %s: %" PRId64 " x %" PRId64 " x %" PRId64
                 " %s, spacing %g x %g x %g %s, loaded in %.2f s; transfer function %s\n",

@@ -160,8 +160,9 @@ TEST_F(Viewer, OpensEveryStackOfTheSharedData) {
     EXPECT_GT(lit_fraction(w.displayed()), 0.001) << s << ": the resting frame is black";
     // The reader's notes reach the status line (drosophila's ImageJ metadata has no z
     // spacing: 1 micron is assumed, which the user must know).
-    if (s.find("drosophila") != std::string::npos)
+    if (s.find("drosophila") != std::string::npos) {
       EXPECT_NE(w.status_text().find("note: no z spacing"), std::string::npos) << w.status_text();
+    }
   }
 }
 

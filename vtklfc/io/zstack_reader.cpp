@@ -1022,9 +1022,11 @@ StackInfo probe_stack(const std::string& path, const ReadOptions& options) {
   return reader.info();
 }
 
-VolumePtr read_stack(const std::string& path, const ReadOptions& options) {
+VolumePtr read_stack(const std::string& path, const ReadOptions& options, StackInfo* info) {
   StackReader reader(path, options);
-  return reader.read_all();
+  VolumePtr volume = reader.read_all();
+  if (info) *info = reader.info();
+  return volume;
 }
 
 }  // namespace lfc::io

@@ -122,9 +122,11 @@ struct StackInfo {
 /// Reads the metadata of a stack file or folder. Throws lfc::Error ("<path>: <what>").
 StackInfo probe_stack(const std::string& path, const ReadOptions& options = {});
 
-/// Reads one channel / time point / sample of a stack as a volume, slice by slice.
-/// Throws lfc::Error (bad input, over the memory limit) or lfc::Cancelled.
-VolumePtr read_stack(const std::string& path, const ReadOptions& options = {});
+/// Reads one channel / time point / sample of a stack as a volume, slice by slice; `info`,
+/// when given, receives what probe_stack would say (its notes included) without probing
+/// again. Throws lfc::Error (bad input, over the memory limit) or lfc::Cancelled.
+VolumePtr read_stack(const std::string& path, const ReadOptions& options = {},
+                     StackInfo* info = nullptr);
 
 /// Streaming access for callers that want slices without holding the volume (statistics,
 /// conversion). read_stack is this plus one allocation.

@@ -89,6 +89,9 @@ constexpr double kAutofluorescence = 25.0;
 constexpr double kOffset = 100.0;      // camera offset (counts)
 constexpr double kReadNoise = 3.0;     // counts
 constexpr double kAttenuation = 80.0;  // micron: signal falls off with depth
+// Square tiles of a slice (voxels a side) whose nearby cells and spots are found once:
+// smaller tiles keep fewer to test per voxel, at more grid walks; any size gives the same
+// voxels (the per-voxel tests decide).
 constexpr std::int64_t kSampleTile = 16;
 
 double edge_sigma(double intrinsic, const glm::dvec3& n) {
@@ -299,16 +302,13 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
   const glm::dvec3 sp = opt_.spacing;
   const double pz = double(z) * sp.z;
   const double atten = std::exp(-pz / kAttenuation);
-  // Tiles of kTile^2 voxels: smaller tiles keep fewer cells and spots to test per voxel, at
-  // more grid walks; any size gives the same voxels (the per-voxel tests decide).
-  constexpr std::int64_t kTile = kSampleTile;
   Tile tile(opt_.seed);
   // The noise hash, hash4(seed, x, y, z), with its z and y stages hoisted out of the rows.
   const std::uint64_t hz = mix64(std::uint64_t(z));
-  for (std::int64_t ty = y0; ty < y1; ty += kTile) {
-    const std::int64_t ty1 = std::min(y1, ty + kTile);
-    for (std::int64_t tx = 0; tx < opt_.nx; tx += kTile) {
-      const std::int64_t tx1 = std::min(opt_.nx, tx + kTile);
+  for (std::int64_t ty = y0; ty < y1; ty += kSampleTile) {
+    const std::int64_t ty1 = std::min(y1, ty + kSampleTile);
+    for (std::int64_t tx = 0; tx < opt_.nx; tx += kSampleTile) {
+      const std::int64_t tx1 = std::min(opt_.nx, tx + kSampleTile);
       // Cells whose reach (radius + margin) can touch this tile at depth z.
       const glm::dvec3 lo(double(tx) * sp.x, double(ty) * sp.y, pz);
       const glm::dvec3 hi(double(tx1 - 1) * sp.x, double(ty1 - 1) * sp.y, pz);

@@ -76,10 +76,6 @@ bool same_view(const ViewParams& a, const ViewParams& b) {
          std::abs(a.distance - b.distance) < 1e-9 && a.fov_deg == b.fov_deg;
 }
 
-}  // namespace
-
-namespace {
-
 // Premultiplied `front` over `back`: F + (1 - aF) B per channel, rounded.
 ImageRGBA8 composite_over(const ImageRGBA8& front, const ImageRGBA8& back) {
   LFC_CHECK(front.width == back.width && front.height == back.height);

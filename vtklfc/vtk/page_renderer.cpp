@@ -74,8 +74,13 @@ ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std:
   LFC_CHECK_MSG(x0 < x1 && y0 < y1, "page renderer: empty texel rectangle ["
                                         << x0 << ", " << x1 << ") x [" << y0 << ", " << y1 << ")");
   const TexelRect rect{int(x0), int(y0), int(x1), int(y1)};
+  // A slab's bounding planes (each keeping the side toward the slab) for this render only:
+  // renderer() also serves unclipped frames, so they go again even when the render throws.
+  struct SlabClip {
+    OffscreenRenderer& r;
+    ~SlabClip() { r.set_clip_planes({}); }
+  } clip{renderer_};
   if (!options_.slab.whole()) {
-    // The slab's bounding planes, each keeping the side toward the slab.
     double near, far;
     slab_depths(cam, lf_.bounds(), options_.slab, near, far);
     const glm::dvec3 u(cam.centre), n(cam.normal);
@@ -85,7 +90,6 @@ ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std:
     renderer_.set_clip_planes(std::move(planes));
   }
   ImageRGBA8 img = renderer_.render(from_lf_camera(cam), rect, options_.quality);
-  renderer_.set_clip_planes({});
   stats.renders += 1;
   stats.texels += std::uint64_t(rect.width()) * std::uint64_t(rect.height());
   stats.render_seconds += renderer_.last_render_seconds();

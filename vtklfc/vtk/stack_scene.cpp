@@ -6,14 +6,17 @@
 
 namespace lfc::scene {
 
-std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options, double* seconds) {
+std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options, double* seconds,
+                                              std::vector<std::string>* notes) {
   io::ReadOptions opt;
   opt.channel = options.channel;
   opt.time = options.time;
   opt.spacing = options.spacing;
   const auto t0 = std::chrono::steady_clock::now();
+  io::StackInfo info;
   VolumePtr volume =
-      options.read ? options.read(options.path, opt) : io::read_stack(options.path, opt);
+      options.read ? options.read(options.path, opt) : io::read_stack(options.path, opt, &info);
+  if (notes) *notes = std::move(info.notes);
   if (seconds)
     *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const TransferFunction tf = default_transfer_function(*volume, parse_preset(options.preset));

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -32,9 +33,11 @@ struct StackSceneOptions {
   std::optional<glm::dvec3> spacing;
 };
 
-/// Reads the stack and builds its scene; `seconds` receives the read time. Throws
-/// lfc::Error naming the file and the problem.
+/// Reads the stack and builds its scene; `seconds` receives the read time, `notes` the
+/// reader's notes (StackInfo::notes; none through options.read). Throws lfc::Error naming
+/// the file and the problem.
 std::shared_ptr<VolumeScene> load_stack_scene(const StackSceneOptions& options,
-                                              double* seconds = nullptr);
+                                              double* seconds = nullptr,
+                                              std::vector<std::string>* notes = nullptr);
 
 }  // namespace lfc::scene

@@ -78,7 +78,8 @@ engine::RenderWork VtkVolumeRenderer::render_depth_image(std::uint32_t camera, D
   LFC_CHECK_MSG(scene_->depth_supported(&why), why);
   const OpacityTable opacity = scene_->opacity_table();
   if (!depth_ || depth_->options().factor != depth.factor() ||
-      depth_->options().estimate != estimate || depth_->options().planes() != depth.planes() || opacity.alpha != depth_opacity_.alpha ||
+      depth_->options().estimate != estimate || depth_->options().planes() != depth.planes() ||
+      opacity.alpha != depth_opacity_.alpha ||
       opacity.lo != depth_opacity_.lo || opacity.hi != depth_opacity_.hi ||
       opacity.unit_distance != depth_opacity_.unit_distance) {
     DepthRenderOptions o;
