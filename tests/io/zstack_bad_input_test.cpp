@@ -420,6 +420,24 @@ TEST(ZStackBadInput, EveryOtherLibtiffWarningIsANote) {
   EXPECT_TRUE(unknown);
 }
 
+TEST(ZStackBadInput, ImageJsOwnTagsAreNoWarning) {
+  // IJMetadata (50839), as ImageJ writes beside its description: a known tag, so no
+  // "unknown field" note (the patch leaves the tags out of order, which still warns).
+  const std::string path = temp_file("ij_metadata_tag.tif").string();
+  write_libtiff_stack(path, false, false, COMPRESSION_NONE, 16, 8, 2, 8, "overlay bytes");
+  patch_tag(path, TIFFTAG_IMAGEDESCRIPTION, {}, {}, 50839);
+  const Outcome o = read_with_default_limit(path);
+  ASSERT_NE(o.volume, nullptr) << o.error;
+  EXPECT_EQ(o.volume->value(3, 2, 1), 3 + 20 + 1000);
+  bool order_warning = false;
+  for (const auto& n : o.info.notes) {
+    EXPECT_EQ(n.find("50839"), std::string::npos) << n;
+    EXPECT_EQ(n.find("nknown field"), std::string::npos) << n;
+    order_warning = order_warning || n.find("not sorted") != std::string::npos;
+  }
+  EXPECT_TRUE(order_warning);  // the other warnings still arrive
+}
+
 TEST(ZStackBadInput, DataShorterThanDeclaredIsAnError) {
   TiffBuilder b;
   BuilderPage p;

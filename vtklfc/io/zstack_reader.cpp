@@ -718,12 +718,6 @@ void StackReader::Impl::calibrate_uncalibrated_or_override() {
 void StackReader::Impl::finish_probe() {
   const PageFormat& f = format;
   for (const auto& [msg, count] : warnings) {
-    // ImageJ's own metadata tags (IJMetadataByteCounts 50838, IJMetadata 50839) are
-    // unknown to libtiff but not to ImageJ files: no news for the user.
-    if (info.flavour == Flavour::ImageJ &&
-        (msg.find("tag 50838 (0xc696)") != std::string::npos ||
-         msg.find("tag 50839 (0xc697)") != std::string::npos))
-      continue;
     info.notes.push_back("libtiff warning: " + msg +
                          (count > 1 ? " (" + std::to_string(count) + " pages)" : ""));
   }

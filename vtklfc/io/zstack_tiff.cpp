@@ -58,15 +58,32 @@ bool contains(const std::string& s, const char* part) {
   return s.find(part) != std::string::npos;
 }
 
-// Messages that reach libtiff's process-wide handlers (code paths without a handle) are
-// dropped rather than printed to stderr.
-void silence_global_handlers() {
+TIFFExtendProc previous_tag_extender = nullptr;
+
+// ImageJ's own tags (IJMetadataByteCounts 50838, IJMetadata 50839: overlays, LUTs, ranges)
+// are unknown to libtiff, which warns "unknown field" on every ImageJ file that has them.
+// Declared, they are read as the ordinary tags they are and the warning means what it says.
+void declare_imagej_tags(TIFF* tif) {
+  static const TIFFFieldInfo kImageJTags[] = {
+      {50838, TIFF_VARIABLE2, TIFF_VARIABLE2, TIFF_LONG, FIELD_CUSTOM, 1, 1,
+       const_cast<char*>("IJMetadataByteCounts")},
+      {50839, TIFF_VARIABLE2, TIFF_VARIABLE2, TIFF_BYTE, FIELD_CUSTOM, 1, 1,
+       const_cast<char*>("IJMetadata")},
+  };
+  TIFFMergeFieldInfo(tif, kImageJTags, sizeof kImageJTags / sizeof kImageJTags[0]);
+  if (previous_tag_extender) previous_tag_extender(tif);
+}
+
+// Once per process: messages that reach libtiff's process-wide handlers (code paths
+// without a handle) are dropped rather than printed to stderr, and ImageJ's tags declared.
+void configure_libtiff() {
   static std::once_flag once;
   std::call_once(once, [] {
     TIFFSetErrorHandler(nullptr);
     TIFFSetWarningHandler(nullptr);
     TIFFSetErrorHandlerExt(nullptr);
     TIFFSetWarningHandlerExt(nullptr);
+    previous_tag_extender = TIFFSetTagExtender(declare_imagej_tags);
   });
 }
 
@@ -126,7 +143,7 @@ std::uint64_t max_decode_ratio(int compression, std::uint64_t row_bytes) {
 }
 
 void* make_open_options(TiffMessages* sink, std::uint64_t max_single_alloc) {
-  silence_global_handlers();
+  configure_libtiff();
   TIFFOpenOptions* opts = TIFFOpenOptionsAlloc();
   TIFFOpenOptionsSetMaxSingleMemAlloc(
       opts, tmsize_t(std::min<std::uint64_t>(max_single_alloc,
@@ -159,7 +176,7 @@ std::string human_bytes(std::uint64_t bytes) {
 
 TiffFile::TiffFile(const std::string& path, std::uint64_t max_single_alloc)
     : path_(path), messages_(std::make_unique<Messages>()) {
-  silence_global_handlers();
+  configure_libtiff();
   // O_NONBLOCK: opening a FIFO (or device) must not wait for a writer; it is refused below.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw Error(path + ": cannot open: " + std::strerror(errno));
