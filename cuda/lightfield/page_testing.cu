@@ -364,6 +364,9 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   LFC_CHECK_MSG(tile_size >= 1, "device page tester: tile size " << tile_size);
   const std::uint32_t N = lf.camera_count();
   LFC_CHECK_MSG(N >= 1 && N < kSettled, "device page tester: " << N << " cameras");
+  if (lf.slab_count() > 1)
+    throw Error("the device page tester does not take depth slabs yet (" +
+                std::to_string(lf.slab_count()) + " per camera)");
   group_ = tile_group_size(tile_size);
   tiles_x_ = (std::uint32_t(width) + tile_size - 1) / tile_size;
   tiles_y_ = (std::uint32_t(height) + tile_size - 1) / tile_size;

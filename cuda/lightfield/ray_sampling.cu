@@ -224,6 +224,9 @@ dim3 grid_for(int w, int h) {
 
 DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightField* fallback)
     : lf_(&lf) {
+  if (lf.slab_count() > 1)
+    throw Error("the CUDA light-field renderer does not take depth slabs yet (" +
+                std::to_string(lf.slab_count()) + " per camera): use the CPU backend");
   Stream s;
   d_cameras_.resize(lf.camera_count(), "light-field cameras");
   d_cameras_.upload(lf.cameras().data(), lf.camera_count(), s);

@@ -166,20 +166,24 @@ TEST(PageTesting, IsConservativeOnZoomedViews) {
 /// camera (far more varied than any real layer, so samples land anywhere in the slab).
 // With the quartile planes: at aperture 0 ray sampling also reads where the ray meets them
 // (the spread), and page testing must cover those reads too.
+// With depth slabs, slab s of S gets the s-th of S equal parts of that range (each image
+// its own depth range, as the slabs' layers have).
 DepthField noise_depth(LightField& lf, std::uint32_t factor, std::uint32_t seed) {
   DepthField field(lf, factor, DepthField::kPlanesWithQuartiles);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> uni(0.f, 1.f);
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+  const double slabs = double(lf.slab_count());
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     const LFCamera& c = lf.camera(k);
     const double mid = glm::dot(lf.bounds().center() - glm::dvec3(c.centre), glm::dvec3(c.normal));
     const double r = lf.bounding_radius();
+    const double s = double(lf.slab_of_image(k).index);
     std::vector<float> d(std::size_t(field.planes()) * field.width(k) * field.height(k));
-    for (float& x : d) x = float(mid - r + 2.0 * r * uni(rng));
+    for (float& x : d) x = float(mid - r + 2.0 * r * (s + uni(rng)) / slabs);
     field.set_image(k, d.data());
   }
-  std::vector<float> near(lf.camera_count()), far(lf.camera_count());
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) field.range(k, near[k], far[k]);
+  std::vector<float> near(lf.image_count()), far(lf.image_count());
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) field.range(k, near[k], far[k]);
   lf.set_depth_ranges(near, far);
   return field;
 }
@@ -207,6 +211,46 @@ TEST(PageTesting, IsConservativeWithDepthLayers) {
                   real.tested / std::max(1, real.views), without.tested / std::max(1, without.views));
       EXPECT_GT(real.nonempty, real.views / 2);
     }
+  }
+}
+
+// Depth slabs (a multi-plane image): a pixel reads every slab image of each candidate, each
+// where the ray meets that slab's own layer. Page testing covers the union of the slabs'
+// depth ranges and names each page for every slab; the back slab's range lies beyond the
+// front one's, so a footprint from the front slab's range alone would lose pages.
+TEST(PageTesting, IsConservativeWithDepthSlabs) {
+  for (const std::uint32_t slabs : {2u, 3u}) {
+    LightField lf = make_lf(Parameterization::Spherical, 60, 0.9, 8).with_slabs(slabs);
+    ASSERT_EQ(lf.camera_count(), 60u);
+    ASSERT_EQ(lf.image_count(), 60u * slabs);
+    ASSERT_EQ(lf.layout().page_count() % slabs, 0u);
+    const DepthField depth = noise_depth(lf, 2, 11 + slabs);
+    for (const std::uint32_t tile : {16u, 64u}) {
+      Tightness real, zoom;
+      check_conservative(lf, tile, 60, 1200 + tile, Views::Realistic, false, real, depth.view());
+      check_conservative(lf, tile, 40, 1300 + tile, Views::Zoom, false, zoom, depth.view());
+      real.print("depth slabs, realistic", tile);
+      EXPECT_GT(real.nonempty, real.views / 2);
+    }
+    // Every tested page of a slab is the same tile of the same camera in the others.
+    ViewParams v;
+    v.azimuth_deg = 25.0;
+    v.elevation_deg = 15.0;
+    v.distance = 3.5;
+    v.aperture = 1.5;
+    const RenderParams p = make_render_params(v, lf, 64, 48);
+    std::vector<PageIndex> tested;
+    test_pages(lf, p, 16, tested);
+    const PageIndex per_slab = lf.layout().page_count() / slabs;
+    ASSERT_FALSE(tested.empty());
+    ASSERT_EQ(tested.size() % slabs, 0u);
+    const std::size_t n = tested.size() / slabs;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t s = 1; s < slabs; ++s) {
+        ASSERT_EQ(tested[s * n + i], tested[i] + s * per_slab);
+        EXPECT_EQ(lf.layout().camera_of(tested[s * n + i]),
+                  lf.layout().camera_of(tested[i]) + s * lf.camera_count());
+      }
   }
 }
 

@@ -699,5 +699,120 @@ TEST(RaySampling, CpuLauncherMatchesTheSharedBodyBitForBit) {
   }
 }
 
+// Depth slabs (README "Depth slabs"): the premultiplied colour of `base` times `alpha` (a
+// translucent version of it), and a scene of nothing.
+struct TranslucentScene : testing::Scene {
+  const testing::Scene* base;
+  double alpha;
+  TranslucentScene(const testing::Scene& b, double a) : base(&b), alpha(a) {}
+  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
+    return base->trace(o, d) * alpha;
+  }
+};
+struct NothingScene : testing::Scene {
+  glm::dvec4 trace(const glm::dvec3&, const glm::dvec3&) const override { return glm::dvec4(0.0); }
+};
+
+// Every image j of `lf` (pages and fallback) rendered from the scene of its slab.
+RenderedLightField slab_light_field(LightField lf, const std::vector<const testing::Scene*>& scenes) {
+  RenderedLightField r{std::move(lf), {}, {}, {}};
+  r.store = PageStore(r.lf.layout());
+  r.fallback = FallbackLightField(r.lf);
+  for (std::uint32_t j = 0; j < r.lf.image_count(); ++j) {
+    const testing::Scene& scene = *scenes[r.lf.slab_of_image(j).index];
+    r.store.put_camera_image(j, testing::render_camera(r.lf.camera(j), scene));
+    r.fallback.set_image(j, testing::render_camera(r.lf.fallback_camera(j), scene));
+  }
+  return r;
+}
+
+LightFieldFrame render_frame(const RenderedLightField& r, const ViewParams& v, int w, int h,
+                             const PageTableView& table) {
+  LightFieldFrame f;
+  render_view_cpu(r.lf, v, w, h, table, r.fallback.view(), f, 16, {0, true});
+  return f;
+}
+
+// A slab light field samples each candidate's slabs at the same point (no depth layers)
+// and composites them front to back before the tent blend: at aperture 0 (one candidate)
+// a pixel is the front slab's light field over the back slab's; with a transparent front
+// slab it is the back slab's light field at every aperture, bit for bit.
+TEST(RaySampling, DepthSlabsCompositeEachCandidateFrontToBack) {
+  const LightField whole = spherical_lf(48, 0.7, 8);
+  const DiscScene disc = disc_for(whole);
+  testing::SpheresScene balls;
+  balls.balls = {{whole.bounds().center() + glm::dvec3(3.0, -2.0, 1.0), 7.0, {0.2, 0.7, 0.5}}};
+  balls.stripes = 3.0;
+  const TranslucentScene front(disc, 0.55);
+  const NothingScene nothing;
+  const RenderedLightField two = slab_light_field(whole.with_slabs(2), {&front, &balls});
+  const RenderedLightField only_front = slab_light_field(whole, {&front});
+  const RenderedLightField only_back = slab_light_field(whole, {&balls});
+  const RenderedLightField clear_front = slab_light_field(whole.with_slabs(2), {&nothing, &balls});
+  ASSERT_EQ(two.lf.image_count(), 96u);
+  ASSERT_EQ(two.lf.layout().page_count(), 2u * whole.layout().page_count());
+  std::mt19937 rng(77);
+  int compared = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 12; ++i) {
+    ViewParams v = testing::random_view(rng);
+    v.aperture = 0.0;
+    const LightFieldFrame f = render_frame(two, v, 48, 36, two.store.table_view());
+    const LightFieldFrame a = render_frame(only_front, v, 48, 36, only_front.store.table_view());
+    const LightFieldFrame b = render_frame(only_back, v, 48, 36, only_back.store.table_view());
+    EXPECT_EQ(f.missing_fraction(), 0.0);
+    for (int y = 0; y < 36; ++y)
+      for (int x = 0; x < 48; ++x) {
+        const float* pf = f.colour_float.at(x, y);
+        const float* pa = a.colour_float.at(x, y);
+        const float* pb = b.colour_float.at(x, y);
+        for (int c = 0; c < 4; ++c) {
+          const double want = double(pa[c]) + (1.0 - double(pa[3])) * double(pb[c]);
+          worst = std::max(worst, std::abs(double(pf[c]) - want));
+        }
+        EXPECT_EQ(f.lod.at(x, y)[0], b.lod.at(x, y)[0]);
+        compared += pa[3] > 0.f && pb[3] > 0.f;
+      }
+    v.aperture = i % 2 ? 1.5 : kFullAperture;
+    const LightFieldFrame c = render_frame(clear_front, v, 48, 36, clear_front.store.table_view());
+    const LightFieldFrame d = render_frame(only_back, v, 48, 36, only_back.store.table_view());
+    EXPECT_EQ(c.colour.pixels, d.colour.pixels) << "view " << i;
+    EXPECT_EQ(c.lod.pixels, d.lod.pixels);
+  }
+  std::printf("%d pixels with both slabs seen; worst |slabs - front over back| %.2e\n", compared,
+              worst);
+  EXPECT_GT(compared, 500);
+  EXPECT_LT(worst, 1e-5);
+}
+
+// A slab whose page is not resident is read from its own fallback image and the pixel's
+// ray counts as missing: with every back-slab page evicted, a view reads fallback wherever
+// it reads a page at all, and the composite over the back slab's fallback agrees.
+TEST(RaySampling, DepthSlabsWithoutTheirPagesReadTheirOwnFallback) {
+  const LightField whole = spherical_lf(40, 0.8, 8);
+  const DiscScene disc = disc_for(whole);
+  const TranslucentScene front(disc, 0.5);
+  const RenderedLightField two = slab_light_field(whole.with_slabs(2), {&front, &disc});
+  std::vector<std::int32_t> slots = two.store.slots();
+  const PageIndex per_slab = two.lf.layout().page_count() / 2;
+  for (PageIndex p = per_slab; p < slots.size(); ++p) slots[p] = kNotResident;
+  const PageTableView table{slots.data(), two.store.slot_data().data(), two.lf.page_size()};
+  std::mt19937 rng(78);
+  int reading = 0;
+  for (int i = 0; i < 10; ++i) {
+    const ViewParams v = testing::random_view(rng);
+    const LightFieldFrame f = render_frame(two, v, 40, 30, table);
+    if (f.weight_required <= 0.0) continue;
+    ++reading;
+    EXPECT_NEAR(f.missing_fraction(), 1.0, 1e-6) << "view " << i;
+    const LightFieldFrame all = render_frame(two, v, 40, 30, two.store.table_view());
+    EXPECT_EQ(all.missing_fraction(), 0.0);
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x)
+        if (all.colour.at(x, y)[3] > 0) EXPECT_EQ(f.lod.at(x, y)[0], kLodFallback);
+  }
+  EXPECT_GT(reading, 4);
+}
+
 }  // namespace
 }  // namespace lfc

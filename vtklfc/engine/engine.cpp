@@ -86,7 +86,7 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
   }
   fallback_ = FallbackLightField(lf_);
   if (seed_fallback) {
-    if (seed_fallback->camera_count() != lf_.camera_count() ||
+    if (seed_fallback->camera_count() != lf_.image_count() ||
         seed_fallback->factor() != lf_.fallback_factor())
       throw Error("engine: the seed fallback light field does not match the light field");
     fallback_ = std::move(*seed_fallback);
@@ -100,7 +100,7 @@ Engine::Engine(LightField lf, VolumeRenderer& renderer, const EngineSettings& se
           settings_.depth_quartiles ? DepthField::kPlanesWithQuartiles : 1u;
       if (fallback_.depth().empty() || fallback_.depth().factor() != settings_.depth_factor ||
           fallback_.depth().planes() != planes ||
-          fallback_.depth().camera_count() != lf_.camera_count())
+          fallback_.depth().camera_count() != lf_.image_count())
         fallback_.set_depth(DepthField(lf_, settings_.depth_factor, planes));
       depth_note_.clear();
     }
@@ -147,7 +147,7 @@ struct Engine::DepthWorker {
               const DepthField& field)
       : source(std::move(s)) {
     std::vector<std::uint32_t> todo, sizes;
-    for (std::uint32_t k = 0; k < lf.camera_count(); ++k)
+    for (std::uint32_t k = 0; k < lf.image_count(); ++k)
       if (!field.has_image(k)) {
         todo.push_back(k);
         sizes.push_back(field.width(k));
@@ -386,8 +386,8 @@ bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r
   if (fallback_complete()) return true;
   // Nearest cameras to the current view first: they are what the next frames read.
   if (fallback_order_.empty()) {
-    fallback_order_.resize(lf_.camera_count());
-    for (std::uint32_t k = 0; k < lf_.camera_count(); ++k) fallback_order_[k] = k;
+    fallback_order_.resize(lf_.image_count());  // images: a camera's slabs are its own
+    for (std::uint32_t k = 0; k < lf_.image_count(); ++k) fallback_order_[k] = k;
     if (have_view_) {
       const glm::dvec3 dir = orbit_direction(last_view_.azimuth_deg, last_view_.elevation_deg);
       const glm::dvec3 c = lf_.bounds().center();

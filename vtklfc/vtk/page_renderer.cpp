@@ -67,7 +67,8 @@ PageRenderer::PageRenderer(std::shared_ptr<VolumeScene> scene, const LightField&
                                             << kMaxRenderSize);
 }
 
-ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std::uint32_t y0,
+ImageRGBA8 PageRenderer::render_rect(std::uint32_t k, const LFCamera& cam, std::uint32_t x0,
+                                     std::uint32_t y0,
                                      std::uint32_t x1, std::uint32_t y1, PageRenderResult& stats) {
   x1 = std::min(x1, cam.width);
   y1 = std::min(y1, cam.height);
@@ -80,9 +81,11 @@ ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std:
     OffscreenRenderer& r;
     ~SlabClip() { r.set_clip_planes({}); }
   } clip{renderer_};
-  if (!options_.slab.whole()) {
+  // A slab light field's image k is one slab of its camera; otherwise the options say.
+  const DepthSlab slab = lf_.slab_count() > 1 ? lf_.slab_of_image(k) : options_.slab;
+  if (!slab.whole()) {
     double near, far;
-    slab_depths(cam, lf_.bounds(), options_.slab, near, far);
+    slab_depths(cam, lf_.bounds(), slab, near, far);
     const glm::dvec3 u(cam.centre), n(cam.normal);
     std::vector<ClipPlane> planes;
     if (near > -1e299) planes.push_back({u + near * n, n});
@@ -98,9 +101,9 @@ ImageRGBA8 PageRenderer::render_rect(const LFCamera& cam, std::uint32_t x0, std:
 
 ImageRGBA8 PageRenderer::render_texels(std::uint32_t k, std::uint32_t x0, std::uint32_t y0,
                                        std::uint32_t x1, std::uint32_t y1) {
-  LFC_CHECK_MSG(k < lf_.camera_count(), "camera " << k << " of " << lf_.camera_count());
+  LFC_CHECK_MSG(k < lf_.image_count(), "image " << k << " of " << lf_.image_count());
   PageRenderResult unused;
-  return render_rect(lf_.camera(k), x0, y0, x1, y1, unused);
+  return render_rect(k, lf_.camera(k), x0, y0, x1, y1, unused);
 }
 
 namespace {
@@ -123,22 +126,22 @@ ImageRGBA8 render_tiled(const LFCamera& cam, std::uint32_t side, std::uint32_t a
 }  // namespace
 
 ImageRGBA8 PageRenderer::render_camera_image(std::uint32_t k) {
-  LFC_CHECK_MSG(k < lf_.camera_count(), "camera " << k << " of " << lf_.camera_count());
+  LFC_CHECK_MSG(k < lf_.image_count(), "image " << k << " of " << lf_.image_count());
   const LFCamera& cam = lf_.camera(k);
   PageRenderResult unused;
   return render_tiled(cam, std::uint32_t(options_.max_render_side), lf_.page_size(),
                       [&](std::uint32_t x0, std::uint32_t y0, std::uint32_t x1, std::uint32_t y1) {
-                        return render_rect(cam, x0, y0, x1, y1, unused);
+                        return render_rect(k, cam, x0, y0, x1, y1, unused);
                       });
 }
 
 ImageRGBA8 PageRenderer::render_fallback_image(std::uint32_t k) {
-  LFC_CHECK_MSG(k < lf_.camera_count(), "camera " << k << " of " << lf_.camera_count());
+  LFC_CHECK_MSG(k < lf_.image_count(), "image " << k << " of " << lf_.image_count());
   const LFCamera cam = lf_.fallback_camera(k);
   PageRenderResult unused;
   return render_tiled(cam, std::uint32_t(options_.max_render_side), 1,
                       [&](std::uint32_t x0, std::uint32_t y0, std::uint32_t x1, std::uint32_t y1) {
-                        return render_rect(cam, x0, y0, x1, y1, unused);
+                        return render_rect(k, cam, x0, y0, x1, y1, unused);
                       });
 }
 
@@ -234,14 +237,14 @@ PageRenderResult PageRenderer::render_pages(const std::vector<PageIndex>& pages_
       const double fill = double(block.size()) / double(std::uint64_t(tx1 - tx0) * (ty1 - ty0));
       if (fill >= options_.min_fill) {
         // One render of the pages' bounding rectangle.
-        const ImageRGBA8 img = render_rect(cam, tx0 * P, ty0 * P, tx1 * P, ty1 * P, res);
+        const ImageRGBA8 img = render_rect(k, cam, tx0 * P, ty0 * P, tx1 * P, ty1 * P, res);
         store_pages(img, tx0 * P, ty0 * P, block);
         if (!report()) return res.seconds = since(t0), res;
       } else {
         for (PageIndex p : block) {
           std::uint32_t x0, y0, x1, y1;
           layout.texel_rect(p, x0, y0, x1, y1);
-          const ImageRGBA8 img = render_rect(cam, x0, y0, x1, y1, res);
+          const ImageRGBA8 img = render_rect(k, cam, x0, y0, x1, y1, res);
           one[0] = p;
           store_pages(img, x0, y0, one);
           if (!report()) return res.seconds = since(t0), res;
@@ -262,7 +265,7 @@ PageRenderResult PageRenderer::render_all_pages(PageStore& store, const PageProg
 PageRenderResult PageRenderer::render_fallback(FallbackLightField& fallback,
                                                const PageProgressFn& progress, bool only_missing) {
   std::vector<std::uint32_t> todo;
-  for (std::uint32_t k = 0; k < std::min(fallback.camera_count(), lf_.camera_count()); ++k)
+  for (std::uint32_t k = 0; k < std::min(fallback.camera_count(), lf_.image_count()); ++k)
     if (!only_missing || !fallback.filled(k)) todo.push_back(k);
   return render_fallback_images(fallback, todo, progress);
 }
@@ -271,10 +274,10 @@ PageRenderResult PageRenderer::render_fallback_images(FallbackLightField& fallba
                                                       const std::vector<std::uint32_t>& todo,
                                                       const PageProgressFn& progress) {
   LFC_CHECK_MSG(
-      fallback.camera_count() == lf_.camera_count() && fallback.factor() == lf_.fallback_factor(),
+      fallback.camera_count() == lf_.image_count() && fallback.factor() == lf_.fallback_factor(),
       "page renderer: the fallback light field does not belong to the light field");
   for (std::uint32_t k : todo)
-    LFC_CHECK_MSG(k < lf_.camera_count(), "camera " << k << " of " << lf_.camera_count());
+    LFC_CHECK_MSG(k < lf_.image_count(), "image " << k << " of " << lf_.image_count());
   const auto t0 = Clock::now();
   PageRenderResult res;
   PageRenderProgress prog;
@@ -284,7 +287,7 @@ PageRenderResult PageRenderer::render_fallback_images(FallbackLightField& fallba
     const ImageRGBA8 img =
         render_tiled(cam, std::uint32_t(options_.max_render_side), 1,
                      [&](std::uint32_t x0, std::uint32_t y0, std::uint32_t x1, std::uint32_t y1) {
-                       return render_rect(cam, x0, y0, x1, y1, res);
+                       return render_rect(k, cam, x0, y0, x1, y1, res);
                      });
     fallback.set_image(k, img);
     ++res.pages;

@@ -103,8 +103,9 @@ class PageRenderer {
                                           const PageProgressFn& progress = {});
 
  private:
-  ImageRGBA8 render_rect(const LFCamera& cam, std::uint32_t x0, std::uint32_t y0, std::uint32_t x1,
-                         std::uint32_t y1, PageRenderResult& stats);
+  /// Texels [x0, x1) x [y0, y1) of image k through `cam` (its own or its fallback camera).
+  ImageRGBA8 render_rect(std::uint32_t k, const LFCamera& cam, std::uint32_t x0, std::uint32_t y0,
+                         std::uint32_t x1, std::uint32_t y1, PageRenderResult& stats);
 
   const LightField& lf_;
   PageRenderOptions options_;

@@ -28,7 +28,7 @@ DepthField::DepthField(const LightField& lf, std::uint32_t factor, std::uint32_t
   LFC_CHECK_MSG(planes == 1 || planes == kPlanesWithQuartiles,
                 "depth planes " << planes << " (1, or " << kPlanesWithQuartiles
                                 << " with the quartiles)");
-  const std::uint32_t n = lf.camera_count();
+  const std::uint32_t n = lf.image_count();  // one layer per image (a slab's its own)
   images_.resize(n);
   sizes_.resize(2 * std::size_t(n));
   near_.assign(n, 0.f);

@@ -178,7 +178,9 @@ void render_rows(const Sampler<T>& s, const BrickMask& bricks, const Box& box,
   const bool keep = o.estimate == DepthEstimate::HalfOpacity || o.quartiles;
   const std::size_t plane = std::size_t(w) * h;
   double slab_near = -1e300, slab_far = 1e300;
-  if (!o.slab.whole()) slab_depths(cam, lf.bounds(), o.slab, slab_near, slab_far);
+  // A slab light field's image k is one slab of its camera; otherwise the options say.
+  const DepthSlab slab = lf.slab_count() > 1 ? lf.slab_of_image(k) : o.slab;
+  if (!slab.whole()) slab_depths(cam, lf.bounds(), slab, slab_near, slab_far);
   for (std::uint32_t j = j0; j < h; j += stride)
     for (std::uint32_t i = 0; i < w; ++i) {
       const glm::dvec3 q(cam.unproject(float((i + 0.5) * f), float((j + 0.5) * f)));
@@ -375,7 +377,7 @@ Box opaque_bounds(const Volume& volume, const OpacityTable& opacity) {
 }
 
 void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& field) const {
-  LFC_CHECK_MSG(k < lf.camera_count() && field.camera_count() == lf.camera_count() &&
+  LFC_CHECK_MSG(k < lf.image_count() && field.camera_count() == lf.image_count() &&
                     field.factor() == options_.factor && field.planes() == options_.planes(),
                 "depth image of camera " << k << ": field and light field do not match");
   std::vector<float> depth;
@@ -385,7 +387,7 @@ void DepthRenderer::render(const LightField& lf, std::uint32_t k, DepthField& fi
 
 void DepthRenderer::render_image(const LightField& lf, std::uint32_t k, std::uint32_t w,
                                  std::uint32_t h, std::vector<float>& depth, int threads) const {
-  LFC_CHECK_MSG(k < lf.camera_count(), "depth image of camera " << k);
+  LFC_CHECK_MSG(k < lf.image_count(), "depth image of camera " << k);
   if (threads <= 0) threads = options_.threads;
   if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
   impl_->render(lf, k, w, h, threads, depth);
@@ -393,8 +395,8 @@ void DepthRenderer::render_image(const LightField& lf, std::uint32_t k, std::uin
 
 void set_box_depth_ranges(LightField& lf) {
   const Box b = lf.bounds();
-  std::vector<float> near(lf.camera_count(), 0.f), far(lf.camera_count(), 0.f);
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+  std::vector<float> near(lf.image_count(), 0.f), far(lf.image_count(), 0.f);
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     const LFCamera& c = lf.camera(k);
     double lo = 1e300, hi = -1e300;
     for (int i = 0; i < 8; ++i) {
@@ -424,7 +426,7 @@ DepthField render_depth_field(const DepthRenderer& renderer, const LightField& l
   DepthField field(lf, renderer.options().factor, renderer.options().planes());
   if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
   WorkerPool pool(threads);
-  const std::uint32_t n = lf.camera_count();
+  const std::uint32_t n = lf.image_count();
   // Batches of cameras, so progress is reported (and a stop honoured) between them.
   const std::uint32_t batch = std::uint32_t(std::max(1, threads * 2));
   std::vector<std::vector<float>> images(batch);
@@ -441,11 +443,11 @@ DepthField render_depth_field(const DepthRenderer& renderer, const LightField& l
 }
 
 void set_depth_ranges(const DepthField& field, LightField& lf) {
-  LFC_CHECK_MSG(field.camera_count() == lf.camera_count(),
-                "depth field of " << field.camera_count() << " cameras for a light field of "
-                                  << lf.camera_count());
-  std::vector<float> near(lf.camera_count(), 0.f), far(lf.camera_count(), 0.f);
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k)
+  LFC_CHECK_MSG(field.camera_count() == lf.image_count(),
+                "depth field of " << field.camera_count() << " images for a light field of "
+                                  << lf.image_count());
+  std::vector<float> near(lf.image_count(), 0.f), far(lf.image_count(), 0.f);
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k)
     if (field.has_image(k)) field.range(k, near[k], far[k]);
   lf.set_depth_ranges(near, far);
 }

@@ -18,6 +18,9 @@
 
 namespace lfc {
 
+/// The most slabs a light field's camera may be cut into.
+constexpr std::uint32_t kMaxDepthSlabs = 8;
+
 /// Slab `index` (0: nearest the camera) of `count`; count 1 is the whole volume.
 struct DepthSlab {
   std::uint32_t index = 0, count = 1;

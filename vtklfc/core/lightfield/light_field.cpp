@@ -74,15 +74,21 @@ Parameterization parse_parameterization(const std::string& name) {
 
 LightField::LightField(Parameterization kind, const SurfaceU& surface, const Box& bounds,
                        std::vector<LFCamera> cameras, double texel, std::uint32_t page_size,
-                       std::uint32_t fallback_factor, double covering_radius)
+                       std::uint32_t fallback_factor, double covering_radius,
+                       std::uint32_t slabs)
     : kind_(kind),
       surface_(surface),
       bounds_(bounds),
       cameras_(std::move(cameras)),
+      camera_count_(std::uint32_t(cameras_.size())),
+      slabs_(slabs),
       texel_(texel),
       fallback_factor_(fallback_factor) {
   LFC_CHECK_MSG(surface.kind == kind, "surface kind differs from the parameterization");
   LFC_CHECK_MSG(!cameras_.empty(), "light field without cameras");
+  LFC_CHECK_MSG(slabs >= 1 && slabs <= kMaxDepthSlabs, "depth slabs " << slabs);
+  LFC_CHECK_MSG(std::uint64_t(camera_count_) * slabs < 0x7fffffffu,
+                camera_count_ << " cameras of " << slabs << " slabs");
   LFC_CHECK_MSG(texel > 0.0 && std::isfinite(texel), "texel size " << texel);
   LFC_CHECK_MSG(page_size >= 1 && page_size <= 4096, "page size " << page_size);
   LFC_CHECK_MSG(fallback_factor >= 1 && fallback_factor <= 256,
@@ -92,18 +98,26 @@ LightField::LightField(Parameterization kind, const SurfaceU& surface, const Box
                   "sphere radius " << surface.radius);
   std::vector<std::uint32_t> widths, heights;
   std::vector<glm::dvec3> centres;
-  for (std::uint32_t k = 0; k < cameras_.size(); ++k) {
+  for (std::uint32_t k = 0; k < camera_count_; ++k) {
     check_camera(cameras_[k], k);
-    widths.push_back(cameras_[k].width);
-    heights.push_back(cameras_[k].height);
     centres.emplace_back(cameras_[k].centre);
+  }
+  // Slab s of camera k is image s * N + k: the same camera (so the same window and page
+  // grid), its pages after every page of slab s - 1.
+  cameras_.reserve(std::size_t(camera_count_) * slabs);
+  for (std::uint32_t s = 1; s < slabs; ++s)
+    for (std::uint32_t k = 0; k < camera_count_; ++k) cameras_.push_back(cameras_[k]);
+  for (const LFCamera& c : cameras_) {
+    widths.push_back(c.width);
+    heights.push_back(c.height);
   }
   layout_ = PageLayout(widths, heights, page_size);
   index_ = CameraIndex(std::move(centres));
   stats_ = layout_stats(index_);
-  if (cameras_.size() == 1) stats_.mean_spacing = stats_.min_spacing = stats_.max_spacing = 0.0;
+  if (camera_count_ == 1) stats_.mean_spacing = stats_.min_spacing = stats_.max_spacing = 0.0;
   if (kind == Parameterization::TwoPlane) {
-    const double s = verify_grid(cameras_, surface_);
+    const double s = verify_grid(
+        std::vector<LFCamera>(cameras_.begin(), cameras_.begin() + camera_count_), surface_);
     covering_radius_ = s * 0.7071067811865476;
   } else if (covering_radius >= 0.0) {
     covering_radius_ = covering_radius;
@@ -125,6 +139,13 @@ void LightField::set_depth_ranges(const std::vector<float>& near, const std::vec
     cameras_[k].depth_near = far[k] == 0.f ? 0.f : near[k];
     cameras_[k].depth_far = far[k];
   }
+}
+
+LightField LightField::with_slabs(std::uint32_t slabs) const {
+  LightField out(kind_, surface_, bounds_,
+                 std::vector<LFCamera>(cameras_.begin(), cameras_.begin() + camera_count_), texel_,
+                 page_size(), fallback_factor_, covering_radius_, slabs);
+  return out;
 }
 
 bool LightField::has_depth() const {

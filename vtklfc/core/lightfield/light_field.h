@@ -12,6 +12,7 @@
 
 #include "vtklfc/core/lightfield/camera_index.h"
 #include "vtklfc/core/lightfield/camera_layout.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 #include "vtklfc/core/lightfield/lf_camera.h"
 #include "vtklfc/core/lightfield/page_layout.h"
 #include "vtklfc/core/lightfield/surface.h"
@@ -60,19 +61,35 @@ class LightField {
   /// Assembles a light field from its parts (the builder and the store reader use it):
   /// checks the cameras, numbers the pages and measures the layout.
   /// covering_radius < 0 computes the bound (a few ms per thousand cameras).
+  /// slabs >= 2: every camera is also imaged as that many depth slabs (depth_slab.h, a
+  /// multi-plane image), each slab an image of its own (README "Depth slabs").
   LightField(Parameterization kind, const SurfaceU& surface, const Box& bounds,
              std::vector<LFCamera> cameras, double texel, std::uint32_t page_size,
-             std::uint32_t fallback_factor, double covering_radius = -1.0);
+             std::uint32_t fallback_factor, double covering_radius = -1.0,
+             std::uint32_t slabs = 1);
+  /// This light field with every camera imaged as `slabs` depth slabs (1: whole images).
+  LightField with_slabs(std::uint32_t slabs) const;
 
   Parameterization parameterization() const { return kind_; }
   const SurfaceU& surface() const { return surface_; }
   const Box& bounds() const { return bounds_; }
   double bounding_radius() const { return bounds_.radius() > 0.0 ? bounds_.radius() : 1.0; }
 
-  std::uint32_t camera_count() const { return std::uint32_t(cameras_.size()); }
+  /// The cameras (distinct centres): the layout, the spacing, the candidates of a pixel.
+  std::uint32_t camera_count() const { return camera_count_; }
+  /// Depth slabs per camera (1: each camera has one whole image).
+  std::uint32_t slab_count() const { return slabs_; }
+  /// Images: one per camera and slab, image j = slab * camera_count() + camera (slab 0
+  /// first, nearest the cameras). Pages, the fallback and the depth layers are per image;
+  /// with one slab, images are cameras.
+  std::uint32_t image_count() const { return std::uint32_t(cameras_.size()); }
+  std::uint32_t camera_of_image(std::uint32_t j) const { return j % camera_count_; }
+  DepthSlab slab_of_image(std::uint32_t j) const { return {j / camera_count_, slabs_}; }
+  /// Camera (or image) k's geometry; an image has its camera's.
   const LFCamera& camera(std::uint32_t k) const { return cameras_[k]; }
+  /// Every image's camera record (image_count() entries).
   const std::vector<LFCamera>& cameras() const { return cameras_; }
-  LFCameraArrayView camera_view() const { return {cameras_.data(), camera_count()}; }
+  LFCameraArrayView camera_view() const { return {cameras_.data(), image_count()}; }
 
   double texel_size() const { return texel_; }
   std::uint32_t page_size() const { return layout_.page_size(); }
@@ -85,7 +102,7 @@ class LightField {
   /// Camera k at fallback resolution (for the page renderer).
   LFCamera fallback_camera(std::uint32_t k) const;
 
-  /// Sets each camera's depth range (LFCamera::depth_near/far; far 0: none), as the
+  /// Sets each image's depth range (LFCamera::depth_near/far; far 0: none), as the
   /// depth layers found them. Throws lfc::Error on a size mismatch or an inverted range.
   void set_depth_ranges(const std::vector<float>& near, const std::vector<float>& far);
   bool has_depth() const;
@@ -105,7 +122,8 @@ class LightField {
   Parameterization kind_ = Parameterization::Spherical;
   SurfaceU surface_;
   Box bounds_;
-  std::vector<LFCamera> cameras_;
+  std::vector<LFCamera> cameras_;  // one per image
+  std::uint32_t camera_count_ = 0, slabs_ = 1;
   double texel_ = 0.0;
   std::uint32_t fallback_factor_ = 8;
   PageLayout layout_;

@@ -105,15 +105,15 @@ void PageStore::reserve(std::uint32_t pages) {
 
 FallbackLightField::FallbackLightField(const LightField& lf) : factor_(lf.fallback_factor()) {
   std::uint64_t offset = 0;
-  images_.resize(lf.camera_count());
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+  images_.resize(lf.image_count());  // one per image: a slab has its own
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     images_[k].offset = offset;
     images_[k].width = lf.fallback_width(k);
     images_[k].height = lf.fallback_height(k);
     offset += std::uint64_t(images_[k].width) * images_[k].height * 4u;
   }
   data_.assign(offset, 0);
-  filled_.assign(lf.camera_count(), 0);
+  filled_.assign(lf.image_count(), 0);
 }
 
 void FallbackLightField::set_image(std::uint32_t k, const ImageRGBA8& image) {

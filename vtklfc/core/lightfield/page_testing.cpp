@@ -33,10 +33,22 @@ PageTester::Run PageTester::begin(const LightField& lf, const RenderParams& para
     std::fill(fstamp_.begin(), fstamp_.end(), 0u);
     run_ = 1;
   }
+  // With depth slabs, camera k's footprint covers the depth ranges of all its slab
+  // images; collect() replicates its pages for every slab.
+  const std::uint32_t n = lf.camera_count();
+  slabs_ = lf.slab_count();
+  slab_pages_ = slabs_ > 1 ? lf.layout().camera(n).first_page : 0;
   for (const std::uint32_t k : tiles.cameras)
     if (fstamp_[k] != run_) {
       fstamp_[k] = run_;
-      fcams_[k] = footprint_camera(lf.camera(k), cam, tf);
+      LFCamera c = lf.camera(k);
+      for (std::uint32_t j = k + n; j < lf.image_count(); j += n) {
+        const LFCamera& sj = lf.camera(j);
+        if (!sj.has_depth()) continue;
+        c.depth_near = c.has_depth() ? std::min(c.depth_near, sj.depth_near) : sj.depth_near;
+        c.depth_far = std::max(c.depth_far, sj.depth_far);
+      }
+      fcams_[k] = footprint_camera(c, cam, tf);
     }
   const bool have_regions = tiles.regions.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y;
   return {&lf, &params, &tiles, lf.layout().page_size(), tf, double(params.aperture_radius),
@@ -174,6 +186,10 @@ void PageTester::collect(std::vector<PageIndex>& out) {
     }
     bits_[wi] = 0;
   }
+  // Slab s of a page's camera reads the same texels of image s * N + k: page p + s * B.
+  const std::size_t base = out.size();
+  for (std::uint32_t sl = 1; sl < slabs_; ++sl)
+    for (std::size_t i = 0; i < base; ++i) out.push_back(out[i] + sl * slab_pages_);
 }
 
 void PageTester::run(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,

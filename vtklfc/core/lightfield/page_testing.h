@@ -701,6 +701,8 @@ class PageTester {
   std::vector<FootprintCamera> fcams_;  ///< this view's footprint records, by camera
   std::vector<std::uint32_t> fstamp_;   ///< run number for which fcams_[k] is valid
   std::uint32_t run_ = 0;
+  std::uint32_t slabs_ = 1;       ///< the light field's depth slabs (collect replicates)
+  PageIndex slab_pages_ = 0;      ///< pages of one slab's images
   Stats stats_;
   TileCandidates tiles_;
 };

@@ -58,6 +58,9 @@ struct RaySamplingInputs {
   FallbackView fallback;
   TileCandidatesView tiles;
   RenderParams params;
+  /// Depth slabs per camera (LightField::slab_count): candidate k's sample composites its
+  /// images k, k + N, ... (N = cameras.count / slabs) front to back.
+  std::uint32_t slabs = 1;
 };
 
 struct PixelSample {
@@ -321,6 +324,8 @@ struct PixelRays {
   bool found;
   const DepthView* depth;
   int depth_iterations;
+  const RaySamplingInputs* inputs;
+  std::uint32_t slabs, slab_stride;  // slab s of candidate k is image k + s * slab_stride
 
   /// Steps 1-2. False: the pixel has no light-field rays (known transparent).
   LFC_HOST_DEVICE bool begin(const RaySamplingInputs& in, int x, int y) {
@@ -343,6 +348,9 @@ struct PixelRays {
     found = false;
     depth = &in.fallback.depth;
     depth_iterations = in.params.depth_iterations;
+    inputs = &in;
+    slabs = in.slabs > 1u ? in.slabs : 1u;
+    slab_stride = in.cameras.count / slabs;
     return true;
   }
 
@@ -394,20 +402,51 @@ struct PixelRays {
 
   /// Step 4 for one contributing camera: proj_k of the sample point (f_i, or where the ray
   /// meets the camera's depth layer), transparent outside its window or behind it, else
-  /// one bilinear sample.
+  /// one bilinear sample (with depth slabs: one per slab, composited).
   template <class Reader>
   LFC_HOST_DEVICE void contribute(const SampleCamera& c, std::uint32_t k, float w,
                                   const Reader& reader) {
     wsum += w;
-    float ix, iy;
-    if (!sample_point(c, k, ix, iy)) return;  // outside its window or behind: needs no page
-    wreq += w;
     glm::vec4 colour;
-    if (reader.read(k, c, ix, iy, colour)) wmiss += w;
+    bool missing;
+    if (slabs > 1u) {
+      if (!composite_slabs(c, k, reader, colour, missing)) return;
+    } else {
+      float ix, iy;
+      if (!sample_point(c, k, ix, iy)) return;  // outside its window or behind: needs no page
+      missing = reader.read(k, c, ix, iy, colour);
+    }
+    wreq += w;
+    if (missing) wmiss += w;
     for (int i = 0; i < 4; ++i) acc[i] = fma_f(w, colour[i], acc[i]);
     const float l = luminance(colour);
     accl = fma_f(w, l, accl);
     accl2 = fma_f(w * l, l, accl2);
+  }
+
+  /// Camera k's sample as its slabs give it (README "Depth slabs"): each slab image
+  /// sampled where the ray meets that slab's depth layer, composited front to back (byte
+  /// units, premultiplied). False when no slab's sample lies in the window (known
+  /// transparent); `missing` when some slab's page was not resident.
+  template <class Reader>
+  LFC_HOST_DEVICE bool composite_slabs(const SampleCamera& c0, std::uint32_t k,
+                                       const Reader& reader, glm::vec4& colour,
+                                       bool& missing) const {
+    colour = glm::vec4(0.f);
+    missing = false;
+    bool any = false;
+    for (std::uint32_t s = 0; s < slabs; ++s) {
+      const std::uint32_t j = k + s * slab_stride;
+      const SampleCamera c = s == 0u ? c0 : sample_camera_of(*inputs, j);
+      float ix, iy;
+      if (!sample_point(c, j, ix, iy)) continue;
+      any = true;
+      glm::vec4 part;
+      if (reader.read(j, c, ix, iy, part)) missing = true;
+      const float through = fma_f(-colour[3], 1.f / 255.f, 1.f);  // what the slabs in front pass
+      for (int i = 0; i < 4; ++i) colour[i] = fma_f(through, part[i], colour[i]);
+    }
+    return any;
   }
 
   /// Where this pixel's ray samples camera k (the focal point, or on its depth layer), in
@@ -456,14 +495,20 @@ struct PixelRays {
       // depends on where in a translucent extent it lands. Their difference stands for
       // the spread (two samples 2 s apart have deviation s, but the quartiles bound only
       // the middle half of the extent; measured in docs/engine.md).
+      // With depth slabs, the largest of the slabs' quartile differences.
       float x1, y1, x2, y2;
       if (wreq > 0.f && depth->planes >= DepthField::kPlanesWithQuartiles &&
-          depth_iterations > 0 && cb.depth_far > 0.f && depth->available(best) &&
-          sample_point(cb, best, x1, y1, 1u) && sample_point(cb, best, x2, y2, 2u)) {
-        const float d = spread_sample(reader, cb, best, x1, y1) -
-                        spread_sample(reader, cb, best, x2, y2);
-        quartile_spread = d < 0.f ? -d : d;
-      }
+          depth_iterations > 0)
+        for (std::uint32_t s = 0; s < slabs; ++s) {
+          const std::uint32_t j = best + s * slab_stride;
+          const SampleCamera cj = s == 0u ? cb : record(j);
+          if (cj.depth_far > 0.f && depth->available(j) && sample_point(cj, j, x1, y1, 1u) &&
+              sample_point(cj, j, x2, y2, 2u)) {
+            float d = spread_sample(reader, cj, j, x1, y1) - spread_sample(reader, cj, j, x2, y2);
+            d = d < 0.f ? -d : d;
+            quartile_spread = d > quartile_spread ? d : quartile_spread;
+          }
+        }
     }
     // 5. Normalized premultiplied colour, missing contribution, level of detail.
     out.rgba = acc * (1.f / (255.f * wsum));

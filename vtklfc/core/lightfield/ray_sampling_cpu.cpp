@@ -63,6 +63,7 @@ RaySamplingInputs make_ray_sampling_inputs(const LightField& lf, const RenderPar
   in.fallback = fallback;
   in.tiles = tiles.view();
   in.params = params;
+  in.slabs = lf.slab_count();
   return in;
 }
 

@@ -92,14 +92,17 @@ void build_tile_candidates(const LightField& lf, const RenderParams& params,
     at += n;
     out.offsets[t + 1] = at;
   }
-  // The listed cameras' per-frame records (ray sampling reads only these).
-  out.sample_cameras.resize(lf.camera_count());
-  std::vector<std::uint8_t> done(lf.camera_count(), 0);
+  // The listed cameras' per-frame records (ray sampling reads only these), and those of
+  // their slab images (image s * N + k).
+  const std::uint32_t n = lf.camera_count();
+  out.sample_cameras.resize(lf.image_count());
+  std::vector<std::uint8_t> done(n, 0);
   for (const std::uint32_t k : out.cameras)
     if (!done[k]) {
       done[k] = 1;
-      out.sample_cameras[k] =
-          make_sample_camera(lf.camera(k), lf.layout().camera(k), cam, params.focal_depth);
+      for (std::uint32_t j = k; j < lf.image_count(); j += n)
+        out.sample_cameras[j] =
+            make_sample_camera(lf.camera(j), lf.layout().camera(j), cam, params.focal_depth);
     }
 }
 
