@@ -809,7 +809,9 @@ TEST(RaySampling, DepthSlabsWithoutTheirPagesReadTheirOwnFallback) {
     EXPECT_EQ(all.missing_fraction(), 0.0);
     for (int y = 0; y < 30; ++y)
       for (int x = 0; x < 40; ++x)
-        if (all.colour.at(x, y)[3] > 0) EXPECT_EQ(f.lod.at(x, y)[0], kLodFallback);
+        if (all.colour.at(x, y)[3] > 0) {
+          EXPECT_EQ(f.lod.at(x, y)[0], kLodFallback);
+        }
   }
   EXPECT_GT(reading, 4);
 }
