@@ -66,6 +66,7 @@ struct PipelineArgs {
   StackArgs stack;
   std::string lf_dir;
   std::uint32_t cameras = 256;
+  std::uint32_t slabs = 1;
   std::string save_lf;
   std::string trace;
   int frames = 36;
@@ -351,6 +352,7 @@ void run_pipeline(PipelineArgs& a) {
     spec.camera_count = a.cameras;
     spec.viewport_width = w;
     spec.viewport_height = h;
+    spec.slabs = a.slabs;
     lfc::LightField geometry = lfc::build_light_field(scene->volume().grid(), spec);
     const std::uint32_t n = geometry.camera_count();
     std::printf("building %u cameras, %u pages of %u x %u through VTK (%s mapper)\n", n,
@@ -703,6 +705,11 @@ void add_bench_pipeline_command(CLI::App& app) {
                      ->check(CLI::ExistingDirectory);
   cmd->add_option("--cameras,-n", a->cameras, "cameras of the light field built (no --lf)")
       ->check(CLI::Range(3u, 1000000u))
+      ->capture_default_str()
+      ->excludes(lf_opt);
+  cmd->add_option("--slabs", a->slabs,
+                  "depth slabs per camera of the light field built (1 to 8; no --lf)")
+      ->check(CLI::Range(1u, 8u))
       ->capture_default_str()
       ->excludes(lf_opt);
   cmd->add_option("--save-lf", a->save_lf, "also write the light field built to this store")

@@ -82,6 +82,7 @@ struct BuildArgs {
   bool no_quartiles = false;
   double target_ssim = 0.0;          ///< > 0: the camera count fitted to this SSIM
   std::uint32_t max_cameras = 4096;  ///< its cap
+  std::uint32_t slabs = 1;           ///< depth slabs per camera
 };
 
 lfc::LightFieldSpec build_spec(const BuildArgs& a) {
@@ -96,6 +97,7 @@ lfc::LightFieldSpec build_spec(const BuildArgs& a) {
   spec.default_view.fov_deg = a.fov;
   spec.page_size = a.page;
   spec.fallback_factor = a.fallback_factor;
+  spec.slabs = a.slabs;
   return spec;
 }
 
@@ -141,7 +143,7 @@ void write_store_and_report(const BuildArgs& a, const lfc::scene::VolumeScene& s
   std::printf("build: %.2f s: fallback %.2f s (%" PRIu64 " renders), pages %.2f s (%" PRIu64
               " renders; %.4f s per camera image, %.2f ms per page, %.0f pages/s; VTK %.0f %%",
               build_s, fr.seconds, fr.renders, pr.seconds, pr.renders,
-              pr.seconds / std::max(1u, built.lf.camera_count()),
+              pr.seconds / std::max(1u, built.lf.image_count()),
               1e3 * pr.seconds / std::max<double>(1.0, double(pr.pages)),
               double(pr.pages) / std::max(1e-9, pr.seconds),
               100.0 * (pr.render_seconds + fr.render_seconds) / std::max(1e-9, build_s * ranks));
@@ -239,7 +241,10 @@ void run_build_here(const BuildArgs& a) {
   if (a.target_ssim > 0.0) return run_fitted_build(a, scene, spec);
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!a.stack.quiet)
-    std::printf("building %u cameras, %u pages of %u x %u with the %s mapper\n", lf.camera_count(),
+    std::printf("building %u cameras%s, %u pages of %u x %u with the %s mapper\n",
+                lf.camera_count(),
+                lf.slab_count() > 1 ? (" of " + std::to_string(lf.slab_count()) + " depth slabs").c_str()
+                                    : "",
                 lf.layout().page_count(), lf.page_size(), lf.page_size(), a.mapper.c_str());
   lfc::scene::PageRenderOptions opt;
   opt.max_render_side = a.max_render;
@@ -396,6 +401,12 @@ void add_build(CLI::App& lf_cmd) {
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
   add_no_depth_quartiles_flag(cmd, a->no_quartiles);
+  cmd->add_option("--slabs", a->slabs,
+                  "depth slabs per camera (1 to 8): each camera also imaged as N slabs with "
+                  "their own depth layers, composited per pixel (a multi-plane image; thick "
+                  "translucent stacks between cameras)")
+      ->check(CLI::Range(1u, 8u))
+      ->capture_default_str();
   cmd->add_option("--target-ssim", a->target_ssim,
                   "fit the camera count to the scene: double from --cameras until views between "
                   "cameras reach this mean SSIM against full resolution (0: --cameras as given)")

@@ -45,6 +45,7 @@ struct SessionArgs {
   StackArgs stack;
   std::string lf_dir;
   std::uint32_t cameras = 256;
+  std::uint32_t slabs = 1;
   std::string trace;
   int frames = 150;
   double fps = 25.0;
@@ -169,6 +170,7 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
                    {"preview_lod", a.lod},         {"mapper", a.mapper},
                    {"seed_store", a.lf_dir}};
   j["light_field"] = {{"cameras", lf.camera_count()},
+                      {"depth_slabs", lf.slab_count()},
                       {"pages", lf.layout().page_count()},
                       {"page_size", lf.page_size()},
                       {"fallback_factor", lf.fallback_factor()},
@@ -212,7 +214,9 @@ void write_outputs(const SessionArgs& a, const lfc::engine::Engine& engine,
   md << "- frames " << a.size << ", trace: " << trace.name << " (" << trace.frames.size()
      << " frames at " << a.fps << " fps)\n";
   md << "- volume renderer: " << vtk_desc << "\n- light field: " << lf.camera_count()
-     << " cameras, " << lf.layout().page_count() << " pages of " << lf.page_size() << " x "
+     << " cameras"
+     << (lf.slab_count() > 1 ? " of " + std::to_string(lf.slab_count()) + " depth slabs" : "")
+     << ", " << lf.layout().page_count() << " pages of " << lf.page_size() << " x "
      << lf.page_size() << (a.lf_dir.empty() ? ", nothing precomputed" : ", seeded from " + a.lf_dir)
      << "\n- backend: " << engine.backend().description() << "\n";
   md << "- strategy " << a.strategy << ", upload budget " << a.budget << " per frame, cache "
@@ -336,6 +340,7 @@ void run_session_command(SessionArgs& a) {
     spec.viewport_width = w;
     spec.viewport_height = h;
     spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
+    spec.slabs = a.slabs;
     lf = lfc::build_light_field(scene->volume().grid(), spec);
   }
   // Every view of the trace is checked before anything renders: an error refuses the run
@@ -353,8 +358,11 @@ void run_session_command(SessionArgs& a) {
   vr.render_preview(trace.frames[0].view, w, h, a.lod);
   const double volume_mib = double(scene->volume().bytes()) / (1 << 20);
   le::Engine engine(lf, vr, es, seeded ? &seed : nullptr, seeded ? &seed_fallback : nullptr);
-  std::printf("light field: %u cameras, %u pages of %u x %u (%s); backend: %s%s\n",
-              lf.camera_count(), lf.layout().page_count(), lf.page_size(), lf.page_size(),
+  std::printf("light field: %u cameras%s, %u pages of %u x %u (%s); backend: %s%s\n",
+              lf.camera_count(),
+              lf.slab_count() > 1 ? (" of " + std::to_string(lf.slab_count()) + " depth slabs").c_str()
+                                  : "",
+              lf.layout().page_count(), lf.page_size(), lf.page_size(),
               seeded ? ("seeded from " + a.lf_dir).c_str() : "nothing precomputed",
               engine.backend().description().c_str(),
               engine.backend_note().empty() ? "" : (" (" + engine.backend_note() + ")").c_str());
@@ -405,6 +413,13 @@ void add_session_command(CLI::App& app) {
           ->check(CLI::ExistingDirectory);
   cmd->add_option("--cameras,-n", a->cameras, "light-field cameras (without --lf)")
       ->check(CLI::Range(3u, 1000000u))
+      ->capture_default_str()
+      ->excludes(lf_opt);
+  cmd->add_option("--slabs", a->slabs,
+                  "depth slabs per camera (1 to 8; without --lf): each camera also imaged as N "
+                  "slabs, composited per pixel (a multi-plane image: thick translucent stacks "
+                  "between cameras; N times the pages at most, CPU backend)")
+      ->check(CLI::Range(1u, 8u))
       ->capture_default_str()
       ->excludes(lf_opt);
   auto* trace_opt = cmd->add_option("--trace", a->trace,

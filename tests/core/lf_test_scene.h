@@ -2,6 +2,7 @@
 // ray-cast on the CPU from procedural scenes, so every expected value is known exactly.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -13,6 +14,7 @@
 
 #include "vtklfc/core/image.h"
 #include "vtklfc/core/lightfield/depth_field.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 #include "vtklfc/core/lightfield/light_field.h"
 #include "vtklfc/core/lightfield/page_store.h"
 
@@ -26,6 +28,22 @@ struct Scene {
   virtual bool hit(const glm::dvec3& o, const glm::dvec3& d, double& t) const {
     (void)o, (void)d, (void)t;
     return false;
+  }
+  /// What the ray sees of the part of the scene at depths [near, far) along `n` (a depth
+  /// slab, depth_slab.h). The default suits one surface: all of it or nothing.
+  virtual glm::dvec4 trace_within(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& n,
+                                  double near, double far) const {
+    double t;
+    if (!hit(o, d, t)) return trace(o, d);
+    const double depth = t * glm::dot(d, n);
+    return depth >= near && depth < far ? trace(o, d) : glm::dvec4(0.0);
+  }
+  /// The visible surface inside the slab [near, far), as hit() finds it in the whole scene.
+  virtual bool hit_within(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& n,
+                          double near, double far, double& t) const {
+    if (!hit(o, d, t)) return false;
+    const double depth = t * glm::dot(d, n);
+    return depth >= near && depth < far;
   }
 };
 
@@ -116,6 +134,25 @@ inline ImageRGBA8 render_camera(const LFCamera& cam, const Scene& scene) {
   return img;
 }
 
+/// Image j of `lf` through `cam` (the image's camera, or its fallback camera): with depth
+/// slabs, the part of the scene in image j's slab.
+inline ImageRGBA8 render_image(const LightField& lf, std::uint32_t j, const LFCamera& cam,
+                               const Scene& scene) {
+  if (lf.slab_count() <= 1) return render_camera(cam, scene);
+  double near, far;
+  slab_depths(cam, lf.bounds(), lf.slab_of_image(j), near, far);
+  ImageRGBA8 img(int(cam.width), int(cam.height));
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  for (std::uint32_t y = 0; y < cam.height; ++y)
+    for (std::uint32_t x = 0; x < cam.width; ++x) {
+      const glm::dvec3 s(cam.unproject(float(x) + 0.5f, float(y) + 0.5f));
+      const glm::dvec4 c = scene.trace_within(u, glm::normalize(s - u), n, near, far);
+      std::uint8_t* p = img.at(int(x), int(y));
+      for (int i = 0; i < 4; ++i) p[i] = to_u8(c[i]);
+    }
+  return img;
+}
+
 /// A light field with every page rendered and a complete fallback.
 struct RenderedLightField {
   LightField lf;
@@ -128,10 +165,10 @@ inline void render_all(RenderedLightField& r, const Scene& scene) {
   r.store = PageStore(r.lf.layout());
   r.fallback = FallbackLightField(r.lf);
   r.images.clear();
-  for (std::uint32_t k = 0; k < r.lf.camera_count(); ++k) {
-    r.images.push_back(render_camera(r.lf.camera(k), scene));
+  for (std::uint32_t k = 0; k < r.lf.image_count(); ++k) {
+    r.images.push_back(render_image(r.lf, k, r.lf.camera(k), scene));
     r.store.put_camera_image(k, r.images.back());
-    r.fallback.set_image(k, render_camera(r.lf.fallback_camera(k), scene));
+    r.fallback.set_image(k, render_image(r.lf, k, r.lf.fallback_camera(k), scene));
   }
 }
 
@@ -144,14 +181,21 @@ inline std::vector<float> depth_layer_values(const LightField& lf, std::uint32_t
                                              std::uint32_t w, std::uint32_t h) {
   const LFCamera& cam = lf.camera(k);
   const glm::dvec3 u(cam.centre), n(cam.normal);
-  const double centre_depth = glm::dot(lf.bounds().center() - u, n);
+  double centre_depth = glm::dot(lf.bounds().center() - u, n);
+  double near = -1e300, far = 1e300;  // with depth slabs: image k's slab
+  if (lf.slab_count() > 1) {
+    slab_depths(cam, lf.bounds(), lf.slab_of_image(k), near, far);
+    centre_depth = std::min(std::max(centre_depth, near), std::nextafter(far, near));
+  }
   std::vector<float> depth(std::size_t(w) * h);
   for (std::uint32_t y = 0; y < h; ++y)
     for (std::uint32_t x = 0; x < w; ++x) {
       const glm::dvec3 s(cam.unproject(float((x + 0.5) * factor), float((y + 0.5) * factor)));
       const glm::dvec3 d = glm::normalize(s - u);
       double t;
-      depth[std::size_t(y) * w + x] = float(scene.hit(u, d, t) ? t * glm::dot(d, n) : centre_depth);
+      const bool found =
+          lf.slab_count() > 1 ? scene.hit_within(u, d, n, near, far, t) : scene.hit(u, d, t);
+      depth[std::size_t(y) * w + x] = float(found ? t * glm::dot(d, n) : centre_depth);
     }
   return depth;
 }
@@ -174,9 +218,9 @@ inline void render_depth_layer(const LightField& lf, std::uint32_t k, const Scen
 }
 
 inline void render_depth_layers(LightField& lf, const Scene& scene, DepthField& field) {
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) render_depth_layer(lf, k, scene, field);
-  std::vector<float> near(lf.camera_count()), far(lf.camera_count());
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) field.range(k, near[k], far[k]);
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) render_depth_layer(lf, k, scene, field);
+  std::vector<float> near(lf.image_count()), far(lf.image_count());
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) field.range(k, near[k], far[k]);
   lf.set_depth_ranges(near, far);
 }
 

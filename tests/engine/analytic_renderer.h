@@ -72,7 +72,7 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
     return w;
   }
   engine::RenderWork render_fallback_image(std::uint32_t k, FallbackLightField& fb) override {
-    fb.set_image(k, render_camera(lf_.fallback_camera(k), scene_));
+    fb.set_image(k, render_image(lf_, k, lf_.fallback_camera(k), scene_));
     engine::RenderWork w;
     w.pages = 1;
     w.renders = 1;
@@ -121,7 +121,8 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
  private:
   const ImageRGBA8& camera_image(std::uint32_t k) {
     auto it = images_.find(k);
-    if (it == images_.end()) it = images_.emplace(k, render_camera(lf_.camera(k), scene_)).first;
+    if (it == images_.end())
+      it = images_.emplace(k, render_image(lf_, k, lf_.camera(k), scene_)).first;
     return it->second;
   }
   ImageRGBA8 cast(const ViewParams& view, int w, int h, int step) const {

@@ -313,6 +313,116 @@ TEST(Engine, DepthLayersComeWithTheFallbackAndRegisterOffFocusViews) {
   EXPECT_LT(error[1], 0.5 * error[0]);
 }
 
+// Two translucent textured discs, one behind the other (planes z = centre.z -/+ gap / 2):
+// what one depth per texel cannot register, and depth slabs can.
+struct TwoDiscScene : Scene {
+  DiscScene discs[2];
+  double alpha = 0.6;
+  TwoDiscScene(const LightField& lf, double gap) {
+    for (int i = 0; i < 2; ++i) {
+      discs[i] = engine_test_scene(lf);
+      discs[i].centre.z += (i == 0 ? -0.5 : 0.5) * gap;
+      discs[i].period = i == 0 ? 5.0 : 3.5;
+    }
+  }
+  // The discs the ray crosses inside [near, far) of depth along n, nearest first.
+  int crossings(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& n, double near,
+                double far, double t[2], int which[2]) const {
+    int m = 0;
+    for (int i = 0; i < 2; ++i) {
+      double ti;
+      if (!discs[i].hit(o, d, ti)) continue;
+      const double depth = ti * glm::dot(d, n);
+      if (depth < near || depth >= far) continue;
+      t[m] = ti;
+      which[m++] = i;
+    }
+    if (m == 2 && t[1] < t[0]) {
+      std::swap(t[0], t[1]);
+      std::swap(which[0], which[1]);
+    }
+    return m;
+  }
+  glm::dvec4 trace_within(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& n,
+                          double near, double far) const override {
+    double t[2];
+    int which[2];
+    const int m = crossings(o, d, n, near, far, t, which);
+    glm::dvec4 c(0.0);
+    for (int i = 0; i < m; ++i)  // front to back, premultiplied
+      c += (1.0 - c.a) * alpha * discs[which[i]].colour_at(o + t[i] * d);
+    return c;
+  }
+  glm::dvec4 trace(const glm::dvec3& o, const glm::dvec3& d) const override {
+    return trace_within(o, d, d, -1e300, 1e300);
+  }
+  // Half the opacity is reached at the first disc (alpha 0.6).
+  bool hit_within(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& n, double near,
+                  double far, double& t) const override {
+    double ts[2];
+    int which[2];
+    if (crossings(o, d, n, near, far, ts, which) == 0) return false;
+    t = ts[0];
+    return true;
+  }
+  bool hit(const glm::dvec3& o, const glm::dvec3& d, double& t) const override {
+    return hit_within(o, d, d, -1e300, 1e300, t);
+  }
+};
+
+// Depth slabs in the engine: each camera imaged as two slabs (pages, fallback images and
+// depth layers of their own), the frame composites each candidate's slabs. On two
+// translucent discs seen between cameras, one depth per texel registers only the front
+// disc; two slabs register both. Measured as the error above what one opaque disc (one
+// surface, which one depth registers) leaves: the texture's resampling.
+TEST(Engine, DepthSlabsRegisterTwoTranslucentLayersBetweenCameras) {
+  const LightField whole = cube_light_field(Parameterization::Spherical, 48, 0.5, 16);
+  EngineSettings s = engine_test_settings(64, 48);
+  s.preview = engine::PreviewMode::Never;
+  s.cache_bytes = 64ull << 20;
+  s.upload_budget = Budget::pages(4096);
+  // Mean absolute error (byte levels) of the composed frames of three views against the
+  // full frames, with every page and layer rendered.
+  auto error_of = [&](const LightField& lf, const Scene& scene) {
+    AnalyticRenderer renderer(lf, scene);
+    renderer.depth = true;
+    Engine e(lf, renderer, s);
+    EXPECT_EQ(e.light_field().slab_count(), lf.slab_count());
+    EXPECT_TRUE(e.depth_layers());
+    ModelClock clock = page_clock(lf);
+    double sum = 0.0;
+    int frames = 0;
+    for (const double az : {17.0, 41.0, 74.0}) {
+      const ViewParams v = view_at(az);
+      e.frame(v, frames * 1.0);
+      for (int i = 0; i < 400 && (!e.fallback_complete() || e.store().missing_count() > 0); ++i)
+        e.idle(clock, clock.now_ms() + 1e6, false);
+      EXPECT_TRUE(e.fallback_complete());
+      EXPECT_EQ(renderer.fallback_images, int(lf.image_count()));
+      EXPECT_EQ(renderer.depth_images, int(lf.image_count()));
+      const engine::FrameResult& r = e.frame(v, frames * 1.0 + 0.5, false);
+      EXPECT_EQ(r.missing_fraction, 0.0);
+      EXPECT_EQ(r.counts[CompositorSource::FullLightField], std::uint64_t(64 * 48));
+      const ImageRGBA8 full = renderer.render_full(v, 64, 48);
+      for (std::size_t i = 0; i < full.pixels.size(); ++i)
+        sum += std::abs(int(full.pixels[i]) - int(e.composed().colour.pixels[i]));
+      ++frames;
+    }
+    return sum / double(frames * 64 * 48 * 4);
+  };
+  TwoDiscScene one_disc(whole, 0.0);  // the two discs in one plane: one opaque surface
+  one_disc.alpha = 1.0;
+  const TwoDiscScene two_discs(whole, 8.0);
+  const double floor = error_of(whole, one_disc);
+  const double one_depth = error_of(whole, two_discs);
+  const double slabs = error_of(whole.with_slabs(2), two_discs);
+  std::printf("mean abs error against the full frame: one opaque disc %.3f; two translucent "
+              "discs: one depth %.3f, two slabs %.3f\n",
+              floor, one_depth, slabs);
+  EXPECT_GT(one_depth - floor, 0.2);
+  EXPECT_LT(slabs - floor, 0.3 * (one_depth - floor));
+}
+
 // A viewer's engine takes the layers from a background thread at idle calls; the frames
 // are the same as with layers rendered on the idle clock once all are in.
 TEST(Engine, DepthLayersFromABackgroundThreadArriveAtIdleCalls) {

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/depth_render.h"
 
 namespace lfc::io {
 namespace {
@@ -61,7 +62,7 @@ void fill(const LightField& lf, PageStore& pages, FallbackLightField& fb, std::u
     for (std::uint8_t& b : page) b = std::uint8_t(rng());
     pages.put(p, page.data());
   }
-  for (std::uint32_t k = 0; k + 1 < lf.camera_count(); ++k) {
+  for (std::uint32_t k = 0; k + 1 < lf.image_count(); ++k) {
     const FallbackImageInfo& im = fb.info(k);
     ImageRGBA8 img(int(im.width), int(im.height));
     for (std::uint8_t& b : img.pixels) b = std::uint8_t(rng());
@@ -74,7 +75,9 @@ void expect_same(const LightField& a, const PageStore& pa, const FallbackLightFi
   const LightField& lb = b.light_field;
   EXPECT_EQ(lb.parameterization(), a.parameterization());
   ASSERT_EQ(lb.camera_count(), a.camera_count());
-  for (std::uint32_t k = 0; k < a.camera_count(); ++k)
+  ASSERT_EQ(lb.slab_count(), a.slab_count());
+  ASSERT_EQ(lb.image_count(), a.image_count());
+  for (std::uint32_t k = 0; k < a.image_count(); ++k)
     EXPECT_EQ(std::memcmp(&lb.camera(k), &a.camera(k), sizeof(LFCamera)), 0) << "camera " << k;
   EXPECT_EQ(lb.texel_size(), a.texel_size());
   EXPECT_EQ(lb.page_size(), a.page_size());
@@ -94,7 +97,7 @@ void expect_same(const LightField& a, const PageStore& pa, const FallbackLightFi
     }
   }
   EXPECT_EQ(b.fallback.data(), fa.data());
-  for (std::uint32_t k = 0; k < a.camera_count(); ++k)
+  for (std::uint32_t k = 0; k < a.image_count(); ++k)
     EXPECT_EQ(b.fallback.filled(k), fa.filled(k));
 }
 
@@ -127,13 +130,44 @@ DepthField random_depth(const LightField& lf, std::uint32_t factor, bool complet
                         std::uint32_t seed, std::uint32_t planes = 1) {
   std::mt19937 rng(seed);
   DepthField d(lf, factor, planes);
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     if (!complete && k == 3) continue;
     std::vector<float> z(std::size_t(planes) * d.width(k) * d.height(k));
     for (float& v : z) v = 40.f + float(rng() % 1000) * 0.03f;
     d.set_image(k, z.data());
   }
   return d;
+}
+
+// A light field of depth slabs: its cameras once, the slab count, every slab image's pages,
+// fallback and depth layer.
+TEST_F(LightFieldStoreTest, RoundTripsDepthSlabs) {
+  LightField lf = make_lf(Parameterization::Spherical).with_slabs(3);
+  PageStore pages;
+  FallbackLightField fb;
+  fill(lf, pages, fb, 9);
+  fb.set_depth(random_depth(lf, 2, true, 6));
+  lfc::set_depth_ranges(fb.depth(), lf);  // as the reader sets them from the layers
+  const std::string dir = path("slabs");
+  write_light_field_store(dir, lf, pages, fb, {"t", "h"});
+  const StoredLightField back = read_light_field_store(dir);
+  EXPECT_EQ(back.light_field.slab_count(), 3u);
+  expect_same(lf, pages, fb, back);
+  EXPECT_EQ(back.fallback.depth().texels(), fb.depth().texels());
+  // Out of range in the manifest: refused, naming it.
+  std::ifstream in(dir + "/manifest.json");
+  std::string m((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const std::size_t at = m.find("\"depth_slabs\": 3");
+  ASSERT_NE(at, std::string::npos) << m.substr(0, 400);
+  m.replace(at, 16, "\"depth_slabs\": 9");
+  std::ofstream(dir + "/manifest.json", std::ios::trunc) << m;
+  try {
+    read_light_field_store(dir);
+    ADD_FAILURE() << "a store of 9 depth slabs was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("depth_slabs 9"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(LightFieldStoreTest, RoundTripsTheQuartilePlanes) {

@@ -192,6 +192,9 @@ DistributedBuild render_light_field_mpi(MpiSession& mpi, std::shared_ptr<scene::
                                         LightField lf, scene::MapperKind mapper,
                                         const scene::PageRenderOptions& options,
                                         const scene::BuildProgressFn& progress) {
+  if (lf.slab_count() > 1)
+    throw Error("the distributed build does not split depth slabs yet (" +
+                std::to_string(lf.slab_count()) + " per camera): build on one machine");
   DistributedBuild out;
   scene::RenderedLightField& built = out.built;
   built.lf = std::move(lf);

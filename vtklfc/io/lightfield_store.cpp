@@ -454,10 +454,10 @@ void read_depth(const std::string& path, const json& m, const std::string& mpath
                 const LightField& lf, DepthField& d) {
   Reader r(path);
   const auto h = read_header<ImageFileHeader>(r, path, m, mpath, kDepthMagic, "depth-layer file");
-  if (h.camera_count != lf.camera_count() || h.factor < 1 || h.factor > 64)
-    fail(path, "holds " + std::to_string(h.camera_count) + " cameras at factor " +
+  if (h.camera_count != lf.image_count() || h.factor < 1 || h.factor > 64)
+    fail(path, "holds " + std::to_string(h.camera_count) + " images at factor " +
                    std::to_string(h.factor) + ", the light field has " +
-                   std::to_string(lf.camera_count()) + " cameras");
+                   std::to_string(lf.image_count()) + " images");
   const std::uint32_t planes = h.reserved == 0 ? 1u : h.reserved;
   if (planes != 1 && planes != DepthField::kPlanesWithQuartiles)
     fail(path, "holds " + std::to_string(planes) + " depth planes per camera (1 or " +
@@ -513,7 +513,7 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
                     pages.page_size() == lf.page_size(),
                 "page store does not belong to this light field");
   LFC_CHECK_MSG(
-      fallback.camera_count() == lf.camera_count() && fallback.factor() == lf.fallback_factor(),
+      fallback.camera_count() == lf.image_count() && fallback.factor() == lf.fallback_factor(),
       "fallback light field does not belong to this light field");
   fs::path target = fs::path(dir);
   while (!target.empty() && !target.has_filename()) target = target.parent_path();  // "a/b/"
@@ -535,8 +535,9 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
     const bool depth = !fallback.depth().empty() && fallback.depth().complete();
     std::uint64_t depth_bytes = 0, depth_sum = 0;
     if (depth) depth_sum = write_depth(tmp + "/" + kDepthFile, fallback.depth(), depth_bytes);
-    json cams = json::array();
-    for (const LFCamera& c : lf.cameras())
+    json cams = json::array();  // the cameras (a slab's image has its camera's geometry)
+    for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+      const LFCamera& c = lf.camera(k);
       cams.push_back({{"centre", vec3(c.centre)},
                       {"origin", vec3(c.origin)},
                       {"ex", vec3(c.ex)},
@@ -545,6 +546,7 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
                       {"texel", double(c.texel)},
                       {"width", c.width},
                       {"height", c.height}});
+    }
     const SurfaceU& s = lf.surface();
     json m = {
         {"format", kFormatName},
@@ -561,6 +563,7 @@ void write_light_field_store(const std::string& dir, const LightField& lf, const
         {"transfer_function",
          {{"id", meta.transfer_function_id}, {"hash", meta.transfer_function_hash}}},
         {"camera_count", lf.camera_count()},
+        {"depth_slabs", lf.slab_count()},
         {"cameras", cams},
         {"pages",
          {{"file", kPagesFile},
@@ -690,9 +693,15 @@ StoredLightField read_light_field_store(const std::string& dir,
   const double texel = number(m, "texel_size", mpath);
   const double covering = number(m, "covering_radius_bound", mpath);
   if (covering < 0.0) fail(mpath, "covering_radius_bound is negative");
+  // Stores written before depth slabs have none: whole images.
+  const std::uint64_t slabs = m.contains("depth_slabs") ? count(m, "depth_slabs", mpath) : 1;
+  if (slabs < 1 || slabs > kMaxDepthSlabs)
+    fail(mpath, "depth_slabs " + std::to_string(slabs) + " out of range (1 to " +
+                    std::to_string(kMaxDepthSlabs) + ")");
   try {
     out.light_field = LightField(kind, surface, bounds, std::move(cams), texel,
-                                 std::uint32_t(page_size), std::uint32_t(factor), covering);
+                                 std::uint32_t(page_size), std::uint32_t(factor), covering,
+                                 std::uint32_t(slabs));
   } catch (const Error& e) {
     fail(mpath, std::string("describes an invalid light field: ") + e.what());
   }

@@ -60,7 +60,8 @@ LightField rotated_spherical_light_field(const VolumeGrid& grid, const LightFiel
   std::vector<LFCamera> cams =
       spherical_cameras(base.bounds(), c, ru, dirs, base.texel_size(), &window);
   return LightField(Parameterization::Spherical, base.surface(), base.bounds(), std::move(cams),
-                    base.texel_size(), base.page_size(), base.fallback_factor());
+                    base.texel_size(), base.page_size(), base.fallback_factor(), -1.0,
+                    base.slab_count());
 }
 
 namespace {

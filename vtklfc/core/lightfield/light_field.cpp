@@ -252,8 +252,11 @@ LightField build_light_field(const VolumeGrid& grid, const LightFieldSpec& spec)
     std::nth_element(sides.begin(), sides.begin() + sides.size() / 2, sides.end());
     page = choose_page_size(sides[sides.size() / 2]);
   }
+  if (spec.slabs < 1 || spec.slabs > kMaxDepthSlabs)
+    throw Error("depth slabs " + std::to_string(spec.slabs) + ": 1 (whole images) to " +
+                std::to_string(kMaxDepthSlabs));
   return LightField(spec.parameterization, surface, box, std::move(cams), texel, page,
-                    spec.fallback_factor);
+                    spec.fallback_factor, -1.0, spec.slabs);
 }
 
 }  // namespace lfc

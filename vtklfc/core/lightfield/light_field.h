@@ -53,6 +53,9 @@ struct LightFieldSpec {
   /// opacity): the camera images cover it alone (clipped to the volume's box). The surface,
   /// the cameras and the views stay those of the whole volume.
   std::optional<Box> content;
+  /// Depth slabs per camera (depth_slab.h; 1: whole images): each camera also imaged as
+  /// that many slabs, composited per candidate (README "Depth slabs").
+  std::uint32_t slabs = 1;
 };
 
 class LightField {
