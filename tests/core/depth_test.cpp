@@ -211,9 +211,42 @@ TEST(DepthRenderer, TranslucentMediumGivesTheWeightedMeanAndHalfOpacityDepths) {
     EXPECT_NEAR(opaque.view().depth(k, ix, iy, 1), opaque.view().depth(k, ix, iy, 2), 1e-3);
 }
 
-TEST(DepthSlabs, CutTheBoxDepthRangeIntoEqualSlabsThatHoldEverything) {
-  const LightField lf = spherical_lf(12, 0.5, 16);
+// The chord of the ray from camera u through the box centre c, found by bisection on
+// "inside the box" (independent of the slab test in depth_slab.h): depths along n of
+// where it enters and leaves.
+void central_chord(const glm::dvec3& u, const glm::dvec3& n, const Box& box, double& lo,
+                   double& hi) {
+  const glm::dvec3 c = box.center();
+  const glm::dvec3 d = glm::normalize(c - u);
+  auto inside = [&](double t) {
+    const glm::dvec3 x = u + t * d;
+    return x.x >= box.lo.x && x.x <= box.hi.x && x.y >= box.lo.y && x.y <= box.hi.y &&
+           x.z >= box.lo.z && x.z <= box.hi.z;
+  };
+  const double tc = glm::length(c - u);
+  double a = 0.0, b = tc;  // a outside, b inside
+  for (int i = 0; i < 200; ++i) (inside(0.5 * (a + b)) ? b : a) = 0.5 * (a + b);
+  const double t0 = b;
+  a = tc;
+  b = 4.0 * tc;  // a inside, b outside
+  for (int i = 0; i < 200; ++i) (inside(0.5 * (a + b)) ? a : b) = 0.5 * (a + b);
+  lo = t0 * glm::dot(d, n);
+  hi = a * glm::dot(d, n);
+}
+
+TEST(DepthSlabs, CutTheCentralChordIntoEqualSlabsThatHoldEverything) {
+  // A flat stack (as microscope stacks are), so the chord and the corners' extent differ.
+  LightFieldSpec spec;
+  spec.camera_count = 12;
+  spec.texel_size = 0.5;
+  spec.page_size = 16;
+  spec.surface_distance = 3.0;
+  VolumeGrid g;
+  g.nx = g.ny = 64;
+  g.nz = 8;
+  const LightField lf = build_light_field(g, spec);
   const Box& box = lf.bounds();
+  int oblique = 0;
   for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
     const LFCamera& cam = lf.camera(k);
     double near0, far0, near1, far1, near2, far2;
@@ -228,17 +261,24 @@ TEST(DepthSlabs, CutTheBoxDepthRangeIntoEqualSlabsThatHoldEverything) {
     double n2, f2;
     slab_depths(cam, box, DepthSlab{0, 2}, n2, f2);
     EXPECT_NEAR(f2, cam.depth(glm::vec3(box.center())), 1e-4 * lf.bounding_radius());
-    // Equal thickness between the box's nearest and farthest corner.
-    double lo = 1e300, hi = -1e300;
+    // Equal thirds of the central ray's chord through the box.
+    const glm::dvec3 u(cam.centre), n(cam.normal);
+    double lo, hi;
+    central_chord(u, n, box, lo, hi);
+    EXPECT_NEAR(far0, lo + (hi - lo) / 3.0, 1e-6 * (hi - lo));
+    EXPECT_NEAR(far1, lo + 2.0 * (hi - lo) / 3.0, 1e-6 * (hi - lo));
+    // Against the corners' extent, which oblique views of a flat box overstate.
+    double clo = 1e300, chi = -1e300;
     for (int c = 0; c < 8; ++c) {
       const glm::dvec3 x((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
                          (c & 4) ? box.hi.z : box.lo.z);
-      lo = std::min(lo, glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
-      hi = std::max(hi, glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal)));
+      clo = std::min(clo, glm::dot(x - u, n));
+      chi = std::max(chi, glm::dot(x - u, n));
     }
-    EXPECT_NEAR(far0, lo + (hi - lo) / 3.0, 1e-9 * (hi - lo));
-    EXPECT_NEAR(far1, lo + 2.0 * (hi - lo) / 3.0, 1e-9 * (hi - lo));
+    EXPECT_LE(hi - lo, chi - clo + 1e-9);
+    oblique += hi - lo < 0.5 * (chi - clo);
   }
+  EXPECT_GT(oblique, 3);
   // A ray's parameter range split by the slabs: the pieces tile the original range.
   const glm::dvec3 n(0, 0, 1), d = glm::normalize(glm::dvec3(0.2, -0.1, 1.0));
   double a0 = 0.5, a1 = 9.0, b0 = 0.5, b1 = 9.0;

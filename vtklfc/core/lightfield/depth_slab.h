@@ -1,6 +1,6 @@
 // Depth slabs of a camera: the volume cut by planes parallel to the camera's image plane
-// into `count` slabs of equal depth between the nearest and farthest corner of the light
-// field's box (for two slabs the cut is the plane through the box centre). A camera
+// into `count` slabs of equal depth along the chord of the camera's central ray through
+// the light field's box (for two slabs the cut is the plane through the box centre). A camera
 // rendered as its slabs (colour with real alpha, each with its own depth layer) is a
 // multi-plane image: a view between cameras registers each slab at its own depth and
 // composites them front to back, where one depth per texel can register only one of the
@@ -28,17 +28,41 @@ struct DepthSlab {
 };
 
 /// The depths (along cam.normal, from cam.centre) bounding slab `s` of `box`: [near, far).
-/// The first slab has no near bound and the last no far bound (-/+ infinity): the slabs
-/// together hold everything.
+/// The slabs cut, in equal parts, the chord that the ray from the camera through the box
+/// centre has in the box: where the rays of the camera's middle cross the volume (the box's
+/// nearest and farthest corners lie far outside it for a flat stack seen obliquely, where
+/// few rays reach). The first slab has no near bound and the last no far bound (-/+
+/// infinity): the slabs together hold everything. For two slabs the cut is the plane
+/// through the box centre.
 inline void slab_depths(const LFCamera& cam, const Box& box, DepthSlab s, double& near,
                         double& far) {
-  double lo = 1e300, hi = -1e300;
-  for (int c = 0; c < 8; ++c) {
-    const glm::dvec3 x((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
-                       (c & 4) ? box.hi.z : box.lo.z);
-    const double d = glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal));
-    lo = std::min(lo, d);
-    hi = std::max(hi, d);
+  const glm::dvec3 u(cam.centre), n(cam.normal);
+  const glm::dvec3 c = 0.5 * (box.lo + box.hi);
+  double lo = 0.0, hi = 0.0;
+  const double dist = glm::length(c - u);
+  if (dist > 0.0) {
+    const glm::dvec3 d = (c - u) / dist;
+    double t0 = -1e300, t1 = 1e300;
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0.0) continue;  // parallel to this pair of faces: the centre is inside it
+      const double ta = (box.lo[a] - u[a]) / d[a], tb = (box.hi[a] - u[a]) / d[a];
+      t0 = std::max(t0, std::min(ta, tb));
+      t1 = std::min(t1, std::max(ta, tb));
+    }
+    const double dn = glm::dot(d, n);
+    lo = std::max(t0, 0.0) * dn;
+    hi = t1 * dn;
+  }
+  if (!(hi > lo)) {  // a flat box seen edge-on, or a camera inside: the corners' extent
+    lo = 1e300;
+    hi = -1e300;
+    for (int k = 0; k < 8; ++k) {
+      const glm::dvec3 x((k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
+                         (k & 4) ? box.hi.z : box.lo.z);
+      const double z = glm::dot(x - u, n);
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+    }
   }
   near = s.index == 0 ? -1e300 : lo + (hi - lo) * double(s.index) / double(s.count);
   far = s.index + 1 >= s.count ? 1e300 : lo + (hi - lo) * double(s.index + 1) / double(s.count);
