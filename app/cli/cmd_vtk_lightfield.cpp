@@ -868,6 +868,7 @@ struct FitArgs {
   DepthArgs depth;
   bool no_depth = false;
   bool whole_box = false;
+  std::uint32_t slabs = 1;
   std::string csv;
 };
 
@@ -880,6 +881,7 @@ void run_fit(FitArgs& a) {
   o.views = a.views;
   parse_size(a.size, o.spec.viewport_width, o.spec.viewport_height);
   o.spec.default_view.distance = 3.0;
+  o.spec.slabs = a.slabs;
   o.aperture = a.aperture;
   o.mapper = lfc::scene::parse_mapper(a.mapper);
   o.threads = a.threads;
@@ -889,10 +891,12 @@ void run_fit(FitArgs& a) {
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
   o.spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
-  std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s, "
+  std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s%s, "
               "%u to %u cameras\n",
               a.object ? "object" : "frame", a.target, a.views, a.aperture,
-              o.depth ? "depth-aware" : "focal plane", a.first, a.max);
+              o.depth ? "depth-aware" : "focal plane",
+              a.slabs > 1 ? (", " + std::to_string(a.slabs) + " depth slabs").c_str() : "",
+              a.first, a.max);
   std::printf("%-8s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "ssim", "min",
               "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB", "build_s");
   InterruptGuard interrupt;
@@ -958,6 +962,9 @@ void add_fit(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
   add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
+  cmd->add_option("--slabs", a->slabs, "depth slabs per camera of every step (1 to 8)")
+      ->check(CLI::Range(1u, 8u))
+      ->capture_default_str();
   cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
   add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));

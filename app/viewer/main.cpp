@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
   app.add_option("--cameras,-n", o.session.cameras, "light-field cameras")
       ->check(CLI::Range(3u, 100000u))
       ->capture_default_str();
+  app.add_option("--slabs", o.session.slabs,
+                 "depth slabs per camera (1 to 8): sharper views between cameras of thick "
+                 "translucent stacks, up to N times the pages (CPU light-field renderer)")
+      ->check(CLI::Range(1u, 8u))
+      ->capture_default_str();
   app.add_option("--strategy", o.session.strategy, "caching strategy: " + lfc::strategy_help())
       ->capture_default_str();
   app.add_option("--budget", o.session.budget, "upload budget per frame: 64pages, 4MB or 2ms")

@@ -42,6 +42,7 @@ ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
   lfc::parse_byte_size(options_.cache_size);
   lfc::LightFieldSpec spec;
   spec.camera_count = options_.cameras;
+  spec.slabs = options_.slabs;
   spec.viewport_width = options_.width;
   spec.viewport_height = options_.height;
   lf_ = lfc::build_light_field(scene_->volume().grid(), spec);

@@ -24,6 +24,7 @@ namespace lfcvr::viewer {
 struct SessionOptions {
   int width = 960, height = 540;  ///< render resolution (the light field is chosen for it)
   std::uint32_t cameras = 256;
+  std::uint32_t slabs = 1;  ///< depth slabs per camera (thick translucent stacks)
   std::string strategy = "probability";
   std::string budget = "64pages";
   std::string cache_size = "512MB";
