@@ -110,6 +110,43 @@ TEST_F(CliSession, RunsTheLoopFromNothingButTheStack) {
   EXPECT_TRUE(contains(r.output, "mean composed SSIM")) << r.output;
 }
 
+// Depth slabs through the whole loop: VTK renders each slab's pages and fallback images
+// (clip planes) and its depth layers at idle time, the frames composite them; a store
+// built with slabs seeds a session with its slab count.
+TEST_F(CliSession, DepthSlabsRunTheLoopAndComeBackFromAStore) {
+  if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  const std::string base = " --size 96x64 --cameras 48 --frames 40 --idle 16pages --out ";
+  const auto one = run_lfcvr("session --stack " + kGolgi + base + path("one"));
+  ASSERT_EQ(one.status, 0) << one.output;
+  const auto two = run_lfcvr("session --stack " + kGolgi + " --slabs 2" + base + path("two"));
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_TRUE(contains(two.output, "of 2 depth slabs")) << two.output;
+  auto summary = [&](const std::string& dir) {
+    std::ifstream js(path(dir) + "/summary.json");
+    return nlohmann::json::parse(js);
+  };
+  const nlohmann::json j1 = summary("one"), j2 = summary("two");
+  EXPECT_EQ(j1["light_field"]["depth_slabs"].get<int>(), 1);
+  EXPECT_EQ(j2["light_field"]["depth_slabs"].get<int>(), 2);
+  EXPECT_EQ(j2["light_field"]["cameras"].get<int>(), j1["light_field"]["cameras"].get<int>());
+  EXPECT_EQ(j2["light_field"]["pages"].get<std::uint64_t>(),
+            2 * j1["light_field"]["pages"].get<std::uint64_t>());
+  EXPECT_GT(j2["summary"]["pages_rendered_idle"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(j2["summary"]["mean_ssim"].get<double>(), 0.95);
+  // A store of slabs, and a session seeded from it.
+  const std::string store = path("slabs.lf");
+  const auto b = run_lfcvr("lightfield build --stack " + kGolgi +
+                           " --size 96x64 --cameras 24 --slabs 2 --depth-factor 4 --out " + store);
+  ASSERT_EQ(b.status, 0) << b.output;
+  std::ifstream ms(store + "/manifest.json");
+  EXPECT_EQ(nlohmann::json::parse(ms)["depth_slabs"].get<int>(), 2);
+  const auto s = run_lfcvr("session --stack " + kGolgi + " --lf " + store +
+                           " --size 96x64 --frames 10 --idle 16pages --out " + path("seeded"));
+  ASSERT_EQ(s.status, 0) << s.output;
+  EXPECT_TRUE(contains(s.output, "of 2 depth slabs")) << s.output;
+  EXPECT_EQ(summary("seeded")["light_field"]["depth_slabs"].get<int>(), 2);
+}
+
 TEST_F(CliSession, RefusesBadInputWithOneLineAndNoOutput) {
   if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
   // A trace whose clock runs backwards, and one whose eye is inside the volume.
