@@ -9,8 +9,12 @@ tests=""
 for t in .devkit/bin/cuda_*_test; do
   n=$(basename "$t")
   timeout 150 "$t" >"$OUT/$n.log" 2>&1
-  tests+="$n rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$n.log" | tr '\n' ' ')"$'\n'
+  line="$n rc=$? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/$n.log" | tr '\n' ' ')"
+  echo "$line"  # now, so a call cut short still shows what ran
+  tests+="$line"$'\n'
 done
+# TESTS_ONLY=1: the CUDA tests and nothing else (a short call).
+[ "${TESTS_ONLY:-0}" = 1 ] && exit 0
 frames=${FRAMES:-240}
 run() {  # name seconds stack size fps extra...
   local name=$1 limit=$2 stack=$3 size=$4 fps=$5; shift 5
