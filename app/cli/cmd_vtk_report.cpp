@@ -266,6 +266,7 @@ void run_report(ReportArgs& a) {
   rep.settings = nlohmann::ordered_json{
       {"frame size", a.size},
       {"light-field cameras", std::to_string(a.cameras)},
+      {"depth slabs per camera", a.slabs > 1 ? std::to_string(a.slabs) : "1 (whole images)"},
       {"camera sweep", join(a.camera_sweep)},
       {"very few cameras (LFCVR on the main trace)", std::to_string(a.few_cameras)},
       {"page size", std::to_string(facts.page_size)},
@@ -326,6 +327,11 @@ void add_report_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--cameras,-n", a->cameras, "light-field cameras")
       ->check(CLI::Range(3u, 100000u))
+      ->capture_default_str();
+  cmd->add_option("--slabs", a->slabs,
+                  "depth slabs per camera of every light field (1 to 8; thick translucent "
+                  "stacks; CPU light-field renderer)")
+      ->check(CLI::Range(1u, 8u))
       ->capture_default_str();
   cmd->add_option("--camera-sweep", a->camera_sweep, "camera counts of 'what the scene needs'")
       ->delimiter(',')

@@ -387,6 +387,7 @@ RunFacts measure(ReportArgs& a, const std::vector<TraceJob>& jobs,
     spec.camera_count = n;
     spec.viewport_width = w;
     spec.viewport_height = h;
+    spec.slabs = a.slabs;
     return spec;
   };
   const auto build = [&](std::uint32_t n, CameraPoint& p) {

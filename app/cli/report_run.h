@@ -27,6 +27,7 @@ struct ReportArgs {
   std::vector<std::string> compare;
   std::string size = "640x360";
   std::uint32_t cameras = 256;
+  std::uint32_t slabs = 1;  ///< depth slabs per camera of every light field of the report
   std::vector<std::uint32_t> camera_sweep{16, 32, 64, 128};
   std::uint32_t few_cameras = 16;
   int frames = 60;
