@@ -912,6 +912,13 @@ void run_fit(FitArgs& a) {
   std::printf("fit: %s at %u cameras (mean SSIM %.4f, object %.4f; %.2f MB of pages)\n",
               last.reached ? "target reached" : "size cap reached before the target",
               last.cameras, last.mean_ssim, last.mean_object, last.stored_bytes / 1e6);
+  if (!last.reached && o.depth && a.slabs < 8)
+    // What lets a thick translucent stack reach a target that cameras alone do not
+    // (docs/lightfield.md "Depth slabs in the product").
+    std::printf("fit: to go higher, a larger cap (--max-cameras) or, for a thick translucent "
+                "stack, depth slabs (--slabs %u): one depth per texel registers one of the "
+                "layers a ray crosses\n",
+                a.slabs < 4 ? 4u : 8u);
   if (!a.csv.empty()) {
     lfc::io::CsvTable t({"cameras", "mean_ssim", "min_ssim", "mean_object_ssim",
                          "min_object_ssim", "pages", "stored_pages", "stored_bytes",
