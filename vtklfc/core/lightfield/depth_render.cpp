@@ -96,24 +96,6 @@ BrickMask brick_mask(const Sampler<T>& s) {
   return m;
 }
 
-/// Entry and exit parameters of the ray o + t d through the box [lo, hi].
-bool clip_ray(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo,
-              const glm::dvec3& hi, double& t0, double& t1) {
-  t0 = 0.0;
-  t1 = 1e300;
-  for (int a = 0; a < 3; ++a) {
-    if (std::fabs(d[a]) < 1e-300) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t1 > t0;
-}
-
 /// Fills the texels without depth (NaN) from their valid 8-neighbours, ring by ring.
 void fill_holes(std::vector<float>& d, std::uint32_t w, std::uint32_t h, float empty_depth) {
   std::vector<float> next;
@@ -398,14 +380,8 @@ void set_box_depth_ranges(LightField& lf) {
   std::vector<float> near(lf.image_count(), 0.f), far(lf.image_count(), 0.f);
   for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     const LFCamera& c = lf.camera(k);
-    double lo = 1e300, hi = -1e300;
-    for (int i = 0; i < 8; ++i) {
-      const glm::dvec3 corner(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
-                              i & 4 ? b.hi.z : b.lo.z);
-      const double z = glm::dot(corner - glm::dvec3(c.centre), glm::dvec3(c.normal));
-      lo = std::min(lo, z);
-      hi = std::max(hi, z);
-    }
+    double lo, hi;
+    box_depth_range(c, b, lo, hi);
     // A camera whose plane cuts the box keeps focal-plane sampling.
     if (lo > 2.0 * double(c.min_depth()) && hi > lo) {
       near[k] = float(lo);

@@ -8,7 +8,9 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -27,6 +29,38 @@ struct DepthSlab {
   bool whole() const { return count <= 1; }
 };
 
+/// Entry and exit parameters, t0 >= 0, of the ray o + t d through the box [lo, hi]; false
+/// when it misses.
+inline bool clip_ray(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo,
+                     const glm::dvec3& hi, double& t0, double& t1) {
+  t0 = 0.0;
+  t1 = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    if (std::fabs(d[a]) < 1e-300) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t1 > t0;
+}
+
+/// The smallest and largest depth (along cam.normal, from cam.centre) of the box's corners.
+inline void box_depth_range(const LFCamera& cam, const Box& box, double& lo, double& hi) {
+  lo = 1e300;
+  hi = -1e300;
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 x((k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
+                       (k & 4) ? box.hi.z : box.lo.z);
+    const double z = glm::dot(x - glm::dvec3(cam.centre), glm::dvec3(cam.normal));
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+}
+
 /// The depths (along cam.normal, from cam.centre) bounding slab `s` of `box`: [near, far).
 /// The slabs cut, in equal parts, the chord that the ray from the camera through the box
 /// centre has in the box: where the rays of the camera's middle cross the volume (the box's
@@ -38,32 +72,15 @@ inline void slab_depths(const LFCamera& cam, const Box& box, DepthSlab s, double
                         double& far) {
   const glm::dvec3 u(cam.centre), n(cam.normal);
   const glm::dvec3 c = 0.5 * (box.lo + box.hi);
-  double lo = 0.0, hi = 0.0;
+  double lo = 0.0, hi = 0.0, t0, t1;
   const double dist = glm::length(c - u);
-  if (dist > 0.0) {
-    const glm::dvec3 d = (c - u) / dist;
-    double t0 = -1e300, t1 = 1e300;
-    for (int a = 0; a < 3; ++a) {
-      if (d[a] == 0.0) continue;  // parallel to this pair of faces: the centre is inside it
-      const double ta = (box.lo[a] - u[a]) / d[a], tb = (box.hi[a] - u[a]) / d[a];
-      t0 = std::max(t0, std::min(ta, tb));
-      t1 = std::min(t1, std::max(ta, tb));
-    }
-    const double dn = glm::dot(d, n);
-    lo = std::max(t0, 0.0) * dn;
+  if (dist > 0.0 && clip_ray(u, (c - u) / dist, box.lo, box.hi, t0, t1)) {
+    const double dn = glm::dot((c - u) / dist, n);
+    lo = t0 * dn;
     hi = t1 * dn;
   }
-  if (!(hi > lo)) {  // a flat box seen edge-on, or a camera inside: the corners' extent
-    lo = 1e300;
-    hi = -1e300;
-    for (int k = 0; k < 8; ++k) {
-      const glm::dvec3 x((k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
-                         (k & 4) ? box.hi.z : box.lo.z);
-      const double z = glm::dot(x - u, n);
-      lo = std::min(lo, z);
-      hi = std::max(hi, z);
-    }
-  }
+  // A flat box seen edge-on, or a camera inside: the corners' extent.
+  if (!(hi > lo)) box_depth_range(cam, box, lo, hi);
   near = s.index == 0 ? -1e300 : lo + (hi - lo) * double(s.index) / double(s.count);
   far = s.index + 1 >= s.count ? 1e300 : lo + (hi - lo) * double(s.index + 1) / double(s.count);
 }

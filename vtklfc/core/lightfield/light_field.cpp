@@ -36,8 +36,7 @@ void check_camera(const LFCamera& c, std::uint32_t k) {
 
 // Grid spacing of a two-plane layout, or an error if the centres are not a regular
 // square grid in the plane (row-major, as two_plane_cameras makes them).
-double verify_grid(const std::vector<LFCamera>& cams, const SurfaceU& s) {
-  const std::uint32_t n = std::uint32_t(cams.size());
+double verify_grid(const LFCamera* cams, std::uint32_t n, const SurfaceU& s) {
   const std::uint32_t g = std::uint32_t(std::lround(std::sqrt(double(n))));
   LFC_CHECK_MSG(g * g == n, "two-plane light field with " << n << " cameras is not a square grid");
   if (g == 1) return 0.0;
@@ -116,8 +115,7 @@ LightField::LightField(Parameterization kind, const SurfaceU& surface, const Box
   stats_ = layout_stats(index_);
   if (camera_count_ == 1) stats_.mean_spacing = stats_.min_spacing = stats_.max_spacing = 0.0;
   if (kind == Parameterization::TwoPlane) {
-    const double s = verify_grid(
-        std::vector<LFCamera>(cameras_.begin(), cameras_.begin() + camera_count_), surface_);
+    const double s = verify_grid(cameras_.data(), camera_count_, surface_);
     covering_radius_ = s * 0.7071067811865476;
   } else if (covering_radius >= 0.0) {
     covering_radius_ = covering_radius;
@@ -142,10 +140,9 @@ void LightField::set_depth_ranges(const std::vector<float>& near, const std::vec
 }
 
 LightField LightField::with_slabs(std::uint32_t slabs) const {
-  LightField out(kind_, surface_, bounds_,
-                 std::vector<LFCamera>(cameras_.begin(), cameras_.begin() + camera_count_), texel_,
-                 page_size(), fallback_factor_, covering_radius_, slabs);
-  return out;
+  return LightField(kind_, surface_, bounds_,
+                    std::vector<LFCamera>(cameras_.begin(), cameras_.begin() + camera_count_),
+                    texel_, page_size(), fallback_factor_, covering_radius_, slabs);
 }
 
 bool LightField::has_depth() const {

@@ -34,21 +34,11 @@ PageTester::Run PageTester::begin(const LightField& lf, const RenderParams& para
     run_ = 1;
   }
   // With depth slabs, camera k's footprint covers the depth ranges of all its slab
-  // images; collect() replicates its pages for every slab.
-  const std::uint32_t n = lf.camera_count();
-  slabs_ = lf.slab_count();
-  slab_pages_ = slabs_ > 1 ? lf.layout().camera(n).first_page : 0;
+  // images; run() adds its pages for every slab.
   for (const std::uint32_t k : tiles.cameras)
     if (fstamp_[k] != run_) {
       fstamp_[k] = run_;
-      LFCamera c = lf.camera(k);
-      for (std::uint32_t j = k + n; j < lf.image_count(); j += n) {
-        const LFCamera& sj = lf.camera(j);
-        if (!sj.has_depth()) continue;
-        c.depth_near = c.has_depth() ? std::min(c.depth_near, sj.depth_near) : sj.depth_near;
-        c.depth_far = std::max(c.depth_far, sj.depth_far);
-      }
-      fcams_[k] = footprint_camera(c, cam, tf);
+      fcams_[k] = footprint_camera(slab_union_camera(lf, k), cam, tf);
     }
   const bool have_regions = tiles.regions.size() == std::size_t(tiles.tiles_x) * tiles.tiles_y;
   return {&lf, &params, &tiles, lf.layout().page_size(), tf, double(params.aperture_radius),
@@ -186,10 +176,6 @@ void PageTester::collect(std::vector<PageIndex>& out) {
     }
     bits_[wi] = 0;
   }
-  // Slab s of a page's camera reads the same texels of image s * N + k: page p + s * B.
-  const std::size_t base = out.size();
-  for (std::uint32_t sl = 1; sl < slabs_; ++sl)
-    for (std::size_t i = 0; i < base; ++i) out.push_back(out[i] + sl * slab_pages_);
 }
 
 void PageTester::run(const LightField& lf, const RenderParams& params, const TileCandidates& tiles,
@@ -197,12 +183,32 @@ void PageTester::run(const LightField& lf, const RenderParams& params, const Til
   const Run r = begin(lf, params, tiles);
   for (std::uint32_t t = 0; t < tiles.tiles_x * tiles.tiles_y; ++t) test_tile(r, t);
   collect(out);
+  add_slab_pages(lf, out);
 }
 
 void PageTester::run(const LightField& lf, const RenderParams& params, std::uint32_t tile_size,
                      std::vector<PageIndex>& out) {
   build_tile_candidates(lf, params, tile_size, tiles_);
   run(lf, params, tiles_, out);
+}
+
+LFCamera slab_union_camera(const LightField& lf, std::uint32_t k) {
+  LFCamera c = lf.camera(k);
+  for (std::uint32_t j = k + lf.camera_count(); j < lf.image_count(); j += lf.camera_count()) {
+    const LFCamera& sj = lf.camera(j);
+    if (!sj.has_depth()) continue;
+    c.depth_near = c.has_depth() ? std::min(c.depth_near, sj.depth_near) : sj.depth_near;
+    c.depth_far = std::max(c.depth_far, sj.depth_far);
+  }
+  return c;
+}
+
+void add_slab_pages(const LightField& lf, std::vector<PageIndex>& pages) {
+  if (lf.slab_count() <= 1) return;
+  const PageIndex slab_pages = lf.layout().camera(lf.camera_count()).first_page;
+  const std::size_t base = pages.size();
+  for (std::uint32_t s = 1; s < lf.slab_count(); ++s)
+    for (std::size_t i = 0; i < base; ++i) pages.push_back(pages[i] + s * slab_pages);
 }
 
 void test_pages(const LightField& lf, const RenderParams& params, std::uint32_t tile_size,

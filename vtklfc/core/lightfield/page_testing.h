@@ -701,11 +701,16 @@ class PageTester {
   std::vector<FootprintCamera> fcams_;  ///< this view's footprint records, by camera
   std::vector<std::uint32_t> fstamp_;   ///< run number for which fcams_[k] is valid
   std::uint32_t run_ = 0;
-  std::uint32_t slabs_ = 1;       ///< the light field's depth slabs (collect replicates)
-  PageIndex slab_pages_ = 0;      ///< pages of one slab's images
   Stats stats_;
   TileCandidates tiles_;
 };
+
+/// Camera k as page testing projects it in a light field of depth slabs: its depth range
+/// widened to the union of its slab images' (camera k itself without slabs).
+LFCamera slab_union_camera(const LightField& lf, std::uint32_t k);
+/// Pages found for the cameras (slab 0's images) name the same tile of every slab: appends
+/// page p + s * B (B the pages of one slab) for each page p and slab s >= 1.
+void add_slab_pages(const LightField& lf, std::vector<PageIndex>& pages);
 
 /// One-shot page testing of a view at tile size T.
 void test_pages(const LightField& lf, const RenderParams& params, std::uint32_t tile_size,
