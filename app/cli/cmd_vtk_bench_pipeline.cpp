@@ -707,10 +707,7 @@ void add_bench_pipeline_command(CLI::App& app) {
       ->check(CLI::Range(3u, 1000000u))
       ->capture_default_str()
       ->excludes(lf_opt);
-  cmd->add_option("--slabs", a->slabs,
-                  "depth slabs per camera of the light field built (1 to 8; no --lf)")
-      ->check(CLI::Range(1u, 8u))
-      ->capture_default_str()
+  add_slabs_option(cmd, a->slabs, "depth slabs per camera of the light field built (1 to 8; no --lf)")
       ->excludes(lf_opt);
   cmd->add_option("--save-lf", a->save_lf, "also write the light field built to this store")
       ->excludes(lf_opt);

@@ -401,12 +401,10 @@ void add_build(CLI::App& lf_cmd) {
   add_depth_estimate_option(cmd, a->depth_estimate);
   add_whole_box_flag(cmd, a->whole_box);
   add_no_depth_quartiles_flag(cmd, a->no_quartiles);
-  cmd->add_option("--slabs", a->slabs,
-                  "depth slabs per camera (1 to 8): each camera also imaged as N slabs with "
-                  "their own depth layers, composited per pixel (a multi-plane image; thick "
-                  "translucent stacks between cameras)")
-      ->check(CLI::Range(1u, 8u))
-      ->capture_default_str();
+  add_slabs_option(cmd, a->slabs,
+                   "depth slabs per camera (1 to 8): each camera also imaged as N slabs with "
+                   "their own depth layers, composited per pixel (a multi-plane image; thick "
+                   "translucent stacks between cameras)");
   cmd->add_option("--target-ssim", a->target_ssim,
                   "fit the camera count to the scene: double from --cameras until views between "
                   "cameras reach this mean SSIM against full resolution (0: --cameras as given)")
@@ -840,7 +838,7 @@ void add_curve(CLI::App& lf_cmd) {
   cmd->add_option("--slabs", a->slabs,
                   "with --depth: also every camera as N depth slabs (a multi-plane image, up to "
                   "N times the pages), composited front to back")
-      ->check(CLI::Range(2u, 8u));
+      ->check(CLI::Range(2u, lfc::kMaxDepthSlabs));
   cmd->add_option("--zoom", a->zoom,
                   "frames zoomed Z times into the view, the light field built for the unzoomed "
                   "view (texels magnified Z times)")
@@ -969,9 +967,7 @@ void add_fit(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
   add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
-  cmd->add_option("--slabs", a->slabs, "depth slabs per camera of every step (1 to 8)")
-      ->check(CLI::Range(1u, 8u))
-      ->capture_default_str();
+  add_slabs_option(cmd, a->slabs, "depth slabs per camera of every step (1 to 8)");
   cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
   add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));

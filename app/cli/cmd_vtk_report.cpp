@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/depth_option.h"
 #include "app/cli/report_model.h"
 #include "app/cli/report_run.h"
 #include "app/cli/vtk_cli_common.h"
@@ -328,11 +329,9 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("--cameras,-n", a->cameras, "light-field cameras")
       ->check(CLI::Range(3u, 100000u))
       ->capture_default_str();
-  cmd->add_option("--slabs", a->slabs,
-                  "depth slabs per camera of every light field (1 to 8; thick translucent "
-                  "stacks; CPU light-field renderer)")
-      ->check(CLI::Range(1u, 8u))
-      ->capture_default_str();
+  add_slabs_option(cmd, a->slabs,
+                   "depth slabs per camera of every light field (1 to 8; thick translucent "
+                   "stacks; CPU light-field renderer)");
   cmd->add_option("--camera-sweep", a->camera_sweep, "camera counts of 'what the scene needs'")
       ->delimiter(',')
       ->check(CLI::Range(3u, 100000u))

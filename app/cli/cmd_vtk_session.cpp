@@ -415,12 +415,10 @@ void add_session_command(CLI::App& app) {
       ->check(CLI::Range(3u, 1000000u))
       ->capture_default_str()
       ->excludes(lf_opt);
-  cmd->add_option("--slabs", a->slabs,
-                  "depth slabs per camera (1 to 8; without --lf): each camera also imaged as N "
-                  "slabs, composited per pixel (a multi-plane image: thick translucent stacks "
-                  "between cameras; N times the pages at most, CPU backend)")
-      ->check(CLI::Range(1u, 8u))
-      ->capture_default_str()
+  add_slabs_option(cmd, a->slabs,
+                   "depth slabs per camera (1 to 8; without --lf): each camera also imaged as "
+                   "N slabs, composited per pixel (a multi-plane image: thick translucent "
+                   "stacks between cameras; N times the pages at most, CPU backend)")
       ->excludes(lf_opt);
   auto* trace_opt = cmd->add_option("--trace", a->trace,
                                     "navigation trace (JSON; default: an orbit with pauses)")

@@ -1,6 +1,6 @@
 // The depth-layer options of the commands that render light fields (README "Depth-aware
 // sampling"): `--depth-factor N` and `--depth-estimate`, and for the measuring commands
-// that compare with the focal plane, `--depth`.
+// that compare with the focal plane, `--depth`; `--slabs N`.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "vtklfc/core/lightfield/depth_render.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 
 namespace lfcvr::vtkcli {
 
@@ -34,6 +35,13 @@ inline void add_no_depth_quartiles_flag(CLI::App* cmd, bool& no_quartiles) {
   cmd->add_flag("--no-depth-quartiles", no_quartiles,
                 "depth layers without their quartile planes (the sample spread at aperture 0, "
                 "where the compositor blends in the preview)");
+}
+
+/// `--slabs N`: depth slabs per camera (lfc::LightFieldSpec::slabs, 1 to kMaxDepthSlabs).
+inline CLI::Option* add_slabs_option(CLI::App* cmd, std::uint32_t& slabs, const std::string& what) {
+  return cmd->add_option("--slabs", slabs, what)
+      ->check(CLI::Range(1u, lfc::kMaxDepthSlabs))
+      ->capture_default_str();
 }
 
 struct DepthArgs {

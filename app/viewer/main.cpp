@@ -14,6 +14,7 @@
 #include "app/viewer/viewer_window.h"
 #include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/error.h"
+#include "vtklfc/core/lightfield/depth_slab.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/transfer_function.h"
 
@@ -36,7 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--slabs", o.session.slabs,
                  "depth slabs per camera (1 to 8): sharper views between cameras of thick "
                  "translucent stacks, up to N times the pages (CPU light-field renderer)")
-      ->check(CLI::Range(1u, 8u))
+      ->check(CLI::Range(1u, lfc::kMaxDepthSlabs))
       ->capture_default_str();
   app.add_option("--strategy", o.session.strategy, "caching strategy: " + lfc::strategy_help())
       ->capture_default_str();
