@@ -7,7 +7,7 @@
 //           partial residency, the source-colour map and the missing-contribution map;
 //   curve   SSIM of a view between cameras against the full-resolution VTK rendering,
 //           for several camera counts, focal plane and depth layers (docs/lightfield.md);
-//   fit     the camera count that reaches a target SSIM between cameras (doubling);
+//   fit     the camera and slab count that reach a target SSIM between cameras (doubling);
 //   bench   build, light-field render and VTK render times side by side in one run.
 // build, curve, fit and bench need an X display (VTK renders through X here); render and info
 // do not.
@@ -83,6 +83,7 @@ struct BuildArgs {
   double target_ssim = 0.0;          ///< > 0: the camera count fitted to this SSIM
   std::uint32_t max_cameras = 4096;  ///< its cap
   std::uint32_t slabs = 1;           ///< depth slabs per camera
+  std::uint32_t max_slabs = 0;       ///< > slabs: --target-ssim fits the slab count too
 };
 
 lfc::LightFieldSpec build_spec(const BuildArgs& a) {
@@ -103,6 +104,11 @@ lfc::LightFieldSpec build_spec(const BuildArgs& a) {
 
 // Refuses an unusable target before the (long) build.
 void check_target(const BuildArgs& a) {
+  if (a.max_slabs > 0 && a.max_slabs < a.slabs)
+    throw lfc::Error("--max-slabs " + std::to_string(a.max_slabs) + " is below --slabs " +
+                     std::to_string(a.slabs));
+  if (a.max_slabs > a.slabs && a.target_ssim <= 0.0)
+    throw lfc::Error("--max-slabs fits the slab count to --target-ssim: give a target");
   std::error_code ec;
   if (std::filesystem::exists(a.out, ec)) {
     if (!a.force)
@@ -197,6 +203,7 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   o.target_ssim = a.target_ssim;
   o.first_cameras = a.cameras;
   o.max_cameras = a.max_cameras;
+  o.max_slabs = a.max_slabs;
   o.spec = spec;
   o.mapper = lfc::scene::parse_mapper(a.mapper);
   o.render.max_render_side = a.max_render;
@@ -204,29 +211,36 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   o.depth = a.depth_factor > 0 && scene->depth_supported(&why);
   if (a.depth_factor > 0 && !o.depth) std::printf("depth layers: none (%s)\n", why.c_str());
   o.depth_options = depth_options(a);
+  if (a.max_slabs > a.slabs && !o.depth)
+    throw lfc::Error("--max-slabs needs depth layers (each slab has its own)");
   std::printf("fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
-              "%.5g (%s, %s mapper, %d x %d), at most %u cameras\n",
+              "%.5g (%s, %s mapper, %d x %d), at most %u cameras",
               a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane",
               a.mapper.c_str(), spec.viewport_width, spec.viewport_height, a.max_cameras);
+  if (a.max_slabs > a.slabs)
+    std::printf(", the slabs doubled from %u to at most %u", a.slabs, a.max_slabs);
+  std::printf("\n");
   InterruptGuard interrupt;
   const auto t0 = Clock::now();
   lfc::scene::RenderedLightField built;
   const auto steps = lfc::scene::fit_light_field(
       scene, o,
       [&](const lfc::scene::FitStep& s) {
-        std::printf("  %u cameras: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of pages, "
-                    "%.1f s%s\n",
-                    s.cameras, s.mean_ssim, s.min_ssim, s.mean_object, s.stored_bytes / 1e6,
-                    s.build_seconds, s.reached ? "  <- target reached" : "");
+        std::printf("  %u cameras, %u slab%s: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of "
+                    "pages, %.1f s%s\n",
+                    s.cameras, s.slabs, s.slabs == 1 ? "" : "s", s.mean_ssim, s.min_ssim,
+                    s.mean_object, s.stored_bytes / 1e6, s.build_seconds,
+                    s.reached ? "  <- target reached" : "");
         std::fflush(stdout);
         if (g_interrupted) throw lfc::Cancelled();
       },
       &built);
-  const auto& last = steps.back();
+  const auto& last = lfc::scene::chosen_step(steps);
   if (!last.reached)
-    std::printf("fitting: the cap of %u cameras was reached before SSIM %.5g (%.4f): storing "
-                "%u cameras\n",
-                a.max_cameras, a.target_ssim, last.mean_ssim, last.cameras);
+    std::printf("fitting: the caps (%u cameras) came before SSIM %.5g: storing the best tried, "
+                "%u cameras, %u slab%s (%.4f)\n",
+                a.max_cameras, a.target_ssim, last.cameras, last.slabs,
+                last.slabs == 1 ? "" : "s", last.mean_ssim);
   write_store_and_report(a, *scene, built, since(t0), 1);
 }
 
@@ -412,6 +426,10 @@ void add_build(CLI::App& lf_cmd) {
   cmd->add_option("--max-cameras", a->max_cameras, "the cap of --target-ssim")
       ->check(CLI::Range(3u, 1000000u))
       ->capture_default_str();
+  add_max_slabs_option(cmd, a->max_slabs,
+                       "with --target-ssim: also fit the slab count, doubling from --slabs to at "
+                       "most N, the smallest light field that reaches the target chosen "
+                       "(default: --slabs throughout)");
   cmd->add_option("--displays", a->displays,
                   "X displays for the ranks of a node, e.g. :0.0,:0.1 (one X screen per GPU): "
                   "the node's i-th rank renders on entry i mod count (default: $DISPLAY)")
@@ -867,6 +885,7 @@ struct FitArgs {
   bool no_depth = false;
   bool whole_box = false;
   std::uint32_t slabs = 1;
+  std::uint32_t max_slabs = lfc::kMaxDepthSlabs;
   std::string csv;
 };
 
@@ -884,46 +903,55 @@ void run_fit(FitArgs& a) {
   o.mapper = lfc::scene::parse_mapper(a.mapper);
   o.threads = a.threads;
   o.depth = !a.no_depth;
+  o.max_slabs = o.depth ? a.max_slabs : a.slabs;  // the focal plane has no slabs to fit
   o.depth_options = a.depth.options(a.threads);
   auto scene = load_scene(a.stack);
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
   o.spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
+  const std::string slabs =
+      o.max_slabs > a.slabs
+          ? ", " + std::to_string(a.slabs) + " to " + std::to_string(o.max_slabs) +
+                " depth slabs (smallest predicted size first)"
+          : a.slabs > 1 ? ", " + std::to_string(a.slabs) + " depth slabs" : "";
   std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s%s, "
               "%u to %u cameras\n",
               a.object ? "object" : "frame", a.target, a.views, a.aperture,
-              o.depth ? "depth-aware" : "focal plane",
-              a.slabs > 1 ? (", " + std::to_string(a.slabs) + " depth slabs").c_str() : "",
-              a.first, a.max);
-  std::printf("%-8s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "ssim", "min",
-              "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB", "build_s");
+              o.depth ? "depth-aware" : "focal plane", slabs.c_str(), a.first, a.max);
+  std::printf("%-8s %-6s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "slabs",
+              "ssim", "min", "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB",
+              "build_s");
   InterruptGuard interrupt;
   const auto steps = lfc::scene::fit_light_field(scene, o, [&](const lfc::scene::FitStep& s) {
-    std::printf("%-8u %-9.4f %-9.4f %-9.4f %-9.4f %-8" PRIu64 " %-9" PRIu64 " %-10.2f %-9.2f %.1f%s\n",
-                s.cameras, s.mean_ssim, s.min_ssim, s.mean_object, s.min_object, s.pages,
+    std::printf("%-8u %-6u %-9.4f %-9.4f %-9.4f %-9.4f %-8" PRIu64 " %-9" PRIu64
+                " %-10.2f %-9.2f %.1f%s\n",
+                s.cameras, s.slabs, s.mean_ssim, s.min_ssim, s.mean_object, s.min_object, s.pages,
                 s.stored_pages, s.stored_bytes / 1e6, s.depth_bytes / 1e6, s.build_seconds,
                 s.reached ? "  <- target reached" : "");
     std::fflush(stdout);
     if (g_interrupted) throw lfc::Cancelled();
   });
-  const auto& last = steps.back();
-  std::printf("fit: %s at %u cameras (mean SSIM %.4f, object %.4f; %.2f MB of pages)\n",
-              last.reached ? "target reached" : "size cap reached before the target",
-              last.cameras, last.mean_ssim, last.mean_object, last.stored_bytes / 1e6);
-  if (!last.reached && o.depth && a.slabs < 8)
+  const auto& last = lfc::scene::chosen_step(steps);
+  std::printf("fit: %s at %u cameras, %u slab%s (mean SSIM %.4f, object %.4f; %.2f MB of "
+              "pages)\n",
+              last.reached ? "target reached" : "the caps came first; the best tried",
+              last.cameras, last.slabs, last.slabs == 1 ? "" : "s", last.mean_ssim,
+              last.mean_object, last.stored_bytes / 1e6);
+  if (!last.reached && o.depth && o.max_slabs < 8)
     // What lets a thick translucent stack reach a target that cameras alone do not
     // (docs/lightfield.md "Depth slabs in the product").
     std::printf("fit: to go higher, a larger cap (--max-cameras) or, for a thick translucent "
-                "stack, depth slabs (--slabs %u): one depth per texel registers one of the "
-                "layers a ray crosses\n",
-                a.slabs < 4 ? 4u : 8u);
+                "stack, more depth slabs (--max-slabs %u): one depth per texel registers one of "
+                "the layers a ray crosses\n",
+                o.max_slabs < 4 ? 4u : 8u);
   if (!a.csv.empty()) {
-    lfc::io::CsvTable t({"cameras", "mean_ssim", "min_ssim", "mean_object_ssim",
+    lfc::io::CsvTable t({"cameras", "slabs", "mean_ssim", "min_ssim", "mean_object_ssim",
                          "min_object_ssim", "pages", "stored_pages", "stored_bytes",
-                         "depth_bytes", "build_seconds", "reached"});
+                         "depth_bytes", "build_seconds", "reached", "chosen"});
     for (const auto& s : steps)
       t.row()
           .add(std::uint64_t(s.cameras))
+          .add(std::uint64_t(s.slabs))
           .add(s.mean_ssim)
           .add(s.min_ssim)
           .add(s.mean_object)
@@ -933,7 +961,8 @@ void run_fit(FitArgs& a) {
           .add(s.stored_bytes)
           .add(s.depth_bytes)
           .add(s.build_seconds)
-          .add(std::uint64_t(s.reached));
+          .add(std::uint64_t(s.reached))
+          .add(std::uint64_t(s.chosen));
     t.write(a.csv);
     std::printf("wrote %s\n", a.csv.c_str());
   }
@@ -942,8 +971,9 @@ void run_fit(FitArgs& a) {
 void add_fit(CLI::App& lf_cmd) {
   auto a = std::make_shared<FitArgs>();
   auto* cmd = lf_cmd.add_subcommand(
-      "fit", "The camera count a stack needs: doubles the cameras until views between them "
-             "reach a target SSIM against the VTK rendering (or the cap)");
+      "fit", "The camera and slab count a stack needs: doubles the cameras and the depth slabs "
+             "until views between cameras reach a target SSIM against the VTK rendering (or "
+             "the caps)");
   add_stack_options(cmd, a->stack);
   cmd->add_option("--target-ssim", a->target, "mean SSIM to reach (0 to 1)")
       ->check(CLI::Range(0.5, 0.99999))
@@ -967,12 +997,19 @@ void add_fit(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
   add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
-  add_slabs_option(cmd, a->slabs, "depth slabs per camera of every step (1 to 8)");
+  auto* slabs = add_slabs_option(cmd, a->slabs, "depth slabs per camera of the first step (1 to 8)");
+  auto* max_slabs = add_max_slabs_option(
+      cmd, a->max_slabs,
+      "the most depth slabs a step may have: the slab count doubles from --slabs as the camera "
+      "count does, the smallest light field that reaches the target chosen (default 8; --slabs "
+      "alone: that many throughout)");
   cmd->add_flag("--no-depth", a->no_depth, "fit the focal-plane light field instead");
   add_whole_box_flag(cmd, a->whole_box);
   cmd->add_option("--csv", a->csv, "CSV of every step")->check(out_file_validator("FILE.csv"));
-  cmd->callback([a] {
+  cmd->callback([a, slabs, max_slabs] {
     if (a->max < a->first) throw lfc::Error("--max-cameras is below --first");
+    if (slabs->count() && !max_slabs->count()) a->max_slabs = a->slabs;
+    if (a->max_slabs < a->slabs) throw lfc::Error("--max-slabs is below --slabs");
     run_fit(*a);
   });
 }

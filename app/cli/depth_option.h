@@ -44,6 +44,14 @@ inline CLI::Option* add_slabs_option(CLI::App* cmd, std::uint32_t& slabs, const 
       ->capture_default_str();
 }
 
+/// `--max-slabs N`: a fit (lfc::scene::FitOptions::max_slabs) also doubles the slab count,
+/// from --slabs up to N.
+inline CLI::Option* add_max_slabs_option(CLI::App* cmd, std::uint32_t& max_slabs,
+                                         const std::string& what) {
+  return cmd->add_option("--max-slabs", max_slabs, what)
+      ->check(CLI::Range(1u, lfc::kMaxDepthSlabs));
+}
+
 struct DepthArgs {
   bool on = false;
   std::uint32_t factor = 4;

@@ -30,6 +30,23 @@ void keep(const ImageRGBA8& img, const std::string& name) {
     io::write_png(std::string(dir) + "/" + name + ".png", over_background(img, 0, 0, 0));
 }
 
+// The thick translucent test stack (a small io::SampleStack) as a scene.
+std::shared_ptr<VolumeScene> thick_sample_scene(std::int64_t nx, std::int64_t nz) {
+  io::SampleOptions so;
+  so.nx = so.ny = nx;
+  so.nz = nz;
+  const io::SampleStack sample(so);
+  VolumeGrid g;
+  g.nx = so.nx;
+  g.ny = so.ny;
+  g.nz = so.nz;
+  g.spacing = so.spacing;
+  auto volume = std::make_shared<Volume>(g, VoxelType::UInt16);
+  for (std::int64_t z = 0; z < g.nz; ++z)
+    sample.slice(z, static_cast<std::uint16_t*>(volume->data()) + z * g.nx * g.ny);
+  return std::make_shared<VolumeScene>(volume);
+}
+
 TEST(LightFieldCurve, SsimRisesWithTheNumberOfCameras) {
   if (!std::filesystem::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
   auto scene = std::make_shared<VolumeScene>(io::read_stack(kGolgi));
@@ -120,19 +137,7 @@ TEST(LightFieldCurve, DepthLayersRegisterAThickStackBetweenCameras) {
 // registered at its own depth beats one depth for the whole ray (docs/lightfield.md,
 // "Depth slabs"), for more stored pages.
 TEST(LightFieldCurve, TwoDepthSlabsRegisterAThickStackBetterThanOneDepth) {
-  io::SampleOptions so;
-  so.nx = so.ny = 192;
-  so.nz = 32;
-  const io::SampleStack sample(so);
-  VolumeGrid g;
-  g.nx = so.nx;
-  g.ny = so.ny;
-  g.nz = so.nz;
-  g.spacing = so.spacing;
-  auto volume = std::make_shared<Volume>(g, VoxelType::UInt16);
-  for (std::int64_t z = 0; z < g.nz; ++z)
-    sample.slice(z, static_cast<std::uint16_t*>(volume->data()) + z * g.nx * g.ny);
-  auto scene = std::make_shared<VolumeScene>(volume);
+  auto scene = thick_sample_scene(192, 32);
   CurveOptions o = depth_curve(128);
   o.slabs = 2;
   const std::vector<CurvePoint> pts = ssim_curve(scene, o);
@@ -175,22 +180,81 @@ TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
   ASSERT_GE(steps.size(), 2u);
   for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
     EXPECT_FALSE(steps[i].reached);
+    EXPECT_FALSE(steps[i].chosen);
     EXPECT_LT(steps[i].mean_ssim, o.target_ssim);
     EXPECT_EQ(steps[i + 1].cameras, 2 * steps[i].cameras);
+    EXPECT_EQ(steps[i].slabs, 1u);
   }
   EXPECT_TRUE(steps.back().reached);
+  EXPECT_TRUE(steps.back().chosen);
   EXPECT_GE(steps.back().mean_ssim, o.target_ssim);
   EXPECT_LT(steps.back().cameras, o.max_cameras);
   EXPECT_EQ(chosen.lf.camera_count(), steps.back().cameras);
   EXPECT_TRUE(chosen.lf.has_depth());
-  // A target it cannot reach stops at the cap.
+
+  // Fitting the slabs too on this thin stack: slabs are tried once, gain nothing, and the
+  // fit goes on with cameras alone to the same count.
+  o.max_slabs = 8;
+  const std::vector<FitStep> with_slabs = fit_light_field(scene, o);
+  std::size_t slab_steps = 0;
+  for (const FitStep& s : with_slabs) {
+    std::printf("[ fit      ] golgi %u cameras, %u slabs: %.4f\n", s.cameras, s.slabs,
+                s.mean_ssim);
+    slab_steps += s.slabs > 1;
+  }
+  EXPECT_EQ(slab_steps, 1u);
+  EXPECT_EQ(chosen_step(with_slabs).cameras, steps.back().cameras);
+  EXPECT_EQ(chosen_step(with_slabs).slabs, 1u);
+  EXPECT_EQ(with_slabs.size(), steps.size() + 1);
+
+  // A target it cannot reach: every count up to the cap tried, the best of them chosen.
   o.target_ssim = 0.99999;
+  o.max_slabs = 0;
   o.first_cameras = 32;
   o.max_cameras = 64;
   const std::vector<FitStep> capped = fit_light_field(scene, o);
   ASSERT_EQ(capped.size(), 2u);
-  EXPECT_FALSE(capped.back().reached);
-  EXPECT_EQ(capped.back().cameras, 64u);
+  EXPECT_FALSE(capped[0].reached);
+  EXPECT_FALSE(capped[1].reached);
+  const FitStep& best = chosen_step(capped);
+  EXPECT_EQ(best.mean_ssim, std::max(capped[0].mean_ssim, capped[1].mean_ssim));
+  EXPECT_EQ(capped[0].chosen + capped[1].chosen, 1);
+}
+
+// On a thick translucent stack the fit doubles the slabs as well as the cameras and
+// chooses a light field with slabs, the smallest predicted first (measured here, 160 x
+// 160, three views, aperture 1.5: 32 cameras 0.9107, 32 x 2 slabs 0.9274, 64 0.9424,
+// 32 x 4 0.9405, 64 x 2 0.9582).
+TEST(LightFieldFit, FitsTheSlabCountOfAThickStack) {
+  auto scene = thick_sample_scene(192, 32);
+  FitOptions o;
+  o.target_ssim = 0.95;
+  o.first_cameras = 32;
+  o.max_cameras = 64;
+  o.max_slabs = 8;
+  o.views = 3;
+  o.spec.viewport_width = o.spec.viewport_height = 160;
+  o.spec.default_view.distance = 3.0;
+  RenderedLightField chosen;
+  const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
+  for (const FitStep& s : steps)
+    std::printf("[ fit      ] thick %u cameras, %u slabs: %.4f, %.2f MB\n", s.cameras, s.slabs,
+                s.mean_ssim, s.stored_bytes / 1e6);
+  const FitStep& c = chosen_step(steps);
+  ASSERT_TRUE(c.reached);
+  EXPECT_TRUE(steps.back().chosen);
+  EXPECT_GE(c.mean_ssim, o.target_ssim);
+  EXPECT_GT(c.slabs, 1u);
+  EXPECT_EQ(chosen.lf.slab_count(), c.slabs);
+  EXPECT_EQ(chosen.lf.camera_count(), c.cameras);
+  EXPECT_TRUE(chosen.lf.has_depth());
+  // One depth at the largest camera count allowed was tried and is not enough.
+  bool one_depth_at_cap = false;
+  for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
+    EXPECT_LT(steps[i].mean_ssim, o.target_ssim);
+    one_depth_at_cap |= steps[i].cameras == o.max_cameras && steps[i].slabs == 1;
+  }
+  EXPECT_TRUE(one_depth_at_cap);
 }
 
 }  // namespace

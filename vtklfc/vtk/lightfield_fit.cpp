@@ -3,6 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <map>
+#include <queue>
+#include <set>
+#include <utility>
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/ray_sampling_cpu.h"
@@ -34,7 +39,27 @@ std::vector<ViewParams> views_between(const LightField& lf, const FitOptions& o)
   return out;
 }
 
+/// A light field to try: its size predicted from a step already measured.
+struct Candidate {
+  std::uint32_t cameras = 0, slabs = 1;
+  double predicted_bytes = 0.0;
+  double parent_score = -1.0;  ///< the score of the step it doubles the slabs of; -1: none
+  // Smallest predicted first; on a tie fewer slabs (fewer images per camera), then fewer
+  // cameras.
+  bool operator>(const Candidate& o) const {
+    if (predicted_bytes != o.predicted_bytes) return predicted_bytes > o.predicted_bytes;
+    if (slabs != o.slabs) return slabs > o.slabs;
+    return cameras > o.cameras;
+  }
+};
+
 }  // namespace
+
+const FitStep& chosen_step(const std::vector<FitStep>& steps) {
+  for (const FitStep& s : steps)
+    if (s.chosen) return s;
+  throw Error("fit: no step chosen");
+}
 
 std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const FitOptions& o,
                                      const std::function<void(const FitStep&)>& log,
@@ -45,23 +70,30 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
                 "fit: cameras " << o.first_cameras << " to " << o.max_cameras);
   const int width = o.spec.viewport_width, height = o.spec.viewport_height;
   LFC_CHECK_MSG(o.views >= 1 && width >= 11 && height >= 11, "fit: views or viewport");
+  const std::uint32_t first_slabs = std::max(1u, o.spec.slabs);
+  const std::uint32_t max_slabs = std::max(first_slabs, o.max_slabs);
+  LFC_CHECK_MSG(max_slabs <= kMaxDepthSlabs,
+                "fit: at most " << kMaxDepthSlabs << " depth slabs, not " << max_slabs);
   std::string why;
   LFC_CHECK_MSG(!o.depth || scene->depth_supported(&why), why);
+  LFC_CHECK_MSG(o.depth || max_slabs == 1, "fit: depth slabs need depth-aware sampling");
   std::unique_ptr<DepthRenderer> depth;
   if (o.depth)
     depth = std::make_unique<DepthRenderer>(scene->volume(), scene->opacity_table(),
                                             o.depth_options);
   OffscreenRenderer reference(scene, o.mapper);
-  std::vector<FitStep> steps;
-  for (std::uint32_t n = o.first_cameras;; n = std::min(o.max_cameras, 2 * n)) {
+
+  // One candidate built and scored.
+  auto evaluate = [&](const Candidate& c, RenderedLightField& built) {
     LightFieldSpec spec = o.spec;
-    spec.camera_count = n;
+    spec.camera_count = c.cameras;
+    spec.slabs = c.slabs;
     FitStep st;
-    st.cameras = n;
+    st.cameras = c.cameras;
+    st.slabs = c.slabs;
     const auto t0 = std::chrono::steady_clock::now();
-    RenderedLightField built =
-        render_light_field(scene, build_light_field(scene->volume().grid(), spec), o.mapper,
-                           o.render);
+    built = render_light_field(scene, build_light_field(scene->volume().grid(), spec), o.mapper,
+                               o.render);
     if (depth) {
       DepthField field = render_depth_field(*depth, built.lf, o.threads);
       st.depth_bytes = field.bytes();
@@ -91,14 +123,55 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
       st.min_ssim = std::min(st.min_ssim, s.mean);
       st.min_object = std::min(st.min_object, s.object_mean);
     }
-    st.reached = (o.object ? st.mean_object : st.mean_ssim) >= o.target_ssim;
+    return st;
+  };
+  auto score = [&](const FitStep& s) { return o.object ? s.mean_object : s.mean_ssim; };
+
+  std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> queue;
+  std::set<std::pair<std::uint32_t, std::uint32_t>> queued;  // (cameras, slabs)
+  auto push = [&](const Candidate& c) {
+    if (queued.insert({c.cameras, c.slabs}).second) queue.push(c);
+  };
+  push({o.first_cameras, first_slabs, 0.0, -1.0});
+  bool slabs_pay = max_slabs > first_slabs;
+  double slab_ratio = 1.7;  // stored bytes of a slab doubling, until one is measured
+  std::map<std::pair<std::uint32_t, std::uint32_t>, double> bytes_of;
+  std::vector<FitStep> steps;
+  std::size_t best = 0;
+  RenderedLightField best_built, built;
+  while (!queue.empty()) {
+    const Candidate c = queue.top();
+    queue.pop();
+    if (c.slabs > first_slabs && !slabs_pay) continue;  // queued before slabs stopped paying
+    FitStep st = evaluate(c, built);
+    const double bytes = double(std::max<std::uint64_t>(1, st.stored_bytes + st.depth_bytes));
+    bytes_of[{c.cameras, c.slabs}] = bytes;
+    st.reached = score(st) >= o.target_ssim;
+    if (c.parent_score >= 0.0) {
+      const auto parent = bytes_of.find({c.cameras, c.slabs / 2});
+      if (parent != bytes_of.end()) slab_ratio = bytes / parent->second;
+      if (score(st) - c.parent_score < o.min_slab_gain) slabs_pay = false;
+    }
     steps.push_back(st);
     if (log) log(st);
-    if (st.reached || n >= o.max_cameras) {
-      if (chosen) *chosen = std::move(built);
+    if (st.reached) {
+      best = steps.size() - 1;
+      best_built = std::move(built);
       break;
     }
+    if (steps.size() == 1 || score(st) > score(steps[best])) {
+      best = steps.size() - 1;
+      std::swap(best_built, built);
+    }
+    if (c.cameras < o.max_cameras) {
+      const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
+      push({n, c.slabs, bytes * double(n) / double(c.cameras), -1.0});
+    }
+    if (slabs_pay && 2 * c.slabs <= max_slabs)
+      push({c.cameras, 2 * c.slabs, bytes * slab_ratio, score(st)});
   }
+  steps[best].chosen = true;
+  if (chosen) *chosen = std::move(best_built);
   return steps;
 }
 

@@ -1,8 +1,18 @@
 // A light field fitted to the scene (issue 14, item 3): instead of a fixed camera count,
-// the count that reaches a target SSIM on views between cameras. Doubles the cameras from
-// a first count, builds each light field through VTK with its depth layers, scores
-// depth-aware frames of several views between its cameras against VTK full resolution,
-// and stops at the first count whose mean SSIM reaches the target, or at the cap.
+// the count that reaches a target SSIM on views between cameras. Builds each candidate
+// light field through VTK with its depth layers, scores depth-aware frames of several views
+// between its cameras against VTK full resolution, and stops at the first candidate whose
+// mean SSIM reaches the target, or when the caps leave none.
+//
+// The candidates: the camera count doubles from a first count; with `max_slabs` above the
+// spec's slabs, the slab count doubles too (a thick translucent stack needs slabs where
+// cameras alone stop paying, docs/lightfield.md "Depth slabs in the product"). They are
+// tried smallest predicted size first (a camera doubling about doubles the stored bytes, a
+// slab doubling multiplies them by the last slab doubling's measured ratio, 1.7 before
+// one is measured), so the choice is the smallest light field found that reaches the
+// target. Slabs stop being tried once a slab doubling gained less than `min_slab_gain`
+// (a thin stack: they cost pages and register nothing new, and gain less with more
+// cameras).
 #pragma once
 
 #include <cstdint>
@@ -35,18 +45,28 @@ struct FitOptions {
   bool depth = true;  ///< depth-aware sampling (the scene must support it)
   DepthRenderOptions depth_options;
   int threads = 0;
+  /// The most depth slabs a candidate may have; at most spec.slabs (or 0): the slabs are
+  /// spec.slabs throughout and only the cameras are fitted.
+  std::uint32_t max_slabs = 0;
+  /// A slab doubling that raises the score by less than this stops the slab doublings.
+  double min_slab_gain = 0.002;
 };
 
 struct FitStep {
-  std::uint32_t cameras = 0;
+  std::uint32_t cameras = 0, slabs = 1;
   double mean_ssim = 0, min_ssim = 0, mean_object = 0, min_object = 0;
   std::uint64_t pages = 0, stored_pages = 0, stored_bytes = 0, depth_bytes = 0;
   double build_seconds = 0;  ///< pages, fallback and depth layers
   bool reached = false;
+  bool chosen = false;  ///< the fit's choice (exactly one step)
 };
 
-/// Runs the fit; `log` gets each step as it finishes. The last step is the choice (reached
-/// or the cap). The light field of the last step, built, is moved into `chosen` if given.
+/// The step marked chosen.
+const FitStep& chosen_step(const std::vector<FitStep>& steps);
+
+/// Runs the fit; `log` gets each step as it finishes, in the order tried. The choice is the
+/// step that reached the target (the last one), else the best-scoring step of all tried;
+/// its light field, built, is moved into `chosen` if given.
 std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const FitOptions& o,
                                      const std::function<void(const FitStep&)>& log = {},
                                      RenderedLightField* chosen = nullptr);
