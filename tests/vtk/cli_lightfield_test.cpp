@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -140,8 +142,9 @@ TEST_F(CliLightField, BuildFitsTheCameraCountAndTheImagesToTheScene) {
                           "--mapper cpu --out " + lf);
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* what : {"content: ", "% of the box", "fitting: doubling from 12 cameras",
-                           "  12 cameras: mean SSIM", "  24 cameras: mean SSIM",
-                           "the cap of 24 cameras was reached", "wrote "})
+                           "  12 cameras, 1 slab: mean SSIM", "  24 cameras, 1 slab: mean SSIM",
+                           "the caps (24 cameras) came before SSIM 0.99999: storing the best "
+                           "tried, 24 cameras", "wrote "})
     EXPECT_TRUE(contains(r.output, what)) << what << "\n" << r.output;
   const RunResult info = run("lightfield info --lf " + lf);
   ASSERT_EQ(info.status, 0) << info.output;
@@ -158,6 +161,60 @@ TEST_F(CliLightField, BuildFitsTheCameraCountAndTheImagesToTheScene) {
   EXPECT_EQ(refused.status, 1) << refused.output;
   EXPECT_TRUE(contains(refused.output, "cameras 48 to 24")) << refused.output;
   EXPECT_FALSE(fs::exists(out("refused")));
+  // --max-slabs fits the slab count too: one depth, then two slabs, at the one camera count.
+  const std::string slabbed = out("fitted_slabs");
+  const RunResult s = run("lightfield build --stack " + kGolgi +
+                          " --cameras 12 --max-cameras 12 --max-slabs 2 --target-ssim 0.99999 "
+                          "--size 96x96 --mapper cpu --out " + slabbed);
+  ASSERT_EQ(s.status, 0) << s.output;
+  for (const char* what : {"the slabs doubled from 1 to at most 2", "  12 cameras, 1 slab: mean",
+                           "  12 cameras, 2 slabs: mean", "storing the best tried, 12 cameras"})
+    EXPECT_TRUE(contains(s.output, what)) << what << "\n" << s.output;
+  for (const auto& [args, why] : std::vector<std::pair<std::string, std::string>>{
+           {"--max-slabs 4", "--max-slabs fits the slab count to --target-ssim"},
+           {"--slabs 4 --max-slabs 2 --target-ssim 0.9", "--max-slabs 2 is below --slabs 4"},
+           {"--max-slabs 9 --target-ssim 0.9", "--max-slabs"}}) {
+    const RunResult bad = run("lightfield build -q --stack " + kGolgi + " --cameras 12 " + args +
+                              " --size 96x96 --mapper cpu --out " + out("refused"));
+    EXPECT_NE(bad.status, 0) << args << "\n" << bad.output;
+    EXPECT_TRUE(contains(bad.output, why)) << args << "\n" << bad.output;
+    EXPECT_FALSE(fs::exists(out("refused"))) << args;
+  }
+}
+
+// `lightfield fit` prints every candidate it tried (cameras and slabs) and the one chosen,
+// and writes them as CSV; --slabs alone keeps that slab count throughout.
+TEST_F(CliLightField, FitTriesCamerasAndSlabsAndSaysWhichItChose) {
+  if (!fs::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
+  const std::string csv = out("fit.csv");
+  const std::string fit = "lightfield fit -q --stack " + kGolgi +
+                          " --first 12 --max-cameras 24 --target-ssim 0.99999 --size 96x96 "
+                          "--views 1 --mapper cpu ";
+  const RunResult r = run(fit + "--csv " + csv);
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* what : {"1 to 8 depth slabs (smallest predicted size first)", "cameras  slabs",
+                           "the caps came first; the best tried at", "wrote "})
+    EXPECT_TRUE(contains(r.output, what)) << what << "\n" << r.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("cameras,slabs,mean_ssim,", 0), 0u) << header;
+  int rows = 0, chosen = 0, slab_rows = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    chosen += line.back() == '1';
+    slab_rows += line.rfind("12,2,", 0) == 0;
+  }
+  EXPECT_GE(rows, 3);  // 12 x 1, 12 x 2, 24 x 1 at least
+  EXPECT_EQ(chosen, 1);
+  EXPECT_EQ(slab_rows, 1);
+  const RunResult fixed = run(fit + "--slabs 2");
+  ASSERT_EQ(fixed.status, 0) << fixed.output;
+  EXPECT_TRUE(contains(fixed.output, ", 2 depth slabs, 12 to 24 cameras")) << fixed.output;
+  EXPECT_FALSE(contains(fixed.output, "smallest predicted")) << fixed.output;
+  const RunResult below = run(fit + "--slabs 4 --max-slabs 2");
+  EXPECT_NE(below.status, 0);
+  EXPECT_TRUE(contains(below.output, "--max-slabs is below --slabs")) << below.output;
 }
 
 TEST_F(CliLightField, BadArgumentsAndBadStoresGetAMessageAndAnExitCode) {
