@@ -15,18 +15,16 @@ namespace lfc {
 namespace {
 
 /// A Reader (ray_sampling.h) that reads no texels: it credits each contributing ray's
-/// weight to the pages of its taps. PixelRays::contribute adds the ray's weight to wreq
-/// just before it calls read(), so the weight is the growth of wreq since the last read.
+/// weight (PixelRays::read_weight, set while a contribution reads its samples; with depth
+/// slabs every slab's sample carries it) to the pages of its taps.
 struct RayWeightRecorder {
   const PixelRays* rays = nullptr;
   PageDivider div;
   float* page_weight;
   std::vector<PageIndex>* touched;
-  mutable float seen = 0.f;
 
   bool read(std::uint32_t, const SampleCamera& c, float ix, float iy, glm::vec4& colour) const {
-    const float w = rays->wreq - seen;
-    seen = rays->wreq;
+    const float w = rays->read_weight;
     const PageTaps pt = page_taps(c, ix, iy, div);
     for (int i = 0; i < 4; ++i) {
       float& acc = page_weight[pt.page[i]];
@@ -62,7 +60,6 @@ void page_ray_weights(const LightField& lf, const ViewParams& view, int width, i
     for (int x = stride / 2; x < width; x += stride) {
       // sample_pixel_with, spelled out so the recorder can watch this pixel's rays.
       if (!rays.begin(in, x, y)) continue;
-      rec.seen = 0.f;
       const std::uint32_t* cand;
       std::uint32_t n;
       in.tiles.list(in.tiles.tile_of(x, y), cand, n);

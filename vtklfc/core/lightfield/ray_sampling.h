@@ -326,6 +326,9 @@ struct PixelRays {
   int depth_iterations;
   const RaySamplingInputs* inputs;
   std::uint32_t slabs, slab_stride;  // slab s of candidate k is image k + s * slab_stride
+  /// The weight of the contribution whose samples are being read, 0 outside contribute()
+  /// (the spread's samples): for readers that rank pages by ray weight (page_ray_weights).
+  float read_weight;
 
   /// Steps 1-2. False: the pixel has no light-field rays (known transparent).
   LFC_HOST_DEVICE bool begin(const RaySamplingInputs& in, int x, int y) {
@@ -343,6 +346,7 @@ struct PixelRays {
     inv_r = aperture ? 1.f / r : 0.f;
     acc = glm::vec4(0.f);
     wsum = wreq = wmiss = accl = accl2 = 0.f;
+    read_weight = 0.f;
     best2 = 0.f;
     best = 0u;
     found = false;
@@ -409,12 +413,19 @@ struct PixelRays {
     wsum += w;
     glm::vec4 colour;
     bool missing;
+    read_weight = w;
     if (slabs > 1u) {
-      if (!composite_slabs(c, k, reader, colour, missing)) return;
+      const bool any = composite_slabs(c, k, reader, colour, missing);
+      read_weight = 0.f;
+      if (!any) return;
     } else {
       float ix, iy;
-      if (!sample_point(c, k, ix, iy)) return;  // outside its window or behind: needs no page
+      if (!sample_point(c, k, ix, iy)) {
+        read_weight = 0.f;
+        return;  // outside its window or behind: needs no page
+      }
       missing = reader.read(k, c, ix, iy, colour);
+      read_weight = 0.f;
     }
     wreq += w;
     if (missing) wmiss += w;
