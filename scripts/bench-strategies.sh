@@ -82,7 +82,19 @@ for name in "${traces[@]}"; do
   done
 done
 /usr/bin/python3 - "$out" "$lf" "$upload" "$mode" "${budgets[*]}" "${traces[@]}" <<'PY'
-import json, sys
+import csv, json, math, sys
+def warm_ratio(frames_csv, pages):
+    rows = list(csv.DictReader(open(frames_csv)))
+    first = next(r for r in rows if r["frame"] == "0")
+    cold = math.ceil(int(first["required"]) / pages)
+    mean = {}
+    for name in ("lru", "probability"):
+        m = [float(r["missing_ray_contribution"]) for r in rows
+             if r["strategy"] == name and int(r["frame"]) >= cold]
+        mean[name] = sum(m) / len(m) if m else 0.0
+    l, p = mean["lru"], mean["probability"]
+    r = f"{p / l:.2f}" if l > 0 else ("=" if p == 0 else "inf")
+    return f"{r}: {100 * p:.3f} / {100 * l:.3f} % from frame {cold}"
 out, lf, upload, mode, budgets, traces = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5].split(), sys.argv[6:]
 ran = {s["strategy"] for s in json.load(open(f"{out}/{traces[0]}-{budgets[0]}/summary.json"))["strategies"]}
 names = [n for n in ["on-demand", "lru", "lru-index", "perspective-dr", "probability"] if n in ran]
@@ -91,7 +103,7 @@ rows = [f"# Strategy study ({mode} budgets): mean / worst missing ray contributi
         "Step = the strategy's critical path per frame, median / p99 / max ms; probability's "
         "forecast runs on a worker under time budgets (median / p99 ms, late = frames whose "
         "forecast was not ready, planned like lru).\n",
-        "| trace | budget | " + " | ".join(names) + " | prob / lru |",
+        "| trace | budget | " + " | ".join(names) + " | prob / lru (page budgets: after the cold start, prob / lru %) |",
         "|---|---|" + "---|" * len(names) + "---|"]
 steps = ["", "| trace | budget | " + " | ".join(names) + " | probability forecast, late |",
          "|---|---|" + "---|" * len(names) + "---|"]
@@ -103,6 +115,11 @@ for t in traces:
         lru = by["lru"]["mean_degradation"]
         pr = by["probability"]["mean_degradation"]
         ratio = f"{pr / lru:.2f}" if lru > 0 else ("=" if pr == 0 else "inf")
+        if b.endswith("pages"):
+            # After the cold start: the frames from the one where the first view's pages could
+            # all have been loaded at this budget (the same frames for every strategy; before
+            # it every caching strategy loads the same heaviest pages of an empty cache).
+            ratio += " (warm " + warm_ratio(f"{out}/{t}-{b}/frames.csv", int(b[:-5])) + ")"
         rows.append(f"| {t} | {b} | " + " | ".join(cells) + f" | {ratio} |")
         st = [f"{by[n]['median_strategy_ms']:.2f} / {by[n]['p99_strategy_ms']:.2f} / {by[n]['max_strategy_ms']:.1f}" for n in names]
         p = by["probability"]
