@@ -163,18 +163,24 @@ TEST(LightFieldCurve, TwoDepthSlabsRegisterAThickStackBetterThanOneDepth) {
   EXPECT_LE(p.slab_stored_pages, 2 * p.stored_pages);
 }
 
+// A fit of three views at 160 x 160 (seconds on Mesa).
+FitOptions small_fit(double target, std::uint32_t first, std::uint32_t max) {
+  FitOptions o;
+  o.target_ssim = target;
+  o.first_cameras = first;
+  o.max_cameras = max;
+  o.views = 3;
+  o.spec.viewport_width = o.spec.viewport_height = 160;
+  o.spec.default_view.distance = 3.0;
+  return o;
+}
+
 // The fitted light field doubles its cameras until the views between them reach the
 // target, and stops there (measured: golgi 64 -> 0.990, 128 -> 0.995, 256 -> 0.998).
 TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
   if (!std::filesystem::exists(kGolgi)) GTEST_SKIP() << "test stack not found: " << kGolgi;
   auto scene = std::make_shared<VolumeScene>(io::read_stack(kGolgi));
-  FitOptions o;
-  o.target_ssim = 0.993;
-  o.first_cameras = 32;
-  o.max_cameras = 512;
-  o.views = 3;
-  o.spec.viewport_width = o.spec.viewport_height = 160;
-  o.spec.default_view.distance = 3.0;
+  FitOptions o = small_fit(0.993, 32, 512);
   RenderedLightField chosen;
   const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
   ASSERT_GE(steps.size(), 2u);
@@ -227,14 +233,8 @@ TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
 // 32 x 4 0.9405, 64 x 2 0.9582).
 TEST(LightFieldFit, FitsTheSlabCountOfAThickStack) {
   auto scene = thick_sample_scene(192, 32);
-  FitOptions o;
-  o.target_ssim = 0.95;
-  o.first_cameras = 32;
-  o.max_cameras = 64;
+  FitOptions o = small_fit(0.95, 32, 64);
   o.max_slabs = 8;
-  o.views = 3;
-  o.spec.viewport_width = o.spec.viewport_height = 160;
-  o.spec.default_view.distance = 3.0;
   RenderedLightField chosen;
   const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
   for (const FitStep& s : steps)
