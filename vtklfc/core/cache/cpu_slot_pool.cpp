@@ -15,7 +15,8 @@ CpuSlotPool::CpuSlotPool(PageCache& cache, const PageSource& source)
                 " pages of " + std::to_string(layout.page_size()) + " texels, cache " +
                 std::to_string(cache.page_count()) + " of " + std::to_string(cache.page_size()));
   try {
-    texels_.assign(std::size_t(cache.slot_count()) * page_bytes_, 0);
+    bytes_ = std::size_t(cache.slot_count()) * page_bytes_;
+    texels_.reset(new std::uint8_t[bytes_]);  // default-initialized: no pass over the pool
   } catch (const std::bad_alloc&) {
     throw Error("CPU slot pool: cannot allocate " + std::to_string(cache.slot_count()) +
                 " slots of " + std::to_string(page_bytes_) + " bytes");
@@ -30,14 +31,14 @@ void CpuSlotPool::upload(const SlotAssignment* uploads, std::size_t count) {
     LFC_CHECK_MSG(
         cache_.state(u.page) == CacheState::Loading && cache_.assigned_slot(u.page) == u.slot,
         "upload of page " << u.page << " into slot " << u.slot << " that it does not own");
-    source_.read_page(u.page, texels_.data() + std::size_t(u.slot) * page_bytes_);
+    source_.read_page(u.page, texels_.get() + std::size_t(u.slot) * page_bytes_);
   }
 }
 
 PageTableView CpuSlotPool::view() const {
   PageTableView v;
   v.slot_of_page = cache_.index_table().data();
-  v.slot_texels = texels_.data();
+  v.slot_texels = texels_.get();
   v.page_size = cache_.page_size();
   return v;
 }

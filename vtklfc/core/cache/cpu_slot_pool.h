@@ -1,11 +1,12 @@
 // CPU backend of the page cache: holds the slots' texels in host memory and copies page
 // texels from a PageSource into the slots that PageCache assigns, so the CPU renderer reads
 // full-resolution pages through a PageTableView. The CUDA device cache is its mirror: the
-// same PageCache bookkeeping, with device buffers instead of this vector.
+// same PageCache bookkeeping, with device buffers instead of this array.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
-#include <vector>
+#include <memory>
 
 #include "vtklfc/core/cache/page_cache.h"
 #include "vtklfc/core/cache/page_source.h"
@@ -24,8 +25,10 @@ class SlotUploader {
 
 class CpuSlotPool : public SlotUploader {
  public:
-  /// Allocates cache.slot_count() slots of page texels (zero) and marks the source's EMPTY
-  /// pages in `cache`. The source's layout must match the cache (page count, page size).
+  /// Allocates cache.slot_count() slots of page texels, not initialized (a slot is read
+  /// only once a load has written it and committed; zeroing a 512 MB pool cost 0.6 s at
+  /// every engine made, the viewer's transfer-function changes included), and marks the
+  /// source's EMPTY pages in `cache`. The source's layout must match the cache (page count, page size).
   CpuSlotPool(PageCache& cache, const PageSource& source);
 
   void upload(const SlotAssignment* uploads, std::size_t count) override;
@@ -33,15 +36,16 @@ class CpuSlotPool : public SlotUploader {
   /// Read-only view for ray sampling: the committed index table and the slot texels.
   PageTableView view() const;
   const std::uint8_t* slot_texels(std::int32_t slot) const {
-    return texels_.data() + std::size_t(slot) * page_bytes_;
+    return texels_.get() + std::size_t(slot) * page_bytes_;
   }
-  std::uint64_t bytes() const { return texels_.size(); }
+  std::uint64_t bytes() const { return bytes_; }
 
  private:
   PageCache& cache_;
   const PageSource& source_;
   std::size_t page_bytes_ = 0;
-  std::vector<std::uint8_t> texels_;
+  std::size_t bytes_ = 0;
+  std::unique_ptr<std::uint8_t[]> texels_;
 };
 
 }  // namespace lfc
