@@ -53,6 +53,11 @@ int main(int argc, char** argv) {
   app.add_option("--lod", o.session.preview_lod, "preview level of detail")
       ->check(CLI::Range(1.0, 16.0))
       ->capture_default_str();
+  app.add_option("--lf", o.load.light_field,
+                 "light-field store to start from (lfcvr lightfield build, e.g. with "
+                 "--target-ssim --max-slabs 8): its cameras, slabs and pages, when built for "
+                 "this stack and look")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--preset", o.load.preset, "transfer function preset")
       ->check(CLI::IsMember(lfc::scene::preset_names()))
       ->capture_default_str();

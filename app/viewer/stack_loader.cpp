@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/vtk/page_renderer.h"
 #include "vtklfc/vtk/render_quality.h"
 
 namespace lfcvr::viewer {
@@ -45,6 +46,29 @@ std::string StackLoader::error() const {
 void StackLoader::set_stage(const std::string& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   stage_ = s;
+}
+
+// The store's pages are valid only for this volume's box and transfer function (the
+// store's own check) and for one channel (a composite's pages are rendered otherwise).
+void StackLoader::read_store(LoadedStack& out) {
+  set_stage("light-field store");
+  const std::string& dir = request_.light_field;
+  if (out.scene->channel_count() != 1) {
+    out.store_note = "light-field store " + dir + " not used: it holds one channel's pages";
+    return;
+  }
+  try {
+    lfc::io::LightFieldExpectation expect;
+    expect.volume_bounds = out.scene->bounds();
+    expect.transfer_function_hash =
+        lfc::scene::transfer_function_hash(out.scene->transfer_function());
+    out.stored = std::make_shared<lfc::io::StoredLightField>(
+        lfc::io::read_light_field_store(dir, expect));
+  } catch (const std::bad_alloc&) {
+    out.store_note = "light-field store " + dir + " not used: out of memory reading it";
+  } catch (const std::exception& e) {
+    out.store_note = "light-field store not used: " + std::string(e.what());
+  }
 }
 
 void StackLoader::run() {
@@ -98,6 +122,7 @@ void StackLoader::run() {
     volumes.clear();  // the scene holds the first channel and the interleaved copy
     // The preview's averaged copy is computed here, not on the first preview frame.
     out->scene->downsampled(lfc::scene::RenderQuality::preview(2.0).volume_downsample);
+    if (!request_.light_field.empty()) read_store(*out);
     out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard<std::mutex> lock(mutex_);
     result_ = out;

@@ -16,6 +16,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "vtklfc/io/lightfield_store.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/transfer_function.h"
 #include "vtklfc/vtk/volume_scene.h"
@@ -34,6 +35,10 @@ struct LoadRequest {
   /// Keep this transfer function (a reload for another channel keeps the user's window
   /// only when the value range allows it); empty: the default from the histogram.
   std::optional<lfc::scene::TransferFunction> transfer_function;
+  /// A light-field store (`lfcvr lightfield build`, e.g. a fitted one with depth slabs) to
+  /// start from: its cameras, slabs and pages, when it was built for this stack and
+  /// transfer function (else the stack opens with a light field of its own and says why).
+  std::string light_field;
 };
 
 struct LoadedStack {
@@ -43,6 +48,10 @@ struct LoadedStack {
   /// Per channel of the scene: darkest and brightest voxel (window sliders).
   std::vector<lfc::scene::Window> value_ranges;
   double seconds = 0.0;
+  /// LoadRequest::light_field, read and verified (null when none was asked for or it does
+  /// not fit; `store_note` says why).
+  std::shared_ptr<lfc::io::StoredLightField> stored;
+  std::string store_note;
 };
 
 class StackLoader {
@@ -67,6 +76,7 @@ class StackLoader {
 
  private:
   void run();
+  void read_store(LoadedStack& out);
   void set_stage(const std::string& s);
 
   LoadRequest request_;

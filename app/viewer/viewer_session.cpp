@@ -35,24 +35,40 @@ const char* to_string(FrameOrigin origin) {
 }
 
 ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
-                             const SessionOptions& options, const lfc::ViewParams& view)
+                             const SessionOptions& options, const lfc::ViewParams& view,
+                             lfc::io::StoredLightField* stored)
     : scene_(std::move(scene)), options_(options) {
   lfc::make_strategy(options_.strategy);  // a bad name is refused before any render
   lfc::Budget::parse(options_.budget);
   lfc::parse_byte_size(options_.cache_size);
-  lfc::LightFieldSpec spec;
-  spec.camera_count = options_.cameras;
-  spec.slabs = options_.slabs;
-  spec.viewport_width = options_.width;
-  spec.viewport_height = options_.height;
-  lf_ = lfc::build_light_field(scene_->volume().grid(), spec);
+  if (stored) {
+    lf_ = std::move(stored->light_field);
+    from_store_ = true;
+    options_.cameras = lf_.camera_count();
+    options_.slabs = lf_.slab_count();
+  } else {
+    build_own_light_field();
+  }
   renderer_ = std::make_unique<lfc::scene::VtkVolumeRenderer>(
       scene_, lf_, lfc::scene::parse_mapper(options_.mapper));
   // Warm-up before the engine sizes a device cache: the volume's textures (full and the
   // preview's copy) are on the GPU after one render of each, and the shaders are built.
   renderer_->render_preview(view, 64, 36, options_.preview_lod);
   renderer_->render_full(view, 64, 36);
-  make_engine(nullptr, nullptr);
+  if (stored)
+    make_engine(&stored->pages, &stored->fallback);
+  else
+    make_engine(nullptr, nullptr);
+}
+
+void ViewerSession::build_own_light_field() {
+  lfc::LightFieldSpec spec;
+  spec.camera_count = options_.cameras;
+  spec.slabs = options_.slabs;
+  spec.viewport_width = options_.width;
+  spec.viewport_height = options_.height;
+  lf_ = lfc::build_light_field(scene_->volume().grid(), spec);  // in place: the renderer reads it
+  from_store_ = false;
 }
 
 ViewerSession::~ViewerSession() = default;
@@ -127,7 +143,11 @@ lfc::engine::IdleResult ViewerSession::idle(double slice_ms, bool resting) {
   return r;
 }
 
-void ViewerSession::invalidate_pages() { make_engine(nullptr, nullptr); }
+void ViewerSession::invalidate_pages() {
+  engine_.reset();  // it reads lf_, which may be rebuilt
+  if (from_store_) build_own_light_field();
+  make_engine(nullptr, nullptr);
+}
 
 void ViewerSession::set_strategy(const std::string& strategy, const std::string& budget) {
   lfc::make_strategy(strategy);

@@ -17,6 +17,7 @@
 #include "vtklfc/core/view.h"
 #include "vtklfc/engine/engine.h"
 #include "vtklfc/engine/work_clock.h"
+#include "vtklfc/io/lightfield_store.h"
 #include "vtklfc/vtk/vtk_volume_renderer.h"
 
 namespace lfcvr::viewer {
@@ -52,9 +53,11 @@ struct ShownFrame {
 class ViewerSession {
  public:
   /// Builds the light field's geometry and the engine; renders once at `view` to warm the
-  /// volume renderer up (textures, shaders) before the engine sizes its cache.
+  /// volume renderer up (textures, shaders) before the engine sizes its cache. With
+  /// `stored` (verified for this scene), its light field instead, and its pages and
+  /// fallback seed the engine (moved from it); options' cameras and slabs become the store's.
   ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene, const SessionOptions& options,
-                const lfc::ViewParams& view);
+                const lfc::ViewParams& view, lfc::io::StoredLightField* stored = nullptr);
   ~ViewerSession();
 
   /// The frame of `view` at wall time `t_s` (increasing). `moving`: the user is changing
@@ -71,7 +74,9 @@ class ViewerSession {
   /// Why `view` cannot come from the light field (empty: it can).
   std::string beyond_light_field(const lfc::ViewParams& view) const;
 
-  /// The transfer function or blend mode changed: every page is invalid.
+  /// The transfer function or blend mode changed: every page is invalid. A store's light
+  /// field gives way to one of the viewer's own with the store's cameras and slabs (the
+  /// store's camera windows fit what its transfer function showed, not the new one).
   void invalidate_pages();
   /// Strategy or upload budget: the engine is made anew with the pages rendered so far.
   void set_strategy(const std::string& strategy, const std::string& budget);
@@ -92,10 +97,12 @@ class ViewerSession {
 
  private:
   void make_engine(lfc::PageStore* seed, lfc::FallbackLightField* seed_fallback);
+  void build_own_light_field();  // lf_ from options_ (the whole box: any look can show)
 
   std::shared_ptr<lfc::scene::VolumeScene> scene_;
   SessionOptions options_;
   lfc::LightField lf_;
+  bool from_store_ = false;  // lf_ is a store's (its windows fitted to the store's look)
   std::unique_ptr<lfc::scene::VtkVolumeRenderer> renderer_;
   std::unique_ptr<lfc::engine::Engine> engine_;
   lfc::engine::WallClock clock_;

@@ -242,13 +242,16 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   std::unique_ptr<ViewerSession> session;
   const lfc::ViewParams home;
   try {
-    session = std::make_unique<ViewerSession>(stack->scene, options_.session, home);
+    session = std::make_unique<ViewerSession>(stack->scene, options_.session, home,
+                                              stack->stored.get());
   } catch (const std::exception& e) {
     load_failure(stack->request.path + ": " + e.what());
     return;
   }
   session_.reset();
   session_ = std::move(session);
+  const bool from_store = stack->stored != nullptr;
+  stack->stored.reset();  // its light field, pages and fallback moved into the session
   stack_ = std::move(stack);
   home_view_ = home;
   view_ = home;
@@ -259,14 +262,26 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   setWindowTitle("lfcvr - " + QFileInfo(path).fileName());
   const lfc::VolumeGrid& g = stack_->scene->volume().grid();
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%s: %lld x %lld x %lld, read in %.1f s; %u cameras; %s",
+  const lfc::LightField& lf = session_->light_field();
+  const std::string slabs =
+      lf.slab_count() > 1 ? " x " + std::to_string(lf.slab_count()) + " slabs" : "";
+  std::snprintf(buf, sizeof buf, "%s: %lld x %lld x %lld, read in %.1f s; %u cameras%s%s; %s",
                 QFileInfo(path).fileName().toUtf8().constData(), (long long)g.nx,
-                (long long)g.ny, (long long)g.nz, stack_->seconds,
-                session_->light_field().camera_count(),
+                (long long)g.ny, (long long)g.nz, stack_->seconds, lf.camera_count(),
+                slabs.c_str(), from_store ? " from the light-field store" : "",
                 session_->engine().backend().description().c_str());
+  if (from_store)
+    std::fprintf(stderr, "lfcvr view: light field from %s: %u cameras%s, %u pages stored\n",
+                 stack_->request.light_field.c_str(), lf.camera_count(), slabs.c_str(),
+                 session_->engine().store().stored_count());
   // The reader's notes (no z spacing, a flat stack, ...) can change what the user is
   // looking at: in the status line, every one in its tooltip and on stderr.
   std::string status = buf, all_notes;
+  if (!stack_->store_note.empty()) {
+    status += "; " + stack_->store_note;
+    all_notes = stack_->store_note;
+    std::fprintf(stderr, "lfcvr view: note: %s\n", stack_->store_note.c_str());
+  }
   for (const std::string& n : stack_->info.notes) {
     if (all_notes.empty()) status += "; note: " + n;
     all_notes += (all_notes.empty() ? "" : "\n") + n;
@@ -331,6 +346,7 @@ void ViewerWindow::refresh_recent_menu() {
     recent_menu_->addAction(p, this, [this, p] {
       LoadRequest r = options_.load;
       r.path = p.toStdString();
+      r.light_field.clear();  // a store belongs to the stack it was built for
       r.channel = r.time = 0;
       r.spacing.reset();
       r.transfer_function.reset();

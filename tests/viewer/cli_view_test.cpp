@@ -79,4 +79,32 @@ TEST_F(CliView, ReplaysATraceAndWritesItsScreenshots) {
   EXPECT_TRUE(contains(bad.output, "missing.tif")) << bad.output;
 }
 
+// `--lf STORE`: the viewer starts from a light-field store built for the stack (its cameras,
+// slabs and pages); one built for another look is not used, and the viewer says why.
+TEST_F(CliView, StartsFromALightFieldStoreBuiltForTheStack) {
+  const std::string stack = path("s.tif");
+  lfc::io::SampleOptions s;
+  s.nx = s.ny = 64;
+  s.nz = 16;
+  lfc::io::write_sample_stack(stack, s);
+  const std::string lf = path("s.lf");
+  const auto built = run_lfcvr("lightfield build -q --stack " + stack +
+                               " --cameras 16 --slabs 2 --size 160x90 --mapper cpu --out " + lf);
+  ASSERT_EQ(built.status, 0) << built.output;
+  const std::string view =
+      "view " + stack + " --lf " + lf + " --size 160x90 --backend cpu --quit --no-dialogs";
+  const auto r = run_lfcvr(view + " --cameras 64");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "light field from " + lf + ": 16 cameras x 2 slabs, ")) << r.output;
+  EXPECT_FALSE(contains(r.output, " 0 pages stored")) << r.output;
+  const auto other = run_lfcvr(view + " --preset grey");
+  ASSERT_EQ(other.status, 0) << other.output;
+  EXPECT_TRUE(contains(other.output, "light-field store not used: ")) << other.output;
+  EXPECT_TRUE(contains(other.output, "transfer function")) << other.output;
+  EXPECT_FALSE(contains(other.output, "light field from")) << other.output;
+  const auto missing = run_lfcvr("view " + stack + " --lf " + path("none.lf") + " --quit");
+  EXPECT_NE(missing.status, 0) << missing.output;
+  EXPECT_TRUE(contains(missing.output, "none.lf")) << missing.output;
+}
+
 }  // namespace

@@ -25,12 +25,18 @@
 #include "app/viewer/viewer_window.h"
 #include "vtklfc/core/trace/trace_json.h"
 #include "vtklfc/io/image_io.h"
+#include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/io/zstack_sample.h"
+#include "vtklfc/vtk/lightfield_build.h"
+#include "vtklfc/vtk/page_renderer.h"
 
 #include <tiffio.h>
 
 namespace fs = std::filesystem;
+using lfcvr::viewer::FrameOrigin;
 using lfcvr::viewer::LoadRequest;
+using lfcvr::viewer::ShownFrame;
 using lfcvr::viewer::ViewerOptions;
 using lfcvr::viewer::ViewerWindow;
 
@@ -222,6 +228,54 @@ TEST_F(Viewer, ShowsTheChannelsOfAHyperstackTogether) {
   }
   EXPECT_GT(red, 50u);
   EXPECT_GT(green, 50u);
+}
+
+// A light-field store built for the stack (LoadRequest::light_field): the session starts
+// from its cameras, slabs and pages; a change of look drops it for a light field of the
+// viewer's own with the same cameras and slabs (the store's windows fit the old look).
+TEST_F(Viewer, StartsFromAStoreAndLeavesItWhenTheLookChanges) {
+  const std::string stack = synthetic(64, 64, 16);
+  lfc::VolumePtr volume = lfc::io::read_stack(stack);
+  auto scene = std::make_shared<lfc::scene::VolumeScene>(
+      std::vector<lfc::VolumePtr>{volume},
+      std::vector<lfc::scene::TransferFunction>{
+          lfc::scene::default_transfer_function(*volume, lfc::scene::Preset::Green)});
+  lfc::LightFieldSpec spec;
+  spec.camera_count = 16;
+  spec.slabs = 2;
+  spec.viewport_width = 320;
+  spec.viewport_height = 180;
+  spec.content = scene->content_bounds();
+  const lfc::scene::RenderedLightField built = lfc::scene::render_light_field(
+      scene, lfc::build_light_field(volume->grid(), spec), lfc::scene::MapperKind::Cpu);
+  lfc::io::LightFieldMetadata meta;
+  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
+  const std::string store = path("s.lf");
+  lfc::io::write_light_field_store(store, built.lf, built.pages, built.fallback, meta);
+
+  ViewerWindow w(test_options());
+  w.show();
+  LoadRequest r;
+  r.path = stack;
+  r.light_field = store;
+  w.open_stack(r);
+  ASSERT_TRUE(wait_for([&] { return !w.loading(); }, 60.0));
+  ASSERT_TRUE(w.ready()) << w.last_error();
+  EXPECT_EQ(w.session()->light_field().camera_count(), 16u);  // not the options' 32
+  EXPECT_EQ(w.session()->light_field().slab_count(), 2u);
+  EXPECT_EQ(w.session()->engine().store().stored_count(), built.pages.stored_count());
+  EXPECT_EQ(w.session()->options().cameras, 16u);
+  EXPECT_TRUE(w.session()->light_field().bounds().size() == built.lf.bounds().size());
+  ASSERT_TRUE(wait_for([&] { return w.frames_shown() >= 1; }, 60.0));
+  w.session()->invalidate_pages();
+  EXPECT_EQ(w.session()->light_field().camera_count(), 16u);
+  EXPECT_EQ(w.session()->light_field().slab_count(), 2u);
+  EXPECT_EQ(w.session()->engine().store().stored_count(), 0u);
+  // The new engine composes frames of the new light field (nothing rendered yet: the
+  // preview while moving).
+  const ShownFrame& moving = w.session()->frame(w.view(), 1e3, true);
+  EXPECT_EQ(moving.origin, FrameOrigin::Engine);
+  EXPECT_GT(lit_fraction(moving.colour), 0.01);
 }
 
 TEST_F(Viewer, MouseDragChangesTheViewAndTheFrame) {
