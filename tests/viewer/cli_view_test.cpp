@@ -27,6 +27,14 @@ class CliView : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  // A 64 x 64 x 16 synthetic stack, s.tif.
+  std::string small_stack() const {
+    lfc::io::SampleOptions s;
+    s.nx = s.ny = 64;
+    s.nz = 16;
+    lfc::io::write_sample_stack(path("s.tif"), s);
+    return path("s.tif");
+  }
   fs::path dir_;
 };
 
@@ -47,11 +55,7 @@ TEST_F(CliView, WithoutADisplayItSaysSoInOneLine) {
 }
 
 TEST_F(CliView, ReplaysATraceAndWritesItsScreenshots) {
-  const std::string stack = path("s.tif");
-  lfc::io::SampleOptions s;
-  s.nx = s.ny = 64;
-  s.nz = 16;
-  lfc::io::write_sample_stack(stack, s);
+  const std::string stack = small_stack();
   lfc::Trace t;
   t.name = "three";
   t.frame_rate = 25.0;
@@ -82,11 +86,7 @@ TEST_F(CliView, ReplaysATraceAndWritesItsScreenshots) {
 // `--lf STORE`: the viewer starts from a light-field store built for the stack (its cameras,
 // slabs and pages); one built for another look is not used, and the viewer says why.
 TEST_F(CliView, StartsFromALightFieldStoreBuiltForTheStack) {
-  const std::string stack = path("s.tif");
-  lfc::io::SampleOptions s;
-  s.nx = s.ny = 64;
-  s.nz = 16;
-  lfc::io::write_sample_stack(stack, s);
+  const std::string stack = small_stack();
   const std::string lf = path("s.lf");
   const auto built = run_lfcvr("lightfield build -q --stack " + stack +
                                " --cameras 16 --slabs 2 --size 160x90 --mapper cpu --out " + lf);
