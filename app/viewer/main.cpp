@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
   try {
     if (!spacing.empty()) o.load.spacing = lfc::io::parse_spacing(spacing);
     lfc::make_strategy(o.session.strategy);
+    if (!o.load.light_field.empty() && o.load.path.empty())
+      throw lfc::Error("--lf " + o.load.light_field +
+                       ": a store is opened with its stack (lfcvr view STACK --lf STORE)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lfcvr view: error: %s\n", e.what());
     return 1;

@@ -102,6 +102,9 @@ TEST_F(CliView, StartsFromALightFieldStoreBuiltForTheStack) {
   EXPECT_TRUE(contains(other.output, "light-field store not used: ")) << other.output;
   EXPECT_TRUE(contains(other.output, "transfer function")) << other.output;
   EXPECT_FALSE(contains(other.output, "light field from")) << other.output;
+  const auto alone = run_lfcvr("view --lf " + lf + " --quit --no-dialogs");
+  EXPECT_EQ(alone.status, 1) << alone.output;
+  EXPECT_TRUE(contains(alone.output, "a store is opened with its stack")) << alone.output;
   const auto missing = run_lfcvr("view " + stack + " --lf " + path("none.lf") + " --quit");
   EXPECT_NE(missing.status, 0) << missing.output;
   EXPECT_TRUE(contains(missing.output, "none.lf")) << missing.output;
