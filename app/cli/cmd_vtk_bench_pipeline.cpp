@@ -46,6 +46,7 @@
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/vtk/scene_store.h"
 #include "vtklfc/io/svg_chart.h"
 #include "vtklfc/vtk/lightfield_build.h"
 #include "vtklfc/vtk/lightfield_views.h"
@@ -336,11 +337,9 @@ void run_pipeline(PipelineArgs& a) {
   lfc::FallbackLightField fallback;
   nlohmann::json build_json;
   if (!a.lf_dir.empty()) {
-    lfc::io::LightFieldExpectation expect;
-    expect.volume_bounds = scene->bounds();
-    expect.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
     const auto t0 = Clock::now();
-    lfc::io::StoredLightField d = lfc::io::read_light_field_store(a.lf_dir, expect);
+    lfc::io::StoredLightField d =
+        lfc::io::read_light_field_store(a.lf_dir, lfc::scene::store_expectation(*scene));
     const double s = since(t0);
     lf = std::move(d.light_field);
     pages = std::move(d.pages);
@@ -391,10 +390,8 @@ void run_pipeline(PipelineArgs& a) {
     pages = std::move(built.pages);
     fallback = std::move(built.fallback);
     if (!a.save_lf.empty()) {
-      lfc::io::LightFieldMetadata meta;
-      meta.transfer_function_id = lfc::scene::describe(scene->transfer_function());
-      meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
-      lfc::io::write_light_field_store(a.save_lf, lf, pages, fallback, meta, true);
+      lfc::io::write_light_field_store(a.save_lf, lf, pages, fallback,
+                                       lfc::scene::store_metadata(*scene), true);
       std::printf("wrote %s\n", a.save_lf.c_str());
     }
   }

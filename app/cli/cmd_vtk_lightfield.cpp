@@ -46,6 +46,7 @@
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/vtk/scene_store.h"
 #include "vtklfc/io/svg_chart.h"
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/vtk/lightfield_build.h"
@@ -135,9 +136,7 @@ void choose_display(const BuildArgs& a, int node_rank) {
 void write_store_and_report(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
                             const lfc::scene::RenderedLightField& built, double build_s,
                             int ranks) {
-  lfc::io::LightFieldMetadata meta;
-  meta.transfer_function_id = lfc::scene::describe(scene.transfer_function());
-  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene.transfer_function());
+  const lfc::io::LightFieldMetadata meta = lfc::scene::store_metadata(scene);
   const auto t_write = Clock::now();
   lfc::io::write_light_field_store(a.out, built.lf, built.pages, built.fallback, meta, a.force);
   const double write_s = since(t_write);

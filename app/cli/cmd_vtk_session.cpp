@@ -31,6 +31,7 @@
 #include "vtklfc/io/csv.h"
 #include "vtklfc/io/image_io.h"
 #include "vtklfc/io/lightfield_store.h"
+#include "vtklfc/vtk/scene_store.h"
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/vtk_volume_renderer.h"
 
@@ -326,10 +327,8 @@ void run_session_command(SessionArgs& a) {
   lfc::FallbackLightField seed_fallback;
   bool seeded = false;
   if (!a.lf_dir.empty()) {
-    lfc::io::LightFieldExpectation expect;
-    expect.volume_bounds = scene->bounds();
-    expect.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
-    lfc::io::StoredLightField d = lfc::io::read_light_field_store(a.lf_dir, expect);
+    lfc::io::StoredLightField d =
+        lfc::io::read_light_field_store(a.lf_dir, lfc::scene::store_expectation(*scene));
     lf = std::move(d.light_field);
     seed = std::move(d.pages);
     seed_fallback = std::move(d.fallback);

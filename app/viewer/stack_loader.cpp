@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include "vtklfc/core/error.h"
-#include "vtklfc/vtk/page_renderer.h"
 #include "vtklfc/vtk/render_quality.h"
+#include "vtklfc/vtk/scene_store.h"
 
 namespace lfcvr::viewer {
 
@@ -58,12 +58,8 @@ void StackLoader::read_store(LoadedStack& out) {
     return;
   }
   try {
-    lfc::io::LightFieldExpectation expect;
-    expect.volume_bounds = out.scene->bounds();
-    expect.transfer_function_hash =
-        lfc::scene::transfer_function_hash(out.scene->transfer_function());
     out.stored = std::make_shared<lfc::io::StoredLightField>(
-        lfc::io::read_light_field_store(dir, expect));
+        lfc::io::read_light_field_store(dir, lfc::scene::store_expectation(*out.scene)));
   } catch (const std::bad_alloc&) {
     out.store_note = "light-field store " + dir + " not used: out of memory reading it";
   } catch (const std::exception& e) {

@@ -29,7 +29,7 @@
 #include "vtklfc/io/zstack_reader.h"
 #include "vtklfc/io/zstack_sample.h"
 #include "vtklfc/vtk/lightfield_build.h"
-#include "vtklfc/vtk/page_renderer.h"
+#include "vtklfc/vtk/scene_store.h"
 
 #include <tiffio.h>
 
@@ -248,10 +248,9 @@ TEST_F(Viewer, StartsFromAStoreAndLeavesItWhenTheLookChanges) {
   spec.content = scene->content_bounds();
   const lfc::scene::RenderedLightField built = lfc::scene::render_light_field(
       scene, lfc::build_light_field(volume->grid(), spec), lfc::scene::MapperKind::Cpu);
-  lfc::io::LightFieldMetadata meta;
-  meta.transfer_function_hash = lfc::scene::transfer_function_hash(scene->transfer_function());
   const std::string store = path("s.lf");
-  lfc::io::write_light_field_store(store, built.lf, built.pages, built.fallback, meta);
+  lfc::io::write_light_field_store(store, built.lf, built.pages, built.fallback,
+                                   lfc::scene::store_metadata(*scene));
 
   ViewerWindow w(test_options());
   w.show();

@@ -20,6 +20,6 @@ target_sources(vtklfc PRIVATE vtk_volume_renderer.cpp)
 target_link_libraries(vtklfc PUBLIC lfc_engine)
 # Opening a stack (lfc_io's reader) into a scene.
 if(LFC_WITH_IO)
-  target_sources(vtklfc PRIVATE stack_scene.cpp)
+  target_sources(vtklfc PRIVATE stack_scene.cpp scene_store.cpp)
   target_link_libraries(vtklfc PUBLIC lfc_io)
 endif()
