@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <map>
 #include <queue>
 #include <set>
 #include <utility>
@@ -43,7 +42,8 @@ std::vector<ViewParams> views_between(const LightField& lf, const FitOptions& o)
 struct Candidate {
   std::uint32_t cameras = 0, slabs = 1;
   double predicted_bytes = 0.0;
-  double parent_score = -1.0;  ///< the score of the step it doubles the slabs of; -1: none
+  /// The step whose slabs it doubles: its score (-1: a camera doubling) and its bytes.
+  double parent_score = -1.0, parent_bytes = 0.0;
   // Smallest predicted first; on a tie fewer slabs (fewer images per camera), then fewer
   // cameras.
   bool operator>(const Candidate& o) const {
@@ -132,10 +132,9 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   auto push = [&](const Candidate& c) {
     if (queued.insert({c.cameras, c.slabs}).second) queue.push(c);
   };
-  push({o.first_cameras, first_slabs, 0.0, -1.0});
+  push({o.first_cameras, first_slabs, 0.0});
   bool slabs_pay = max_slabs > first_slabs;
   double slab_ratio = 1.7;  // stored bytes of a slab doubling, until one is measured
-  std::map<std::pair<std::uint32_t, std::uint32_t>, double> bytes_of;
   std::vector<FitStep> steps;
   std::size_t best = 0;
   RenderedLightField best_built, built;
@@ -145,11 +144,9 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
     if (c.slabs > first_slabs && !slabs_pay) continue;  // queued before slabs stopped paying
     FitStep st = evaluate(c, built);
     const double bytes = double(std::max<std::uint64_t>(1, st.stored_bytes + st.depth_bytes));
-    bytes_of[{c.cameras, c.slabs}] = bytes;
     st.reached = score(st) >= o.target_ssim;
     if (c.parent_score >= 0.0) {
-      const auto parent = bytes_of.find({c.cameras, c.slabs / 2});
-      if (parent != bytes_of.end()) slab_ratio = bytes / parent->second;
+      slab_ratio = bytes / c.parent_bytes;
       if (score(st) - c.parent_score < o.min_slab_gain) slabs_pay = false;
     }
     steps.push_back(st);
@@ -165,10 +162,10 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
     }
     if (c.cameras < o.max_cameras) {
       const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
-      push({n, c.slabs, bytes * double(n) / double(c.cameras), -1.0});
+      push({n, c.slabs, bytes * double(n) / double(c.cameras)});
     }
     if (slabs_pay && 2 * c.slabs <= max_slabs)
-      push({c.cameras, 2 * c.slabs, bytes * slab_ratio, score(st)});
+      push({c.cameras, 2 * c.slabs, bytes * slab_ratio, score(st), bytes});
   }
   steps[best].chosen = true;
   if (chosen) *chosen = std::move(best_built);
