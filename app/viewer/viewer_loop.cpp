@@ -131,10 +131,8 @@ void ViewerWindow::tick() {
     }
     const bool resting =
         std::chrono::duration<double>(Clock::now() - last_input_).count() > options_.rest_seconds;
-    if (!session_->idle_done()) {
-      const lfc::engine::IdleResult r = session_->idle(options_.idle_slice_ms, resting);
-      if (r.pages_rendered > 0) recent_pages_.emplace_back(now_s(), r.pages_rendered);
-    }
+    // The resting frame, once ready, in a tick of its own (an idle slice and a frame in one
+    // turn of the event loop would block it for both).
     if (resting && !shown_at_rest_ &&
         (session_->full_frame_ready(view_) ||
          !session_->beyond_light_field(view_).empty())) {
@@ -147,6 +145,11 @@ void ViewerWindow::tick() {
         else
           finish_if_quitting();
       }
+      return;
+    }
+    if (!session_->idle_done()) {
+      const lfc::engine::IdleResult r = session_->idle(options_.idle_slice_ms, resting);
+      if (r.pages_rendered > 0) recent_pages_.emplace_back(now_s(), r.pages_rendered);
     }
     update_hud();
     if (session_->idle_done() && shown_at_rest_) tick_timer_.setInterval(50);
@@ -194,11 +197,16 @@ void ViewerWindow::update_fallback_progress(std::uint32_t filled) {
     }
     return;
   }
-  progress_->setFormat("fallback %v / %m");
-  progress_->setRange(0, int(fb.camera_count()));
-  progress_->setValue(int(filled));
-  progress_->setVisible(true);
-  fallback_progress_shown_ = true;
+  if (!fallback_progress_shown_) {
+    progress_->setFormat("fallback %v / %m");
+    progress_->setRange(0, int(fb.camera_count()));
+    progress_->setVisible(true);
+    fallback_progress_shown_ = true;
+  }
+  // QProgressBar repaints at once when its text changes (7-13 ms on Mesa under Xvfb): only
+  // when the count moved, and queued, so that it is not added to this turn's idle slice.
+  if (progress_->value() != int(filled))
+    QMetaObject::invokeMethod(progress_, "setValue", Qt::QueuedConnection, Q_ARG(int, int(filled)));
 }
 
 void ViewerWindow::update_hud() {

@@ -84,6 +84,7 @@ void ViewerSession::make_engine(lfc::PageStore* seed, lfc::FallbackLightField* s
   es.preview_lod = options_.preview_lod;
   es.frame_rate = 60.0;
   es.full_frame_in_bands = true;  // no idle slice blocks the event loop for a whole frame
+  es.pages_in_bands = true;       // nor for a whole page on a slow ray caster
   es.depth_in_background = true;  // nor for a depth layer (big stacks: longer than a slice)
   engine_.reset();  // the old engine's device cache goes before the new one is sized
   engine_ = std::make_unique<lfc::engine::Engine>(lf_, *renderer_, es, seed, seed_fallback);

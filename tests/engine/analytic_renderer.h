@@ -71,6 +71,31 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
     }
     return w;
   }
+  bool renders_bands() const override { return bands; }
+  engine::RenderWork render_page_rows(PageIndex p, std::uint32_t y0, std::uint32_t y1,
+                                      std::uint8_t* texels) override {
+    const PageLayout& layout = lf_.layout();
+    const std::uint32_t P = layout.page_size();
+    const ImageRGBA8& img = camera_image(layout.camera_of(p));
+    std::uint32_t x0, ty0, x1, ty1;
+    layout.texel_rect(p, x0, ty0, x1, ty1);
+    engine::RenderWork w;
+    for (std::uint32_t y = ty0 + y0; y < std::min(ty0 + y1, ty1); ++y) {
+      std::memcpy(texels + std::size_t(y - ty0) * P * 4, img.at(int(x0), int(y)),
+                  std::size_t(x1 - x0) * 4);
+      w.texels += x1 - x0;
+    }
+    w.renders = 1;
+    ++page_bands;
+    return w;
+  }
+  ImageRGBA8 render_fallback_rows(std::uint32_t k, std::uint32_t y0, std::uint32_t y1) override {
+    const ImageRGBA8 whole = render_image(lf_, k, lf_.fallback_camera(k), scene_);
+    ImageRGBA8 rows(whole.width, int(y1 - y0));
+    std::memcpy(rows.pixels.data(), whole.at(0, int(y0)), rows.pixels.size());
+    ++fallback_bands;
+    return rows;
+  }
   engine::RenderWork render_fallback_image(std::uint32_t k, FallbackLightField& fb) override {
     fb.set_image(k, render_image(lf_, k, lf_.fallback_camera(k), scene_));
     engine::RenderWork w;
@@ -115,7 +140,9 @@ class AnalyticRenderer final : public engine::VolumeRenderer {
   }
 
   bool depth = false;  ///< whether it renders depth layers (the scene's surfaces)
+  bool bands = false;  ///< whether it renders bands of page and fallback rows
   int full_frames = 0, previews = 0, fallback_images = 0, depth_images = 0;
+  int page_bands = 0, fallback_bands = 0;
   std::vector<PageIndex> rendered_pages;
 
  private:

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstring>
 #include <thread>
 
 #include "tests/engine/analytic_renderer.h"
@@ -245,6 +246,51 @@ TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
   ASSERT_TRUE(e.full_frame_valid_for(view_at(50)));
   e.frame(view_at(50), 3.0);
   EXPECT_EQ(e.composed().colour.pixels, f.renderer.render_full(view_at(50), 64, 48).pixels);
+}
+
+TEST(Engine, PagesAndFallbackImagesInBandsKeepTheDeadlineAndAreTheWholeRenders) {
+  Fixture f;
+  f.renderer.bands = true;
+  EngineSettings s = f.settings;
+  s.pages_in_bands = true;
+  Engine e(f.lf, f.renderer, s);
+  e.frame(view_at(30), 0.0);
+  // 4 texels a model ms and 1 ms a render: a 16 x 16 page takes 65 ms, a fallback image
+  // more than a 10 ms slice too, so both render in bands across slices.
+  const std::uint32_t P = f.lf.layout().page_size();
+  ModelClock clock(4.0, 1.0);
+  const double worst_band_ms = 1.0 + 4.0 * P / 4.0;  // the fewest rows (4) of a page
+  double worst_overrun = 0.0;
+  int slices = 0;
+  while ((!e.fallback().complete() || e.stats().pages_rendered < 12) && slices < 4000) {
+    const double deadline = clock.now_ms() + 10.0;
+    e.idle(clock, deadline, false);
+    worst_overrun = std::max(worst_overrun, clock.now_ms() - deadline);
+    ++slices;
+  }
+  ASSERT_TRUE(e.fallback().complete());
+  ASSERT_GE(e.stats().pages_rendered, 12u);
+  EXPECT_LE(worst_overrun, worst_band_ms + 1e-9);
+  EXPECT_GT(f.renderer.page_bands, 2 * int(e.stats().pages_rendered));  // several bands a page
+  EXPECT_GT(f.renderer.fallback_bands, int(f.lf.camera_count()));
+  EXPECT_EQ(f.renderer.fallback_images, 0);  // no image fits a slice whole
+  // Every page and fallback image is what one whole render gives.
+  PageStore whole(f.lf.layout());
+  FallbackLightField whole_fb(f.lf);
+  AnalyticRenderer reference(f.lf, f.scene);
+  std::uint32_t compared = 0;
+  for (PageIndex p = 0; p < f.lf.layout().page_count(); ++p) {
+    if (e.store().state(p) == PageState::Missing) continue;
+    reference.render_pages(&p, 1, whole);
+    ASSERT_EQ(e.store().state(p), whole.state(p)) << "page " << p;
+    if (whole.state(p) == PageState::Stored) {
+      ASSERT_EQ(std::memcmp(e.store().texels(p), whole.texels(p), whole.page_bytes()), 0) << "page " << p;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 0u);
+  for (std::uint32_t k = 0; k < f.lf.camera_count(); ++k) reference.render_fallback_image(k, whole_fb);
+  EXPECT_EQ(e.fallback().data(), whole_fb.data());
 }
 
 TEST(Engine, ALongRestRendersPagesOfViewsFartherAround) {

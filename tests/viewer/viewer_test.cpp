@@ -461,16 +461,17 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
   RecordProperty("worst_gap_idle_ms", int(worst_idle));
   EXPECT_GT(w.session()->engine().stats().pages_rendered + w.session()->engine().stats().fallback_images, 0u);
   EXPECT_LT(worst_loading, 50);
-  // Idle calls are slices of 15 ms, but one VTK render cannot be cut: a fallback image or
-  // a band of two rows. On a GPU that is a few milliseconds; on Mesa's llvmpipe a ray
-  // through the volume costs 15-25 us and a render of a few hundred rays 30-70 ms, so the
-  // 50 ms bound is checked where VTK renders on a GPU (the device run) and only reported
-  // here (docs/viewer.md).
+  // Idle calls are slices of 15 ms; a page, a fallback image or the resting frame that
+  // does not fit renders in bands of rows across slices (engine pages_in_bands), so no
+  // render is longer than a slice plus one band of the fewest rows. On Mesa's llvmpipe,
+  // 2 cores shared with Xvfb and the other tests, the worst gap measured 29-82 ms on an
+  // idle machine (whole-page renders: 97-196 ms); the 50 ms bound is held where VTK
+  // renders on a GPU (the device run) and a bound of 150 ms here (docs/viewer.md).
   const std::string gl = w.session()->renderer_description();
   if (gl.find("llvmpipe") != std::string::npos || gl.find("softpipe") != std::string::npos) {
-    std::printf("software OpenGL (%s): idle latency %lld ms reported, not held to 50 ms\n",
+    std::printf("software OpenGL (%s): idle latency %lld ms (50 ms is held on a GPU)\n",
                 gl.c_str(), (long long)worst_idle);
-    EXPECT_LT(worst_idle, 400);  // no idle call runs away from its slice
+    EXPECT_LT(worst_idle, 150);
   } else {
     EXPECT_LT(worst_idle, 50);
   }

@@ -437,6 +437,63 @@ TEST_P(PageRendererTest, FallbackImagesComeFromTheFallbackCameras) {
   }
 }
 
+// A viewer on a slow ray caster renders a page or fallback image in bands of rows across
+// idle slices (engine pages_in_bands): with the GPU mapper the bands are the same texels as
+// the whole render (the fixed-point mapper's rays move with the window, so the engine
+// does not band with it: VtkVolumeRenderer::renders_bands).
+TEST_P(PageRendererTest, PageAndFallbackRowsInBandsAreTheWholeRender) {
+  if (GetParam() != MapperKind::Gpu) GTEST_SKIP() << "bands are used with the GPU mapper only";
+  Fixture f;
+  PageRenderer r(f.scene, f.lf, GetParam());
+  const PageLayout& layout = f.lf.layout();
+  const std::uint32_t P = layout.page_size();
+  int compared = 0, partial = 0;
+  double worst = 0.0;
+  for (std::uint32_t k : {0u, 3u}) {
+    const CameraPages& cp = layout.camera(k);
+    for (PageIndex p = cp.first_page; p < cp.first_page + cp.page_count(); ++p) {
+      PageStore store(layout);
+      r.render_pages({p}, store);
+      std::vector<std::uint8_t> zero(std::size_t(P) * P * 4, 0);
+      const std::uint8_t* reference =
+          store.state(p) == PageState::Stored ? store.texels(p) : zero.data();  // EMPTY: clear
+      std::uint32_t x0, y0, x1, y1;
+      layout.texel_rect(p, x0, y0, x1, y1);
+      partial += (y1 - y0 < P) ? 1 : 0;
+      // Bands of 5, 3 and the rest of the rows (past the image's last row for a partial page).
+      std::vector<std::uint8_t> banded(std::size_t(P) * P * 4, 0);
+      r.render_page_rows(p, 0, 5, banded.data());
+      r.render_page_rows(p, 5, 8, banded.data());
+      const PageRenderResult last = r.render_page_rows(p, 8, P, banded.data());
+      EXPECT_EQ(last.texels, std::uint64_t(x1 - x0) * (y1 - y0 - std::min(y1 - y0, 8u)));
+      const double e = page_rmse(banded.data(), reference, P);
+      worst = std::max(worst, e);
+      EXPECT_LT(e, tolerance()) << "camera " << k << " page " << p;
+      ++compared;
+    }
+    const ImageRGBA8 whole = r.render_fallback_image(k);
+    ImageRGBA8 banded(whole.width, whole.height);
+    for (std::uint32_t y = 0; y < std::uint32_t(whole.height); y += 3) {
+      const std::uint32_t y1 = std::min<std::uint32_t>(y + 3, whole.height);
+      const ImageRGBA8 rows = r.render_fallback_rows(k, y, y1);
+      ASSERT_EQ(rows.width, whole.width);
+      ASSERT_EQ(rows.height, int(y1 - y));
+      std::copy(rows.pixels.begin(), rows.pixels.end(),
+                banded.pixels.begin() + std::ptrdiff_t(y) * whole.width * 4);
+    }
+    EXPECT_LT(lfc::testing::rmse(banded, whole), tolerance()) << "fallback image " << k;
+  }
+  std::printf("[ bands    ] %d pages in three bands against whole (%d partial): worst RMSE %.2f\n",
+              compared, partial, worst);
+  EXPECT_GE(compared, 8);
+  EXPECT_GE(partial, 1);
+  PageStore store(layout);
+  std::vector<std::uint8_t> texels(std::size_t(P) * P * 4);
+  EXPECT_THROW(r.render_page_rows(0, 4, 4, texels.data()), Error);
+  EXPECT_THROW(r.render_page_rows(0, 0, P + 1, texels.data()), Error);
+  EXPECT_THROW(r.render_fallback_rows(0, 0, 100000), Error);
+}
+
 TEST_P(PageRendererTest, BadRequestsAreErrors) {
   Fixture f;
   PageRenderer r(f.scene, f.lf, GetParam());

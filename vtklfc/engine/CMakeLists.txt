@@ -5,6 +5,7 @@ add_library(lfc_engine
   backends.cpp
   cpu_backend.cpp
   engine.cpp
+  idle_bands.cpp
   session.cpp
   view_check.cpp
 )

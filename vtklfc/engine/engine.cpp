@@ -327,9 +327,16 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
       // not): on the wall clock, the last band of this frame is the better rate, and a band
       // is at most twice the last one.
       if (!clock.modelled() && band_last_ms_ > 0.0) rate = band_last_rows_ * double(w) / band_last_ms_;
+      // With pages in bands, the slowest recent band's rate: a frame's top rows may be
+      // empty sky, its middle rows the volume.
+      if (!clock.modelled() && settings_.pages_in_bands && slow_band_ms_per_texel_ > 0.0)
+        rate = std::min(rate, 1.0 / slow_band_ms_per_texel_);
       const double left_ms = deadline_ms - clock.now_ms() - fixed;
       int fit = rate > 0.0 ? int(left_ms * rate / double(w)) : kFirstBandRows;
       if (!clock.modelled() && band_last_rows_ > 0) fit = std::min(fit, 2 * band_last_rows_);
+      // With pages in bands, a band that cannot fit waits for the next call (unless this
+      // call has rendered nothing yet: every call makes progress).
+      if (settings_.pages_in_bands && r.renders > 0 && fit < kMinBandRows) return false;
       rows = std::clamp(fit, kMinBandRows, std::max(kMinBandRows, h - band_rows_));
       rows = std::min(rows, h - band_rows_);
     }
@@ -347,6 +354,8 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
     band_rows_ += rows;
     band_last_rows_ = rows;
     band_last_ms_ = 1e3 * s;
+    slow_band_ms_per_texel_ =
+        std::max(band_last_ms_ / (double(rows) * w), 0.97 * slow_band_ms_per_texel_);
     ++r.renders;
     const std::uint64_t texels = std::uint64_t(w) * std::uint64_t(rows);
     clock.charge(1, texels);
@@ -405,12 +414,7 @@ bool Engine::render_fallback(WorkClock& clock, double deadline_ms, IdleResult& r
     const bool layer = !depth_worker_ && !depth.empty() && !depth.has_image(k);
     if (!colour && !layer) continue;
     if (clock.now_ms() >= deadline_ms) return false;
-    if (colour) {
-      const RenderWork w = renderer_.render_fallback_image(k, fallback_);
-      clock.charge(w.renders, w.texels);
-      ++r.fallback_images;
-      r.renders += w.renders;
-    }
+    if (colour && !render_fallback_colour(k, clock, deadline_ms, r)) return false;
     if (layer) {
       const RenderWork w = renderer_.render_depth_image(k, depth, settings_.depth_estimate);
       clock.charge(w.renders, w.texels);
@@ -446,6 +450,7 @@ void Engine::after_pages_rendered(const std::vector<PageIndex>& pages, IdleResul
 }
 
 bool Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& r) {
+  if (!finish_page_band(clock, deadline_ms, r)) return false;
   const std::vector<PageIndex>& ranked = driver_->unrendered_ranked();
   std::vector<std::uint8_t> taken(ranked.size(), 0);
   std::vector<PageIndex> run;
@@ -459,7 +464,7 @@ bool Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& 
     // A run: this page and the next-ranked missing pages of the same camera, capped so the
     // render ends by the deadline.
     const std::uint32_t camera = lf_.layout().camera_of(ranked[i]);
-    const std::size_t cap = run_cap(clock, deadline_ms - clock.now_ms());
+    const std::size_t cap = idle_run_cap(clock, deadline_ms);
     run.clear();
     for (std::size_t j = i; j < ranked.size() && run.size() < cap; ++j) {
       if (taken[j] || lf_.layout().camera_of(ranked[j]) != camera) continue;
@@ -467,9 +472,15 @@ bool Engine::render_page_runs(WorkClock& clock, double deadline_ms, IdleResult& 
       if (store_.state(ranked[j]) == PageState::Missing) run.push_back(ranked[j]);
     }
     std::sort(run.begin(), run.end());  // page order inside a camera: rectangles
-    render_run(run, clock, r);
+    if (!render_run_or_band(run, clock, deadline_ms, r)) return false;
   }
   return true;
+}
+
+std::size_t Engine::idle_run_cap(WorkClock& clock, double deadline_ms) const {
+  const double left_ms = deadline_ms - clock.now_ms();
+  return bands_on() ? std::max<std::size_t>(1, pages_that_fit(clock, left_ms))
+                    : run_cap(clock, left_ms);
 }
 
 void Engine::render_run(const std::vector<PageIndex>& run, WorkClock& clock, IdleResult& r) {
@@ -481,6 +492,7 @@ void Engine::render_run(const std::vector<PageIndex>& run, WorkClock& clock, Idl
     page_texels_per_ms_ = page_texels_per_ms_ > 0.0 ? 0.5 * page_texels_per_ms_ + 0.5 * rate : rate;
   }
   last_run_pages_ = run.size();
+  if (w.pages > 0) note_page_ms(1e3 * w.seconds / double(w.pages));
   r.pages_rendered += w.pages;
   r.renders += w.renders;
   after_pages_rendered(run, r);
@@ -495,6 +507,7 @@ void Engine::render_widening_rings(WorkClock& clock, double deadline_ms, IdleRes
   }
   const double step = settings_.strategy_settings.probability.step[0];
   std::vector<PageIndex> pages, run;
+  if (!finish_page_band(clock, deadline_ms, r)) return;
   while (clock.now_ms() < deadline_ms) {
     if (ring_next_ >= ring_pages_.size()) {
       // The next ring: the eight views `ring_` steps away in azimuth and elevation.
@@ -518,14 +531,14 @@ void Engine::render_widening_rings(WorkClock& clock, double deadline_ms, IdleRes
       continue;
     }
     const std::uint32_t camera = lf_.layout().camera_of(ring_pages_[ring_next_]);
-    const std::size_t cap = run_cap(clock, deadline_ms - clock.now_ms());
+    const std::size_t cap = idle_run_cap(clock, deadline_ms);
     run.clear();
     while (ring_next_ < ring_pages_.size() && run.size() < cap &&
            lf_.layout().camera_of(ring_pages_[ring_next_]) == camera) {
       const PageIndex p = ring_pages_[ring_next_++];
       if (store_.state(p) == PageState::Missing) run.push_back(p);
     }
-    if (!run.empty()) render_run(run, clock, r);
+    if (!render_run_or_band(run, clock, deadline_ms, r)) return;
   }
 }
 

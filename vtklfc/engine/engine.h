@@ -59,6 +59,12 @@ struct EngineSettings {
   /// (a viewer: no idle call blocks its event loop for a whole frame render) instead of in
   /// one render that may overrun the deadline (a session).
   bool full_frame_in_bands = false;
+  /// Likewise pages (a viewer on a slow ray caster, where one page outlasts an idle
+  /// slice): a render starts only when it is predicted to end by the deadline, a page that
+  /// does not fit the time left renders in bands of its rows continued at the next idle
+  /// calls, and a fallback image waits for the next call unless it fits. Needs the
+  /// renderer's render_page_rows (else whole pages).
+  bool pages_in_bands = false;
   /// At rest, once the strategy's ranking is rendered: pages of the views on rings 1, 2,
   /// ... of one neighbourhood step (the probability strategy's azimuth step) around the
   /// resting view, nearest ring first, up to this many rings (0: none).
@@ -166,6 +172,14 @@ class Engine {
   bool fallback_complete() const;
   const EngineSettings& settings() const { return settings_; }
   const EngineStats& stats() const { return stats_; }
+
+  /// A page or fallback image being rendered in bands (pages_in_bands): which, the rows
+  /// done, the last band's rows and wall time.
+  struct Bands {
+    bool active = false;
+    std::uint32_t id = 0, rows_done = 0, last_rows = 0;
+    double last_ms = 0.0;
+  };
   /// The full-resolution frame rendered at rest is valid for this view (and viewport).
   bool full_frame_valid_for(const ViewParams& view) const;
   /// Measured full-quality render rate (texels per wall millisecond; 0 before any render).
@@ -180,6 +194,24 @@ class Engine {
   void after_pages_rendered(const std::vector<PageIndex>& pages, IdleResult& r);
   void note_rate(const RenderWork& w);
   std::size_t run_cap(WorkClock& clock, double remaining_ms) const;
+  std::size_t idle_run_cap(WorkClock& clock, double deadline_ms) const;
+  double fallback_image_ms(WorkClock& clock, std::uint32_t k) const;  // predicted
+  // Pages and fallback images in bands (idle_bands.cpp).
+  bool bands_on() const;
+  double page_ms(WorkClock& clock) const;  // one page's predicted render time, 0: unknown
+  std::size_t pages_that_fit(WorkClock& clock, double remaining_ms) const;
+  void note_page_ms(double ms);
+  // Renders `run` whole, or with bands on and no page fitting the time left, bands of its
+  // first page until the deadline. False: the deadline came first.
+  bool render_run_or_band(std::vector<PageIndex>& run, WorkClock& clock, double deadline_ms,
+                          IdleResult& r);
+  bool render_page_band(PageIndex p, WorkClock& clock, double deadline_ms, IdleResult& r);
+  // The page in bands left by the last idle call, finished first. False: deadline.
+  bool finish_page_band(WorkClock& clock, double deadline_ms, IdleResult& r);
+  // Fallback image k whole, or with bands on where it does not fit the time left, in
+  // bands until the deadline. False: the deadline came first.
+  bool render_fallback_colour(std::uint32_t k, WorkClock& clock, double deadline_ms,
+                              IdleResult& r);
 
   LightField lf_;
   VolumeRenderer& renderer_;
@@ -222,6 +254,13 @@ class Engine {
   std::size_t ring_next_ = 0;
   int band_last_rows_ = 0;  // the last band of this frame and its wall time
   double band_last_ms_ = 0.0;
+  // The page and the fallback image in bands, and their texels so far.
+  Bands page_band_, fallback_band_;
+  std::vector<std::uint8_t> band_page_texels_;
+  ImageRGBA8 band_fallback_;
+  double slow_page_ms_ = 0.0;      // recent slowest page render, decaying (wall clock)
+  double slow_fallback_ms_ = 0.0;  // the same for fallback images
+  double slow_band_ms_per_texel_ = 0.0;  // and for bands of the resting frame
   std::vector<std::uint32_t> fallback_order_;  // cameras by distance to the last view
   double texels_per_ms_ = 0.0;
   double page_texels_per_ms_ = 0.0;  // page runs only

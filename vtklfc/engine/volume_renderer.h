@@ -67,6 +67,25 @@ class VolumeRenderer {
   /// Renders `pages` of the light field (global page indices, given in this order; the
   /// engine passes pages of one camera) into `store`: one render per page-aligned rectangle.
   virtual RenderWork render_pages(const PageIndex* pages, std::size_t count, PageStore& store) = 0;
+  /// Whether render_page_rows and render_fallback_rows render the same texels as
+  /// render_pages and render_fallback_image (a ray caster whose rays do not depend on the
+  /// render's window).
+  virtual bool renders_bands() const { return false; }
+  /// Page-local rows [y0, y1) of `page`, the texels render_pages stores for them, written
+  /// at their rows of `texels` (page_size x page_size RGBA8; rows below the camera's image
+  /// stay untouched): a page that takes longer than an idle slice renders in bands.
+  /// `pages` of the result stays 0 (the page is finished when its last band is in).
+  virtual RenderWork render_page_rows(PageIndex page, std::uint32_t y0, std::uint32_t y1,
+                                      std::uint8_t* texels) {
+    (void)page, (void)y0, (void)y1, (void)texels;
+    throw Error("this volume renderer renders no page rows");
+  }
+  /// Rows [y0, y1) of fallback image `camera` (its fallback_width x (y1 - y0) texels), the
+  /// texels render_fallback_image gives them.
+  virtual ImageRGBA8 render_fallback_rows(std::uint32_t camera, std::uint32_t y0, std::uint32_t y1) {
+    (void)camera, (void)y0, (void)y1;
+    throw Error("this volume renderer renders no fallback rows");
+  }
   /// Renders fallback image `camera` into `fallback` and marks it filled.
   virtual RenderWork render_fallback_image(std::uint32_t camera, FallbackLightField& fallback) = 0;
   /// Whether render_depth_image works for the current scene (else why not).

@@ -106,6 +106,27 @@ ImageRGBA8 PageRenderer::render_texels(std::uint32_t k, std::uint32_t x0, std::u
   return render_rect(k, lf_.camera(k), x0, y0, x1, y1, unused);
 }
 
+PageRenderResult PageRenderer::render_page_rows(PageIndex p, std::uint32_t y0, std::uint32_t y1,
+                                                std::uint8_t* texels) {
+  const PageLayout& layout = lf_.layout();
+  const std::uint32_t P = layout.page_size();
+  LFC_CHECK_MSG(p < layout.page_count(), "page renderer: page " << p << " of " << layout.page_count());
+  LFC_CHECK_MSG(y0 < y1 && y1 <= P, "page renderer: rows [" << y0 << ", " << y1 << ") of a page of " << P);
+  std::uint32_t x0, ty0, x1, ty1;
+  layout.texel_rect(p, x0, ty0, x1, ty1);
+  PageRenderResult res;
+  const std::uint32_t r0 = ty0 + y0, r1 = std::min(ty0 + y1, ty1);
+  if (r0 >= r1) return res;  // below the image: nothing to render
+  const auto t0 = Clock::now();
+  const ImageRGBA8 img = render_rect(layout.camera_of(p), lf_.camera(layout.camera_of(p)), x0, r0,
+                                     x1, r1, res);
+  for (std::uint32_t y = r0; y < r1; ++y)
+    std::memcpy(texels + std::size_t(y - ty0) * P * 4u, img.at(0, int(y - r0)),
+                std::size_t(x1 - x0) * 4u);
+  res.seconds = since(t0);
+  return res;
+}
+
 namespace {
 
 // Renders all of `cam`'s image in tiles of at most `side` texels (a multiple of `align`).
@@ -143,6 +164,15 @@ ImageRGBA8 PageRenderer::render_fallback_image(std::uint32_t k) {
                       [&](std::uint32_t x0, std::uint32_t y0, std::uint32_t x1, std::uint32_t y1) {
                         return render_rect(k, cam, x0, y0, x1, y1, unused);
                       });
+}
+
+ImageRGBA8 PageRenderer::render_fallback_rows(std::uint32_t k, std::uint32_t y0, std::uint32_t y1) {
+  LFC_CHECK_MSG(k < lf_.image_count(), "image " << k << " of " << lf_.image_count());
+  const LFCamera cam = lf_.fallback_camera(k);
+  LFC_CHECK_MSG(y0 < y1 && y1 <= cam.height,
+                "page renderer: rows [" << y0 << ", " << y1 << ") of a fallback image of " << cam.height);
+  PageRenderResult unused;
+  return render_rect(k, cam, 0, y0, cam.width, y1, unused);
 }
 
 PageRenderResult PageRenderer::render_pages(const std::vector<PageIndex>& pages_in,

@@ -76,12 +76,18 @@ class PageRenderer {
   const LightField& light_field() const { return lf_; }
   const PageRenderOptions& options() const { return options_; }
   OffscreenRenderer& renderer() { return renderer_; }
+  const OffscreenRenderer& renderer() const { return renderer_; }
 
   /// Renders `pages` (global page indices; duplicates are rendered once) into `store`,
   /// in the order given, grouping consecutive pages of one camera. The store must have
   /// the light field's layout.
   PageRenderResult render_pages(const std::vector<PageIndex>& pages, PageStore& store,
                                 const PageProgressFn& progress = {});
+  /// Page-local rows [y0, y1) of page p written at their rows of `texels` (page_size^2
+  /// RGBA8, as the store holds a page), one render; rows below the image are untouched.
+  /// With the GPU mapper the same texels as the page rendered whole.
+  PageRenderResult render_page_rows(PageIndex p, std::uint32_t y0, std::uint32_t y1,
+                                    std::uint8_t* texels);
   /// Every page of the light field, in page order (camera by camera).
   PageRenderResult render_all_pages(PageStore& store, const PageProgressFn& progress = {});
 
@@ -91,6 +97,8 @@ class PageRenderer {
   /// Camera k's whole full-resolution image, in page-aligned tiles when it is larger than
   /// max_render_side.
   ImageRGBA8 render_camera_image(std::uint32_t k);
+  /// Rows [y0, y1) of camera k's fallback image, one render.
+  ImageRGBA8 render_fallback_rows(std::uint32_t k, std::uint32_t y0, std::uint32_t y1);
   /// Camera k's fallback image (LightField::fallback_camera).
   ImageRGBA8 render_fallback_image(std::uint32_t k);
   /// Renders every fallback image that is not filled yet (all of them by default).

@@ -58,6 +58,20 @@ engine::RenderWork VtkVolumeRenderer::render_pages(const PageIndex* pages, std::
   return to_work(pages_.render_pages(std::vector<PageIndex>(pages, pages + count), store));
 }
 
+bool VtkVolumeRenderer::renders_bands() const {
+  return pages_.renderer().mapper() == MapperKind::Gpu;
+}
+
+engine::RenderWork VtkVolumeRenderer::render_page_rows(PageIndex page, std::uint32_t y0,
+                                                       std::uint32_t y1, std::uint8_t* texels) {
+  return to_work(pages_.render_page_rows(page, y0, y1, texels));
+}
+
+ImageRGBA8 VtkVolumeRenderer::render_fallback_rows(std::uint32_t camera, std::uint32_t y0,
+                                                   std::uint32_t y1) {
+  return pages_.render_fallback_rows(camera, y0, y1);
+}
+
 engine::RenderWork VtkVolumeRenderer::render_fallback_image(std::uint32_t camera,
                                                             FallbackLightField& fallback) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -25,6 +25,11 @@ class VtkVolumeRenderer final : public engine::VolumeRenderer {
   ImageRGBA8 render_preview(const ViewParams& view, int width, int height, double lod) override;
   engine::RenderWork render_pages(const PageIndex* pages, std::size_t count,
                                   PageStore& store) override;
+  /// The GPU mapper's rays do not depend on the window; the fixed-point mapper's do.
+  bool renders_bands() const override;
+  engine::RenderWork render_page_rows(PageIndex page, std::uint32_t y0, std::uint32_t y1,
+                                      std::uint8_t* texels) override;
+  ImageRGBA8 render_fallback_rows(std::uint32_t camera, std::uint32_t y0, std::uint32_t y1) override;
   engine::RenderWork render_fallback_image(std::uint32_t camera,
                                            FallbackLightField& fallback) override;
   /// Depth layers are marched on the host through the scene's volume with its opacity
