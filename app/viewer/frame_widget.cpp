@@ -99,6 +99,7 @@ void FrameWidget::wheelEvent(QWheelEvent* event) {
 void FrameWidget::resizeEvent(QResizeEvent* event) {
   QVTKOpenGLNativeWidget::resizeEvent(event);
   fit_camera();
+  Q_EMIT resized();
 }
 
 }  // namespace lfcvr::viewer

@@ -34,6 +34,8 @@ class FrameWidget : public QVTKOpenGLNativeWidget {
   void drag_finished();
   /// Wheel turned by `steps` notches (positive: away from the user, zoom in).
   void wheeled(double steps);
+  /// The widget changed size.
+  void resized();
 
  protected:
   void mousePressEvent(QMouseEvent* event) override;

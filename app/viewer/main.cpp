@@ -28,7 +28,9 @@ int main(int argc, char** argv) {
   bool no_hud = false;
   CLI::App app{"lfcvr view: the light-field-cached volume viewer (Qt)"};
   app.add_option("stack", o.load.path, "multi-page TIFF or folder of slices to open");
-  app.add_option("--size", size, "render resolution WxH (the light field is chosen for it)")
+  app.add_option("--size", size,
+                 "render resolution WxH, fixed (the light field is chosen for it); without it "
+                 "the resolution follows the window")
       ->capture_default_str()
       ->check(lfcvr::vtkcli::size_validator(16));
   app.add_option("--cameras,-n", o.session.cameras, "light-field cameras")
@@ -94,6 +96,8 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   lfcvr::vtkcli::parse_size(size, o.session.width, o.session.height);
+  // Without --size the render resolution follows the window; with it, it stays fixed.
+  o.follow_window = app.count("--size") == 0;
   o.hud = !no_hud;
   try {
     if (!spacing.empty()) o.load.spacing = lfc::io::parse_spacing(spacing);

@@ -29,6 +29,44 @@ void ViewerWindow::wake() {
   if (tick_timer_.interval() != 0) tick_timer_.setInterval(0);
 }
 
+void ViewerWindow::window_render_size(int& width, int& height) const {
+  // Device pixels, so a HiDPI screen gets its own resolution; capped at 4K (8.3 M pixels)
+  // with the aspect kept: the light field and the frames' cost grow with the pixels.
+  const double dpr = frame_->devicePixelRatioF();
+  double w = std::max(1.0, frame_->width() * dpr), h = std::max(1.0, frame_->height() * dpr);
+  const double cap = std::sqrt(3840.0 * 2160.0 / (w * h));
+  if (cap < 1.0) {
+    w *= cap;
+    h *= cap;
+  }
+  width = std::clamp(int(std::lround(w)), 64, 8192);
+  height = std::clamp(int(std::lround(h)), 64, 8192);
+}
+
+void ViewerWindow::apply_window_size() {
+  if (!options_.follow_window || !session_ || loader_) return;
+  if (playing_) {  // a replay keeps its size; resize once it is over
+    resize_timer_.start();
+    return;
+  }
+  int w = 0, h = 0;
+  window_render_size(w, h);
+  const SessionOptions& now = session_->options();
+  if (w == now.width && h == now.height) return;
+  try {
+    session_->set_render_size(w, h);
+  } catch (const std::exception& e) {
+    fail(e.what());
+    return;
+  }
+  options_.session.width = w;
+  options_.session.height = h;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "render size %d x %d (the pages rendered so far are kept)", w, h);
+  say(buf);
+  note_input();
+}
+
 void ViewerWindow::note_input() {
   last_input_ = Clock::now();
   dirty_ = true;

@@ -155,8 +155,24 @@ void ViewerSession::set_strategy(const std::string& strategy, const std::string&
   lfc::Budget::parse(budget);
   options_.strategy = strategy;
   options_.budget = budget;
-  lfc::PageStore store = engine_->store();
-  lfc::FallbackLightField fallback = engine_->fallback();
+  remake_engine_with_pages();
+}
+
+void ViewerSession::set_render_size(int width, int height) {
+  if (width < 16 || height < 16 || width > 8192 || height > 8192)
+    throw lfc::Error("render size " + std::to_string(width) + " x " + std::to_string(height) +
+                     " is outside 16 x 16 .. 8192 x 8192");
+  if (width == options_.width && height == options_.height) return;
+  options_.width = width;
+  options_.height = height;
+  remake_engine_with_pages();
+}
+
+void ViewerSession::remake_engine_with_pages() {
+  // Moved, not copied: the store may hold gigabytes.
+  lfc::PageStore store;
+  lfc::FallbackLightField fallback;
+  engine_->release_pages(store, fallback);
   make_engine(&store, &fallback);
 }
 

@@ -80,6 +80,9 @@ class ViewerSession {
   void invalidate_pages();
   /// Strategy or upload budget: the engine is made anew with the pages rendered so far.
   void set_strategy(const std::string& strategy, const std::string& budget);
+  /// The render resolution (the window was resized): the engine is made anew with the
+  /// pages rendered so far; the light field stays the one chosen for the first size.
+  void set_render_size(int width, int height);
 
   /// A full-resolution VTK frame of `view` (for "compare this view").
   lfc::ImageRGBA8 render_full(const lfc::ViewParams& view);
@@ -97,6 +100,7 @@ class ViewerSession {
 
  private:
   void make_engine(lfc::PageStore* seed, lfc::FallbackLightField* seed_fallback);
+  void remake_engine_with_pages();
   void build_own_light_field();  // lf_ from options_ (the whole box: any look can show)
 
   std::shared_ptr<lfc::scene::VolumeScene> scene_;

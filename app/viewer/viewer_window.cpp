@@ -73,6 +73,13 @@ ViewerWindow::ViewerWindow(const ViewerOptions& options, QWidget* parent)
   connect(&load_timer_, &QTimer::timeout, this, [this] { poll_loader(); });
   tf_timer_.setSingleShot(true);
   connect(&tf_timer_, &QTimer::timeout, this, [this] { apply_transfer_function(); });
+  // A resize remakes the engine: once the window has kept its size for a moment.
+  resize_timer_.setSingleShot(true);
+  resize_timer_.setInterval(300);
+  connect(&resize_timer_, &QTimer::timeout, this, [this] { apply_window_size(); });
+  connect(frame_, &FrameWidget::resized, this, [this] {
+    if (options_.follow_window) resize_timer_.start();
+  });
 
   say("Open a microscope stack: File > Open, or drop a TIFF or a folder of slices here.");
   if (!options_.load.path.empty()) open_stack(options_.load);
@@ -241,6 +248,8 @@ void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
   // VTK on the GUI thread: the renderer, the light field's geometry and the engine.
   std::unique_ptr<ViewerSession> session;
   const lfc::ViewParams home;
+  if (options_.follow_window && frame_->isVisible())
+    window_render_size(options_.session.width, options_.session.height);
   try {
     session = std::make_unique<ViewerSession>(stack->scene, options_.session, home,
                                               stack->stored.get());

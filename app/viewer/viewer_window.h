@@ -43,6 +43,10 @@ struct ViewerOptions {
   SessionOptions session;
   LoadRequest load;              ///< path empty: start with an empty window
   double idle_slice_ms = 15.0;   ///< longest idle call between two event-loop turns
+  /// The render resolution follows the frame's size on screen (a resize remakes the engine
+  /// with the pages kept; the light field stays the one made for the first size). Off:
+  /// session.width x session.height throughout (`--size`, scripts, measurements).
+  bool follow_window = false;
   double rest_seconds = 0.25;    ///< no input for this long: the user is resting
   bool dialogs = true;           ///< errors in message boxes (off: stderr and last_error)
   bool hud = true;
@@ -141,6 +145,9 @@ class ViewerWindow : public QMainWindow {
   void update_hud();
   void update_fallback_progress(std::uint32_t filled);
   void wake();
+  /// The frame's size on screen in device pixels, capped (follow_window).
+  void window_render_size(int& width, int& height) const;
+  void apply_window_size();
   // viewer_panels.cpp
   QWidget* build_controls();
   void sync_controls_to_stack();
@@ -180,7 +187,7 @@ class ViewerWindow : public QMainWindow {
   QComboBox* budget_ = nullptr;
   bool syncing_ = false;  // controls being set from the stack: no apply
 
-  QTimer tick_timer_, load_timer_, tf_timer_;
+  QTimer tick_timer_, load_timer_, tf_timer_, resize_timer_;
   std::unique_ptr<StackLoader> loader_;
   std::shared_ptr<LoadedStack> stack_;
   std::unique_ptr<ViewerSession> session_;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -317,6 +318,42 @@ TEST_F(Viewer, CacheFillsAtIdleTime) {
                        60.0));
   EXPECT_TRUE(wait_for([&] { return e.fallback().complete(); }, 60.0));
   EXPECT_GT(e.store().stored_count(), 0u);
+}
+
+// Without --size the render resolution follows the window: a resize remakes the engine at
+// the frame's new size in device pixels, keeping the pages rendered so far.
+TEST_F(Viewer, RenderSizeFollowsTheWindowAndKeepsThePages) {
+  ViewerOptions o = test_options();
+  o.follow_window = true;
+  ViewerWindow w(o);
+  w.resize(900, 500);
+  w.show();
+  spin(0.2);
+  ASSERT_TRUE(open_and_rest(w, synthetic())) << w.last_error();
+  const double dpr = w.frame_widget()->devicePixelRatioF();
+  auto expected = [&](int px) { return int(std::lround(px * dpr)); };
+  // The session starts at the frame's size, not test_options' 320 x 180.
+  EXPECT_EQ(w.session()->options().width, expected(w.frame_widget()->width()));
+  EXPECT_EQ(w.session()->options().height, expected(w.frame_widget()->height()));
+  ASSERT_TRUE(wait_for([&] { return w.session()->engine().store().stored_count() > 0; }, 30.0));
+  const std::uint32_t stored = w.session()->engine().store().stored_count();
+  const int generation = w.session()->generation();
+  w.resize(1100, 650);
+  ASSERT_TRUE(wait_for([&] { return w.session()->generation() > generation; }, 10.0));
+  const int fw = expected(w.frame_widget()->width()), fh = expected(w.frame_widget()->height());
+  EXPECT_EQ(w.session()->options().width, fw);
+  EXPECT_EQ(w.session()->options().height, fh);
+  EXPECT_GE(w.session()->engine().store().stored_count(), stored);  // pages kept
+  ASSERT_TRUE(wait_for([&] { return w.displayed().width == fw && w.displayed().height == fh; }, 20.0));
+  EXPECT_GT(lit_fraction(w.displayed()), 0.01);
+  // A fixed size (--size) stays put.
+  ViewerWindow fixed(test_options());
+  fixed.show();
+  ASSERT_TRUE(open_and_rest(fixed, synthetic())) << fixed.last_error();
+  fixed.resize(1000, 700);
+  spin(1.0);
+  EXPECT_EQ(fixed.session()->options().width, 320);
+  EXPECT_EQ(fixed.session()->generation(), 1);
 }
 
 TEST_F(Viewer, ABadFileGivesAnErrorNotACrash) {

@@ -175,6 +175,18 @@ struct Engine::DepthWorker {
 
 Engine::~Engine() = default;
 
+void Engine::release_pages(PageStore& store, FallbackLightField& fallback) {
+  if (depth_worker_) {
+    depth_worker_->stop = true;
+    depth_worker_->thread.join();  // then nothing renders into its queue
+    IdleResult unused;
+    take_depth_layers(unused);
+    depth_worker_.reset();
+  }
+  store = std::move(store_);
+  fallback = std::move(fallback_);
+}
+
 void Engine::take_depth_layers(IdleResult& r) {
   if (!depth_worker_) return;
   std::vector<std::pair<std::uint32_t, std::vector<float>>> done;

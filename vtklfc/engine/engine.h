@@ -158,6 +158,11 @@ class Engine {
   /// no deadline: for measurements of a complete light field (every page seeded).
   IdleResult complete_fallback();
 
+  /// Moves the page store and the fallback light field (with the depth layers finished so
+  /// far) out, for an engine with other settings over the same pages: this engine must be
+  /// destroyed next, without another call.
+  void release_pages(PageStore& store, FallbackLightField& fallback);
+
   const LightField& light_field() const { return lf_; }
   const PageStore& store() const { return store_; }
   const FallbackLightField& fallback() const { return fallback_; }
