@@ -71,6 +71,45 @@ TEST(CacheDeadReckoning, FewerFramesMeanLowerOrder) {
   EXPECT_DOUBLE_EQ(extrapolate(m, 0.25).azimuth_deg, 16.0);
 }
 
+// A click to another view after a rest is a jump: the motion starts afresh from the new
+// view instead of running on along the jump; a fast spin keeps its motion.
+TEST(CacheDeadReckoning, AJumpStartsTheMotionAfresh) {
+  auto at = [](double az, double el) {
+    ViewParams v;
+    v.azimuth_deg = az;
+    v.elevation_deg = el;
+    return v;
+  };
+  ParamMotion m[ViewParams::kCount];
+  ViewHistory h(4);
+  for (int i = 0; i < 3; ++i) h.push(0.04 * i, at(10.0, 20.0));
+  h.push(0.12, at(100.0, -30.0));  // the jump
+  EXPECT_TRUE(is_view_jump(h, 0));
+  estimate_motion(h, m);
+  EXPECT_EQ(m[0].value, 100.0);
+  EXPECT_EQ(m[0].velocity, 0.0);
+  EXPECT_EQ(m[1].velocity, 0.0);
+  EXPECT_EQ(extrapolate(m, 0.2).azimuth_deg, 100.0);
+  h.push(0.16, at(100.0, -30.0));  // resting after it: still at rest, not half the jump
+  EXPECT_FALSE(is_view_jump(h, 0));
+  EXPECT_TRUE(is_view_jump(h, 1));
+  estimate_motion(h, m);
+  EXPECT_EQ(m[0].velocity, 0.0);
+  EXPECT_EQ(m[1].velocity, 0.0);
+  // A spin of 29 degrees a frame at 25 frames/s: steady steps, no jump.
+  ViewHistory spin(4);
+  for (int i = 0; i < 4; ++i) spin.push(0.04 * i, at(-60.0 + 29.0 * i, 0.0));
+  for (std::size_t k = 0; k < 2; ++k) EXPECT_FALSE(is_view_jump(spin, k)) << k;
+  estimate_motion(spin, m);
+  EXPECT_NEAR(m[0].velocity, 725.0, 1e-6);
+  // Small steps are never jumps, however much faster than the frame before.
+  ViewHistory slow(4);
+  slow.push(0.0, at(0.0, 0.0));
+  slow.push(0.04, at(0.1, 0.0));
+  slow.push(0.08, at(5.0, 0.0));
+  EXPECT_FALSE(is_view_jump(slow, 0));
+}
+
 TEST(CacheDeadReckoning, IgnoresFramesWhoseTimeDoesNotIncrease) {
   ViewHistory h;
   ViewParams v;

@@ -26,6 +26,16 @@ ViewParams offset_param(const ViewParams& view, int i, double delta) {
   return v;
 }
 
+bool is_view_jump(const ViewHistory& history, std::size_t newer) {
+  const double step =
+      view_direction_angle_deg(history.back(newer + 1).view, history.back(newer).view);
+  if (step < kJumpMinDeg) return false;
+  if (history.size() < newer + 3) return true;  // nothing before it to compare with
+  const double before =
+      view_direction_angle_deg(history.back(newer + 2).view, history.back(newer + 1).view);
+  return step > kJumpStepRatio * before;
+}
+
 void estimate_motion(const ViewHistory& history, ParamMotion out[ViewParams::kCount]) {
   for (int i = 0; i < ViewParams::kCount; ++i) out[i] = {};
   if (history.empty()) return;
@@ -41,6 +51,13 @@ void estimate_motion(const ViewHistory& history, ParamMotion out[ViewParams::kCo
       frames = 3;
     }
   }
+  // The motion starts afresh after a jump: extrapolated across it, the prediction would
+  // run on along the jump (after a click to another view, into views nobody asked for).
+  for (int k = 0; k + 1 < frames; ++k)
+    if (is_view_jump(history, std::size_t(k))) {
+      frames = k + 1;
+      break;
+    }
   for (int i = 0; i < ViewParams::kCount; ++i) {
     double a[3] = {f0.view.get(i), 0.0, 0.0};
     for (int k = 1; k < frames; ++k) {

@@ -46,7 +46,16 @@ void clamp_view(ViewParams& view);
 /// `view` with parameter i moved by delta (wrapped and clamped like a prediction).
 ViewParams offset_param(const ViewParams& view, int i, double delta);
 
-/// Motion of every parameter at the newest history frame. With three or more frames: the
+/// A jump: the view direction moved at least kJumpMinDeg between two frames and more than
+/// kJumpStepRatio times its move the frame before (a fast spin keeps its steps; a click to
+/// another view after a rest does not). Without a frame before, any such move is a jump.
+constexpr double kJumpMinDeg = 20.0;
+constexpr double kJumpStepRatio = 4.0;
+/// Whether the step from history frame `newer + 1` to `newer` (0: the newest) is a jump.
+bool is_view_jump(const ViewHistory& history, std::size_t newer);
+
+/// Motion of every parameter at the newest history frame, from the frames since the last
+/// jump (is_view_jump: the motion starts afresh after one). With three or more frames: the
 /// derivatives at t0 of the quadratic through the last three (t0, a0), (t1, a1), (t2, a2),
 /// so a quadratic path is reproduced exactly at any frame spacing; with two: backward
 /// difference velocity, no acceleration; with one: at rest. Frames whose time does not
