@@ -225,6 +225,11 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   const auto steps = lfc::scene::fit_light_field(
       scene, o,
       [&](const lfc::scene::FitStep& s) {
+        if (s.skipped) {
+          std::printf("  %u cameras, %u slab%s: skipped, predicted mean SSIM %.4f\n", s.cameras,
+                      s.slabs, s.slabs == 1 ? "" : "s", s.predicted_ssim);
+          return;
+        }
         std::printf("  %u cameras, %u slab%s: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of "
                     "pages, %.1f s%s\n",
                     s.cameras, s.slabs, s.slabs == 1 ? "" : "s", s.mean_ssim, s.min_ssim,
@@ -922,6 +927,12 @@ void run_fit(FitArgs& a) {
               "build_s");
   InterruptGuard interrupt;
   const auto steps = lfc::scene::fit_light_field(scene, o, [&](const lfc::scene::FitStep& s) {
+    if (s.skipped) {
+      std::printf("%-8u %-6u skipped: predicted SSIM %.4f, short of the target\n", s.cameras,
+                  s.slabs, s.predicted_ssim);
+      std::fflush(stdout);
+      return;
+    }
     std::printf("%-8u %-6u %-9.4f %-9.4f %-9.4f %-9.4f %-8" PRIu64 " %-9" PRIu64
                 " %-10.2f %-9.2f %.1f%s\n",
                 s.cameras, s.slabs, s.mean_ssim, s.min_ssim, s.mean_object, s.min_object, s.pages,
@@ -946,7 +957,8 @@ void run_fit(FitArgs& a) {
   if (!a.csv.empty()) {
     lfc::io::CsvTable t({"cameras", "slabs", "mean_ssim", "min_ssim", "mean_object_ssim",
                          "min_object_ssim", "pages", "stored_pages", "stored_bytes",
-                         "depth_bytes", "build_seconds", "reached", "chosen"});
+                         "depth_bytes", "build_seconds", "reached", "chosen", "skipped",
+                         "predicted_ssim"});
     for (const auto& s : steps)
       t.row()
           .add(std::uint64_t(s.cameras))
@@ -961,7 +973,9 @@ void run_fit(FitArgs& a) {
           .add(s.depth_bytes)
           .add(s.build_seconds)
           .add(std::uint64_t(s.reached))
-          .add(std::uint64_t(s.chosen));
+          .add(std::uint64_t(s.chosen))
+          .add(std::uint64_t(s.skipped))
+          .add(s.predicted_ssim);
     t.write(a.csv);
     std::printf("wrote %s\n", a.csv.c_str());
   }

@@ -5,6 +5,7 @@
 // an abort.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -199,10 +200,21 @@ TEST_F(CliLightField, FitTriesCamerasAndSlabsAndSaysWhichItChose) {
   std::string header, line;
   std::getline(in, header);
   EXPECT_EQ(header.rfind("cameras,slabs,mean_ssim,", 0), 0u) << header;
+  // The chosen column by its name.
+  std::vector<std::string> names;
+  for (std::size_t at = 0, next; at <= header.size(); at = next + 1) {
+    next = header.find(',', at);
+    if (next == std::string::npos) next = header.size();
+    names.push_back(header.substr(at, next - at));
+  }
+  const auto chosen_at = std::find(names.begin(), names.end(), "chosen") - names.begin();
+  ASSERT_LT(std::size_t(chosen_at), names.size()) << header;
   int rows = 0, chosen = 0, slab_rows = 0;
   while (std::getline(in, line)) {
     ++rows;
-    chosen += line.back() == '1';
+    std::size_t at = 0;
+    for (std::ptrdiff_t i = 0; i < chosen_at; ++i) at = line.find(',', at) + 1;
+    chosen += line.compare(at, 1, "1") == 0;
     slab_rows += line.rfind("12,2,", 0) == 0;
   }
   EXPECT_GE(rows, 3);  // 12 x 1, 12 x 2, 24 x 1 at least

@@ -257,5 +257,45 @@ TEST(LightFieldFit, FitsTheSlabCountOfAThickStack) {
   EXPECT_TRUE(one_depth_at_cap);
 }
 
+// A camera doubling predicted to stay short of the target is not built: the error 1 - SSIM
+// falls by a similar ratio at every doubling, so after two built steps the next ones are
+// predicted. When the caps come first, the skipped step predicted best (the largest) is
+// built at the end, so that the choice is what building them all would have chosen.
+TEST(LightFieldFit, SkipsCameraDoublingsPredictedShortOfTheTarget) {
+  auto scene = thick_sample_scene(192, 32);
+  FitOptions o = small_fit(0.995, 32, 256);
+  const std::vector<FitStep> steps = fit_light_field(scene, o);
+  std::vector<std::uint32_t> built, skipped;  // in the order tried
+  for (const FitStep& s : steps) {
+    std::printf("[ fit      ] thick %u cameras: %s %.4f\n", s.cameras,
+                s.skipped ? "skipped, predicted" : "built", s.skipped ? s.predicted_ssim : s.mean_ssim);
+    (s.skipped ? skipped : built).push_back(s.cameras);
+    if (s.skipped) {
+      EXPECT_LT(s.predicted_ssim, o.target_ssim - 0.02);
+      EXPECT_EQ(s.build_seconds, 0.0);
+      EXPECT_EQ(s.stored_pages, 0u);
+      EXPECT_FALSE(s.chosen);
+    }
+  }
+  // Measured: 32 cameras 0.9068, 64 0.9415; predicted 128 0.9633 (skipped), 256 0.9770
+  // (within 0.02 of the target: built, 0.9819).
+  EXPECT_EQ(built, (std::vector<std::uint32_t>{32, 64, 256}));
+  EXPECT_EQ(skipped, (std::vector<std::uint32_t>{128}));
+  const FitStep& c = chosen_step(steps);
+  EXPECT_FALSE(c.reached);
+  EXPECT_EQ(c.cameras, 256u);
+  EXPECT_GT(c.predicted_ssim, 0.0);
+  EXPECT_NEAR(c.predicted_ssim, c.mean_ssim, 0.02);  // the prediction was close
+
+  // A cap the skipping reaches first: the best skipped is built at the end.
+  o.max_cameras = 128;
+  const std::vector<FitStep> capped = fit_light_field(scene, o);
+  ASSERT_EQ(capped.size(), 4u);  // 32, 64, 128 skipped, 128 built after all
+  EXPECT_TRUE(capped[2].skipped);
+  EXPECT_FALSE(capped[3].skipped);
+  EXPECT_EQ(capped[3].cameras, 128u);
+  EXPECT_TRUE(capped[3].chosen);
+}
+
 }  // namespace
 }  // namespace lfc::scene

@@ -44,6 +44,17 @@ struct Candidate {
   double predicted_bytes = 0.0;
   /// The step whose slabs it doubles: its score (-1: a camera doubling) and its bytes.
   double parent_score = -1.0, parent_bytes = 0.0;
+  /// A camera doubling: 1 - its parent's score (measured or predicted; -1: none) and how
+  /// much the doubling before it divided that error (-1: not known yet).
+  double parent_error = -1.0, error_ratio = -1.0;
+  /// The error this doubling is predicted to leave (-1: no prediction).
+  double predicted_error() const {
+    if (parent_error <= 0.0 || error_ratio <= 0.0) return -1.0;
+    return parent_error * std::clamp(error_ratio, kMinErrorRatio, kMaxErrorRatio);
+  }
+  // Error ratios of a camera doubling measured 0.56-0.78 (docs/lightfield.md); clamped so
+  // that one noisy pair predicts neither a leap nor a standstill.
+  static constexpr double kMinErrorRatio = 0.3, kMaxErrorRatio = 0.95;
   // Smallest predicted first; on a tie fewer slabs (fewer images per camera), then fewer
   // cameras.
   bool operator>(const Candidate& o) const {
@@ -136,13 +147,43 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   bool slabs_pay = max_slabs > first_slabs;
   double slab_ratio = 1.7;  // stored bytes of a slab doubling, until one is measured
   std::vector<FitStep> steps;
-  std::size_t best = 0;
+  std::size_t best = 0;  // of the steps built
+  bool have_best = false;
   RenderedLightField best_built, built;
+  // A camera doubling predicted to stay short of the target by more than this is not built
+  // (the error of the doubling before it, divided as that one divided it): building every
+  // candidate in full made the synthetic stack's fit take 11 minutes. The margin is wide
+  // because the ratio is not constant at small counts (golgi at 160 x 160: 0.88 from 32 to
+  // 64 cameras, then 0.36).
+  constexpr double kSkipMargin = 0.02;
+  bool have_skipped = false;
+  Candidate best_skipped;
   while (!queue.empty()) {
     const Candidate c = queue.top();
     queue.pop();
     if (c.slabs > first_slabs && !slabs_pay) continue;  // queued before slabs stopped paying
+    const double predicted_error = c.predicted_error();
+    if (predicted_error > 0.0 && 1.0 - predicted_error < o.target_ssim - kSkipMargin) {
+      FitStep st;
+      st.cameras = c.cameras;
+      st.slabs = c.slabs;
+      st.skipped = true;
+      st.predicted_ssim = 1.0 - predicted_error;
+      steps.push_back(st);
+      if (log) log(st);
+      if (!have_skipped || predicted_error < best_skipped.predicted_error()) best_skipped = c;
+      have_skipped = true;
+      if (c.cameras < o.max_cameras) {  // the next doubling, predicted the same way
+        const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
+        Candidate next{n, c.slabs, c.predicted_bytes * double(n) / double(c.cameras)};
+        next.parent_error = predicted_error;
+        next.error_ratio = c.error_ratio;
+        push(next);
+      }
+      continue;
+    }
     FitStep st = evaluate(c, built);
+    if (predicted_error > 0.0) st.predicted_ssim = 1.0 - predicted_error;
     const double bytes = double(std::max<std::uint64_t>(1, st.stored_bytes + st.depth_bytes));
     st.reached = score(st) >= o.target_ssim;
     if (c.parent_score >= 0.0) {
@@ -153,20 +194,43 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
     if (log) log(st);
     if (st.reached) {
       best = steps.size() - 1;
+      have_best = true;
       best_built = std::move(built);
       break;
     }
-    if (steps.size() == 1 || score(st) > score(steps[best])) {
+    if (!have_best || score(st) > score(steps[best])) {
       best = steps.size() - 1;
+      have_best = true;
       std::swap(best_built, built);
     }
     if (c.cameras < o.max_cameras) {
       const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
-      push({n, c.slabs, bytes * double(n) / double(c.cameras)});
+      Candidate next{n, c.slabs, bytes * double(n) / double(c.cameras)};
+      next.parent_error = 1.0 - score(st);
+      if (c.parent_error > 0.0 && next.parent_error > 0.0)
+        next.error_ratio = next.parent_error / c.parent_error;
+      push(next);
     }
     if (slabs_pay && 2 * c.slabs <= max_slabs)
       push({c.cameras, 2 * c.slabs, bytes * slab_ratio, score(st), bytes});
   }
+  // Nothing reached the target: the caps came first. The light field predicted best of the
+  // skipped ones (the largest) is built after all when it may beat every one built, so
+  // that the choice is what building everything would have chosen.
+  if ((!have_best || !steps[best].reached) && have_skipped &&
+      (!have_best || 1.0 - best_skipped.predicted_error() > score(steps[best]))) {
+    Candidate c = best_skipped;
+    FitStep st = evaluate(c, built);
+    st.reached = score(st) >= o.target_ssim;
+    steps.push_back(st);
+    if (log) log(st);
+    if (!have_best || score(st) > score(steps[best])) {
+      best = steps.size() - 1;
+      have_best = true;
+      std::swap(best_built, built);
+    }
+  }
+  LFC_CHECK_MSG(have_best, "fit: no light field built");
   steps[best].chosen = true;
   if (chosen) *chosen = std::move(best_built);
   return steps;

@@ -12,7 +12,8 @@
 // one is measured), so the choice is the smallest light field found that reaches the
 // target. Slabs stop being tried once a slab doubling gained less than `min_slab_gain`
 // (a thin stack: they cost pages and register nothing new, and gain less with more
-// cameras).
+// cameras). A camera doubling predicted to stay short of the target (its parent's error
+// 1 - SSIM divided as the doubling before divided it) is skipped, not built.
 #pragma once
 
 #include <cstdint>
@@ -59,14 +60,20 @@ struct FitStep {
   double build_seconds = 0;  ///< pages, fallback and depth layers
   bool reached = false;
   bool chosen = false;  ///< the fit's choice (exactly one step)
+  /// Not built: a camera doubling predicted to stay short of the target by more than 0.02
+  /// (its parent's error 1 - SSIM divided as the doubling before divided it); only cameras,
+  /// slabs and predicted_ssim are set.
+  bool skipped = false;
+  double predicted_ssim = 0;  ///< the prediction (0: none), for built steps too
 };
 
 /// The step marked chosen.
 const FitStep& chosen_step(const std::vector<FitStep>& steps);
 
 /// Runs the fit; `log` gets each step as it finishes, in the order tried. The choice is the
-/// step that reached the target (the last one), else the best-scoring step of all tried;
-/// its light field, built, is moved into `chosen` if given.
+/// step that reached the target, else the best-scoring step built (when the caps come
+/// first, the skipped step predicted best is built at the end); its light field, built,
+/// is moved into `chosen` if given.
 std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const FitOptions& o,
                                      const std::function<void(const FitStep&)>& log = {},
                                      RenderedLightField* chosen = nullptr);
