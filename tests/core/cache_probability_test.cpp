@@ -244,6 +244,59 @@ TEST(CachePerspectiveDr, LoadsAndEvictsWholeCameraImages) {
   }
 }
 
+// A view seen lately is kept against prefetch: resident pages the plan no longer scores
+// but a frame read within keep_seen_frames give way only to the current frame's pages;
+// once older than that (or with keep_seen_frames 0), prefetch displaces them.
+TEST(CacheProbability, PrefetchDoesNotDisplaceAViewSeenLately) {
+  test::RingLightField lf(72, 2);  // 5 degrees between cameras, 4 pages each
+  ProbabilitySettings s = no_neighbours(0);
+  s.neighbour_steps = 2;
+  for (double& w : s.neighbour_weight) w = 0.0;
+  s.neighbour_weight[0] = 0.5;
+  s.step[0] = lf.spacing_deg();
+  ViewParams a, b;
+  a.aperture = b.aperture = 0.0;
+  a.fov_deg = b.fov_deg = 60.0;
+  a.azimuth_deg = lf.camera_azimuth(10);
+  b.azimuth_deg = lf.camera_azimuth(50);  // far from a: none of a's pages scored at b
+  std::vector<PageIndex> seen;
+  lf.pages_for_view(a, seen);
+  std::vector<PageIndex> current_b;
+  lf.pages_for_view(b, current_b);
+  // A cache holding a's pages and b's, nothing else: read at frame `seen_at`.
+  auto plan_at_b = [&](int keep, std::uint64_t now, std::uint64_t seen_at) {
+    PageCache cache(lf.layout().page_count(), 4,
+                    (seen.size() + current_b.size()) * 4 * 4 * 4);
+    cache.begin_frame(seen_at);
+    for (const std::vector<PageIndex>* v : {&seen, &current_b})
+      for (const PageIndex p : *v) {
+        EXPECT_GE(cache.start_load(p), 0);
+        cache.commit_load(p);
+      }
+    EXPECT_EQ(cache.free_slot_count(), 0);
+    cache.begin_frame(now);
+    for (const PageIndex p : current_b) cache.touch(p);
+    ProbabilitySettings k = s;
+    k.keep_seen_frames = keep;
+    ProbabilityStrategy strategy(k);
+    Planner pl(lf, cache);
+    pl.history.push(double(now) / 25.0, b);
+    pl.run(strategy);
+    return pl.plan;
+  };
+  // Seen 10 frames ago, kept: b's neighbours are scored but may not displace a's pages.
+  const CachePlan kept = plan_at_b(250, 100, 90);
+  EXPECT_TRUE(kept.loads.empty());
+  EXPECT_TRUE(kept.evictions.empty());
+  // Without the rule, or seen longer ago than the window: prefetch takes their slots.
+  for (const CachePlan& p : {plan_at_b(0, 100, 90), plan_at_b(250, 400, 90)}) {
+    EXPECT_FALSE(p.loads.empty());
+    EXPECT_EQ(p.evictions.size(), p.loads.size());
+    for (const PageIndex e : p.evictions)
+      EXPECT_NE(std::find(seen.begin(), seen.end(), e), seen.end()) << "evicted " << e;
+  }
+}
+
 TEST(CacheProbability, RejectsBadSettings) {
   ProbabilitySettings s;
   s.future_frames = -1;
@@ -253,6 +306,9 @@ TEST(CacheProbability, RejectsBadSettings) {
   EXPECT_THROW(ProbabilityStrategy{s}, Error);
   s = {};
   s.dead_reckoning_weight = 0.0;
+  EXPECT_THROW(ProbabilityStrategy{s}, Error);
+  s = {};
+  s.keep_seen_frames = -1;
   EXPECT_THROW(ProbabilityStrategy{s}, Error);
 }
 

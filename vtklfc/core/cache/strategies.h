@@ -65,7 +65,8 @@ class LruStrategy : public CacheStrategy {
 /// reckoning ([BEA*08]): page (or camera) probabilities from dead-reckoned future parameter
 /// sets and parameter neighbourhoods, summed and normalized; the current frame's pages (or
 /// cameras) form the top tier. Loads the most probable non-resident pages, evicting the
-/// least probable resident ones (LRU among equals) while that trades up.
+/// least probable resident ones (LRU among equals) while that trades up; resident pages it
+/// does not score but a frame saw within keep_seen_frames give way only to current pages.
 class ForecastWorker;
 struct Forecast;
 

@@ -103,6 +103,12 @@ struct ProbabilitySettings {
   bool plan_ahead = false;
   /// Page tests of parameter cells the plan-ahead worker keeps (least recently used go).
   int forecast_cells = 512;
+  /// Resident pages read or loaded in the last this many frames that the plan does not
+  /// score are displaced only by the current frame's own pages, never by prefetch: a view
+  /// seen a few seconds ago is likelier to come back than a neighbour's page is to be
+  /// needed (the jump trace's revisits, docs/strategies.md). 0: prefetch displaces them
+  /// too, least recently used first.
+  int keep_seen_frames = 250;
 };
 
 struct StrategySettings {

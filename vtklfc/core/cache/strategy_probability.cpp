@@ -19,6 +19,11 @@ bool same_view(const ViewParams& a, const ViewParams& b) {
   return true;
 }
 
+// The eviction rank of a resident page the plan does not score but a frame saw lately
+// (keep_seen_frames): above every prefetch page's (tier 0, any probability's bits), below
+// every current-tier page's.
+constexpr std::uint64_t kSeenRank = 0x7fffffffu;
+
 void check_settings(const ProbabilitySettings& s) {
   LFC_CHECK_MSG(s.future_frames >= 0 && s.future_frames <= 60,
                 "probability strategy: future frames n = " << s.future_frames << " (0..60)");
@@ -26,6 +31,8 @@ void check_settings(const ProbabilitySettings& s) {
                 "probability strategy: neighbour steps m = " << s.neighbour_steps << " (0..60)");
   LFC_CHECK_MSG(std::isfinite(s.dead_reckoning_weight) && s.dead_reckoning_weight > 0.0,
                 "probability strategy: dead-reckoning weight " << s.dead_reckoning_weight);
+  LFC_CHECK_MSG(s.keep_seen_frames >= 0,
+                "probability strategy: keep seen frames " << s.keep_seen_frames << " (>= 0)");
   for (int i = 0; i < ViewParams::kCount; ++i) {
     LFC_CHECK_MSG(std::isfinite(s.step[i]) && s.step[i] >= 0.0,
                   "probability strategy: step of " << ViewParams::name(i) << " = " << s.step[i]);
@@ -302,10 +309,15 @@ void ProbabilityStrategy::select(const StrategyInput& in, CachePlan& plan) {
       return a.key < b.key || (a.key == b.key && a.id < b.id);
     };
     auto worst = first_k(victims_, need, std::size_t(cache.used_slot_count()), lower);
+    const std::uint64_t keep = std::uint64_t(settings_.keep_seen_frames);
     for (std::int32_t s = 0; s < cache.slot_count(); ++s) {
       if (!cache.slot_resident(s)) continue;
-      const std::uint64_t r =
-          slot_stamp_[std::size_t(s)] == epoch_ ? slot_rank_[std::size_t(s)] : 0;
+      // Unscored: rank 0, or, seen within keep_seen_frames, the top of the prefetch tier
+      // (only a current-tier load, which ranks above it, trades up against it).
+      const bool seen = cache.frame() - cache.slot_last_use(s) < keep;
+      const std::uint64_t r = slot_stamp_[std::size_t(s)] == epoch_ ? slot_rank_[std::size_t(s)]
+                              : seen                                ? kSeenRank
+                                                                    : 0;
       const std::uint64_t use = std::min<std::uint64_t>(cache.slot_last_use(s), 0xffffffffu);
       worst.offer({(r << 32) | use, std::uint32_t(s)});
     }

@@ -35,6 +35,7 @@ const Entry kEntries[] = {
        p.future_frames = s.perspective_future_frames;
        p.neighbour_steps = 0;
        p.plan_ahead = false;  // whole images on the critical path, as [BEA*08] describes
+       p.keep_seen_frames = 0;  // whole images evicted as [BEA*08] does (the rule is per page)
        return std::make_unique<ProbabilityStrategy>(p, ProbabilityStrategy::Unit::Camera,
                                                     "perspective-dr");
      }},
