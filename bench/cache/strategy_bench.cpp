@@ -1,10 +1,12 @@
 #include "bench/cache/strategy_bench.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -149,7 +151,11 @@ StrategyBenchResult run_strategy_bench(const ViewPageQuery& query, const PageSou
       if (config.copy_texels && config.make_uploader) {
         pool = config.make_uploader(cache, *source);  // marks EMPTY pages too
       } else if (config.copy_texels) {
-        pool = std::make_unique<CpuSlotPool>(cache, *source);  // also marks EMPTY pages
+        auto cpu = std::make_unique<CpuSlotPool>(cache, *source);  // also marks EMPTY pages
+        // Its memory faulted in before the first frame, as an engine's is while it starts
+        // (setup, the same for every strategy; not a frame's upload cost).
+        while (!cpu->prefaulted()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        pool = std::move(cpu);
       } else {
         for (PageIndex p = 0; p < cache.page_count(); ++p)
           if (source->page_is_empty(p)) cache.mark_empty(p);

@@ -1,5 +1,10 @@
 #include "vtklfc/core/cache/cpu_slot_pool.h"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdint>
 #include <new>
 #include <string>
 
@@ -23,6 +28,23 @@ CpuSlotPool::CpuSlotPool(PageCache& cache, const PageSource& source)
   }
   for (PageIndex p = 0; p < cache.page_count(); ++p)
     if (source.page_is_empty(p) && cache.state(p) == CacheState::NotResident) cache.mark_empty(p);
+  prefault_ = std::thread([this] {
+#ifdef MADV_POPULATE_WRITE
+    const std::uintptr_t page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+    const std::uintptr_t begin = (std::uintptr_t(texels_.get()) + page - 1) / page * page;
+    const std::uintptr_t end = (std::uintptr_t(texels_.get()) + bytes_) / page * page;
+    constexpr std::uintptr_t kChunk = 16u << 20;  // a stop request waits for one chunk at most
+    for (std::uintptr_t at = begin; at < end && !stop_; at += kChunk)
+      if (madvise(reinterpret_cast<void*>(at), std::min(kChunk, end - at), MADV_POPULATE_WRITE) != 0)
+        break;  // an older kernel: slots fault in at their first load, as before
+#endif
+    prefaulted_ = true;
+  });
+}
+
+CpuSlotPool::~CpuSlotPool() {
+  stop_ = true;
+  if (prefault_.joinable()) prefault_.join();
 }
 
 void CpuSlotPool::upload(const SlotAssignment* uploads, std::size_t count) {

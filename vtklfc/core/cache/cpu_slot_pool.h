@@ -4,9 +4,11 @@
 // same PageCache bookkeeping, with device buffers instead of this array.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <thread>
 
 #include "vtklfc/core/cache/page_cache.h"
 #include "vtklfc/core/cache/page_source.h"
@@ -29,7 +31,15 @@ class CpuSlotPool : public SlotUploader {
   /// only once a load has written it and committed; zeroing a 512 MB pool cost 0.6 s at
   /// every engine made, the viewer's transfer-function changes included), and marks the
   /// source's EMPTY pages in `cache`. The source's layout must match the cache (page count, page size).
+  /// A background thread then faults the pool's memory in (madvise MADV_POPULATE_WRITE,
+  /// which writes nothing: uploads may run meanwhile), so that a load's first use of a
+  /// slot does not pay the page faults (16 KB: 18 us instead of 1.5 us a page here).
   CpuSlotPool(PageCache& cache, const PageSource& source);
+  ~CpuSlotPool() override;
+  CpuSlotPool(const CpuSlotPool&) = delete;
+  CpuSlotPool& operator=(const CpuSlotPool&) = delete;
+  /// The background prefault has finished (or was not possible here).
+  bool prefaulted() const { return prefaulted_; }
 
   void upload(const SlotAssignment* uploads, std::size_t count) override;
 
@@ -46,6 +56,8 @@ class CpuSlotPool : public SlotUploader {
   std::size_t page_bytes_ = 0;
   std::size_t bytes_ = 0;
   std::unique_ptr<std::uint8_t[]> texels_;
+  std::atomic<bool> stop_{false}, prefaulted_{false};
+  std::thread prefault_;
 };
 
 }  // namespace lfc
