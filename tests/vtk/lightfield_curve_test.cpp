@@ -185,6 +185,9 @@ TEST(LightFieldFit, StopsAtTheFirstCameraCountReachingTheTarget) {
   const std::vector<FitStep> steps = fit_light_field(scene, o, {}, &chosen);
   ASSERT_GE(steps.size(), 2u);
   for (std::size_t i = 0; i + 1 < steps.size(); ++i) {
+    // Every doubling is within 0.02 of the target here: none skipped (a narrower skip
+    // margin skipped 128 cameras, which reach it, and chose 256).
+    EXPECT_FALSE(steps[i].skipped) << steps[i].cameras;
     EXPECT_FALSE(steps[i].reached);
     EXPECT_FALSE(steps[i].chosen);
     EXPECT_LT(steps[i].mean_ssim, o.target_ssim);
