@@ -158,6 +158,23 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
   constexpr double kSkipMargin = 0.02;
   bool have_skipped = false;
   Candidate best_skipped;
+  // The last step built (in `built`), if it scores best so far, becomes the best.
+  auto keep_if_best = [&](const FitStep& st) {
+    if (have_best && !(score(st) > score(steps[best]))) return;
+    best = steps.size() - 1;
+    have_best = true;
+    std::swap(best_built, built);
+  };
+  // The camera doubling of `c` (stored bytes `bytes`, measured or predicted), whose error
+  // 1 - score is predicted from `error` and `ratio` (-1: not known).
+  auto push_camera_doubling = [&](const Candidate& c, double bytes, double error, double ratio) {
+    if (c.cameras >= o.max_cameras) return;
+    const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
+    Candidate next{n, c.slabs, bytes * double(n) / double(c.cameras)};
+    next.parent_error = error;
+    next.error_ratio = ratio;
+    push(next);
+  };
   while (!queue.empty()) {
     const Candidate c = queue.top();
     queue.pop();
@@ -173,13 +190,8 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
       if (log) log(st);
       if (!have_skipped || predicted_error < best_skipped.predicted_error()) best_skipped = c;
       have_skipped = true;
-      if (c.cameras < o.max_cameras) {  // the next doubling, predicted the same way
-        const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
-        Candidate next{n, c.slabs, c.predicted_bytes * double(n) / double(c.cameras)};
-        next.parent_error = predicted_error;
-        next.error_ratio = c.error_ratio;
-        push(next);
-      }
+      // The next doubling, predicted the same way.
+      push_camera_doubling(c, c.predicted_bytes, predicted_error, c.error_ratio);
       continue;
     }
     FitStep st = evaluate(c, built);
@@ -198,19 +210,10 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
       best_built = std::move(built);
       break;
     }
-    if (!have_best || score(st) > score(steps[best])) {
-      best = steps.size() - 1;
-      have_best = true;
-      std::swap(best_built, built);
-    }
-    if (c.cameras < o.max_cameras) {
-      const std::uint32_t n = std::min(o.max_cameras, 2 * c.cameras);
-      Candidate next{n, c.slabs, bytes * double(n) / double(c.cameras)};
-      next.parent_error = 1.0 - score(st);
-      if (c.parent_error > 0.0 && next.parent_error > 0.0)
-        next.error_ratio = next.parent_error / c.parent_error;
-      push(next);
-    }
+    keep_if_best(st);
+    const double error = 1.0 - score(st);
+    push_camera_doubling(c, bytes, error,
+                         c.parent_error > 0.0 && error > 0.0 ? error / c.parent_error : -1.0);
     if (slabs_pay && 2 * c.slabs <= max_slabs)
       push({c.cameras, 2 * c.slabs, bytes * slab_ratio, score(st), bytes});
   }
@@ -224,11 +227,7 @@ std::vector<FitStep> fit_light_field(std::shared_ptr<VolumeScene> scene, const F
     st.reached = score(st) >= o.target_ssim;
     steps.push_back(st);
     if (log) log(st);
-    if (!have_best || score(st) > score(steps[best])) {
-      best = steps.size() - 1;
-      have_best = true;
-      std::swap(best_built, built);
-    }
+    keep_if_best(st);
   }
   LFC_CHECK_MSG(have_best, "fit: no light field built");
   steps[best].chosen = true;
