@@ -366,8 +366,7 @@ bool Engine::render_full_frame(WorkClock& clock, double deadline_ms, IdleResult&
     band_rows_ += rows;
     band_last_rows_ = rows;
     band_last_ms_ = 1e3 * s;
-    slow_band_ms_per_texel_ =
-        std::max(band_last_ms_ / (double(rows) * w), 0.97 * slow_band_ms_per_texel_);
+    note_band_ms_per_texel(band_last_ms_ / (double(rows) * w));
     ++r.renders;
     const std::uint64_t texels = std::uint64_t(w) * std::uint64_t(rows);
     clock.charge(1, texels);

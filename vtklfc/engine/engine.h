@@ -206,6 +206,7 @@ class Engine {
   double page_ms(WorkClock& clock) const;  // one page's predicted render time, 0: unknown
   std::size_t pages_that_fit(WorkClock& clock, double remaining_ms) const;
   void note_page_ms(double ms);
+  void note_band_ms_per_texel(double ms);  // bands of the resting frame
   // Renders `run` whole, or with bands on and no page fitting the time left, bands of its
   // first page until the deadline. False: the deadline came first.
   bool render_run_or_band(std::vector<PageIndex>& run, WorkClock& clock, double deadline_ms,

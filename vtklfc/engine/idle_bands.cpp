@@ -74,6 +74,8 @@ double Engine::page_ms(WorkClock& clock) const {
 
 void Engine::note_page_ms(double ms) { note_slow(slow_page_ms_, ms); }
 
+void Engine::note_band_ms_per_texel(double ms) { note_slow(slow_band_ms_per_texel_, ms); }
+
 double Engine::fallback_image_ms(WorkClock& clock, std::uint32_t k) const {
   if (const auto* model = dynamic_cast<const ModelClock*>(&clock))
     return model->ms_per_render() +
