@@ -24,10 +24,10 @@ void note_slow(double& slow, double ms) {
 
 // Bands of `rows_total` rows of `row_texels` each, from band.rows_done on, until the
 // deadline. The first band of an image is sized to the time left at the predicted
-// `slow_whole_ms` for all its rows (0: unknown, a quarter), later ones at the image's own
-// last band (at most twice its rows: what a page crosses changes down the page); at least
-// kMinBandRows, and none started once this idle call has rendered and that many rows do
-// not fit. `render(y0, y1)` renders one band. True when every row is done.
+// `slow_whole_ms` for all its rows (0: unknown, a quarter), later ones at the slower of that
+// and the image's own last band (at most twice its rows: what a page crosses changes down
+// the page); at least kMinBandRows, and none started once this idle call has rendered and
+// that many rows do not fit. `render(y0, y1)` renders one band. True when every row is done.
 template <typename RenderRows>
 bool render_bands(WorkClock& clock, double deadline_ms, IdleResult& r, Engine::Bands& band,
                   std::uint32_t rows_total, std::uint32_t row_texels, double& slow_whole_ms,
@@ -39,7 +39,11 @@ bool render_bands(WorkClock& clock, double deadline_ms, IdleResult& r, Engine::B
       fit = std::uint32_t(std::max(
           0.0, (left_ms - model->ms_per_render()) * model->texels_per_ms() / double(row_texels)));
     } else if (band.last_rows > 0) {
-      const double ms_per_row = std::max(band.last_ms, 0.05) / double(band.last_rows);
+      // The slower of the image's own last band and the slowest recent image: a band's time
+      // swings 3x with what else runs on the cores, and the deadline must hold for the slow case.
+      const double ms_per_row = std::max({band.last_ms / double(band.last_rows),
+                                          slow_whole_ms / double(rows_total),
+                                          0.05 / double(band.last_rows)});
       fit = std::min(std::uint32_t(std::max(0.0, left_ms / ms_per_row)), 2 * band.last_rows);
     } else if (slow_whole_ms > 0.0) {
       fit = std::uint32_t(std::max(0.0, left_ms * double(rows_total) / slow_whole_ms));
