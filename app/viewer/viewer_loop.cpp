@@ -189,7 +189,10 @@ void ViewerWindow::tick() {
       const lfc::engine::IdleResult r = session_->idle(options_.idle_slice_ms, resting);
       if (r.pages_rendered > 0) recent_pages_.emplace_back(now_s(), r.pages_rendered);
     }
-    update_hud();
+    // The HUD at most four times a second from idle ticks: a repaint of a widget over the
+    // OpenGL view recomposes the whole window (10-30 ms on Mesa), and its figures change
+    // every tick.
+    if (now_s() - hud_updated_s_ >= 0.25 || session_->idle_done()) update_hud();
     if (session_->idle_done() && shown_at_rest_) tick_timer_.setInterval(50);
   } catch (const std::exception& e) {
     // A frame or render that failed: say so, stop the loop from repeating it.
@@ -249,6 +252,7 @@ void ViewerWindow::update_fallback_progress(std::uint32_t filled) {
 
 void ViewerWindow::update_hud() {
   if (!session_) return;
+  hud_updated_s_ = now_s();
   lfc::engine::Engine& e = session_->engine();
   const lfc::FallbackLightField& fb = e.fallback();
   // A camera counts once its fallback image and, with depth layers, its layer exist.

@@ -67,8 +67,14 @@ ViewerWindow::ViewerWindow(const ViewerOptions& options, QWidget* parent)
   connect(frame_, &FrameWidget::wheeled, this, [this](double steps) { zoom(steps); });
 
   // The loop: a zero-interval timer runs whenever the event loop has nothing else to do;
-  // it slows to 50 ms once the engine has nothing left to render.
-  connect(&tick_timer_, &QTimer::timeout, this, [this] { tick(); });
+  // it slows to 50 ms once the engine has nothing left to render. Qt fires due timers in
+  // the order of their due times, and a zero timer's next one is the start of the pass
+  // that fired it, so it would run again before any timer that came due while it ran:
+  // restarted after each turn, it is due from the end of that turn, behind them.
+  connect(&tick_timer_, &QTimer::timeout, this, [this] {
+    tick();
+    if (tick_timer_.isActive() && tick_timer_.interval() == 0) tick_timer_.start();
+  });
   tick_timer_.start(0);
   connect(&load_timer_, &QTimer::timeout, this, [this] { poll_loader(); });
   tf_timer_.setSingleShot(true);

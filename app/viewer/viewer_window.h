@@ -203,6 +203,7 @@ class ViewerWindow : public QMainWindow {
   std::uint64_t frames_shown_ = 0;
   std::deque<std::pair<double, double>> recent_frames_;  // (time s, frame ms)
   std::deque<std::pair<double, std::uint64_t>> recent_pages_;  // (time s, pages rendered)
+  double hud_updated_s_ = -1.0;  // now_s() of the last HUD update
   std::string last_error_, status_;
   bool quit_pending_ = false;
   bool fallback_progress_shown_ = false;
