@@ -28,9 +28,10 @@ if(LFC_WITH_IO)
 endif()
 
 # One find_package(VTK) with every component: a second call would replace VTK_LIBRARIES.
-# The adapter (vtklfc) links LFC_VTK_LIBRARIES, the components it uses, and never
-# GUISupportQt: Qt belongs to the viewer target alone (README "Architecture"), so the CLI
-# and the tests link no Qt (tests/arch checks lfcvr with ldd).
+# The adapter (vtklfc) links LFC_VTK_LIBRARIES, the components it uses. Qt belongs to the
+# viewer target alone (README "Architecture"), so the CLI and the tests link no Qt
+# (tests/arch checks lfcvr with ldd); the viewer draws its frames itself (shaders/), with
+# no VTK Qt widget.
 if(LFC_WITH_QT AND NOT LFC_WITH_VTK)
   message(FATAL_ERROR "LFC_WITH_QT needs LFC_WITH_VTK")
 endif()
@@ -43,7 +44,6 @@ if(LFC_WITH_VTK)
     RenderingVolume RenderingVolumeOpenGL2 InteractionStyle IOImage ImagingCore)
   set(lfc_vtk_find ${lfc_vtk_components})
   if(LFC_WITH_QT)
-    list(APPEND lfc_vtk_find GUISupportQt)
     find_package(Qt5 REQUIRED COMPONENTS Widgets Test)
   endif()
   find_package(VTK REQUIRED COMPONENTS ${lfc_vtk_find})
@@ -51,9 +51,9 @@ if(LFC_WITH_VTK)
   foreach(c ${lfc_vtk_components})
     list(APPEND LFC_VTK_LIBRARIES VTK::${c})
   endforeach()
-  # For the viewer target: VTK's Qt widget and Qt itself.
+  # For the viewer target: Qt.
   if(LFC_WITH_QT)
-    set(LFC_VTK_QT_LIBRARIES VTK::GUISupportQt Qt5::Widgets)
+    set(LFC_VTK_QT_LIBRARIES Qt5::Widgets)
   endif()
 endif()
 

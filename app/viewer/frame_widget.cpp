@@ -1,74 +1,142 @@
 #include "app/viewer/frame_widget.h"
 
 #include <algorithm>
-#include <cstring>
+#include <cstdio>
 
 #include <QMouseEvent>
+#include <QOpenGLContext>
 #include <QWheelEvent>
-#include <vtkCamera.h>
-#include <vtkGenericOpenGLRenderWindow.h>
-#include <vtkImageActor.h>
-#include <vtkImageData.h>
-#include <vtkImageMapper3D.h>
-#include <vtkRenderWindowInteractor.h>
-#include <vtkRenderer.h>
+
+// The shaders are a Qt resource of this static library: its initialiser is called by name,
+// at global scope.
+static void init_shader_resources() { Q_INIT_RESOURCE(shaders); }
 
 namespace lfcvr::viewer {
 
-FrameWidget::FrameWidget(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
-  setRenderWindow(window_.Get());
-  window_->AddRenderer(renderer_);
-  renderer_->SetBackground(0.0, 0.0, 0.0);
-  renderer_->AddActor(actor_);
-  actor_->GetMapper()->SetInputData(image_);
-  actor_->InterpolateOn();
-  renderer_->GetActiveCamera()->ParallelProjectionOn();
-  // The view is the light field's, not VTK's camera: no interactor style at all (VTK's
-  // default one would also quit on 'q' and move the image).
-  if (vtkRenderWindowInteractor* i = window_->GetInteractor()) i->SetInteractorStyle(nullptr);
+FrameWidget::FrameWidget(QWidget* parent) : QOpenGLWidget(parent) {
+  init_shader_resources();
   setMouseTracking(false);
   setFocusPolicy(Qt::StrongFocus);
 }
 
-FrameWidget::~FrameWidget() = default;
+FrameWidget::~FrameWidget() {
+  if (gl_ready_ && context()) {
+    makeCurrent();
+    release_gl();
+    doneCurrent();
+  }
+}
+
+QSurfaceFormat FrameWidget::surface_format() {
+  QSurfaceFormat f;
+  f.setRenderableType(QSurfaceFormat::OpenGL);
+  f.setVersion(3, 2);
+  f.setProfile(QSurfaceFormat::CoreProfile);
+  f.setSwapBehavior(QSurfaceFormat::DoubleBuffer);
+  f.setRedBufferSize(8);
+  f.setGreenBufferSize(8);
+  f.setBlueBufferSize(8);
+  f.setAlphaBufferSize(8);
+  f.setDepthBufferSize(0);
+  f.setStencilBufferSize(0);
+  return f;
+}
+
+void FrameWidget::initializeGL() {
+  const QSurfaceFormat f = context()->format();
+  if (f.version() < qMakePair(3, 2) || !initializeOpenGLFunctions()) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the frame needs OpenGL 3.2 core; this context is %d.%d",
+                  f.majorVersion(), f.minorVersion());
+    error_ = buf;
+    std::fprintf(stderr, "lfcvr view: %s\n", error_.c_str());
+    return;
+  }
+  if (!program_.addShaderFromSourceFile(QOpenGLShader::Vertex, ":/shaders/present.vert") ||
+      !program_.addShaderFromSourceFile(QOpenGLShader::Fragment, ":/shaders/present.frag") ||
+      !program_.link()) {
+    error_ = "the frame's shaders do not build: " + program_.log().toStdString();
+    std::fprintf(stderr, "lfcvr view: %s\n", error_.c_str());
+    return;
+  }
+  vao_.create();  // a core profile draws nothing without a vertex array bound
+  glGenTextures(1, &texture_);
+  glBindTexture(GL_TEXTURE_2D, texture_);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  gl_ready_ = true;
+  // The context goes with the widget's window (a re-parent makes a new one).
+  connect(context(), &QOpenGLContext::aboutToBeDestroyed, this, [this] {
+    makeCurrent();
+    release_gl();
+    doneCurrent();
+  });
+  if (!pending_.empty()) {
+    upload(pending_);
+    pending_ = lfc::ImageRGBA8();
+  }
+}
+
+void FrameWidget::release_gl() {
+  if (!gl_ready_) return;
+  glDeleteTextures(1, &texture_);
+  texture_ = 0;
+  vao_.destroy();
+  program_.removeAllShaders();
+  gl_ready_ = false;
+  image_w_ = image_h_ = 0;
+}
 
 void FrameWidget::show_image(const lfc::ImageRGBA8& image) {
   if (image.empty()) return;
-  if (image.width != image_w_ || image.height != image_h_) {
-    image_->SetDimensions(image.width, image.height, 1);
-    image_->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
-    image_w_ = image.width;
-    image_h_ = image.height;
-  }
-  // VTK's image rows go bottom-up.
-  auto* dst = static_cast<unsigned char*>(image_->GetScalarPointer());
-  for (int y = 0; y < image.height; ++y) {
-    const std::uint8_t* src = image.at(0, image.height - 1 - y);
-    unsigned char* d = dst + std::size_t(y) * image.width * 3;
-    for (int x = 0; x < image.width; ++x) {
-      d[3 * x] = src[4 * x];
-      d[3 * x + 1] = src[4 * x + 1];
-      d[3 * x + 2] = src[4 * x + 2];
-    }
-  }
-  image_->Modified();
-  fit_camera();
-  window_->Render();
   ++shown_;
+  if (!gl_ready_) {  // not shown yet: uploaded once the context exists
+    if (error_.empty()) pending_ = image;
+    update();
+    return;
+  }
+  makeCurrent();
+  upload(image);
+  doneCurrent();
+  update();
 }
 
-void FrameWidget::fit_camera() {
+void FrameWidget::upload(const lfc::ImageRGBA8& image) {
+  glBindTexture(GL_TEXTURE_2D, texture_);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  if (image.width != image_w_ || image.height != image_h_) {
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, image.width, image.height, 0, GL_RGBA,
+                 GL_UNSIGNED_BYTE, image.pixels.data());
+    image_w_ = image.width;
+    image_h_ = image.height;
+  } else {
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, GL_RGBA,
+                    GL_UNSIGNED_BYTE, image.pixels.data());
+  }
+}
+
+void FrameWidget::paintGL() {
+  if (!gl_ready_) return;
+  glClearColor(0.f, 0.f, 0.f, 1.f);
+  glClear(GL_COLOR_BUFFER_BIT);
   if (image_w_ == 0) return;
-  vtkCamera* cam = renderer_->GetActiveCamera();
-  const double cx = 0.5 * (image_w_ - 1), cy = 0.5 * (image_h_ - 1);
-  cam->SetFocalPoint(cx, cy, 0.0);
-  cam->SetPosition(cx, cy, 1000.0);
-  cam->SetViewUp(0.0, 1.0, 0.0);
+  // Fit the whole frame, aspect kept, centred (in normalised device coordinates).
   const double aspect = double(std::max(1, width())) / double(std::max(1, height()));
   const double image_aspect = double(image_w_) / double(image_h_);
-  // Parallel scale is half the visible height: fit the whole image, keep its aspect.
-  cam->SetParallelScale(image_aspect > aspect ? 0.5 * image_w_ / aspect : 0.5 * image_h_);
-  renderer_->ResetCameraClippingRange();
+  const float sx = float(image_aspect > aspect ? 1.0 : image_aspect / aspect);
+  const float sy = float(image_aspect > aspect ? aspect / image_aspect : 1.0);
+  program_.bind();
+  program_.setUniformValue("rect", -sx, -sy, sx, sy);
+  program_.setUniformValue("frame", 0);
+  program_.setUniformValue("background", 0.f, 0.f, 0.f);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, texture_);
+  vao_.bind();
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  vao_.release();
+  program_.release();
 }
 
 void FrameWidget::mousePressEvent(QMouseEvent* event) {
@@ -97,8 +165,7 @@ void FrameWidget::wheelEvent(QWheelEvent* event) {
 }
 
 void FrameWidget::resizeEvent(QResizeEvent* event) {
-  QVTKOpenGLNativeWidget::resizeEvent(event);
-  fit_camera();
+  QOpenGLWidget::resizeEvent(event);
   Q_EMIT resized();
 }
 

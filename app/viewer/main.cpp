@@ -7,10 +7,10 @@
 #include <CLI/CLI.hpp>
 #include <QApplication>
 #include <QSurfaceFormat>
-#include <QVTKOpenGLNativeWidget.h>
 
 #include "app/cli/size_option.h"
 #include "app/cli/spacing_option.h"
+#include "app/viewer/frame_widget.h"
 #include "app/viewer/viewer_window.h"
 #include "vtklfc/core/cache/strategy.h"
 #include "vtklfc/core/error.h"
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "lfcvr view: error: cannot open the X display '%s'\n", display);
     return 1;
   }
-  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QSurfaceFormat::setDefaultFormat(lfcvr::viewer::FrameWidget::surface_format());
   QApplication qapp(argc, argv);
   QApplication::setApplicationName("lfcvr");
   lfcvr::viewer::ViewerWindow window(o);

@@ -20,7 +20,6 @@
 #include <QSurfaceFormat>
 #include <QTest>
 #include <QTimer>
-#include <QVTKOpenGLNativeWidget.h>
 
 #include "app/viewer/frame_widget.h"
 #include "app/viewer/viewer_window.h"
@@ -50,7 +49,7 @@ const std::string kBad = std::string(LFC_SHARED_DATA_DIR) + "/bad";
 // DISPLAY) and never destroyed: VTK's and Qt's exit-time teardown order is not ours.
 QApplication& app() {
   static QApplication* a = [] {
-    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+    QSurfaceFormat::setDefaultFormat(lfcvr::viewer::FrameWidget::surface_format());
     static int argc = 1;
     static char name[] = "viewer_test";
     static char* argv[] = {name, nullptr};
@@ -137,6 +136,45 @@ TEST(ViewerSmoke, NeedsNoStackToStart) {
   EXPECT_FALSE(w.ready());
   EXPECT_TRUE(w.last_error().empty());
   EXPECT_NE(w.status_text().find("Open a microscope stack"), std::string::npos);
+}
+
+// The GLSL presenter: what reaches the framebuffer is the premultiplied frame over black,
+// fitted with its aspect kept (a square frame in a 2:1 widget: black bars left and right).
+TEST_F(Viewer, PresenterDrawsTheFrameOverBlackWithItsAspectKept) {
+  lfcvr::viewer::FrameWidget widget;
+  widget.resize(200, 100);
+  widget.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&widget));
+  for (const int image_w : {200, 100}) {
+    SCOPED_TRACE(image_w);
+    lfc::ImageRGBA8 img(image_w, 100);
+    std::uint32_t seed = 12345u;
+    auto next = [&seed] { return (seed = seed * 1664525u + 1013904223u) >> 24; };
+    for (std::size_t i = 0; i < img.pixels.size(); i += 4) {
+      const std::uint32_t a = next();
+      for (int c = 0; c < 3; ++c) img.pixels[i + c] = std::uint8_t(next() * a / 255u);  // premultiplied
+      img.pixels[i + 3] = std::uint8_t(a);
+    }
+    widget.show_image(img);
+    spin(0.2);
+    ASSERT_TRUE(widget.present_error().empty()) << widget.present_error();
+    const QImage shot = widget.grabFramebuffer().convertToFormat(QImage::Format_RGBA8888);
+    ASSERT_EQ(shot.width(), 200);
+    ASSERT_EQ(shot.height(), 100);
+    const int x0 = (200 - image_w) / 2;
+    int worst = 0;
+    for (int y = 0; y < 100; ++y)
+      for (int x = 0; x < 200; ++x) {
+        const std::uint8_t* got = shot.constScanLine(y) + 4 * x;
+        const bool inside = x >= x0 && x < x0 + image_w;
+        for (int c = 0; c < 3; ++c) {
+          const int want = inside ? img.at(x - x0, y)[c] : 0;
+          worst = std::max(worst, std::abs(int(got[c]) - want));
+        }
+      }
+    EXPECT_LE(worst, 1) << "largest difference in a channel, of 255";
+  }
+  EXPECT_EQ(widget.images_shown(), 2);
 }
 
 TEST_F(Viewer, OpensASyntheticStackAndShowsAFrameThatIsNotBlank) {
