@@ -499,7 +499,7 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
   spin(0.2);
   QElapsedTimer clock;
   clock.start();
-  qint64 last = 0, worst_loading = 0, worst_idle = 0;
+  qint64 last = 0, worst_loading = 0, worst_idle = 0, worst_setup = 0;
   enum class Phase { Loading, Setup, Idle } phase = Phase::Loading;
   QTimer probe;
   bool was_loading = false;
@@ -515,6 +515,10 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
       worst_loading = std::max(worst_loading, gap);
     was_loading = loading_now;
     if (phase == Phase::Idle) worst_idle = std::max(worst_idle, gap);
+    // The reader's last gap and the set-up on the GUI thread (VTK's renderer, its first
+    // renders, the engine, the first frame): reported.
+    if ((phase == Phase::Loading && !loading_now) || phase == Phase::Setup)
+      worst_setup = std::max(worst_setup, gap);
   });
   LoadRequest r;
   r.path = stack;
@@ -529,11 +533,12 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
   last = clock.elapsed();
   phase = Phase::Idle;
   spin(4.0);
-  std::printf("event-loop latency: loading %lld ms, idle %lld ms (full frame, fallback, pages: %llu rendered)\n",
-              (long long)worst_loading, (long long)worst_idle,
+  std::printf("event-loop latency: loading %lld ms, set-up %lld ms, idle %lld ms (full frame, fallback, pages: %llu rendered)\n",
+              (long long)worst_loading, (long long)worst_setup, (long long)worst_idle,
               (unsigned long long)w.session()->engine().stats().pages_rendered);
   RecordProperty("worst_gap_loading_ms", int(worst_loading));
   RecordProperty("worst_gap_idle_ms", int(worst_idle));
+  RecordProperty("worst_gap_setup_ms", int(worst_setup));
   EXPECT_GT(w.session()->engine().stats().pages_rendered + w.session()->engine().stats().fallback_images, 0u);
   EXPECT_LT(worst_loading, 50);
   // Idle calls are slices of 15 ms; a page, a fallback image or the resting frame that
