@@ -53,16 +53,19 @@ void ViewerWindow::apply_window_size() {
   window_render_size(w, h);
   const SessionOptions& now = session_->options();
   if (w == now.width && h == now.height) return;
+  bool kept = true;
   try {
-    session_->set_render_size(w, h);
+    kept = session_->set_render_size(w, h);
   } catch (const std::exception& e) {
     fail(e.what());
     return;
   }
   options_.session.width = w;
   options_.session.height = h;
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "render size %d x %d (the pages rendered so far are kept)", w, h);
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "render size %d x %d (%s)", w, h,
+                kept ? "the pages rendered so far are kept"
+                     : "a light field with finer texels for it: its pages are rendered afresh");
   say(buf);
   note_input();
 }

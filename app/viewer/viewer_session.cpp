@@ -1,6 +1,7 @@
 #include "app/viewer/viewer_session.h"
 
 #include <chrono>
+#include <utility>
 
 #include "vtklfc/core/cache/budget.h"
 #include "vtklfc/core/cache/strategy.h"
@@ -61,13 +62,17 @@ ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
     make_engine(nullptr, nullptr);
 }
 
-void ViewerSession::build_own_light_field() {
+lfc::LightFieldSpec ViewerSession::own_spec() const {
   lfc::LightFieldSpec spec;
   spec.camera_count = options_.cameras;
   spec.slabs = options_.slabs;
   spec.viewport_width = options_.width;
   spec.viewport_height = options_.height;
-  lf_ = lfc::build_light_field(scene_->volume().grid(), spec);  // in place: the renderer reads it
+  return spec;
+}
+
+void ViewerSession::build_own_light_field() {
+  lf_ = lfc::build_light_field(scene_->volume().grid(), own_spec());  // in place: the renderer reads it
   from_store_ = false;
 }
 
@@ -158,14 +163,27 @@ void ViewerSession::set_strategy(const std::string& strategy, const std::string&
   remake_engine_with_pages();
 }
 
-void ViewerSession::set_render_size(int width, int height) {
+bool ViewerSession::set_render_size(int width, int height) {
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
     throw lfc::Error("render size " + std::to_string(width) + " x " + std::to_string(height) +
                      " is outside 16 x 16 .. 8192 x 8192");
-  if (width == options_.width && height == options_.height) return;
+  if (width == options_.width && height == options_.height) return true;
   options_.width = width;
   options_.height = height;
+  // The texel follows the window's pixels down to what the voxels support: a stack with
+  // voxels to spare shows softer light-field frames in a larger window unless its light
+  // field is remade (a few ms; its pages are then rendered again at idle time).
+  if (!from_store_) {
+    lfc::LightField finer = lfc::build_light_field(scene_->volume().grid(), own_spec());
+    if (finer.texel_size() * kFinerTexels < lf_.texel_size()) {
+      engine_.reset();  // it reads lf_
+      lf_ = std::move(finer);
+      make_engine(nullptr, nullptr);
+      return false;
+    }
+  }
   remake_engine_with_pages();
+  return true;
 }
 
 void ViewerSession::remake_engine_with_pages() {

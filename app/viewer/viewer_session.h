@@ -81,8 +81,12 @@ class ViewerSession {
   /// Strategy or upload budget: the engine is made anew with the pages rendered so far.
   void set_strategy(const std::string& strategy, const std::string& budget);
   /// The render resolution (the window was resized): the engine is made anew with the
-  /// pages rendered so far; the light field stays the one chosen for the first size.
-  void set_render_size(int width, int height);
+  /// pages rendered so far, unless the viewer's own light field for the new size has
+  /// texels finer by more than kFinerTexels (a larger window of a stack with more voxels
+  /// than the old size showed): then that light field replaces it and its pages and
+  /// fallback are rendered afresh. A store's light field is kept. True: pages kept.
+  bool set_render_size(int width, int height);
+  static constexpr double kFinerTexels = 1.25;
 
   /// A full-resolution VTK frame of `view` (for "compare this view").
   lfc::ImageRGBA8 render_full(const lfc::ViewParams& view);
@@ -102,6 +106,7 @@ class ViewerSession {
   void make_engine(lfc::PageStore* seed, lfc::FallbackLightField* seed_fallback);
   void remake_engine_with_pages();
   void build_own_light_field();  // lf_ from options_ (the whole box: any look can show)
+  lfc::LightFieldSpec own_spec() const;
 
   std::shared_ptr<lfc::scene::VolumeScene> scene_;
   SessionOptions options_;

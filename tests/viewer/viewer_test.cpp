@@ -394,6 +394,29 @@ TEST_F(Viewer, RenderSizeFollowsTheWindowAndKeepsThePages) {
   EXPECT_EQ(fixed.session()->generation(), 1);
 }
 
+// A stack with more voxels than the first render size shows: a larger size gets a light
+// field with finer texels (its pages afresh); a size that needs no finer texels keeps them.
+TEST_F(Viewer, ALargerRenderSizeGetsFinerTexelsWhereTheVoxelsAllow) {
+  ViewerWindow w(test_options());  // 320 x 180
+  w.show();
+  ASSERT_TRUE(open_and_rest(w, synthetic(384, 384, 32))) << w.last_error();
+  ASSERT_TRUE(wait_for([&] { return w.session()->engine().store().stored_count() > 0; }, 30.0));
+  const double texel = w.session()->light_field().texel_size();
+  const std::uint32_t cameras = w.session()->light_field().camera_count();
+  EXPECT_FALSE(w.session()->set_render_size(640, 360));
+  w.set_view(w.view());  // a frame at the new size, then idle time (as after a resize)
+  const double finer = w.session()->light_field().texel_size();
+  std::printf("texel at 320 x 180: %.4f, at 640 x 360: %.4f (world units)\n", texel, finer);
+  EXPECT_LT(finer * lfcvr::viewer::ViewerSession::kFinerTexels, texel);
+  EXPECT_EQ(w.session()->light_field().camera_count(), cameras);
+  EXPECT_EQ(w.session()->engine().store().stored_count(), 0u);
+  ASSERT_TRUE(wait_for([&] { return w.session()->engine().store().stored_count() > 0; }, 60.0));
+  const std::uint32_t stored = w.session()->engine().store().stored_count();
+  EXPECT_TRUE(w.session()->set_render_size(680, 380));  // about the same texels: kept
+  EXPECT_EQ(w.session()->light_field().texel_size(), finer);
+  EXPECT_GE(w.session()->engine().store().stored_count(), stored);
+}
+
 TEST_F(Viewer, ABadFileGivesAnErrorNotACrash) {
   ViewerWindow w(test_options());
   w.show();
