@@ -567,14 +567,15 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
   // Idle calls are slices of 15 ms; a page, a fallback image or the resting frame that
   // does not fit renders in bands of rows across slices (engine pages_in_bands), so no
   // render is longer than a slice plus one band of the fewest rows. On Mesa's llvmpipe,
-  // 2 cores shared with Xvfb and the other tests, the worst gap measured 29-82 ms on an
-  // idle machine (whole-page renders: 97-196 ms); the 50 ms bound is held where VTK
-  // renders on a GPU (the device run) and a bound of 150 ms here (docs/viewer.md).
+  // 2 cores shared with Xvfb and the other tests, the worst gap measured 26-56 ms
+  // (2026-12-18, the GLSL presenter, the HUD at 4 Hz; whole-page renders: 97-196 ms); the
+  // 50 ms bound is held where VTK renders on a GPU (the device run) and a bound of 100 ms
+  // here (docs/viewer.md).
   const std::string gl = w.session()->renderer_description();
   if (gl.find("llvmpipe") != std::string::npos || gl.find("softpipe") != std::string::npos) {
     std::printf("software OpenGL (%s): idle latency %lld ms (50 ms is held on a GPU)\n",
                 gl.c_str(), (long long)worst_idle);
-    EXPECT_LT(worst_idle, 150);
+    EXPECT_LT(worst_idle, 100);
   } else {
     EXPECT_LT(worst_idle, 50);
   }
