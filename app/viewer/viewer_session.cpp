@@ -37,8 +37,8 @@ const char* to_string(FrameOrigin origin) {
 
 ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
                              const SessionOptions& options, const lfc::ViewParams& view,
-                             lfc::io::StoredLightField* stored)
-    : scene_(std::move(scene)), options_(options) {
+                             lfc::io::StoredLightField* stored, bool staged)
+    : scene_(std::move(scene)), options_(options), warm_view_(view), stored_(stored) {
   lfc::make_strategy(options_.strategy);  // a bad name is refused before any render
   lfc::Budget::parse(options_.budget);
   lfc::parse_byte_size(options_.cache_size);
@@ -50,16 +50,37 @@ ViewerSession::ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene,
   } else {
     build_own_light_field();
   }
-  renderer_ = std::make_unique<lfc::scene::VtkVolumeRenderer>(
-      scene_, lf_, lfc::scene::parse_mapper(options_.mapper));
-  // Warm-up before the engine sizes a device cache: the volume's textures (full and the
-  // preview's copy) are on the GPU after one render of each, and the shaders are built.
-  renderer_->render_preview(view, 64, 36, options_.preview_lod);
-  renderer_->render_full(view, 64, 36);
-  if (stored)
-    make_engine(&stored->pages, &stored->fallback);
-  else
-    make_engine(nullptr, nullptr);
+  if (!staged)
+    while (!prepare()) {
+    }
+}
+
+bool ViewerSession::prepare() {
+  switch (setup_step_) {
+    case 0:
+      renderer_ = std::make_unique<lfc::scene::VtkVolumeRenderer>(
+          scene_, lf_, lfc::scene::parse_mapper(options_.mapper));
+      break;
+    // Warm-up before the engine sizes a device cache: the volume's textures (full and the
+    // preview's copy) are on the GPU after one render of each, and the shaders are built.
+    case 1:
+      renderer_->render_preview(warm_view_, 64, 36, options_.preview_lod);
+      break;
+    case 2:
+      renderer_->render_full(warm_view_, 64, 36);
+      break;
+    case 3:
+      if (stored_)
+        make_engine(&stored_->pages, &stored_->fallback);
+      else
+        make_engine(nullptr, nullptr);
+      stored_ = nullptr;
+      break;
+    default:
+      break;
+  }
+  ++setup_step_;
+  return ready();
 }
 
 lfc::LightFieldSpec ViewerSession::own_spec() const {

@@ -56,8 +56,16 @@ class ViewerSession {
   /// volume renderer up (textures, shaders) before the engine sizes its cache. With
   /// `stored` (verified for this scene), its light field instead, and its pages and
   /// fallback seed the engine (moved from it); options' cameras and slabs become the store's.
+  /// `staged`: the constructor only checks the options and makes the light field, and
+  /// prepare() does the rest a step per call (the volume renderer, its two warm-up renders,
+  /// the engine), so that a GUI thread returns to its event loop between them; `stored`
+  /// must then outlive the last step.
   ViewerSession(std::shared_ptr<lfc::scene::VolumeScene> scene, const SessionOptions& options,
-                const lfc::ViewParams& view, lfc::io::StoredLightField* stored = nullptr);
+                const lfc::ViewParams& view, lfc::io::StoredLightField* stored = nullptr,
+                bool staged = false);
+  /// The next set-up step; true once the session is ready (then a no-op).
+  bool prepare();
+  bool ready() const { return engine_ != nullptr; }
   ~ViewerSession();
 
   /// The frame of `view` at wall time `t_s` (increasing). `moving`: the user is changing
@@ -113,6 +121,9 @@ class ViewerSession {
   lfc::LightField lf_;
   bool from_store_ = false;  // lf_ is a store's (its windows fitted to the store's look)
   std::unique_ptr<lfc::scene::VtkVolumeRenderer> renderer_;
+  int setup_step_ = 0;                              // prepare()'s next step
+  lfc::ViewParams warm_view_;                       // the warm-up renders' view
+  lfc::io::StoredLightField* stored_ = nullptr;     // seeds the engine, until it is made
   std::unique_ptr<lfc::engine::Engine> engine_;
   lfc::engine::WallClock clock_;
   ShownFrame shown_;

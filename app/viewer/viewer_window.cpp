@@ -95,6 +95,7 @@ ViewerWindow::~ViewerWindow() {
   // The worker joins in its destructor (cancelled first); the session's VTK objects go
   // before the widget's render window.
   loader_.reset();
+  preparing_.reset();
   session_.reset();
 }
 
@@ -213,6 +214,8 @@ void ViewerWindow::load_failure(const std::string& message) {
 void ViewerWindow::open_stack(const LoadRequest& request) {
   if (playing_) finish_replay();
   loader_.reset();  // a load in progress is cancelled and joined
+  preparing_.reset();
+  preparing_stack_.reset();
   last_error_.clear();
   loader_ = std::make_unique<StackLoader>(request);
   say("opening " + request.path);
@@ -226,6 +229,10 @@ void ViewerWindow::open_stack(const LoadRequest& request) {
 }
 
 void ViewerWindow::poll_loader() {
+  if (preparing_) {
+    prepare_step();
+    return;
+  }
   if (!loader_) {
     load_timer_.stop();
     return;
@@ -247,24 +254,47 @@ void ViewerWindow::poll_loader() {
     load_failure(done->error());
     return;
   }
-  install_stack(done->result());
+  begin_install(done->result());
 }
 
-void ViewerWindow::install_stack(std::shared_ptr<LoadedStack> stack) {
-  // VTK on the GUI thread: the renderer, the light field's geometry and the engine.
-  std::unique_ptr<ViewerSession> session;
+void ViewerWindow::begin_install(std::shared_ptr<LoadedStack> stack) {
+  // VTK on the GUI thread: the light field's geometry now, then the renderer, its first
+  // renders and the engine a step per poll, each a turn of the event loop of its own.
   const lfc::ViewParams home;
   if (options_.follow_window && frame_->isVisible())
     window_render_size(options_.session.width, options_.session.height);
   try {
-    session = std::make_unique<ViewerSession>(stack->scene, options_.session, home,
-                                              stack->stored.get());
+    preparing_ = std::make_unique<ViewerSession>(stack->scene, options_.session, home,
+                                                 stack->stored.get(), true);
   } catch (const std::exception& e) {
     load_failure(stack->request.path + ": " + e.what());
     return;
   }
+  preparing_stack_ = std::move(stack);
+  say("preparing the renderer for " + preparing_stack_->request.path + "...");
+  load_timer_.start(0);
+}
+
+void ViewerWindow::prepare_step() {
+  try {
+    if (!preparing_->prepare()) return;
+  } catch (const std::exception& e) {
+    const std::string path = preparing_stack_->request.path;
+    preparing_.reset();
+    preparing_stack_.reset();
+    load_timer_.stop();
+    load_failure(path + ": " + e.what());
+    return;
+  }
+  load_timer_.stop();
+  install_stack();
+}
+
+void ViewerWindow::install_stack() {
+  std::shared_ptr<LoadedStack> stack = std::move(preparing_stack_);
+  const lfc::ViewParams home;
   session_.reset();
-  session_ = std::move(session);
+  session_ = std::move(preparing_);
   const bool from_store = stack->stored != nullptr;
   stack->stored.reset();  // its light field, pages and fallback moved into the session
   stack_ = std::move(stack);
@@ -396,6 +426,8 @@ void ViewerWindow::closeEvent(QCloseEvent* event) {
   tick_timer_.stop();
   load_timer_.stop();
   loader_.reset();  // cancels the reader and joins its thread
+  preparing_.reset();
+  preparing_stack_.reset();
   event->accept();
 }
 

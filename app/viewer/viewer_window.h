@@ -80,7 +80,10 @@ class ViewerWindow : public QMainWindow {
 
   // For scripts and tests.
   void open_stack(const LoadRequest& request);
-  bool loading() const { return loader_ != nullptr; }
+  /// The reader runs, or the stack it read is being set up for viewing.
+  bool loading() const { return loader_ != nullptr || preparing_ != nullptr; }
+  /// The reader alone runs (on its worker thread).
+  bool reading() const { return loader_ != nullptr; }
   bool ready() const { return session_ != nullptr; }
   ViewerSession* session() { return session_.get(); }
   const lfc::ViewParams& view() const { return view_; }
@@ -121,7 +124,10 @@ class ViewerWindow : public QMainWindow {
   void build_menus();
   void build_status_bar();
   void poll_loader();
-  void install_stack(std::shared_ptr<LoadedStack> stack);
+  // A read stack: its session is made a step per poll (prepare_step), then installed.
+  void begin_install(std::shared_ptr<LoadedStack> stack);
+  void prepare_step();
+  void install_stack();
   void fail(const std::string& message);
   /// A stack that could not be opened: the message, exit code 1, the signal, and quit
   /// when scripted.
@@ -191,6 +197,9 @@ class ViewerWindow : public QMainWindow {
   std::unique_ptr<StackLoader> loader_;
   std::shared_ptr<LoadedStack> stack_;
   std::unique_ptr<ViewerSession> session_;
+  // The next stack's session while it is set up (the current one stays on screen).
+  std::shared_ptr<LoadedStack> preparing_stack_;
+  std::unique_ptr<ViewerSession> preparing_;
 
   using Clock = std::chrono::steady_clock;
   Clock::time_point t0_ = Clock::now();

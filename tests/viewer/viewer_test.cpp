@@ -465,6 +465,25 @@ TEST_F(Viewer, ClosingMidLoadLeavesNothingRunning) {
   EXPECT_LT(t.elapsed(), 5000);
   w.reset();
   spin(0.1);
+  // Closed while the read stack is set up for viewing (its steps run a poll each), and a
+  // second stack opened in the middle of that: the first is dropped, the second shown.
+  w = std::make_unique<ViewerWindow>(test_options());
+  w->show();
+  r.path = synthetic(96, 96, 24);
+  w->open_stack(r);
+  ASSERT_TRUE(wait_for([&] { return !w->reading(); }, 30.0));
+  EXPECT_TRUE(w->loading() || w->ready());
+  const bool caught_preparing = w->loading();
+  w->open_stack(r);
+  ASSERT_TRUE(wait_for([&] { return !w->reading(); }, 30.0));
+  const bool closed_preparing = w->loading();
+  w->close();
+  EXPECT_FALSE(w->loading());
+  if (closed_preparing) EXPECT_FALSE(w->ready());  // the half-made session is gone
+  w.reset();
+  spin(0.1);
+  if (!caught_preparing || !closed_preparing)
+    std::printf("a set-up ended before the test could look (not an error)\n");
 }
 
 TEST_F(Viewer, RecordsAndReplaysNavigation) {
@@ -531,9 +550,9 @@ TEST_F(Viewer, EventLoopStaysResponsiveWhileLoadingAndIdling) {
     const qint64 now = clock.elapsed();
     const qint64 gap = now - last;
     last = now;
-    // A gap counts as loading when the reader was running at both of its ends (the gap in
-    // which it finished holds the VTK set-up on the GUI thread, measured apart).
-    const bool loading_now = w.loading();
+    // A gap counts as loading when the reader was running at both of its ends (the gaps
+    // after it hold the VTK set-up on the GUI thread, measured apart).
+    const bool loading_now = w.reading();
     if (phase == Phase::Loading && was_loading && loading_now && ++ticks > 1)
       worst_loading = std::max(worst_loading, gap);
     was_loading = loading_now;
