@@ -44,7 +44,7 @@ void ViewerWindow::window_render_size(int& width, int& height) const {
 }
 
 void ViewerWindow::apply_window_size() {
-  if (!options_.follow_window || !session_ || loader_) return;
+  if (!options_.follow_window || !session_ || loader_ || preparing_) return;
   if (playing_) {  // a replay keeps its size; resize once it is over
     resize_timer_.start();
     return;

@@ -339,6 +339,8 @@ void ViewerWindow::install_stack() {
   last_input_ = Clock::now() - std::chrono::seconds(10);  // at rest: the full frame first
   wake();
   if (!options_.record.empty() && !recording_) start_recording();
+  // A resize while the session was being set up: its size follows now.
+  if (options_.follow_window) resize_timer_.start();
   Q_EMIT stack_ready();
   if (!options_.play.empty()) {
     const std::string trace = options_.play;
