@@ -223,6 +223,10 @@ void ViewerWindow::show_frame(bool moving) {
   scale_label_ = draw_overlay(img, view_, session_->scene().bounds(), ov);
   displayed_ = std::move(img);
   frame_->show_image(displayed_);
+  if (!frame_->present_error().empty() && !present_error_said_) {
+    present_error_said_ = true;  // once: it holds for every frame
+    fail(frame_->present_error());
+  }
   update_hud();
 }
 

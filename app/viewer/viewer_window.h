@@ -213,6 +213,7 @@ class ViewerWindow : public QMainWindow {
   std::deque<std::pair<double, double>> recent_frames_;  // (time s, frame ms)
   std::deque<std::pair<double, std::uint64_t>> recent_pages_;  // (time s, pages rendered)
   double hud_updated_s_ = -1.0;  // now_s() of the last HUD update
+  bool present_error_said_ = false;  // the frame widget cannot draw, and the user was told
   std::string last_error_, status_;
   bool quit_pending_ = false;
   bool fallback_progress_shown_ = false;

@@ -479,7 +479,9 @@ TEST_F(Viewer, ClosingMidLoadLeavesNothingRunning) {
   const bool closed_preparing = w->loading();
   w->close();
   EXPECT_FALSE(w->loading());
-  if (closed_preparing) EXPECT_FALSE(w->ready());  // the half-made session is gone
+  if (closed_preparing) {
+    EXPECT_FALSE(w->ready());  // the half-made session is gone
+  }
   w.reset();
   spin(0.1);
   if (!caught_preparing || !closed_preparing)
