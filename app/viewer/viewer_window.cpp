@@ -94,8 +94,7 @@ ViewerWindow::ViewerWindow(const ViewerOptions& options, QWidget* parent)
 ViewerWindow::~ViewerWindow() {
   // The worker joins in its destructor (cancelled first); the session's VTK objects go
   // before the widget's render window.
-  loader_.reset();
-  preparing_.reset();
+  drop_load();
   session_.reset();
 }
 
@@ -213,9 +212,7 @@ void ViewerWindow::load_failure(const std::string& message) {
 
 void ViewerWindow::open_stack(const LoadRequest& request) {
   if (playing_) finish_replay();
-  loader_.reset();  // a load in progress is cancelled and joined
-  preparing_.reset();
-  preparing_stack_.reset();
+  drop_load();
   last_error_.clear();
   loader_ = std::make_unique<StackLoader>(request);
   say("opening " + request.path);
@@ -226,6 +223,12 @@ void ViewerWindow::open_stack(const LoadRequest& request) {
   progress_->setVisible(true);
   cancel_->setVisible(true);
   load_timer_.start(30);
+}
+
+void ViewerWindow::drop_load() {
+  loader_.reset();  // a reader still running is cancelled and joined
+  preparing_.reset();
+  preparing_stack_.reset();
 }
 
 void ViewerWindow::poll_loader() {
@@ -280,8 +283,7 @@ void ViewerWindow::prepare_step() {
     if (!preparing_->prepare()) return;
   } catch (const std::exception& e) {
     const std::string path = preparing_stack_->request.path;
-    preparing_.reset();
-    preparing_stack_.reset();
+    drop_load();
     load_timer_.stop();
     load_failure(path + ": " + e.what());
     return;
@@ -427,9 +429,7 @@ void ViewerWindow::play_file_dialog() {
 void ViewerWindow::closeEvent(QCloseEvent* event) {
   tick_timer_.stop();
   load_timer_.stop();
-  loader_.reset();  // cancels the reader and joins its thread
-  preparing_.reset();
-  preparing_stack_.reset();
+  drop_load();
   event->accept();
 }
 

@@ -124,6 +124,8 @@ class ViewerWindow : public QMainWindow {
   void build_menus();
   void build_status_bar();
   void poll_loader();
+  // A load in progress, reading or being set up, is dropped (the reader joined).
+  void drop_load();
   // A read stack: its session is made a step per poll (prepare_step), then installed.
   void begin_install(std::shared_ptr<LoadedStack> stack);
   void prepare_step();
