@@ -145,10 +145,6 @@ std::unique_ptr<engine::LightFieldBackend> make_engine_backend(const LightField&
     why_not = "no usable CUDA device";
     return nullptr;
   }
-  if (lf.slab_count() > 1) {
-    why_not = "the CUDA renderer does not take depth slabs yet";
-    return nullptr;
-  }
   return std::make_unique<CudaBackend>(lf, fallback);
 }
 

@@ -364,9 +364,6 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   LFC_CHECK_MSG(tile_size >= 1, "device page tester: tile size " << tile_size);
   const std::uint32_t N = lf.camera_count();
   LFC_CHECK_MSG(N >= 1 && N < kSettled, "device page tester: " << N << " cameras");
-  if (lf.slab_count() > 1)
-    throw Error("the device page tester does not take depth slabs yet (" +
-                std::to_string(lf.slab_count()) + " per camera)");
   group_ = tile_group_size(tile_size);
   tiles_x_ = (std::uint32_t(width) + tile_size - 1) / tile_size;
   tiles_y_ = (std::uint32_t(height) + tile_size - 1) / tile_size;
@@ -376,8 +373,13 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   int dev = 0;
   LFC_CUDA_CHECK(cudaGetDevice(&dev));
   LFC_CUDA_CHECK(cudaDeviceGetAttribute(&sms_, cudaDevAttrMultiProcessorCount, dev));
+  // With depth slabs each camera's footprint covers the depth ranges of all its slab
+  // images (as the host tester's), and run() adds the pages of the slabs >= 1.
+  std::vector<LFCamera> cams(N);
+  for (std::uint32_t k = 0; k < N; ++k) cams[k] = slab_union_camera(lf, k);
   d_cameras_.resize(N, "page testing: cameras");
-  d_cameras_.upload(lf.cameras().data(), N, stream_);
+  d_cameras_.upload(cams.data(), N, stream_);
+  stream_.synchronize();  // cams is a pageable host buffer that goes out of scope
   d_pages_.resize(N, "page testing: page grid");
   d_pages_.upload(lf.layout().cameras().data(), N, stream_);
   std::vector<glm::dvec3> points(N);
@@ -560,7 +562,10 @@ void DevicePageTester::run(const RenderParams* params, std::size_t n,
     }
     const std::uint32_t* offsets = h_out_.data() + 2;
     const std::uint32_t* pages = h_out_.data() + head;
-    for (std::size_t i = 0; i < n; ++i) outs[i].assign(pages + offsets[i], pages + offsets[i + 1]);
+    for (std::size_t i = 0; i < n; ++i) {
+      outs[i].assign(pages + offsets[i], pages + offsets[i + 1]);
+      add_slab_pages(lf_, outs[i]);
+    }
     return;
   }
 }

@@ -127,7 +127,8 @@ struct FramePrep {
   SurfaceU surface;
   float focal_depth;
   double r;  // aperture radius, as build_tile_candidates reads it
-  std::uint32_t cameras;
+  std::uint32_t cameras;  // candidates (the tile lists' stride)
+  std::uint32_t images;   // records: cameras x depth slabs
   std::uint32_t tiles_x, tiles_y, groups_x;
 };
 
@@ -142,7 +143,7 @@ __global__ void __launch_bounds__(256)
                       int build_lists) {
   const int tid = threadIdx.x, lane = tid & 31, warp = tid >> 5;
   const std::uint32_t N = fp.cameras;
-  for (std::uint32_t k = blockIdx.x * 256u + tid; k < N; k += gridDim.x * 256u)
+  for (std::uint32_t k = blockIdx.x * 256u + tid; k < fp.images; k += gridDim.x * 256u)
     records[k] = make_sample_camera(cams[k], pages[k], fp.cam, fp.focal_depth);
   if (!build_lists) return;
 
@@ -224,12 +225,11 @@ dim3 grid_for(int w, int h) {
 
 DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightField* fallback)
     : lf_(&lf) {
-  if (lf.slab_count() > 1)
-    throw Error("the CUDA light-field renderer does not take depth slabs yet (" +
-                std::to_string(lf.slab_count()) + " per camera): use the CPU backend");
+  // With depth slabs the records are per image (camera_count() x slabs); the candidates,
+  // and so the camera centres, are per camera.
   Stream s;
-  d_cameras_.resize(lf.camera_count(), "light-field cameras");
-  d_cameras_.upload(lf.cameras().data(), lf.camera_count(), s);
+  d_cameras_.resize(lf.image_count(), "light-field cameras");
+  d_cameras_.upload(lf.cameras().data(), lf.image_count(), s);
   d_pages_.resize(lf.layout().camera_count(), "light-field page grid");
   d_pages_.upload(lf.layout().cameras().data(), lf.layout().camera_count(), s);
   std::vector<glm::dvec3> points(lf.camera_count());
@@ -237,11 +237,11 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
   d_points_.resize(points.size(), "camera centres (double)");
   d_points_.upload(points.data(), points.size(), s);
   if (fallback && fallback->bytes() > 0) {
-    if (fallback->camera_count() != lf.camera_count() || fallback->factor() != lf.fallback_factor())
+    if (fallback->camera_count() != lf.image_count() || fallback->factor() != lf.fallback_factor())
       throw Error("device light field: the fallback light field has " +
-                  std::to_string(fallback->camera_count()) + " cameras at factor " +
+                  std::to_string(fallback->camera_count()) + " images at factor " +
                   std::to_string(fallback->factor()) + ", the light field " +
-                  std::to_string(lf.camera_count()) + " at " +
+                  std::to_string(lf.image_count()) + " at " +
                   std::to_string(lf.fallback_factor()));
     d_fallback_texels_.resize(fallback->bytes(), "fallback light field");
     d_fallback_texels_.upload(fallback->data().data(), fallback->bytes(), s);
@@ -253,10 +253,10 @@ DeviceLightField::DeviceLightField(const LightField& lf, const FallbackLightFiel
   }
   if (fallback && !fallback->depth().empty()) {
     const DepthField& depth = fallback->depth();
-    if (depth.camera_count() != lf.camera_count())
+    if (depth.camera_count() != lf.image_count())
       throw Error("device light field: the depth layers have " +
-                  std::to_string(depth.camera_count()) + " cameras, the light field " +
-                  std::to_string(lf.camera_count()));
+                  std::to_string(depth.camera_count()) + " images, the light field " +
+                  std::to_string(lf.image_count()));
     d_depth_texels_.resize(std::max<std::size_t>(1, depth.texels().size()), "depth layers");
     d_depth_texels_.upload(depth.texels().data(), depth.texels().size(), s);
     std::vector<DepthImageInfo> info(depth.camera_count());
@@ -283,7 +283,7 @@ void DeviceLightField::update_fallback_image(const FallbackLightField& fallback,
 void DeviceLightField::update_depth_image(const DepthField& depth, std::uint32_t k,
                                           cudaStream_t stream) {
   if (!has_depth()) return;
-  if (depth.camera_count() != lf_->camera_count() || depth.factor() != depth_factor_ ||
+  if (depth.camera_count() != lf_->image_count() || depth.factor() != depth_factor_ ||
       depth.planes() != depth_planes_ ||
       depth.texels().size() > d_depth_texels_.size())
     throw Error("device light field: depth layer " + std::to_string(k) +
@@ -299,7 +299,7 @@ RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const Pag
                                            const TileCandidatesView& d_tiles) const {
   RaySamplingInputs in;
   in.surface = lf_->surface();
-  in.cameras = {d_cameras_.data(), lf_->camera_count()};
+  in.cameras = {d_cameras_.data(), lf_->image_count()};
   in.grid = {d_pages_.data(), lf_->layout().camera_count(), lf_->layout().page_size(),
              lf_->layout().page_count()};
   in.table = d_table;
@@ -317,6 +317,7 @@ RaySamplingInputs DeviceLightField::inputs(const RenderParams& params, const Pag
   }
   in.tiles = d_tiles;
   in.params = params;
+  in.slabs = lf_->slab_count();
   return in;
 }
 
@@ -337,7 +338,7 @@ LightFieldRenderer::LightFieldRenderer(const DeviceLightField& dlf, int width, i
   const dim3 g = grid_for(width, height);
   d_block_sums_.resize(2 * std::size_t(g.x) * g.y, "light-field block sums");
   const std::size_t N = dlf.light_field().camera_count();
-  d_records_.resize(N, "per-frame camera records");
+  d_records_.resize(dlf.light_field().image_count(), "per-frame camera records");
   const std::uint32_t tx = (std::uint32_t(width) + kListTileSize - 1) / kListTileSize;
   const std::uint32_t ty = (std::uint32_t(height) + kListTileSize - 1) / kListTileSize;
   const std::uint32_t groups = ((tx + kGroup - 1) / kGroup) * ((ty + kGroup - 1) / kGroup);
@@ -403,11 +404,12 @@ void LightFieldRenderer::prepare(const RenderParams& params, bool build_lists,
   fp.focal_depth = params.focal_depth;
   fp.r = double(params.aperture_radius);
   fp.cameras = lf.camera_count();
+  fp.images = lf.image_count();
   fp.tiles_x = (std::uint32_t(frame_.width) + kListTileSize - 1) / kListTileSize;
   fp.tiles_y = (std::uint32_t(frame_.height) + kListTileSize - 1) / kListTileSize;
   fp.groups_x = (fp.tiles_x + kGroup - 1) / kGroup;
   const std::uint32_t groups = fp.groups_x * ((fp.tiles_y + kGroup - 1) / kGroup);
-  const std::uint32_t blocks = build_lists ? groups : (fp.cameras + 255) / 256;
+  const std::uint32_t blocks = build_lists ? groups : (fp.images + 255) / 256;
   frame_prep_kernel<<<blocks, 256, 0, stream>>>(
       fp, dlf_.cameras(), dlf_.pages(), dlf_.points(), d_records_.data(), d_lists_.data(),
       d_counts_.data(), d_block_lists_.data(), build_lists ? 1 : 0);
@@ -544,9 +546,9 @@ void LightFieldRenderer::texels_touched(const RenderParams& params, const TileCa
   prepare(params, false, stream);
   const RaySamplingInputs in = last_inputs(params, d_table);
   const LightField& lf = dlf_.light_field();
-  std::vector<std::uint64_t> offsets(lf.camera_count());
+  std::vector<std::uint64_t> offsets(lf.image_count());
   std::uint64_t total = 0;
-  for (std::uint32_t k = 0; k < lf.camera_count(); ++k) {
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
     offsets[k] = total;
     total += std::uint64_t(lf.camera(k).width) * lf.camera(k).height;
   }

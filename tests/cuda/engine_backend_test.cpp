@@ -18,15 +18,19 @@ struct Frames {
   std::vector<std::uint32_t> loaded;
 };
 
-Frames run(const std::string& backend, double aperture) {
-  const LightField lf = cube_light_field(Parameterization::Spherical, 64, 0.5, 16);
+// slabs > 1: each camera imaged as that many depth slabs, each with its depth layers.
+Frames run(const std::string& backend, double aperture, std::uint32_t slabs = 1) {
+  const LightField whole = cube_light_field(Parameterization::Spherical, 64, 0.5, 16);
+  const LightField lf = slabs > 1 ? whole.with_slabs(slabs) : whole;
   const DiscScene scene = engine_test_scene(lf);
   AnalyticRenderer renderer(lf, scene);
+  renderer.depth = slabs > 1;
   engine::EngineSettings s = engine_test_settings(96, 64, backend);
   s.cache_bytes = 300ull * 16 * 16 * 4;  // small: evictions happen
   s.upload_budget = Budget::pages(24);
   engine::Engine e(lf, renderer, s);
   EXPECT_EQ(e.backend().name(), backend);
+  EXPECT_EQ(e.light_field().slab_count(), lf.slab_count());
   Trace trace = engine::default_session_trace(45, 25.0, 0.4);
   for (TraceFrame& f : trace.frames) f.view.aperture = aperture;
   engine::ModelClock clock(256.0, 0.0);
@@ -54,6 +58,23 @@ TEST(EngineBackend, CudaFramesEqualCpuFrames) {
       EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << "frame " << i;
       EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << "frame " << i;
       // The exact kernel computes the host's floats: colours agree to the last bit.
+      EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << "frame " << i << " aperture "
+                                                            << aperture;
+    }
+  }
+}
+
+// Depth slabs with their depth layers: the CUDA backend composites each candidate's slabs
+// as the CPU does, frame for frame.
+TEST(EngineBackend, CudaFramesEqualCpuFramesWithDepthSlabs) {
+  LFC_REQUIRE_GPU();
+  for (double aperture : {0.0, 1.5}) {
+    const Frames cpu = run("cpu", aperture, 2), gpu = run("cuda", aperture, 2);
+    ASSERT_EQ(cpu.colour.size(), gpu.colour.size());
+    for (std::size_t i = 0; i < cpu.colour.size(); ++i) {
+      EXPECT_EQ(cpu.loaded[i], gpu.loaded[i]) << "frame " << i;
+      EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << "frame " << i;
+      EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << "frame " << i;
       EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << "frame " << i << " aperture "
                                                             << aperture;
     }

@@ -112,6 +112,40 @@ TEST(DevicePageTesting, TwoPlaneGivesTheHostPages) {
   check_identical(make_lf(Parameterization::TwoPlane, 64, 0.4, 16), "two-plane any", false, 22);
 }
 
+/// Depth ranges as depth layers give them (page testing reads only the ranges): image k
+/// of slab s of S a random range within the s-th of S equal parts of the box's depth in
+/// its camera (the whole depth without slabs).
+LightField with_depth_ranges(LightField lf, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const double S = double(lf.slab_count()), r = lf.bounding_radius();
+  std::vector<float> near(lf.image_count()), far(lf.image_count());
+  for (std::uint32_t k = 0; k < lf.image_count(); ++k) {
+    const LFCamera& c = lf.camera(k);
+    const double mid = glm::dot(lf.bounds().center() - glm::dvec3(c.centre), glm::dvec3(c.normal));
+    const double s = double(lf.slab_of_image(k).index);
+    const double a = uni(rng), b = uni(rng);
+    near[k] = float(mid - r + 2.0 * r * (s + 0.5 * std::min(a, b)) / S);
+    far[k] = float(mid - r + 2.0 * r * (s + 0.5 + 0.5 * std::max(a, b)) / S);
+  }
+  lf.set_depth_ranges(near, far);
+  return lf;
+}
+
+// Depth ranges widen each camera's footprint by its depth extent; with depth slabs the
+// footprint is the union of the camera's slab images' ranges and every slab's pages of it
+// are listed: the device gives the host's lists.
+TEST(DevicePageTesting, DepthRangesAndSlabsGiveTheHostPages) {
+  LFC_REQUIRE_GPU();
+  const LightField plain = make_lf(Parameterization::Spherical, 60, 0.9, 8);
+  check_identical(with_depth_ranges(plain, 31), "depth ranges", false, 32);
+  check_identical(with_depth_ranges(plain.with_slabs(2), 33), "2 depth slabs", false, 34);
+  check_identical(with_depth_ranges(plain.with_slabs(3), 35), "3 depth slabs", false, 36);
+  check_identical(
+      with_depth_ranges(make_lf(Parameterization::TwoPlane, 25, 0.7, 8).with_slabs(2), 37),
+      "two-plane, 2 depth slabs", true, 38);
+}
+
 TEST(DevicePageTesting, QueryBatchesAnswerAsSingleCallsAndAsTheHost) {
   LFC_REQUIRE_GPU();
   const LightField lf = make_lf(Parameterization::Spherical, 40, 0.8, 16);

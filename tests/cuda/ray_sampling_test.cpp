@@ -224,6 +224,71 @@ ViewCase random_case(std::mt19937& rng, int param) {
   return c;
 }
 
+// Depth slabs (a multi-plane image, README "Depth slabs"): each candidate's slab images
+// composited front to back in the shared body, on the device as on the host. 2 and 3 slabs,
+// sampled at the focal point (no depth layers) and on each slab's own depth layers (with
+// the quartile planes, which the spread reads); host lists and device lists; random views,
+// apertures and residency: colours bit-identical, and the same pages read.
+TEST(CudaRaySampling, DepthSlabsMatchCpuBitForBit) {
+  LFC_REQUIRE_GPU();
+  std::mt19937 rng(5150);
+  for (const std::uint32_t slabs : {2u, 3u}) {
+    RenderedLightField r = rendered(spherical_lf(60, 0.7, 16).with_slabs(slabs));
+    ASSERT_EQ(r.lf.image_count(), 60u * slabs);
+    const RenderedLightField flat = r;  // no depth layers: every slab at the focal point
+    DepthField depth(r.lf, 4u, DepthField::kPlanesWithQuartiles);
+    testing::render_depth_layers(r.lf, balls_around(r.lf), depth);
+    r.fallback.set_depth(std::move(depth));
+    const std::uint32_t P = r.lf.page_size();
+    cuda::Stream s;
+    cuda::DeviceBuffer<std::uint8_t> d_slots(r.store.slot_data().size(), "slots");
+    d_slots.upload(r.store.slot_data().data(), r.store.slot_data().size(), s);
+    cuda::DeviceBuffer<std::int32_t> d_table(r.lf.layout().page_count(), "table");
+    for (int layers = 0; layers < 2; ++layers) {
+      const RenderedLightField& lf = layers ? r : flat;
+      const cuda::DeviceLightField dlf(lf.lf, &lf.fallback);
+      ASSERT_EQ(dlf.has_depth(), layers == 1);
+      std::size_t exact = 0, pixels = 0, pages = 0;
+      for (int view = 0; view < 16; ++view) {
+        const ViewCase c = random_case(rng, 0);
+        std::vector<std::int32_t> table = lf.store.slots();
+        const double keep =
+            view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
+        drop_residency(table, keep, rng);
+        d_table.upload(table.data(), table.size(), s);
+        const PageTableView h_table{table.data(), lf.store.slot_data().data(), P};
+        const PageTableView dv{d_table.data(), d_slots.data(), P};
+        const RenderParams p = make_render_params(c.view, lf.lf, c.w, c.h);
+        TileCandidates tiles;
+        build_tile_candidates(lf.lf, p, 16, tiles);
+        LightFieldFrame cpu, host_lists, device_lists;
+        render_light_field_cpu(lf.lf, p, tiles, h_table, lf.fallback.view(), cpu);
+        cuda::LightFieldRenderer renderer(dlf, c.w, c.h);
+        renderer.poison(s);
+        renderer.render(p, tiles, dv, s);
+        renderer.download(host_lists, s);
+        renderer.poison(s);
+        renderer.render(p, dv, s);
+        renderer.download(device_lists, s);
+        const std::string what = std::to_string(slabs) + " slabs" +
+                                 (layers ? " on depth layers" : " at the focal point") +
+                                 ", view " + std::to_string(view) + " aperture " +
+                                 std::to_string(c.view.aperture) + " keep " + std::to_string(keep);
+        expect_bit_identical(cpu, host_lists, what + " (host lists)", exact, pixels);
+        expect_bit_identical(cpu, device_lists, what + " (device lists)", exact, pixels);
+        std::vector<PageIndex> read_cpu, read_gpu;
+        pages_read_exact(lf.lf, p, tiles, read_cpu, lf.fallback.view().depth);
+        renderer.pages_read(p, tiles, read_gpu, s);
+        ASSERT_EQ(read_gpu, read_cpu) << what;
+        pages += read_cpu.size();
+      }
+      std::printf("    %u slabs %s: %zu of %zu pixels bit-identical, %zu pages read\n", slabs,
+                  layers ? "on depth layers" : "at the focal point", exact, pixels, pages);
+      EXPECT_GT(pages, 0u);
+    }
+  }
+}
+
 TEST(CudaRaySampling, DeviceTileListsEqualTheHostLists) {
   LFC_REQUIRE_GPU();
   std::mt19937 rng(4711);

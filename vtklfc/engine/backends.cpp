@@ -23,7 +23,14 @@ std::unique_ptr<LightFieldBackend> make_backend(const std::string& name, const L
   if (name != "auto" && name != "cpu" && name != "cuda")
     throw Error("light-field backend must be auto, cpu or cuda, got '" + name + "'");
   std::string why = "asked for";
-  if (name != "cpu") {
+  // The CUDA renderer's depth slabs have GPU tests against the CPU (tests/cuda) that have
+  // not yet run on a GPU: "auto" keeps slab light fields on the CPU until they have
+  // (docs/benchmarks.md); "cuda" uses them.
+  const bool unverified_slabs = name == "auto" && lf.slab_count() > 1;
+  if (unverified_slabs)
+    why = "the CUDA renderer's depth slabs are not yet verified on a GPU (--backend cuda uses "
+          "them)";
+  if (name != "cpu" && !unverified_slabs) {
 #if LFC_ENGINE_HAVE_CUDA
     std::unique_ptr<LightFieldBackend> cuda =
         lfc::cuda::make_engine_backend(lf, fallback, settings.render_tile, why);

@@ -15,7 +15,7 @@ namespace lfc {
 /// estimated ray weight first (ViewPageQuery::page_ray_weights; ties in page order), as the
 /// probability strategies effectively do, or plain page order (the first versions,
 /// registered as "lru-index" and "on-demand-index" so the difference stays measurable).
-enum class LoadOrder { RayWeight, PageIndex };
+enum class LoadOrder { RayWeight, PageOrder };
 
 /// Sorts `pages` by descending estimated ray weight in `view` (stable: page order among
 /// equals). `weights` is scratch.

@@ -27,7 +27,7 @@ const Entry kEntries[] = {
      }},
     {"lru-index", "lru loading its misses in page-index order (the first lru)",
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
-       return std::make_unique<LruStrategy>(LoadOrder::PageIndex, "lru-index");
+       return std::make_unique<LruStrategy>(LoadOrder::PageOrder, "lru-index");
      }},
     {"perspective-dr", "dead reckoning only, whole camera images ranked by probability ([BEA*08])",
      [](const StrategySettings& s) -> std::unique_ptr<CacheStrategy> {
@@ -45,7 +45,7 @@ const Entry kEntries[] = {
      }},
     {"on-demand-index", "on-demand uploading in page-index order (the first on-demand)",
      [](const StrategySettings&) -> std::unique_ptr<CacheStrategy> {
-       return std::make_unique<OnDemandStrategy>(LoadOrder::PageIndex, "on-demand-index");
+       return std::make_unique<OnDemandStrategy>(LoadOrder::PageOrder, "on-demand-index");
      }},
 };
 
