@@ -27,6 +27,8 @@ lfcvr sample --out /tmp/s512.tif --size 512x512x64 >/dev/null 2>&1 || echo "samp
 run s1024_60fps 220 /tmp/s1024.tif 1280x720 60
 run s512_60fps 120 /tmp/s512.tif 1280x720 60
 [ -f .devdata/golgi.tif ] && run golgi_60fps 100 .devdata/golgi.tif 1280x720 60
+# Depth slabs on the CUDA renderer (issue 14): two slabs of the 512 x 512 x 64 stack.
+run s512_2slabs 150 /tmp/s512.tif 1280x720 60 --slabs 2
 echo "GPU: $(cat "$OUT/gpu.txt")"
 echo "$tests"
 printf "%-12s %8s %8s %8s %7s %7s %7s %7s %7s %9s\n" run ssim min prevssim below frame_p50 cache lf+comp preview vtk_full
