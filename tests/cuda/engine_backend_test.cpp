@@ -48,37 +48,33 @@ Frames run(const std::string& backend, double aperture, std::uint32_t slabs = 1)
   return out;
 }
 
-TEST(EngineBackend, CudaFramesEqualCpuFrames) {
-  LFC_REQUIRE_GPU();
+// The same loads, missing contributions, sources and colours, frame by frame: the exact
+// kernel computes the host's floats, so colours agree to the last bit.
+void expect_same_frames(std::uint32_t slabs) {
   for (double aperture : {0.0, 1.5}) {
-    const Frames cpu = run("cpu", aperture), gpu = run("cuda", aperture);
+    const Frames cpu = run("cpu", aperture, slabs), gpu = run("cuda", aperture, slabs);
     ASSERT_EQ(cpu.colour.size(), gpu.colour.size());
     for (std::size_t i = 0; i < cpu.colour.size(); ++i) {
-      EXPECT_EQ(cpu.loaded[i], gpu.loaded[i]) << "frame " << i;
-      EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << "frame " << i;
-      EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << "frame " << i;
-      // The exact kernel computes the host's floats: colours agree to the last bit.
-      EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << "frame " << i << " aperture "
-                                                            << aperture;
+      const std::string what = "frame " + std::to_string(i) + " aperture " +
+                               std::to_string(aperture) + ", " + std::to_string(slabs) + " slab(s)";
+      EXPECT_EQ(cpu.loaded[i], gpu.loaded[i]) << what;
+      EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << what;
+      EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << what;
+      EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << what;
     }
   }
+}
+
+TEST(EngineBackend, CudaFramesEqualCpuFrames) {
+  LFC_REQUIRE_GPU();
+  expect_same_frames(1);
 }
 
 // Depth slabs with their depth layers: the CUDA backend composites each candidate's slabs
 // as the CPU does, frame for frame.
 TEST(EngineBackend, CudaFramesEqualCpuFramesWithDepthSlabs) {
   LFC_REQUIRE_GPU();
-  for (double aperture : {0.0, 1.5}) {
-    const Frames cpu = run("cpu", aperture, 2), gpu = run("cuda", aperture, 2);
-    ASSERT_EQ(cpu.colour.size(), gpu.colour.size());
-    for (std::size_t i = 0; i < cpu.colour.size(); ++i) {
-      EXPECT_EQ(cpu.loaded[i], gpu.loaded[i]) << "frame " << i;
-      EXPECT_NEAR(cpu.missing[i], gpu.missing[i], 1e-9) << "frame " << i;
-      EXPECT_EQ(cpu.sources[i].pixels, gpu.sources[i].pixels) << "frame " << i;
-      EXPECT_EQ(cpu.colour[i].pixels, gpu.colour[i].pixels) << "frame " << i << " aperture "
-                                                            << aperture;
-    }
-  }
+  expect_same_frames(2);
 }
 
 }  // namespace

@@ -127,6 +127,36 @@ void expect_bit_identical(const LightFieldFrame& cpu, const LightFieldFrame& gpu
   pixels += d.pixels;
 }
 
+/// A light field's stored pages on the device, and per view a residency drawn as the render
+/// tests draw it (every page on even views, a random 10-90 % on odd ones), as host and
+/// device page tables.
+struct DeviceResidency {
+  const RenderedLightField& r;
+  cuda::Stream& stream;
+  cuda::DeviceBuffer<std::uint8_t> slots;
+  cuda::DeviceBuffer<std::int32_t> d_table;
+  std::vector<std::int32_t> table;
+  double keep = 1.0;
+
+  DeviceResidency(const RenderedLightField& rendered, cuda::Stream& s)
+      : r(rendered),
+        stream(s),
+        slots(rendered.store.slot_data().size(), "slots"),
+        d_table(rendered.lf.layout().page_count(), "table") {
+    slots.upload(r.store.slot_data().data(), r.store.slot_data().size(), stream);
+  }
+  void draw(int view, std::mt19937& rng) {
+    table = r.store.slots();
+    keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
+    drop_residency(table, keep, rng);
+    d_table.upload(table.data(), table.size(), stream);
+  }
+  PageTableView host() const {
+    return {table.data(), r.store.slot_data().data(), r.lf.page_size()};
+  }
+  PageTableView device() const { return {d_table.data(), slots.data(), r.lf.page_size()}; }
+};
+
 TEST(CudaRaySampling, MatchesCpuOnRandomViewsAperturesAndResidency) {
   LFC_REQUIRE_GPU();
   std::mt19937 rng(2024);
@@ -239,25 +269,17 @@ TEST(CudaRaySampling, DepthSlabsMatchCpuBitForBit) {
     DepthField depth(r.lf, 4u, DepthField::kPlanesWithQuartiles);
     testing::render_depth_layers(r.lf, balls_around(r.lf), depth);
     r.fallback.set_depth(std::move(depth));
-    const std::uint32_t P = r.lf.page_size();
     cuda::Stream s;
-    cuda::DeviceBuffer<std::uint8_t> d_slots(r.store.slot_data().size(), "slots");
-    d_slots.upload(r.store.slot_data().data(), r.store.slot_data().size(), s);
-    cuda::DeviceBuffer<std::int32_t> d_table(r.lf.layout().page_count(), "table");
     for (int layers = 0; layers < 2; ++layers) {
       const RenderedLightField& lf = layers ? r : flat;
       const cuda::DeviceLightField dlf(lf.lf, &lf.fallback);
       ASSERT_EQ(dlf.has_depth(), layers == 1);
+      DeviceResidency res(lf, s);
       std::size_t exact = 0, pixels = 0, pages = 0;
       for (int view = 0; view < 16; ++view) {
         const ViewCase c = random_case(rng, 0);
-        std::vector<std::int32_t> table = lf.store.slots();
-        const double keep =
-            view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
-        drop_residency(table, keep, rng);
-        d_table.upload(table.data(), table.size(), s);
-        const PageTableView h_table{table.data(), lf.store.slot_data().data(), P};
-        const PageTableView dv{d_table.data(), d_slots.data(), P};
+        res.draw(view, rng);
+        const PageTableView h_table = res.host(), dv = res.device();
         const RenderParams p = make_render_params(c.view, lf.lf, c.w, c.h);
         TileCandidates tiles;
         build_tile_candidates(lf.lf, p, 16, tiles);
@@ -273,7 +295,8 @@ TEST(CudaRaySampling, DepthSlabsMatchCpuBitForBit) {
         const std::string what = std::to_string(slabs) + " slabs" +
                                  (layers ? " on depth layers" : " at the focal point") +
                                  ", view " + std::to_string(view) + " aperture " +
-                                 std::to_string(c.view.aperture) + " keep " + std::to_string(keep);
+                                 std::to_string(c.view.aperture) + " keep " +
+                                 std::to_string(res.keep);
         expect_bit_identical(cpu, host_lists, what + " (host lists)", exact, pixels);
         expect_bit_identical(cpu, device_lists, what + " (device lists)", exact, pixels);
         std::vector<PageIndex> read_cpu, read_gpu;
@@ -327,20 +350,13 @@ TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
     const RenderedLightField r =
         rendered(param == 0 ? spherical_lf(60, 0.7, 16) : two_plane_lf(25, 0.6, 16));
     const cuda::DeviceLightField dlf(r.lf, &r.fallback);
-    const std::uint32_t P = r.lf.page_size();
     cuda::Stream s;
-    cuda::DeviceBuffer<std::uint8_t> d_slots(r.store.slot_data().size(), "slots");
-    d_slots.upload(r.store.slot_data().data(), r.store.slot_data().size(), s);
-    cuda::DeviceBuffer<std::int32_t> d_table(r.lf.layout().page_count(), "table");
+    DeviceResidency res(r, s);
     std::size_t exact = 0, pixels = 0;
     for (int view = 0; view < 16; ++view) {
       const ViewCase c = random_case(rng, param);
-      std::vector<std::int32_t> table = r.store.slots();
-      const double keep = view % 2 ? std::uniform_real_distribution<double>(0.1, 0.9)(rng) : 1.0;
-      drop_residency(table, keep, rng);
-      d_table.upload(table.data(), table.size(), s);
-      const PageTableView h_table{table.data(), r.store.slot_data().data(), P};
-      const PageTableView dv{d_table.data(), d_slots.data(), P};
+      res.draw(view, rng);
+      const PageTableView h_table = res.host(), dv = res.device();
       const RenderParams p = make_render_params(c.view, r.lf, c.w, c.h);
       TileCandidates tiles;
       build_tile_candidates(r.lf, p, 16, tiles);
@@ -351,7 +367,7 @@ TEST(CudaRaySampling, RendersThroughDeviceListsAreBitIdenticalToTheCpu) {
       renderer.render(p, dv, s);
       renderer.download(gpu, s);
       const std::string what = (param ? "two-plane" : "spherical") + std::string(" view ") +
-                               std::to_string(view) + " keep " + std::to_string(keep);
+                               std::to_string(view) + " keep " + std::to_string(res.keep);
       expect_bit_identical(cpu, gpu, what, exact, pixels);
     }
     std::printf("    device lists, %s: %zu of %zu pixels bit-identical in colour\n",
