@@ -200,9 +200,10 @@ TEST(CacheDeadReckoning, ExtremeFrameTimesGiveFiniteBoundedPredictions) {
       const ViewParams p = extrapolate(m, t);
       for (int i = 0; i < ViewParams::kCount; ++i) {
         EXPECT_TRUE(std::isfinite(p.get(i))) << variant << " " << ViewParams::name(i);
-        if (i != 1 && i != 3)  // elevation and fov: clamped into their ranges
+        if (i != 1 && i != 3) {  // elevation and fov: clamped into their ranges
           EXPECT_LE(std::abs(p.get(i) - h.back().view.get(i)), 360.0)
               << variant << " " << ViewParams::name(i);
+        }
       }
       EXPECT_GT(p.distance, 0.0);
     }

@@ -155,8 +155,8 @@ TEST(CacheLru, LoadsTheHeaviestMissesFirstAndLruIndexInPageOrder) {
     v.focus = 0;
     d.step(0.0, v);
     std::vector<PageIndex> resident;
-    for (PageIndex p = 0; p < 8; ++p)
-      if (cache.state(p) == CacheState::Resident) resident.push_back(p);
+    for (PageIndex page = 0; page < 8; ++page)
+      if (cache.state(page) == CacheState::Resident) resident.push_back(page);
     // Weights 0.9 (page 2), then 0.7 twice (pages 4 and 6, page order between equals).
     EXPECT_EQ(resident,
               by_weight ? std::vector<PageIndex>({2, 4, 6}) : std::vector<PageIndex>({1, 2, 3}));

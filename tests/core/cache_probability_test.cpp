@@ -389,7 +389,9 @@ TEST(CacheProbability, PlanAheadMergesTheForecastOrFallsBackToLruWhenLate) {
   for (std::size_t i = 0; i < d.last_plan().loads.size(); ++i) {
     const PageIndex p = d.last_plan().loads[i];
     if (!current.count(p)) prefetched = true;
-    if (current.count(p)) EXPECT_FALSE(prefetched) << "current page after a prefetch";
+    if (current.count(p)) {
+      EXPECT_FALSE(prefetched) << "current page after a prefetch";
+    }
   }
   EXPECT_GT(ahead.probability(d.last_plan().loads.back()), 0.f);
   cache.check_invariants();

@@ -226,7 +226,9 @@ TEST(Engine, RestingFrameInBandsIsTheFullFrameAndKeepsTheDeadline) {
     const engine::IdleResult r = e.idle(clock, deadline, true);
     ++slices;
     done = r.full_frame_rendered;
-    if (!done) EXPECT_FALSE(e.full_frame_valid_for(v));
+    if (!done) {
+      EXPECT_FALSE(e.full_frame_valid_for(v));
+    }
     // At most one band of the fewest rows (2) past the deadline.
     EXPECT_LE(clock.now_ms() - deadline, 2.0 + 1e-9);
   }
