@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
-  libvtk9-dev libvtk9-qt-dev qtbase5-dev libglm-dev libtiff-dev libpng-dev
+  libvtk9-dev qtbase5-dev libglm-dev libtiff-dev libpng-dev
   libcli11-dev nlohmann-json3-dev libgtest-dev
   xvfb xauth libgl1-mesa-dri
   libopenmpi-dev openmpi-bin
