@@ -379,7 +379,6 @@ DevicePageTester::DevicePageTester(const LightField& lf, int width, int height,
   for (std::uint32_t k = 0; k < N; ++k) cams[k] = slab_union_camera(lf, k);
   d_cameras_.resize(N, "page testing: cameras");
   d_cameras_.upload(cams.data(), N, stream_);
-  stream_.synchronize();  // cams is a pageable host buffer that goes out of scope
   d_pages_.resize(N, "page testing: page grid");
   d_pages_.upload(lf.layout().cameras().data(), N, stream_);
   std::vector<glm::dvec3> points(N);
