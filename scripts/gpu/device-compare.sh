@@ -7,6 +7,7 @@
 #   bash scripts/gpu/device-compare.sh OLD_DIR [OLD_DIR...]
 set -uo pipefail
 cd "$(dirname "$0")/../.."
+source scripts/gpu/bench-rows.sh
 OUT=${OUT:-$PWD/out}
 mkdir -p "$OUT"
 olds=()
@@ -32,9 +33,8 @@ for i in 1 2; do
   done
 done
 # "tree<TAB>group: name [unit]<TAB>value" per row of each JSON file (one row per line).
-rows() { sed -nE 's/.*"group": "([^"]*)", "name": "([^"]*)", "value": ([^,]*), "unit": "([^"]*)".*/\1: \2 [\4]\t\3/p' "$1"; }
 for n in "${names[@]}"; do
-  for i in 1 2; do [[ -f "$OUT/bench-$n-$i.json" ]] && rows "$OUT/bench-$n-$i.json" | sed "s/^/$n\t/"; done
+  for i in 1 2; do [[ -f "$OUT/bench-$n-$i.json" ]] && bench_rows "$OUT/bench-$n-$i.json" | sed "s/^/$n\t/"; done
 done | awk -F'\t' -v trees="${names[*]}" '
   BEGIN { nt = split(trees, t, " ") }
   { sum[$1 FS $2] += $3; cnt[$1 FS $2]++; if (!seen[$2]++) order[n++] = $2 }

@@ -7,6 +7,7 @@
 # row's new/old. Usage: bash scripts/gpu/verify-run.sh [OLD_DIR]
 set -uo pipefail
 cd "$(dirname "$0")/../.."
+source scripts/gpu/bench-rows.sh
 OUT=${OUT:-$PWD/out}
 mkdir -p "$OUT"
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader
@@ -42,8 +43,7 @@ if [ -n "${1:-}" ]; then
   (cd "$old" && bash scripts/gpu/device-build.sh) >"$OUT/build-old.log" 2>&1 || echo "old tree: BUILD FAILED"
   timeout 100 "$old/build-gpu/app/lfcvr" bench gpu --quick --json "$OUT/bench-old.json" >/dev/null 2>&1
   timeout 100 ./build-gpu/app/lfcvr bench gpu --quick --json "$OUT/bench-new.json" >/dev/null 2>&1
-  rows() { sed -nE 's/.*"group": "([^"]*)", "name": "([^"]*)", "value": ([^,]*), "unit": "([^"]*)".*/\1: \2 [\4]\t\3/p' "$1"; }
-  LC_ALL=C join -t $'\t' <(rows "$OUT/bench-old.json" | LC_ALL=C sort) <(rows "$OUT/bench-new.json" | LC_ALL=C sort) |
+  LC_ALL=C join -t $'\t' <(bench_rows "$OUT/bench-old.json" | LC_ALL=C sort) <(bench_rows "$OUT/bench-new.json" | LC_ALL=C sort) |
     awk -F'\t' '{ printf "%-70s %11.4g %11.4g %7s\n", substr($1, 1, 70), $2, $3, ($2 > 0 ? sprintf("%.3f", $3 / $2) : "") }'
   echo "all $(($(date +%s) - t0)) s"
 fi
