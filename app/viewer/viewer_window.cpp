@@ -32,7 +32,10 @@ namespace lfcvr::viewer {
 
 namespace {
 constexpr int kMaxRecent = 8;
-}
+// The view a stack opens at (and Home returns to); the session's warm-up renders use it
+// too, so the first frame shown is one they prepared.
+lfc::ViewParams home_view() { return lfc::ViewParams{}; }
+}  // namespace
 
 ViewerWindow::ViewerWindow(const ViewerOptions& options, QWidget* parent)
     : QMainWindow(parent), options_(options) {
@@ -263,7 +266,7 @@ void ViewerWindow::poll_loader() {
 void ViewerWindow::begin_install(std::shared_ptr<LoadedStack> stack) {
   // VTK on the GUI thread: the light field's geometry now, then the renderer, its first
   // renders and the engine a step per poll, each a turn of the event loop of its own.
-  const lfc::ViewParams home;
+  const lfc::ViewParams home = home_view();
   if (options_.follow_window && frame_->isVisible())
     window_render_size(options_.session.width, options_.session.height);
   try {
@@ -294,7 +297,7 @@ void ViewerWindow::prepare_step() {
 
 void ViewerWindow::install_stack() {
   std::shared_ptr<LoadedStack> stack = std::move(preparing_stack_);
-  const lfc::ViewParams home;
+  const lfc::ViewParams home = home_view();
   session_.reset();
   session_ = std::move(preparing_);
   const bool from_store = stack->stored != nullptr;
