@@ -153,11 +153,13 @@ void add_depth_layers(const BuildArgs& a, const lfc::scene::VolumeScene& scene,
     return;
   }
   const auto t0 = Clock::now();
-  lfc::DepthField field = lfc::render_depth_field(
-      scene.volume(), scene.opacity_table(), built.lf, depth_options(a), [&](std::uint32_t done, std::uint32_t n) {
-        if (!a.stack.quiet) std::fprintf(stderr, "\rdepth layers: %u/%u", done, n);
-        return !g_interrupted;
-      });
+  lfc::DepthField field =
+      lfc::render_depth_field(scene.volume(), scene.opacity_table(), built.lf, depth_options(a),
+                              [&](std::uint32_t done, std::uint32_t n) {
+                                if (!a.stack.quiet)
+                                  std::fprintf(stderr, "\rdepth layers: %u/%u", done, n);
+                                return !g_interrupted;
+                              });
   if (!a.stack.quiet) std::fprintf(stderr, "\n");
   if (g_interrupted || !field.complete()) throw lfc::Cancelled();
   lfc::set_depth_ranges(field, built.lf);
@@ -186,10 +188,11 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
   o.depth_options = depth_options(a);
   if (a.max_slabs > a.slabs && !o.depth)
     throw lfc::Error("--max-slabs needs depth layers (each slab has its own)");
-  std::printf("fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
-              "%.5g (%s, %s mapper, %d x %d), at most %u cameras",
-              a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane",
-              a.mapper.c_str(), spec.viewport_width, spec.viewport_height, a.max_cameras);
+  std::printf(
+      "fitting: doubling from %u cameras until %d views between cameras reach mean SSIM "
+      "%.5g (%s, %s mapper, %d x %d), at most %u cameras",
+      a.cameras, o.views, a.target_ssim, o.depth ? "depth-aware" : "focal plane", a.mapper.c_str(),
+      spec.viewport_width, spec.viewport_height, a.max_cameras);
   if (a.max_slabs > a.slabs)
     std::printf(", the slabs doubled from %u to at most %u", a.slabs, a.max_slabs);
   std::printf("\n");
@@ -204,21 +207,22 @@ void run_fitted_build(const BuildArgs& a, std::shared_ptr<lfc::scene::VolumeScen
                       s.slabs, s.slabs == 1 ? "" : "s", s.predicted_ssim);
           return;
         }
-        std::printf("  %u cameras, %u slab%s: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of "
-                    "pages, %.1f s%s\n",
-                    s.cameras, s.slabs, s.slabs == 1 ? "" : "s", s.mean_ssim, s.min_ssim,
-                    s.mean_object, s.stored_bytes / 1e6, s.build_seconds,
-                    s.reached ? "  <- target reached" : "");
+        std::printf(
+            "  %u cameras, %u slab%s: mean SSIM %.4f (min %.4f, object %.4f), %.2f MB of "
+            "pages, %.1f s%s\n",
+            s.cameras, s.slabs, s.slabs == 1 ? "" : "s", s.mean_ssim, s.min_ssim, s.mean_object,
+            s.stored_bytes / 1e6, s.build_seconds, s.reached ? "  <- target reached" : "");
         std::fflush(stdout);
         if (g_interrupted) throw lfc::Cancelled();
       },
       &built);
   const auto& last = lfc::scene::chosen_step(steps);
   if (!last.reached)
-    std::printf("fitting: the caps (%u cameras) came before SSIM %.5g: storing the best tried, "
-                "%u cameras, %u slab%s (%.4f)\n",
-                a.max_cameras, a.target_ssim, last.cameras, last.slabs,
-                last.slabs == 1 ? "" : "s", last.mean_ssim);
+    std::printf(
+        "fitting: the caps (%u cameras) came before SSIM %.5g: storing the best tried, "
+        "%u cameras, %u slab%s (%.4f)\n",
+        a.max_cameras, a.target_ssim, last.cameras, last.slabs, last.slabs == 1 ? "" : "s",
+        last.mean_ssim);
   write_store_and_report(a, *scene, built, since(t0), 1);
 }
 
@@ -233,11 +237,11 @@ void run_build_here(const BuildArgs& a) {
   if (a.target_ssim > 0.0) return run_fitted_build(a, scene, spec);
   lfc::LightField lf = lfc::build_light_field(scene->volume().grid(), spec);
   if (!a.stack.quiet)
-    std::printf("building %u cameras%s, %u pages of %u x %u with the %s mapper\n",
-                lf.camera_count(),
-                lf.slab_count() > 1 ? (" of " + std::to_string(lf.slab_count()) + " depth slabs").c_str()
-                                    : "",
-                lf.layout().page_count(), lf.page_size(), lf.page_size(), a.mapper.c_str());
+    std::printf(
+        "building %u cameras%s, %u pages of %u x %u with the %s mapper\n", lf.camera_count(),
+        lf.slab_count() > 1 ? (" of " + std::to_string(lf.slab_count()) + " depth slabs").c_str()
+                            : "",
+        lf.layout().page_count(), lf.page_size(), lf.page_size(), a.mapper.c_str());
   lfc::scene::PageRenderOptions opt;
   opt.max_render_side = a.max_render;
   ProgressPrinter printer(a.stack.quiet);
@@ -326,8 +330,9 @@ void run_build(const BuildArgs& a) {
     lfc::dist::MpiSession mpi;
     if (mpi.size() == 1) return run_build_here(a);  // -np 1: the one-process build
     if (a.target_ssim > 0.0)
-      throw lfc::Error("--target-ssim builds in one process (each step is scored before the "
-                       "next is sized): run it without mpirun");
+      throw lfc::Error(
+          "--target-ssim builds in one process (each step is scored before the "
+          "next is sized): run it without mpirun");
     try {
       build_on_ranks(a, mpi);
     } catch (const lfc::Cancelled&) {

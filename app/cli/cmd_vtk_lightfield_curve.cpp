@@ -152,14 +152,37 @@ void run_curve(CurveArgs& a) {
       }
   }
   if (!a.csv.empty()) {
-    lfc::io::CsvTable t({"parameterization", "cameras", "aperture", "ssim", "ssim_object",
-                         "object_share", "image_w", "image_h", "page_size", "pages", "stored_pages",
-                         "mean_spacing", "mean_spacing_deg", "eye_to_nearest_spacings", "azimuth",
-                         "elevation", "distance", "build_seconds", "render_seconds",
-                         "depth_ssim", "depth_ssim_object", "depth_render_seconds",
-                         "depth_seconds", "depth_bytes", "preview2_ssim",
-                         "preview2_ssim_object", "slabs", "slab_ssim", "slab_ssim_object",
-                         "slab_stored_pages", "slab_build_seconds"});
+    lfc::io::CsvTable t({"parameterization",
+                         "cameras",
+                         "aperture",
+                         "ssim",
+                         "ssim_object",
+                         "object_share",
+                         "image_w",
+                         "image_h",
+                         "page_size",
+                         "pages",
+                         "stored_pages",
+                         "mean_spacing",
+                         "mean_spacing_deg",
+                         "eye_to_nearest_spacings",
+                         "azimuth",
+                         "elevation",
+                         "distance",
+                         "build_seconds",
+                         "render_seconds",
+                         "depth_ssim",
+                         "depth_ssim_object",
+                         "depth_render_seconds",
+                         "depth_seconds",
+                         "depth_bytes",
+                         "preview2_ssim",
+                         "preview2_ssim_object",
+                         "slabs",
+                         "slab_ssim",
+                         "slab_ssim_object",
+                         "slab_stored_pages",
+                         "slab_build_seconds"});
     for (const auto& p : points)
       for (std::size_t i = 0; i < p.ssim.size(); ++i)
         t.row()

@@ -61,18 +61,19 @@ void run_fit(FitArgs& a) {
   std::string why;
   if (o.depth && !scene->depth_supported(&why)) throw lfc::Error(a.stack.stack + ": " + why);
   o.spec.content = content_window(*scene, a.whole_box, a.stack.quiet);
-  const std::string slabs =
-      o.max_slabs > a.slabs
-          ? ", " + std::to_string(a.slabs) + " to " + std::to_string(o.max_slabs) +
-                " depth slabs (smallest predicted size first)"
-          : a.slabs > 1 ? ", " + std::to_string(a.slabs) + " depth slabs" : "";
-  std::printf("fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s%s, "
-              "%u to %u cameras\n",
-              a.object ? "object" : "frame", a.target, a.views, a.aperture,
-              o.depth ? "depth-aware" : "focal plane", slabs.c_str(), a.first, a.max);
-  std::printf("%-8s %-6s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "slabs",
-              "ssim", "min", "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB",
-              "build_s");
+  const std::string slabs = o.max_slabs > a.slabs
+                                ? ", " + std::to_string(a.slabs) + " to " +
+                                      std::to_string(o.max_slabs) +
+                                      " depth slabs (smallest predicted size first)"
+                            : a.slabs > 1 ? ", " + std::to_string(a.slabs) + " depth slabs"
+                                          : "";
+  std::printf(
+      "fit: mean %s SSIM >= %.4f over %d views between cameras, aperture %g, %s%s, "
+      "%u to %u cameras\n",
+      a.object ? "object" : "frame", a.target, a.views, a.aperture,
+      o.depth ? "depth-aware" : "focal plane", slabs.c_str(), a.first, a.max);
+  std::printf("%-8s %-6s %-9s %-9s %-9s %-9s %-8s %-9s %-10s %-9s %s\n", "cameras", "slabs", "ssim",
+              "min", "object", "min_obj", "pages", "stored", "stored_MB", "depth_MB", "build_s");
   InterruptGuard interrupt;
   const auto steps = lfc::scene::fit_light_field(scene, o, [&](const lfc::scene::FitStep& s) {
     if (s.skipped) {
@@ -90,23 +91,24 @@ void run_fit(FitArgs& a) {
     if (g_interrupted) throw lfc::Cancelled();
   });
   const auto& last = lfc::scene::chosen_step(steps);
-  std::printf("fit: %s at %u cameras, %u slab%s (mean SSIM %.4f, object %.4f; %.2f MB of "
-              "pages)\n",
-              last.reached ? "target reached" : "the caps came first; the best tried",
-              last.cameras, last.slabs, last.slabs == 1 ? "" : "s", last.mean_ssim,
-              last.mean_object, last.stored_bytes / 1e6);
+  std::printf(
+      "fit: %s at %u cameras, %u slab%s (mean SSIM %.4f, object %.4f; %.2f MB of "
+      "pages)\n",
+      last.reached ? "target reached" : "the caps came first; the best tried", last.cameras,
+      last.slabs, last.slabs == 1 ? "" : "s", last.mean_ssim, last.mean_object,
+      last.stored_bytes / 1e6);
   if (!last.reached && o.depth && o.max_slabs < 8)
     // What lets a thick translucent stack reach a target that cameras alone do not
     // (docs/lightfield.md "Depth slabs in the product").
-    std::printf("fit: to go higher, a larger cap (--max-cameras) or, for a thick translucent "
-                "stack, more depth slabs (--max-slabs %u): one depth per texel registers one of "
-                "the layers a ray crosses\n",
-                o.max_slabs < 4 ? 4u : 8u);
+    std::printf(
+        "fit: to go higher, a larger cap (--max-cameras) or, for a thick translucent "
+        "stack, more depth slabs (--max-slabs %u): one depth per texel registers one of "
+        "the layers a ray crosses\n",
+        o.max_slabs < 4 ? 4u : 8u);
   if (!a.csv.empty()) {
     lfc::io::CsvTable t({"cameras", "slabs", "mean_ssim", "min_ssim", "mean_object_ssim",
-                         "min_object_ssim", "pages", "stored_pages", "stored_bytes",
-                         "depth_bytes", "build_seconds", "reached", "chosen", "skipped",
-                         "predicted_ssim"});
+                         "min_object_ssim", "pages", "stored_pages", "stored_bytes", "depth_bytes",
+                         "build_seconds", "reached", "chosen", "skipped", "predicted_ssim"});
     for (const auto& s : steps)
       t.row()
           .add(std::uint64_t(s.cameras))
@@ -134,9 +136,10 @@ void run_fit(FitArgs& a) {
 void add_fit(CLI::App& lf_cmd) {
   auto a = std::make_shared<FitArgs>();
   auto* cmd = lf_cmd.add_subcommand(
-      "fit", "The camera and slab count a stack needs: doubles the cameras and the depth slabs "
-             "until views between cameras reach a target SSIM against the VTK rendering (or "
-             "the caps)");
+      "fit",
+      "The camera and slab count a stack needs: doubles the cameras and the depth slabs "
+      "until views between cameras reach a target SSIM against the VTK rendering (or "
+      "the caps)");
   add_stack_options(cmd, a->stack);
   cmd->add_option("--target-ssim", a->target, "mean SSIM to reach (0 to 1)")
       ->check(CLI::Range(0.5, 0.99999))
@@ -151,7 +154,9 @@ void add_fit(CLI::App& lf_cmd) {
   cmd->add_option("--views", a->views, "views between cameras scored per step")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  cmd->add_option("--size", a->size, "viewport WxH")->check(size_validator(11))->capture_default_str();
+  cmd->add_option("--size", a->size, "viewport WxH")
+      ->check(size_validator(11))
+      ->capture_default_str();
   cmd->add_option("--aperture", a->aperture, "aperture in mean camera spacings")
       ->check(CLI::Range(0.0, lfc::kFullAperture))
       ->capture_default_str();
@@ -160,7 +165,8 @@ void add_fit(CLI::App& lf_cmd) {
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads (0: all)")->check(CLI::Range(0, 1024));
   add_depth_options(cmd, a->depth);  // depth-aware unless --no-depth: no --depth flag
-  auto* slabs = add_slabs_option(cmd, a->slabs, "depth slabs per camera of the first step (1 to 8)");
+  auto* slabs =
+      add_slabs_option(cmd, a->slabs, "depth slabs per camera of the first step (1 to 8)");
   auto* max_slabs = add_max_slabs_option(
       cmd, a->max_slabs,
       "the most depth slabs a step may have: the slab count doubles from --slabs as the camera "
