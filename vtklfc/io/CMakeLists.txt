@@ -5,6 +5,8 @@ add_library(lfc_io
   zstack_reader.cpp
   zstack_sample.cpp
   zstack_tiff.cpp
+  zstack_tiff_decode.cpp
+  zstack_tiff_format.cpp
   zstack_writer.cpp
 )
 target_include_directories(lfc_io PUBLIC ${PROJECT_SOURCE_DIR})
