@@ -3,6 +3,7 @@ add_library(lfc_io
   image_io.cpp
   zstack_metadata.cpp
   zstack_reader.cpp
+  zstack_reader_probe.cpp
   zstack_sample.cpp
   zstack_tiff.cpp
   zstack_tiff_decode.cpp
