@@ -13,6 +13,5 @@ void add_info(CLI::App& lf_cmd);
 void add_render(CLI::App& lf_cmd);
 void add_curve(CLI::App& lf_cmd);
 void add_fit(CLI::App& lf_cmd);
-void add_bench(CLI::App& lf_cmd);
 
 }  // namespace lfcvr::lightfield_cmd

@@ -1,5 +1,6 @@
-// `lfcvr lightfield bench`: build, light-field render and VTK render times side by side in
-// one run. Needs an X display.
+// `lfcvr bench lightfield`: build, light-field render and VTK render times side by side in
+// one run (until stop 18 `lfcvr lightfield bench`). Needs an X display; built with the
+// benchmarks (LFC_BUILD_BENCHMARKS).
 #include <algorithm>
 #include <cinttypes>
 #include <cstdio>
@@ -12,7 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/depth_option.h"
-#include "app/cli/lightfield_commands.h"
+#include "app/cli/commands.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/core/lightfield/light_field.h"
@@ -24,7 +25,7 @@
 #include "vtklfc/vtk/offscreen_renderer.h"
 #include "vtklfc/vtk/page_renderer.h"
 
-namespace lfcvr::lightfield_cmd {
+namespace lfcvr {
 
 namespace {
 
@@ -175,10 +176,10 @@ void run_bench(BenchArgs& a) {
 
 }  // namespace
 
-void add_bench(CLI::App& lf_cmd) {
+void add_bench_lightfield_command(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
-  auto* cmd = lf_cmd.add_subcommand(
-      "bench",
+  auto* cmd = bench_group(app)->add_subcommand(
+      "lightfield",
       "Time a light-field build and CPU light-field frames against VTK frames, in one run");
   add_stack_options(cmd, a->stack);
   cmd->add_option("--cameras,-n", a->cameras, "number of cameras")
@@ -215,4 +216,6 @@ void add_bench(CLI::App& lf_cmd) {
   cmd->callback([a] { run_bench(*a); });
 }
 
-}  // namespace lfcvr::lightfield_cmd
+LFCVR_COMMAND(add_bench_lightfield_command);
+
+}  // namespace lfcvr
