@@ -266,6 +266,33 @@ TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
   }
 }
 
+// A slab light field renders all its images with one renderer, its clip planes changed
+// from image to image (none, one or two of them): each image must be the one a renderer
+// made for that slab alone gives, in whatever order the images come.
+TEST_P(PageRendererTest, ASlabLightFieldsImagesAreItsSlabsInAnyOrder) {
+  Fixture f;
+  const std::uint32_t slabs = 3, n = f.lf.camera_count();
+  const LightField slab_lf = f.lf.with_slabs(slabs);
+  PageRenderer shared(f.scene, slab_lf, GetParam());
+  std::vector<std::unique_ptr<PageRenderer>> alone;
+  for (std::uint32_t i = 0; i < slabs; ++i) {
+    PageRenderOptions o;
+    o.slab = DepthSlab{i, slabs};
+    alone.push_back(std::make_unique<PageRenderer>(f.scene, f.lf, GetParam(), o));
+  }
+  // Front, back, middle, front again, back, middle: every change of plane count (the
+  // front and back slabs have one plane, the middle one two).
+  const std::uint32_t order[] = {0, 2, 1, 0, 2, 1};
+  for (std::uint32_t cam : {0u, 4u})
+    for (std::uint32_t i : order) {
+      const ImageRGBA8 got = shared.render_camera_image(i * n + cam);
+      const ImageRGBA8 want = alone[i]->render_camera_image(cam);
+      const double e = lfc::testing::rmse(got, want);
+      EXPECT_LT(e, 0.5) << to_string(GetParam()) << " camera " << cam << ", slab " << i
+                        << " of " << slabs << ": RMSE " << e;
+    }
+}
+
 TEST_P(PageRendererTest, EveryPageIsStoredOrEmptyAndEmptyMeansTransparent) {
   Fixture f;
   PageRenderer r(f.scene, f.lf, GetParam());
