@@ -226,11 +226,28 @@ TEST_P(PageRendererTest, TiledCameraImageEqualsTheWholeRender) {
   EXPECT_EQ(res.pages, f.lf.layout().page_count());
 }
 
-// A camera's depth slabs composited front to back (premultiplied: F + (1 - aF) B) are its
-// whole image: the clip planes split each ray's integral and drop nothing.
+// Camera k's slab images composited front to back (premultiplied: F + (1 - aF) B).
+ImageRGBA8 composite_slabs(const std::vector<ImageRGBA8>& front_to_back) {
+  ImageRGBA8 over(front_to_back.front().width, front_to_back.front().height);  // transparent
+  for (std::size_t i = front_to_back.size(); i-- > 0;) {
+    const ImageRGBA8& s = front_to_back[i];
+    for (std::size_t p = 0; p < over.pixels.size(); p += 4) {
+      const int keep_back = 255 - s.pixels[p + 3];
+      for (std::size_t c = 0; c < 4; ++c)
+        over.pixels[p + c] = std::uint8_t(std::min(
+            255, int(std::lround(s.pixels[p + c] + keep_back * over.pixels[p + c] / 255.0))));
+    }
+  }
+  return over;
+}
+
+// A camera's depth slabs composited front to back are its whole image: the clip planes
+// split each ray's integral and drop nothing. Clipped slabs are rendered by the CPU ray
+// caster whatever the mapper (PageRenderer::clipped_renderer), so the whole image they
+// compose is the CPU ray caster's.
 TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
   Fixture f;
-  PageRenderer whole_r(f.scene, f.lf, GetParam());
+  PageRenderer whole_r(f.scene, f.lf, MapperKind::Cpu);
   for (std::uint32_t count : {2u, 3u}) {
     std::vector<std::unique_ptr<PageRenderer>> slab_r;
     for (std::uint32_t i = 0; i < count; ++i) {
@@ -240,29 +257,61 @@ TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
     }
     for (std::uint32_t k : {0u, 4u}) {
       const ImageRGBA8 whole = whole_r.render_camera_image(k);
-      ImageRGBA8 over(whole.width, whole.height);  // transparent
+      std::vector<ImageRGBA8> images;
       int slabs_seen = 0;
       double worst_alone = 1e9;
-      for (std::uint32_t i = count; i-- > 0;) {
-        const ImageRGBA8 s = slab_r[i]->render_camera_image(k);
+      for (std::uint32_t i = 0; i < count; ++i) {
+        images.push_back(slab_r[i]->render_camera_image(k));
+        const ImageRGBA8& s = images.back();
         keep(s, tag("slab" + std::to_string(i) + "of" + std::to_string(count)));
         if (lfc::testing::count_alpha_above(s, 8) > whole.width * whole.height / 20) ++slabs_seen;
         worst_alone = std::min(worst_alone, lfc::testing::rmse(whole, s));
-        for (std::size_t p = 0; p < over.pixels.size(); p += 4) {
-          const int keep_back = 255 - s.pixels[p + 3];
-          for (std::size_t c = 0; c < 4; ++c)
-            over.pixels[p + c] = std::uint8_t(std::min(
-                255, int(std::lround(s.pixels[p + c] + keep_back * over.pixels[p + c] / 255.0))));
-        }
       }
-      const double e = lfc::testing::rmse(whole, over);
+      const double e = lfc::testing::rmse(whole, composite_slabs(images));
       std::printf("[ pages    ] %s camera %u, %u slabs: whole vs the closest slab alone RMSE %.2f, "
                   "vs all slabs composited %.2f\n",
                   to_string(GetParam()), k, count, worst_alone, e);
       EXPECT_GE(slabs_seen, 2);        // the cut falls through the object
       EXPECT_GT(worst_alone, 4.0 * e);  // no slab alone is the image
-      EXPECT_LT(e, 2.5);               // together they are
+      EXPECT_LT(e, 1.0);               // together they are (0.24-0.27 measured)
     }
+  }
+}
+
+// VTK 9.1's GPU ray caster clips rays inconsistently on volumes whose voxel counts differ
+// between axes: four slabs of this 96 x 96 x 12 stack of cells, rendered by it, composite
+// to RMSE 2.8-11.4 from the whole image (the CPU ray caster's: 0.2-0.3). Slab images must
+// compose the whole image whichever mapper the light field is built with.
+TEST_P(PageRendererTest, SlabsOfAFlatStackComposeItsWholeImage) {
+  auto scene = std::make_shared<VolumeScene>(lfc::testing::make_volume(
+      96, 96, 12, glm::dvec3(1.0), [](int x, int y, int z) {
+        const double u = x / 95.0, v = y / 95.0, w = z / 11.0;
+        double val = 40.0;
+        for (int i = 0; i < 9; ++i) {
+          const double cx = 0.2 + 0.3 * (i % 3), cy = 0.2 + 0.3 * (i / 3),
+                       cz = 0.2 + 0.3 * ((i * 5) % 3);
+          const double d2 =
+              (u - cx) * (u - cx) + (v - cy) * (v - cy) + 0.2 * (w - cz) * (w - cz);
+          val += 2500.0 * std::exp(-0.5 * d2 / 0.006);
+        }
+        return val;
+      }));
+  LightFieldSpec spec;
+  spec.camera_count = 16;
+  spec.viewport_width = spec.viewport_height = 160;
+  const LightField lf = build_light_field(scene->volume().grid(), spec);
+  const std::uint32_t slabs = 4;
+  const LightField slab_lf = lf.with_slabs(slabs);
+  PageRenderer slab_r(scene, slab_lf, GetParam());
+  PageRenderer whole_r(scene, lf, MapperKind::Cpu);
+  for (std::uint32_t cam : {0u, 5u, 11u}) {  // 5 and 11 see the stack obliquely
+    std::vector<ImageRGBA8> images;
+    for (std::uint32_t i = 0; i < slabs; ++i)
+      images.push_back(slab_r.render_camera_image(i * lf.camera_count() + cam));
+    const double e = lfc::testing::rmse(whole_r.render_camera_image(cam), composite_slabs(images));
+    std::printf("[ pages    ] %s, flat stack, camera %u: %u slabs composited vs whole RMSE %.2f\n",
+                to_string(GetParam()), cam, slabs, e);
+    EXPECT_LT(e, 1.0);
   }
 }
 

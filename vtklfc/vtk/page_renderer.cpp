@@ -55,7 +55,7 @@ PageRenderResult& PageRenderResult::operator+=(const PageRenderResult& o) {
 
 PageRenderer::PageRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
                            MapperKind mapper, const PageRenderOptions& options)
-    : lf_(lf), options_(options), renderer_(std::move(scene), mapper) {
+    : lf_(lf), options_(options), scene_(scene), renderer_(std::move(scene), mapper) {
   LFC_CHECK_MSG(lf.camera_count() > 0, "page renderer: light field without cameras");
   LFC_CHECK_MSG(options.max_render_side >= 1 && options.max_render_side <= kMaxRenderSize,
                 "page renderer: max render side " << options.max_render_side << " (1 to "
@@ -75,14 +75,15 @@ ImageRGBA8 PageRenderer::render_rect(std::uint32_t k, const LFCamera& cam, std::
   LFC_CHECK_MSG(x0 < x1 && y0 < y1, "page renderer: empty texel rectangle ["
                                         << x0 << ", " << x1 << ") x [" << y0 << ", " << y1 << ")");
   const TexelRect rect{int(x0), int(y0), int(x1), int(y1)};
+  // A slab light field's image k is one slab of its camera; otherwise the options say.
+  const DepthSlab slab = lf_.slab_count() > 1 ? lf_.slab_of_image(k) : options_.slab;
+  OffscreenRenderer& r = slab.whole() ? renderer_ : clipped_renderer();
   // A slab's bounding planes (each keeping the side toward the slab) for this render only:
-  // renderer() also serves unclipped frames, so they go again even when the render throws.
+  // the renderer also serves unclipped frames, so they go again even when the render throws.
   struct SlabClip {
     OffscreenRenderer& r;
     ~SlabClip() { r.set_clip_planes({}); }
-  } clip{renderer_};
-  // A slab light field's image k is one slab of its camera; otherwise the options say.
-  const DepthSlab slab = lf_.slab_count() > 1 ? lf_.slab_of_image(k) : options_.slab;
+  } clip{r};
   if (!slab.whole()) {
     double near, far;
     slab_depths(cam, lf_.bounds(), slab, near, far);
@@ -90,13 +91,19 @@ ImageRGBA8 PageRenderer::render_rect(std::uint32_t k, const LFCamera& cam, std::
     std::vector<ClipPlane> planes;
     if (near > -1e299) planes.push_back({u + near * n, n});
     if (far < 1e299) planes.push_back({u + far * n, -n});
-    renderer_.set_clip_planes(std::move(planes));
+    r.set_clip_planes(std::move(planes));
   }
-  ImageRGBA8 img = renderer_.render(from_lf_camera(cam), rect, options_.quality);
+  ImageRGBA8 img = r.render(from_lf_camera(cam), rect, options_.quality);
   stats.renders += 1;
   stats.texels += std::uint64_t(rect.width()) * std::uint64_t(rect.height());
-  stats.render_seconds += renderer_.last_render_seconds();
+  stats.render_seconds += r.last_render_seconds();
   return img;
+}
+
+OffscreenRenderer& PageRenderer::clipped_renderer() {
+  if (renderer_.mapper() == MapperKind::Cpu) return renderer_;
+  if (!cpu_for_slabs_) cpu_for_slabs_ = std::make_unique<OffscreenRenderer>(scene_, MapperKind::Cpu);
+  return *cpu_for_slabs_;
 }
 
 ImageRGBA8 PageRenderer::render_texels(std::uint32_t k, std::uint32_t x0, std::uint32_t y0,
