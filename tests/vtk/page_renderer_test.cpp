@@ -513,6 +513,21 @@ TEST_P(PageRendererTest, FallbackImagesComeFromTheFallbackCameras) {
   }
 }
 
+// Which pages may be rendered in bands or alone without changing their texels: the GPU
+// mapper's, unless they are clipped slabs (rendered by the CPU ray caster, whose rays move
+// with the window; the engine then does not band them: VtkVolumeRenderer::renders_bands).
+TEST(PageRenderer, OnlyTheGpuMappersUnclippedTexelsIgnoreTheWindow) {
+  Fixture f;
+  EXPECT_TRUE(PageRenderer(f.scene, f.lf, MapperKind::Gpu).texels_independent_of_window());
+  EXPECT_FALSE(PageRenderer(f.scene, f.lf, MapperKind::Cpu).texels_independent_of_window());
+  const LightField slabs = f.lf.with_slabs(2);
+  EXPECT_FALSE(PageRenderer(f.scene, slabs, MapperKind::Gpu).texels_independent_of_window());
+  PageRenderOptions one_slab;
+  one_slab.slab = DepthSlab{1, 2};
+  EXPECT_FALSE(
+      PageRenderer(f.scene, f.lf, MapperKind::Gpu, one_slab).texels_independent_of_window());
+}
+
 // A viewer on a slow ray caster renders a page or fallback image in bands of rows across
 // idle slices (engine pages_in_bands): with the GPU mapper the bands are the same texels as
 // the whole render (the fixed-point mapper's rays move with the window, so the engine

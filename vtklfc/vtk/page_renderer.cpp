@@ -100,6 +100,10 @@ ImageRGBA8 PageRenderer::render_rect(std::uint32_t k, const LFCamera& cam, std::
   return img;
 }
 
+bool PageRenderer::texels_independent_of_window() const {
+  return renderer_.mapper() == MapperKind::Gpu && lf_.slab_count() == 1 && options_.slab.whole();
+}
+
 OffscreenRenderer& PageRenderer::clipped_renderer() {
   if (renderer_.mapper() == MapperKind::Cpu) return renderer_;
   if (!cpu_for_slabs_) cpu_for_slabs_ = std::make_unique<OffscreenRenderer>(scene_, MapperKind::Cpu);

@@ -77,6 +77,10 @@ class PageRenderer {
   const PageRenderOptions& options() const { return options_; }
   OffscreenRenderer& renderer() { return renderer_; }
   const OffscreenRenderer& renderer() const { return renderer_; }
+  /// Whether a page's texels do not depend on the window rendered around them (bands of a
+  /// page, a page alone and the whole image agree): the GPU mapper's, unless the pages are
+  /// clipped slabs, which the CPU ray caster renders (clipped_renderer).
+  bool texels_independent_of_window() const;
 
   /// Renders `pages` (global page indices; duplicates are rendered once) into `store`,
   /// in the order given, grouping consecutive pages of one camera. The store must have
@@ -85,7 +89,7 @@ class PageRenderer {
                                 const PageProgressFn& progress = {});
   /// Page-local rows [y0, y1) of page p written at their rows of `texels` (page_size^2
   /// RGBA8, as the store holds a page), one render; rows below the image are untouched.
-  /// With the GPU mapper the same texels as the page rendered whole.
+  /// The same texels as the page rendered whole where texels_independent_of_window().
   PageRenderResult render_page_rows(PageIndex p, std::uint32_t y0, std::uint32_t y1,
                                     std::uint8_t* texels);
   /// Every page of the light field, in page order (camera by camera).

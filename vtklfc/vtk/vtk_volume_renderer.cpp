@@ -58,9 +58,7 @@ engine::RenderWork VtkVolumeRenderer::render_pages(const PageIndex* pages, std::
   return to_work(pages_.render_pages(std::vector<PageIndex>(pages, pages + count), store));
 }
 
-bool VtkVolumeRenderer::renders_bands() const {
-  return pages_.renderer().mapper() == MapperKind::Gpu;
-}
+bool VtkVolumeRenderer::renders_bands() const { return pages_.texels_independent_of_window(); }
 
 engine::RenderWork VtkVolumeRenderer::render_page_rows(PageIndex page, std::uint32_t y0,
                                                        std::uint32_t y1, std::uint8_t* texels) {
