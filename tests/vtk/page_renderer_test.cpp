@@ -226,18 +226,11 @@ TEST_P(PageRendererTest, TiledCameraImageEqualsTheWholeRender) {
   EXPECT_EQ(res.pages, f.lf.layout().page_count());
 }
 
-// Camera k's slab images composited front to back (premultiplied: F + (1 - aF) B).
+// A camera's slab images (front first) composited, each over those behind it.
 ImageRGBA8 composite_slabs(const std::vector<ImageRGBA8>& front_to_back) {
-  ImageRGBA8 over(front_to_back.front().width, front_to_back.front().height);  // transparent
-  for (std::size_t i = front_to_back.size(); i-- > 0;) {
-    const ImageRGBA8& s = front_to_back[i];
-    for (std::size_t p = 0; p < over.pixels.size(); p += 4) {
-      const int keep_back = 255 - s.pixels[p + 3];
-      for (std::size_t c = 0; c < 4; ++c)
-        over.pixels[p + c] = std::uint8_t(std::min(
-            255, int(std::lround(s.pixels[p + c] + keep_back * over.pixels[p + c] / 255.0))));
-    }
-  }
+  ImageRGBA8 over = front_to_back.back();
+  for (std::size_t i = front_to_back.size() - 1; i-- > 0;)
+    over = composite_over(front_to_back[i], over);
   return over;
 }
 
@@ -268,12 +261,13 @@ TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
         worst_alone = std::min(worst_alone, lfc::testing::rmse(whole, s));
       }
       const double e = lfc::testing::rmse(whole, composite_slabs(images));
-      std::printf("[ pages    ] %s camera %u, %u slabs: whole vs the closest slab alone RMSE %.2f, "
-                  "vs all slabs composited %.2f\n",
-                  to_string(GetParam()), k, count, worst_alone, e);
-      EXPECT_GE(slabs_seen, 2);        // the cut falls through the object
+      std::printf(
+          "[ pages    ] %s camera %u, %u slabs: whole vs the closest slab alone RMSE %.2f, "
+          "vs all slabs composited %.2f\n",
+          to_string(GetParam()), k, count, worst_alone, e);
+      EXPECT_GE(slabs_seen, 2);         // the cut falls through the object
       EXPECT_GT(worst_alone, 4.0 * e);  // no slab alone is the image
-      EXPECT_LT(e, 1.0);               // together they are (0.24-0.27 measured)
+      EXPECT_LT(e, 1.0);                // together they are (0.24-0.27 measured)
     }
   }
 }
@@ -283,15 +277,14 @@ TEST_P(PageRendererTest, DepthSlabsCompositedFrontToBackAreTheWholeImage) {
 // to RMSE 2.8-11.4 from the whole image (the CPU ray caster's: 0.2-0.3). Slab images must
 // compose the whole image whichever mapper the light field is built with.
 TEST_P(PageRendererTest, SlabsOfAFlatStackComposeItsWholeImage) {
-  auto scene = std::make_shared<VolumeScene>(lfc::testing::make_volume(
-      96, 96, 12, glm::dvec3(1.0), [](int x, int y, int z) {
+  auto scene = std::make_shared<VolumeScene>(
+      lfc::testing::make_volume(96, 96, 12, glm::dvec3(1.0), [](int x, int y, int z) {
         const double u = x / 95.0, v = y / 95.0, w = z / 11.0;
         double val = 40.0;
         for (int i = 0; i < 9; ++i) {
           const double cx = 0.2 + 0.3 * (i % 3), cy = 0.2 + 0.3 * (i / 3),
                        cz = 0.2 + 0.3 * ((i * 5) % 3);
-          const double d2 =
-              (u - cx) * (u - cx) + (v - cy) * (v - cy) + 0.2 * (w - cz) * (w - cz);
+          const double d2 = (u - cx) * (u - cx) + (v - cy) * (v - cy) + 0.2 * (w - cz) * (w - cz);
           val += 2500.0 * std::exp(-0.5 * d2 / 0.006);
         }
         return val;
@@ -316,7 +309,7 @@ TEST_P(PageRendererTest, SlabsOfAFlatStackComposeItsWholeImage) {
 }
 
 // A slab light field renders all its images with one renderer, its clip planes changed
-// from image to image (none, one or two of them): each image must be the one a renderer
+// from image to image (one or two of them): each image must be the one a renderer
 // made for that slab alone gives, in whatever order the images come.
 TEST_P(PageRendererTest, ASlabLightFieldsImagesAreItsSlabsInAnyOrder) {
   Fixture f;
@@ -337,8 +330,8 @@ TEST_P(PageRendererTest, ASlabLightFieldsImagesAreItsSlabsInAnyOrder) {
       const ImageRGBA8 got = shared.render_camera_image(i * n + cam);
       const ImageRGBA8 want = alone[i]->render_camera_image(cam);
       const double e = lfc::testing::rmse(got, want);
-      EXPECT_LT(e, 0.5) << to_string(GetParam()) << " camera " << cam << ", slab " << i
-                        << " of " << slabs << ": RMSE " << e;
+      EXPECT_LT(e, 0.5) << to_string(GetParam()) << " camera " << cam << ", slab " << i << " of "
+                        << slabs << ": RMSE " << e;
     }
 }
 

@@ -14,6 +14,7 @@
 #include "vtklfc/core/metrics/ssim.h"
 #include "vtklfc/core/stats.h"
 #include "vtklfc/vtk/lightfield_views.h"
+#include "vtklfc/vtk/offscreen_renderer.h"
 
 namespace lfc::scene {
 
@@ -75,19 +76,6 @@ bool same_view(const ViewParams& a, const ViewParams& b) {
   return std::abs(a.azimuth_deg - b.azimuth_deg) < 1e-9 &&
          std::abs(a.elevation_deg - b.elevation_deg) < 1e-9 &&
          std::abs(a.distance - b.distance) < 1e-9 && a.fov_deg == b.fov_deg;
-}
-
-// Premultiplied `front` over `back`: F + (1 - aF) B per channel, rounded.
-ImageRGBA8 composite_over(const ImageRGBA8& front, const ImageRGBA8& back) {
-  LFC_CHECK(front.width == back.width && front.height == back.height);
-  ImageRGBA8 out(front.width, front.height);
-  for (std::size_t i = 0; i < out.pixels.size(); i += 4) {
-    const int keep = 255 - front.pixels[i + 3];
-    for (std::size_t c = 0; c < 4; ++c)
-      out.pixels[i + c] = std::uint8_t(
-          std::min(255, front.pixels[i + c] + (keep * back.pixels[i + c] + 127) / 255));
-  }
-  return out;
 }
 
 }  // namespace

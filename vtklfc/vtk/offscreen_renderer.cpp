@@ -407,4 +407,16 @@ ImageRGBA8 over_background(const ImageRGBA8& image, double r, double g, double b
   return out;
 }
 
+ImageRGBA8 composite_over(const ImageRGBA8& front, const ImageRGBA8& back) {
+  LFC_CHECK(front.width == back.width && front.height == back.height);
+  ImageRGBA8 out(front.width, front.height);
+  for (std::size_t i = 0; i < out.pixels.size(); i += 4) {
+    const int keep = 255 - front.pixels[i + 3];
+    for (std::size_t c = 0; c < 4; ++c)
+      out.pixels[i + c] = std::uint8_t(
+          std::min(255, front.pixels[i + c] + (keep * back.pixels[i + c] + 127) / 255));
+  }
+  return out;
+}
+
 }  // namespace lfc::scene

@@ -67,6 +67,7 @@ class OffscreenRenderer {
   /// runs. Empty when VTK does not report it.
   std::string opengl_renderer();
   VolumeScene& scene() { return *scene_; }
+  const std::shared_ptr<VolumeScene>& shared_scene() const { return scene_; }
 
  private:
   struct Vtk;
@@ -80,5 +81,9 @@ class OffscreenRenderer {
 /// Composites premultiplied `image` over an opaque background colour (0..1 per channel);
 /// the result has alpha 255 everywhere (for PNGs meant for people).
 ImageRGBA8 over_background(const ImageRGBA8& image, double r, double g, double b);
+
+/// Premultiplied `front` over `back` (same size): F + (1 - aF) B per channel, rounded (a
+/// nearer depth slab over a farther one).
+ImageRGBA8 composite_over(const ImageRGBA8& front, const ImageRGBA8& back);
 
 }  // namespace lfc::scene
