@@ -8,8 +8,6 @@
 #include <mutex>
 #include <thread>
 
-#include <tiffio.h>
-
 #include "vtklfc/core/worker_pool.h"
 #include "vtklfc/io/zstack_reader_impl.h"
 

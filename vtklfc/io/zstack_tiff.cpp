@@ -18,7 +18,6 @@
 #include <tiffio.h>
 
 #include "vtklfc/core/error.h"
-#include "vtklfc/io/zstack_tiff_bytes.h"
 
 namespace lfc::io::detail {
 

@@ -55,7 +55,7 @@ PageRenderResult& PageRenderResult::operator+=(const PageRenderResult& o) {
 
 PageRenderer::PageRenderer(std::shared_ptr<VolumeScene> scene, const LightField& lf,
                            MapperKind mapper, const PageRenderOptions& options)
-    : lf_(lf), options_(options), scene_(scene), renderer_(std::move(scene), mapper) {
+    : lf_(lf), options_(options), renderer_(std::move(scene), mapper) {
   LFC_CHECK_MSG(lf.camera_count() > 0, "page renderer: light field without cameras");
   LFC_CHECK_MSG(options.max_render_side >= 1 && options.max_render_side <= kMaxRenderSize,
                 "page renderer: max render side " << options.max_render_side << " (1 to "
@@ -106,7 +106,8 @@ bool PageRenderer::texels_independent_of_window() const {
 
 OffscreenRenderer& PageRenderer::clipped_renderer() {
   if (renderer_.mapper() == MapperKind::Cpu) return renderer_;
-  if (!cpu_for_slabs_) cpu_for_slabs_ = std::make_unique<OffscreenRenderer>(scene_, MapperKind::Cpu);
+  if (!cpu_for_slabs_)
+    cpu_for_slabs_ = std::make_unique<OffscreenRenderer>(renderer_.shared_scene(), MapperKind::Cpu);
   return *cpu_for_slabs_;
 }
 

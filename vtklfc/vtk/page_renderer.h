@@ -121,15 +121,14 @@ class PageRenderer {
 
   /// The renderer of image k's texels when its slab is clipped: VTK 9.1's GPU ray caster
   /// does not clip rays consistently on volumes whose voxel counts differ between axes
-  /// (the cell-to-point texture adjustment differs per axis, and the clip code moves ray
-  /// ends along the undistorted direction: four slabs of a 96 x 96 x 12 volume composite
-  /// to RMSE 11 from the whole image, drosophila's to 16), so clipped slabs are rendered by
-  /// the fixed-point (CPU) ray caster, made on first use, whatever the mapper.
+  /// (four slabs of a 96 x 96 x 12 volume composite to RMSE 11 from the whole image,
+  /// drosophila's to 16; likely its clip code's per-axis cell-to-point mismatch,
+  /// docs/lightfield.md), so clipped slabs are rendered by the fixed-point (CPU) ray
+  /// caster, made on first use, whatever the mapper.
   OffscreenRenderer& clipped_renderer();
 
   const LightField& lf_;
   PageRenderOptions options_;
-  std::shared_ptr<VolumeScene> scene_;
   OffscreenRenderer renderer_;
   std::unique_ptr<OffscreenRenderer> cpu_for_slabs_;  // with the GPU mapper, clipped_renderer()
 };
