@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 
 #include "vtklfc/core/error.h"
+#include "vtklfc/io/batch_math.h"
 #include "vtklfc/io/zstack_writer.h"
 
 namespace lfc::io {
@@ -110,14 +111,6 @@ SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitud
   return s;
 }
 
-double smooth_step_erf(double u) {
-  const double x = u * 0.7071067811865476;
-  // erf is exactly +-1 in double from |x| = 6 on (most voxels lie that deep inside or
-  // outside an edge): the same bits without the call.
-  if (x >= 6.0) return 1.0;
-  if (x <= -6.0) return 0.0;
-  return 0.5 * (1.0 + std::erf(x));
-}
 
 }  // namespace
 
@@ -210,6 +203,10 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
   }
 }
 
+// What one tile needs besides its cells: per voxel, the signal's terms with their
+// transcendental factors still to evaluate (their arguments), so that exp, erf, log, sin
+// and cos run over the whole tile at once (batch_math) and the sums are then formed in the
+// order the per-voxel formula always had.
 struct SampleStack::Tile {
   struct NearSpot {
     const Spot* spot;
@@ -219,10 +216,45 @@ struct SampleStack::Tile {
   std::vector<NearSpot> spots_near;
   std::vector<char> in_reach;  // per cell of `near`, for the voxel at hand
   ValueNoise texture;
+  // Per voxel (row-major within the tile). The signal is
+  //   (membrane_coef * exp(membrane_arg)) * 2.2 + cytoplasm_coef * step(cytoplasm_x)
+  //   [+ nucleus_coef * step(nucleus_x)] + sum of spot_peak * exp(spot_arg)
+  // where the voxel has a cell, else the spots' sum alone.
+  std::vector<double> membrane_coef, membrane_arg, cytoplasm_coef, cytoplasm_x, nucleus_coef,
+      nucleus_x;
+  std::vector<char> has_cell, has_nucleus;
+  std::vector<std::size_t> spot_begin;  // voxel i's spots: [spot_begin[i], spot_begin[i + 1])
+  std::vector<double> spot_peak, spot_arg;
+  // Noise: uniform draws, then their logarithm and angle's sine and cosine.
+  std::vector<double> u1, angle, log_u1, cos_angle, sin_angle, signal;
   explicit Tile(std::uint64_t seed) : texture(seed ^ 0xC0FFEEull, 0.45) {}
+  void resize(std::size_t voxels) {
+    for (auto* v : {&membrane_coef, &membrane_arg, &cytoplasm_coef, &cytoplasm_x, &nucleus_coef,
+                    &nucleus_x, &u1, &angle, &log_u1, &cos_angle, &sin_angle, &signal})
+      v->resize(voxels);
+    has_cell.resize(voxels);
+    has_nucleus.resize(voxels);
+    spot_begin.resize(voxels + 1);
+    spot_peak.clear();
+    spot_arg.clear();
+  }
 };
 
-double SampleStack::signal(const glm::dvec3& p, Tile& tile) const {
+namespace {
+
+// 0.5 * (1 + erf(x)); erf is exactly +-1 in double from |x| = 6 on (most voxels lie that
+// deep inside or outside an edge), so those take the exact value whatever erf gave.
+double smooth_step(double x, double erf_x) {
+  if (x >= 6.0) return 1.0;
+  if (x <= -6.0) return 0.0;
+  return 0.5 * (1.0 + erf_x);
+}
+
+constexpr double kInvSqrt2 = 0.7071067811865476;
+
+}  // namespace
+
+void SampleStack::voxel_terms(const glm::dvec3& p, Tile& tile, std::size_t i) const {
   // Power-diagram cells (Voronoi weighted by radius) clipped by each cell's sphere: the
   // nearest and second-nearest cells decide which boundary is closest.
   const Cell* c1 = nullptr;
@@ -250,16 +282,21 @@ double SampleStack::signal(const glm::dvec3& p, Tile& tile) const {
   }
   // Spots of the cells in reach (a spot lies inside its cell): Gaussian blobs convolved with
   // the PSF, whose peak drops as the blur spreads the same light.
-  double spots = 0.0;
+  tile.spot_begin[i] = tile.spot_arg.size();
   for (const Tile::NearSpot& ns : tile.spots_near) {
     if (!in_reach[std::size_t(ns.slot)]) continue;
     const Spot& sp = *ns.spot;
     const glm::dvec3 e = p - sp.pos;
     const double q = (e.x * e.x + e.y * e.y) / sp.vxy + e.z * e.z / sp.vz;
     if (q > 25.0) continue;
-    spots += sp.peak * std::exp(-0.5 * q);
+    tile.spot_peak.push_back(sp.peak);
+    tile.spot_arg.push_back(-0.5 * q);
   }
-  if (!c1) return spots;
+  tile.has_cell[i] = c1 != nullptr;
+  tile.has_nucleus[i] = 0;
+  // Neutral arguments where a term is absent: the batch evaluates every voxel.
+  tile.membrane_arg[i] = tile.cytoplasm_x[i] = tile.nucleus_x[i] = 0.0;
+  if (!c1) return;
   const glm::dvec3 r = p - c1->center;
   const double d1 = std::sqrt(glm::dot(r, r));
   // Signed distance to the cell boundary (positive inside) and that boundary's normal.
@@ -277,8 +314,10 @@ double SampleStack::signal(const glm::dvec3& p, Tile& tile) const {
     }
   }
   const double w = edge_sigma(kMembrane, n);
-  double v = c1->membrane * (kMembrane / w) * std::exp(-0.5 * s * s / (w * w)) * 2.2;
-  v += c1->cytoplasm * smooth_step_erf(s / w);
+  tile.membrane_coef[i] = c1->membrane * (kMembrane / w);
+  tile.membrane_arg[i] = -0.5 * s * s / (w * w);
+  tile.cytoplasm_coef[i] = c1->cytoplasm;
+  tile.cytoplasm_x[i] = s / w * kInvSqrt2;
   // Nucleus: a soft ellipsoid with chromatin texture.
   const glm::dvec3 q = (p - c1->nucleus_center) / c1->nucleus_radii;
   const double t = std::sqrt(glm::dot(q, q));
@@ -292,9 +331,32 @@ double SampleStack::signal(const glm::dvec3& p, Tile& tile) const {
     g = lg > 1e-12 ? g / lg : glm::dvec3(0, 0, 1);
     const double wn = edge_sigma(kNucleusEdge, g);
     const double texture = 0.7 + 0.45 * tile.texture(p);
-    v += c1->nucleus * texture * smooth_step_erf(sd / wn);
+    tile.has_nucleus[i] = 1;
+    tile.nucleus_coef[i] = c1->nucleus * texture;
+    tile.nucleus_x[i] = sd / wn * kInvSqrt2;
   }
-  return v + spots;
+}
+
+void SampleStack::signals(Tile& tile, std::size_t voxels) const {
+  tile.spot_begin[voxels] = tile.spot_arg.size();
+  batch::exp(tile.membrane_arg.data(), tile.membrane_arg.data(), voxels);
+  batch::erf(tile.cytoplasm_x.data(), tile.signal.data(), voxels);
+  batch::erf(tile.nucleus_x.data(), tile.log_u1.data(), voxels);  // scratch until the noise
+  batch::exp(tile.spot_arg.data(), tile.spot_arg.data(), tile.spot_arg.size());
+  for (std::size_t i = 0; i < voxels; ++i) {
+    double spots = 0.0;
+    for (std::size_t j = tile.spot_begin[i]; j < tile.spot_begin[i + 1]; ++j)
+      spots += tile.spot_peak[j] * tile.spot_arg[j];
+    if (!tile.has_cell[i]) {
+      tile.signal[i] = spots;
+      continue;
+    }
+    double v = tile.membrane_coef[i] * tile.membrane_arg[i] * 2.2;
+    v += tile.cytoplasm_coef[i] * smooth_step(tile.cytoplasm_x[i], tile.signal[i]);
+    if (tile.has_nucleus[i])
+      v += tile.nucleus_coef[i] * smooth_step(tile.nucleus_x[i], tile.log_u1[i]);
+    tile.signal[i] = v + spots;
+  }
 }
 
 void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
@@ -348,21 +410,41 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
           if (dx <= rxy && dy <= rxy && std::abs(pz - spot.pos.z) <= rz)
             tile.spots_near.push_back({&spot, int(k)});
         }
+      const std::int64_t tw = tx1 - tx;
+      const std::size_t voxels = std::size_t(tw * (ty1 - ty));
+      tile.resize(voxels);
+      if (near.empty()) {
+        std::fill(tile.signal.begin(), tile.signal.begin() + std::ptrdiff_t(voxels), 0.0);
+      } else {
+        for (std::int64_t y = ty; y < ty1; ++y)
+          for (std::int64_t x = tx; x < tx1; ++x)
+            voxel_terms(glm::dvec3(double(x) * sp.x, double(y) * sp.y, pz), tile,
+                        std::size_t((y - ty) * tw + (x - tx)));
+        signals(tile, voxels);
+      }
+      // Noise: Poisson-like shot noise (Gaussian of variance lambda) and Gaussian read
+      // noise, one Box-Muller pair per voxel from its hash.
+      std::size_t i = 0;
       for (std::int64_t y = ty; y < ty1; ++y) {
         const std::uint64_t hy = mix64(std::uint64_t(y) ^ hz);
-        for (std::int64_t x = tx; x < tx1; ++x) {
-          const glm::dvec3 p(double(x) * sp.x, double(y) * sp.y, pz);
-          const double v = near.empty() ? 0.0 : signal(p, tile);
-          const double lambda = kAutofluorescence + kGain * atten * v;
+        for (std::int64_t x = tx; x < tx1; ++x, ++i) {
           const std::uint64_t h = mix64(opt_.seed ^ mix64(std::uint64_t(x) ^ hy));
-          const double u1 = std::max(unit_double(h), 1e-300), u2 = unit_double(mix64(h));
-          const double rad = std::sqrt(-2.0 * std::log(u1));
-          const double g1 = rad * std::cos(6.283185307179586 * u2),
-                       g2 = rad * std::sin(6.283185307179586 * u2);
+          tile.u1[i] = std::max(unit_double(h), 1e-300);
+          tile.angle[i] = 6.283185307179586 * unit_double(mix64(h));
+        }
+      }
+      batch::log(tile.u1.data(), tile.log_u1.data(), voxels);
+      batch::cos(tile.angle.data(), tile.cos_angle.data(), voxels);
+      batch::sin(tile.angle.data(), tile.sin_angle.data(), voxels);
+      i = 0;
+      for (std::int64_t y = ty; y < ty1; ++y)
+        for (std::int64_t x = tx; x < tx1; ++x, ++i) {
+          const double lambda = kAutofluorescence + kGain * atten * tile.signal[i];
+          const double rad = std::sqrt(-2.0 * tile.log_u1[i]);
+          const double g1 = rad * tile.cos_angle[i], g2 = rad * tile.sin_angle[i];
           const double counts = kOffset + lambda + std::sqrt(lambda) * g1 + kReadNoise * g2;
           dst[y * opt_.nx + x] = std::uint16_t(std::clamp(std::lround(counts), 0L, 65535L));
         }
-      }
     }
   }
 }
