@@ -211,6 +211,8 @@ struct SampleStack::Tile {
   struct NearSpot {
     const Spot* spot;
     int slot;  // index of its cell in `near`
+    // Voxels of the current row the spot can reach (q <= 25); empty when it reaches none.
+    std::int64_t x0 = 0, x1 = -1;
   };
   std::vector<const Cell*> near;
   std::vector<NearSpot> spots_near;
@@ -227,6 +229,7 @@ struct SampleStack::Tile {
   std::vector<double> spot_peak, spot_arg;
   // Noise: uniform draws, then their logarithm and angle's sine and cosine.
   std::vector<double> u1, angle, log_u1, cos_angle, sin_angle, signal;
+  double pz = 0.0;  // the slice's depth, micron
   explicit Tile(std::uint64_t seed) : texture(seed ^ 0xC0FFEEull, 0.45) {}
   void resize(std::size_t voxels) {
     for (auto* v : {&membrane_coef, &membrane_arg, &cytoplasm_coef, &cytoplasm_x, &nucleus_coef,
@@ -252,9 +255,19 @@ double smooth_step(double x, double erf_x) {
 
 constexpr double kInvSqrt2 = 0.7071067811865476;
 
+// std::clamp(std::lround(counts), 0, 65535) without the libm call: for 0 < c < 65535 the
+// fraction c - trunc(c) is exact, and lround rounds halves away from zero.
+std::uint16_t to_count(double c) {
+  if (!(c > 0.0)) return 0;
+  if (c >= 65535.0) return 65535;
+  const auto whole = std::uint32_t(c);
+  return std::uint16_t(whole + (c - double(whole) >= 0.5 ? 1 : 0));
+}
+
 }  // namespace
 
-void SampleStack::voxel_terms(const glm::dvec3& p, Tile& tile, std::size_t i) const {
+void SampleStack::voxel_terms(std::int64_t x, const glm::dvec3& p, Tile& tile,
+                              std::size_t i) const {
   // Power-diagram cells (Voronoi weighted by radius) clipped by each cell's sphere: the
   // nearest and second-nearest cells decide which boundary is closest.
   const Cell* c1 = nullptr;
@@ -284,7 +297,7 @@ void SampleStack::voxel_terms(const glm::dvec3& p, Tile& tile, std::size_t i) co
   // the PSF, whose peak drops as the blur spreads the same light.
   tile.spot_begin[i] = tile.spot_arg.size();
   for (const Tile::NearSpot& ns : tile.spots_near) {
-    if (!in_reach[std::size_t(ns.slot)]) continue;
+    if (x < ns.x0 || x > ns.x1 || !in_reach[std::size_t(ns.slot)]) continue;
     const Spot& sp = *ns.spot;
     const glm::dvec3 e = p - sp.pos;
     const double q = (e.x * e.x + e.y * e.y) / sp.vxy + e.z * e.z / sp.vz;
@@ -337,6 +350,26 @@ void SampleStack::voxel_terms(const glm::dvec3& p, Tile& tile, std::size_t i) co
   }
 }
 
+// Narrows each near spot to the voxels of row y it can reach, without changing which pass
+// the q <= 25 test: q only grows with e.x^2 (every operation of its formula is monotonic in
+// each argument), so a row whose q at e.x = 0 exceeds 25 has none, and a voxel whose
+// e.x^2 / vxy alone exceeds 25 is out; the interval is widened by a voxel each side, and
+// the per-voxel test still decides inside it.
+void SampleStack::row_spots(std::int64_t y, std::int64_t tx, std::int64_t tx1, Tile& tile) const {
+  const glm::dvec3 sp = opt_.spacing;
+  const double py = double(y) * sp.y;
+  for (Tile::NearSpot& ns : tile.spots_near) {
+    const Spot& spot = *ns.spot;
+    const double ey = py - spot.pos.y, ez = tile.pz - spot.pos.z;
+    const double q_row = (0.0 + ey * ey) / spot.vxy + ez * ez / spot.vz;
+    ns.x0 = tx, ns.x1 = tx - 1;
+    if (q_row > 25.0) continue;
+    const double reach = 5.0 * std::sqrt(spot.vxy) * (1.0 + 1e-6);
+    ns.x0 = std::max(tx, std::int64_t(std::floor((spot.pos.x - reach) / sp.x)) - 1);
+    ns.x1 = std::min(tx1 - 1, std::int64_t(std::ceil((spot.pos.x + reach) / sp.x)) + 1);
+  }
+}
+
 void SampleStack::signals(Tile& tile, std::size_t voxels) const {
   tile.spot_begin[voxels] = tile.spot_arg.size();
   batch::exp(tile.membrane_arg.data(), tile.membrane_arg.data(), voxels);
@@ -365,6 +398,7 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
   const double pz = double(z) * sp.z;
   const double atten = std::exp(-pz / kAttenuation);
   Tile tile(opt_.seed);
+  tile.pz = pz;
   // The noise hash, hash4(seed, x, y, z), with its z and y stages hoisted out of the rows.
   const std::uint64_t hz = mix64(std::uint64_t(z));
   for (std::int64_t ty = y0; ty < y1; ty += kSampleTile) {
@@ -416,10 +450,12 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
       if (near.empty()) {
         std::fill(tile.signal.begin(), tile.signal.begin() + std::ptrdiff_t(voxels), 0.0);
       } else {
-        for (std::int64_t y = ty; y < ty1; ++y)
+        for (std::int64_t y = ty; y < ty1; ++y) {
+          row_spots(y, tx, tx1, tile);
           for (std::int64_t x = tx; x < tx1; ++x)
-            voxel_terms(glm::dvec3(double(x) * sp.x, double(y) * sp.y, pz), tile,
+            voxel_terms(x, glm::dvec3(double(x) * sp.x, double(y) * sp.y, pz), tile,
                         std::size_t((y - ty) * tw + (x - tx)));
+        }
         signals(tile, voxels);
       }
       // Noise: Poisson-like shot noise (Gaussian of variance lambda) and Gaussian read
@@ -443,7 +479,7 @@ void SampleStack::render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1,
           const double rad = std::sqrt(-2.0 * tile.log_u1[i]);
           const double g1 = rad * tile.cos_angle[i], g2 = rad * tile.sin_angle[i];
           const double counts = kOffset + lambda + std::sqrt(lambda) * g1 + kReadNoise * g2;
-          dst[y * opt_.nx + x] = std::uint16_t(std::clamp(std::lround(counts), 0L, 65535L));
+          dst[y * opt_.nx + x] = to_count(counts);
         }
     }
   }

@@ -51,7 +51,8 @@ class SampleStack {
  private:
   void render_rows(std::int64_t z, std::int64_t y0, std::int64_t y1, std::uint16_t* dst) const;
   struct Tile;  // the cells and spots that can touch one tile of a slice, and its voxels' terms
-  void voxel_terms(const glm::dvec3& p, Tile& tile, std::size_t i) const;
+  void row_spots(std::int64_t y, std::int64_t tx, std::int64_t tx1, Tile& tile) const;
+  void voxel_terms(std::int64_t x, const glm::dvec3& p, Tile& tile, std::size_t i) const;
   void signals(Tile& tile, std::size_t voxels) const;
 
   SampleOptions opt_;
