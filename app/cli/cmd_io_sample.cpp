@@ -52,7 +52,7 @@ std::string parse_spacing(const std::string& s, double out[3]) {
     return "expected spacing X,Y,Z in micron such as 0.1,0.1,0.4, got '" + s + "'";
   for (int i = 0; i < 3; ++i)
     if (!(out[i] > 0.0) || !(out[i] < 1e6))
-      return "spacing components must be positive, got '" + s + "'";
+      return "spacing components must be positive and under 1e6 micron, got '" + s + "'";
   return {};
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -110,6 +111,39 @@ TEST(ZStackSample, CancelledWriteLeavesNoFile) {
                                   [](std::int64_t done, std::int64_t) { return done < 3; }),
                Cancelled);
   EXPECT_FALSE(fs::exists(path));
+}
+
+// A stack whose colony would not fit the memory limit is refused before any cell is placed
+// or file created, with the extent, the cell count and both sizes; a stack whose extent
+// would overflow the cell grid (an absurd --spacing) is refused too, not computed with it.
+TEST(ZStackSample, RefusesAColonyLargerThanMemoryOrTheGridBeforeWork) {
+  SampleOptions o;
+  o.nx = o.ny = 2048;
+  o.nz = 64;
+  o.memory_limit = 1 << 20;
+  try {
+    SampleStack s(o);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    for (const char* part : {"204.8 x 204.8 x 25.6 micron", " cells needing ", "of memory",
+                             "1.0 MiB available", "--size"})
+      EXPECT_NE(what.find(part), std::string::npos) << part << " in: " << what;
+  }
+  const fs::path path = testing::scratch_dir("lfc_zstack_sample") / "huge.tif";
+  fs::remove(path);
+  EXPECT_THROW(write_sample_stack(path.string(), o), Error);
+  EXPECT_FALSE(fs::exists(path));
+  o.memory_limit = 0;  // the machine's limit: this stack's colony is a few MiB
+  EXPECT_NO_THROW(SampleStack{o});
+  SampleOptions absurd = small();
+  absurd.spacing = glm::dvec3(1e12);
+  try {
+    SampleStack s(absurd);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cell grid"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

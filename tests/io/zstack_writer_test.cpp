@@ -159,6 +159,27 @@ TEST(ZStackWriter, NothingAppearsUnderTheNameUntilCommit) {
   fs::remove(path);
 }
 
+// 100000 x 100000 x 100000 uint16 is 1.8 PiB: no disk holds it, and the writer says so
+// before it creates a file, naming the target, the size and the free space; compressed
+// stacks (size unknown) are not refused for it.
+TEST(ZStackWriter, RefusesAStackLargerThanTheFreeSpaceBeforeWriting) {
+  const fs::path path = temp_dir() / "huge.tif";
+  try {
+    ZStackWriter(path.string(), 100000, 100000, 100000, VoxelType::UInt16);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("needs 18627"), std::string::npos) << what;  // GiB, with the strip tables
+    EXPECT_NE(what.find("free"), std::string::npos) << what;
+  }
+  for (const auto& e : fs::directory_iterator(temp_dir()))
+    EXPECT_EQ(e.path().filename().string().find("huge.tif"), std::string::npos) << e.path();
+  WriteOptions deflate;
+  deflate.compression = TiffCompression::Deflate;
+  EXPECT_NO_THROW(ZStackWriter(path.string(), 100000, 100000, 100000, VoxelType::UInt16, deflate));
+}
+
 TEST(ZStackWriter, RefusesTypesImageJCannotHoldAndBadTargets) {
   EXPECT_THROW(ZStackWriter("/tmp/x.tif", 4, 4, 1, VoxelType::Int32), Error);
   EXPECT_THROW(ZStackWriter("/nonexistent-folder/x.tif", 4, 4, 1, VoxelType::UInt8), Error);

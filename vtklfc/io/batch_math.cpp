@@ -18,8 +18,8 @@ __m256d _ZGVdN4v_erf(__m256d);
 namespace lfc::io::batch {
 
 namespace reference {
-#define LFC_REFERENCE(name) \
-  void name(const double* x, double* y, std::size_t n) { \
+#define LFC_REFERENCE(name)                                     \
+  void name(const double* x, double* y, std::size_t n) {        \
     for (std::size_t i = 0; i < n; ++i) y[i] = std::name(x[i]); \
   }
 LFC_REFERENCE(exp)
@@ -37,8 +37,7 @@ using VectorFn = __m256d (*)(__m256d);
 
 // Only the loads and stores need AVX; the maths is libmvec's. The tail is padded with a
 // copy of the last element (a valid argument of every function) rather than zeros (log).
-__attribute__((target("avx2"))) void apply(VectorFn f, const double* x, double* y,
-                                            std::size_t n) {
+__attribute__((target("avx2"))) void apply(VectorFn f, const double* x, double* y, std::size_t n) {
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) _mm256_storeu_pd(y + i, f(_mm256_loadu_pd(x + i)));
   if (i < n) {
@@ -56,20 +55,26 @@ bool avx2() {
 
 }  // namespace
 
-bool vectorised() { return avx2(); }
+bool vectorised() {
+  return avx2();
+}
 
-#define LFC_BATCH(name) \
+#define LFC_BATCH(name)                                  \
   void name(const double* x, double* y, std::size_t n) { \
-    if (avx2()) \
-      apply(_ZGVdN4v_##name, x, y, n); \
-    else \
-      reference::name(x, y, n); \
+    if (avx2())                                          \
+      apply(_ZGVdN4v_##name, x, y, n);                   \
+    else                                                 \
+      reference::name(x, y, n);                          \
   }
 #else
-bool vectorised() { return false; }
+bool vectorised() {
+  return false;
+}
 
-#define LFC_BATCH(name) \
-  void name(const double* x, double* y, std::size_t n) { reference::name(x, y, n); }
+#define LFC_BATCH(name)                                  \
+  void name(const double* x, double* y, std::size_t n) { \
+    reference::name(x, y, n);                            \
+  }
 #endif
 
 LFC_BATCH(exp)

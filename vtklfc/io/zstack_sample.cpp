@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <future>
 #include <thread>
 
@@ -9,6 +10,7 @@
 
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/batch_math.h"
+#include "vtklfc/io/zstack_tiff.h"
 #include "vtklfc/io/zstack_writer.h"
 
 namespace lfc::io {
@@ -57,9 +59,9 @@ class ValueNoise {
     const auto i = std::int64_t(f.x), j = std::int64_t(f.y), k = std::int64_t(f.z);
     if (!valid_ || i != i_ || j != j_ || k != k_) {
       for (int c = 0; c < 8; ++c)
-        corner_[c] = unit_double(hash4(seed_, std::uint64_t(i + (c & 1)),
-                                       std::uint64_t(j + ((c >> 1) & 1)),
-                                       std::uint64_t(k + ((c >> 2) & 1))));
+        corner_[c] =
+            unit_double(hash4(seed_, std::uint64_t(i + (c & 1)), std::uint64_t(j + ((c >> 1) & 1)),
+                              std::uint64_t(k + ((c >> 2) & 1))));
       i_ = i, j_ = j, k_ = k, valid_ = true;
     }
     double v = 0.0;
@@ -111,7 +113,6 @@ SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitud
   return s;
 }
 
-
 }  // namespace
 
 SampleStack::~SampleStack() = default;
@@ -134,14 +135,29 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
   // Enough darts to pack the colony (cells included) to about 70 %.
   const double r_mean = 0.5 * (r_min + r_max);
   const double outer = 4.18879 * (colony.x + r_mean) * (colony.y + r_mean) * (colony.z + r_mean);
-  const std::int64_t target =
-      std::max<std::int64_t>(1, std::int64_t(outer * 0.7 / (4.18879 * r_mean * r_mean * r_mean)));
+  const double target_cells = std::max(1.0, outer * 0.7 / (4.18879 * r_mean * r_mean * r_mean));
   bucket_ = 2.0 * (r_max + kMargin);
-  gx_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.x / bucket_)));
-  gy_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.y / bucket_)));
-  gz_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(size.z / bucket_)));
-  if (gx_ * gy_ * gz_ > (std::int64_t(1) << 26))
-    throw Error("sample: stack too large for the cell grid");
+  const glm::dvec3 grid = glm::max(glm::dvec3(1.0), glm::ceil(size / bucket_));
+  char extent[96];
+  std::snprintf(extent, sizeof extent, "%.6g x %.6g x %.6g micron", size.x, size.y, size.z);
+  if (grid.x * grid.y * grid.z > double(std::int64_t(1) << 26))
+    throw Error(std::string("sample: the stack spans ") + extent +
+                ", too large for the colony's cell grid; use a smaller --size or --spacing");
+  // The colony stays in memory while slices are drawn: the cells with their spots (at most
+  // 21 a cell), the grid, and the two slices write_sample_stack computes into and writes
+  // from. Refuse before placing a cell what would not fit.
+  const double colony_bytes =
+      target_cells * double(sizeof(Cell) + 21 * sizeof(Spot) + sizeof(std::int32_t)) +
+      grid.x * grid.y * grid.z * double(sizeof(buckets_[0])) +
+      2.0 * double(opt_.nx) * double(opt_.ny) * 2.0;
+  const std::uint64_t limit = opt_.memory_limit ? opt_.memory_limit : default_memory_limit();
+  if (colony_bytes > double(limit))
+    throw Error(std::string("sample: the stack spans ") + extent + ", a colony of up to " +
+                std::to_string(std::int64_t(target_cells)) + " cells needing " +
+                detail::human_bytes(std::uint64_t(colony_bytes)) + " of memory, more than the " +
+                detail::human_bytes(limit) + " available; use a smaller --size or --spacing");
+  const auto target = std::int64_t(target_cells);
+  gx_ = std::int64_t(grid.x), gy_ = std::int64_t(grid.y), gz_ = std::int64_t(grid.z);
   buckets_.assign(std::size_t(gx_ * gy_ * gz_), {});
   auto bucket_of = [&](const glm::dvec3& p, std::int64_t& bx, std::int64_t& by, std::int64_t& bz) {
     bx = std::clamp<std::int64_t>(std::int64_t(p.x / bucket_), 0, gx_ - 1);
@@ -198,6 +214,7 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
       cell.spots.push_back(make_spot(cell.nucleus_center + d * cell.nucleus_radii,
                                      rng.range(0.35, 0.5), rng.range(0.35, 0.6)));
     }
+    cell.spots.shrink_to_fit();
     buckets_[std::size_t((bz * gy_ + by) * gx_ + bx)].push_back(std::int32_t(cells_.size()));
     cells_.push_back(std::move(cell));
   }
@@ -506,11 +523,13 @@ void SampleStack::slice(std::int64_t z, std::uint16_t* dst) const {
 
 void write_sample_stack(const std::string& path, const SampleOptions& options,
                         const ProgressFn& progress) {
-  SampleStack stack(options);
   WriteOptions w;
   w.spacing = options.spacing;
   w.unit = "micron";
+  // The writer first: it refuses a stack the disk cannot hold at once, before the colony
+  // (seconds to minutes for a large stack) is placed.
   ZStackWriter writer(path, options.nx, options.ny, options.nz, VoxelType::UInt16, w);
+  SampleStack stack(options);
   // Slice z is written on a second thread while slice z + 1 is computed: two buffers, and
   // the write of a buffer finishes before it is computed into again.
   const std::size_t voxels = std::size_t(options.nx) * std::size_t(options.ny);

@@ -22,6 +22,9 @@ struct SampleOptions {
   std::uint64_t seed = 1;
   glm::dvec3 spacing{0.1, 0.1, 0.4};  ///< micron per voxel
   unsigned threads = 0;               ///< 0: all hardware threads
+  /// Bytes the colony and two slices may take (more: lfc::Error before any work); 0:
+  /// default_memory_limit(), 80 % of the memory available.
+  std::uint64_t memory_limit = 0;
 };
 
 /// The cell colony of one seed; slice(z) renders one uint16 slice of it.

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <system_error>
 #include <vector>
 
 #include <unistd.h>
@@ -16,6 +18,8 @@
 #include "vtklfc/io/zstack_tiff.h"
 
 namespace lfc::io {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -105,6 +109,18 @@ ZStackWriter::ZStackWriter(const std::string& path, std::int64_t nx, std::int64_
   const std::uint64_t per_page = 16 * 12 + 16 + chunks * 8 + 64;
   const std::uint64_t estimate = 8 + data + data / 512 + std::uint64_t(nz) * per_page + 4096;
   m.big = estimate > options.bigtiff_threshold;
+  // Refuse at once what the file system cannot hold, rather than fail when it is full,
+  // hours of writing later. Uncompressed only: a compressed stack's size is unknown.
+  if (options.compression == TiffCompression::None) {
+    std::error_code ec;
+    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : ".";
+    const fs::space_info room = fs::space(dir, ec);
+    const std::uint64_t needed = data + std::uint64_t(nz) * per_page;
+    if (!ec && needed > room.available)
+      throw Error(path + ": the stack needs " + detail::human_bytes(needed) +
+                  ", and the file system holding it has " + detail::human_bytes(room.available) +
+                  " free");
+  }
 
   // ImageJ description (what ImageJ itself writes for a plain z-stack).
   std::string d = "ImageJ=1.11a\nimages=" + std::to_string(nz) + "\n";
