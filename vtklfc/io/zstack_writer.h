@@ -2,7 +2,8 @@
 // slice is held), as an ImageJ-compatible multi-page TIFF (ImageDescription with images,
 // slices, unit and z spacing; x/y pixel size in the resolution tags). The file switches to
 // BigTIFF by itself when it would not fit a classic TIFF, and it appears under its name
-// only when complete: it is written to a temporary name beside the target and renamed.
+// only when complete: it is written to a temporary name beside the target and renamed. An
+// uncompressed stack larger than the file system's free space is refused before writing.
 #pragma once
 
 #include <cstdint>
@@ -33,7 +34,8 @@ struct WriteOptions {
 /// Writes a stack slice by slice. Types: uint8, uint16, float32 (what ImageJ reads).
 class ZStackWriter {
  public:
-  /// Opens the temporary file. Throws lfc::Error naming `path`.
+  /// Opens the temporary file. Throws lfc::Error naming `path` (bad size or type, no room
+  /// on the file system, cannot create).
   ZStackWriter(const std::string& path, std::int64_t nx, std::int64_t ny, std::int64_t nz,
                VoxelType type, const WriteOptions& options = {});
   /// Without commit(), removes the temporary file: the target is left untouched.
