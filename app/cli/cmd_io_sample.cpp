@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/cli/commands.h"
+#include "app/cli/interrupt.h"
 #include "vtklfc/core/error.h"
 #include "vtklfc/io/zstack_sample.h"
 
@@ -76,11 +77,19 @@ void run_sample(const SampleArgs& a) {
                  ", spacing %g x %g x %g micron\n",
                  opt.nx, opt.ny, opt.nz, gib, opt.seed, sp[0], sp[1], sp[2]);
   double last_print = -1.0;
+  vtkcli::InterruptGuard interrupt;  // Ctrl-C: cancelled, no temporary file left
   lfc::io::write_sample_stack(a.out, opt, [&](std::int64_t done, std::int64_t total) {
+    if (vtkcli::g_interrupted) {
+      if (!a.quiet && last_print >= 0.0) std::fprintf(stderr, "\n");  // end the progress line
+      return false;
+    }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!a.quiet && (s - last_print > 0.25 || done == total)) {
       last_print = s;
-      std::fprintf(stderr, "\rsample: slice %" PRId64 "/%" PRId64 " (%.1f s)", done, total, s);
+      if (done == 0)
+        std::fprintf(stderr, "\rsample: placing the cells (%.1f s)", s);
+      else
+        std::fprintf(stderr, "\rsample: slice %" PRId64 "/%" PRId64 " (%.1f s)   ", done, total, s);
       if (done == total) std::fprintf(stderr, "\n");
     }
     return true;

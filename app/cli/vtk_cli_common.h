@@ -11,7 +11,6 @@
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -23,6 +22,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli/interrupt.h"
 #include "app/cli/size_option.h"
 #include "app/cli/spacing_option.h"
 #include "vtklfc/core/compositor/compositor.h"
@@ -217,22 +217,6 @@ inline lfc::SpreadBlend parse_spread_blend(const std::string& s) {
   b.hi = float(hi * 255.0);
   return b;
 }
-
-inline std::atomic<bool> g_interrupted{false};
-extern "C" inline void lfcvr_on_sigint(int) {
-  g_interrupted = true;
-}
-
-// Installs a SIGINT handler for its lifetime: Ctrl-C cancels the build cleanly (nothing is
-// written) instead of killing it.
-struct InterruptGuard {
-  void (*old)(int) = nullptr;
-  InterruptGuard() {
-    g_interrupted = false;
-    old = std::signal(SIGINT, lfcvr_on_sigint);
-  }
-  ~InterruptGuard() { std::signal(SIGINT, old); }
-};
 
 // Progress lines at most every half second, in place on a terminal.
 class ProgressPrinter {

@@ -117,7 +117,8 @@ SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitud
 
 SampleStack::~SampleStack() = default;
 
-SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
+SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing)
+    : opt_(options) {
   if (opt_.nx <= 0 || opt_.ny <= 0 || opt_.nz <= 0) throw Error("sample: size must be positive");
   for (int a = 0; a < 3; ++a)
     if (!(opt_.spacing[a] > 0.0) || !std::isfinite(opt_.spacing[a]))
@@ -166,6 +167,8 @@ SampleStack::SampleStack(const SampleOptions& options) : opt_(options) {
   };
   const std::int64_t attempts = target * 60;
   for (std::int64_t a = 0; a < attempts && std::int64_t(cells_.size()) < target; ++a) {
+    if (placing && a % 8192 == 0 && !placing(std::int64_t(cells_.size()), target))
+      throw Cancelled();
     glm::dvec3 u(rng.range(-1, 1), rng.range(-1, 1), rng.range(-1, 1));
     const double radius = rng.range(r_min, r_max);
     if (glm::dot(u, u) > 1.0) continue;
@@ -529,7 +532,9 @@ void write_sample_stack(const std::string& path, const SampleOptions& options,
   // The writer first: it refuses a stack the disk cannot hold at once, before the colony
   // (seconds to minutes for a large stack) is placed.
   ZStackWriter writer(path, options.nx, options.ny, options.nz, VoxelType::UInt16, w);
-  SampleStack stack(options);
+  SampleStack stack(options, [&](std::int64_t, std::int64_t) {
+    return !progress || progress(0, options.nz);
+  });
   // Slice z is written on a second thread while slice z + 1 is computed: two buffers, and
   // the write of a buffer finishes before it is computed into again.
   const std::size_t voxels = std::size_t(options.nx) * std::size_t(options.ny);

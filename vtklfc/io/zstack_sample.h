@@ -30,7 +30,10 @@ struct SampleOptions {
 /// The cell colony of one seed; slice(z) renders one uint16 slice of it.
 class SampleStack {
  public:
-  explicit SampleStack(const SampleOptions& options);
+  /// Places the colony. `placing(cells placed, cells aimed at)`, if given, is called every
+  /// few thousand placement attempts (a large stack takes seconds to minutes); returning
+  /// false cancels (lfc::Cancelled).
+  explicit SampleStack(const SampleOptions& options, const ProgressFn& placing = {});
   ~SampleStack();
 
   const SampleOptions& options() const { return opt_; }
@@ -67,8 +70,9 @@ class SampleStack {
 };
 
 /// Generates the stack slice by slice and writes it with ZStackWriter (ImageJ metadata,
-/// micron spacing). `progress` is called after each slice; returning false cancels
-/// (lfc::Cancelled, the target is left untouched).
+/// micron spacing). `progress(slices done, nz)` is called after each slice, and with 0
+/// slices done while the colony is placed; returning false cancels (lfc::Cancelled, the
+/// target is left untouched and no temporary file stays).
 void write_sample_stack(const std::string& path, const SampleOptions& options,
                         const ProgressFn& progress = {});
 
