@@ -44,7 +44,7 @@ EXTERNAL_LIBRARIES = [
     ("CLI11", re.compile(r"^lfc_cli11$|^CLI11::")),
     ("MPI", re.compile(r"^MPI::")),
     ("gtest", re.compile(r"^GTest::")),
-    (None, re.compile(r"^Threads::Threads$|^-l?pthread$|^dl$|^m$|^rt$")),  # system
+    (None, re.compile(r"^Threads::Threads$|^-l?pthread$|^dl$|^m$|^mvec$|^rt$")),  # system
 ]
 
 INCLUDE_RE = re.compile(r'^\s*#\s*include\s*([<"])([^>"]+)[>"]')

@@ -19,7 +19,7 @@ lfc_target_defaults(lfc_io)
 find_library(LFC_LIBMVEC mvec)
 if(LFC_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_compile_definitions(lfc_io PRIVATE LFC_HAVE_LIBMVEC)
-  target_link_libraries(lfc_io PRIVATE ${LFC_LIBMVEC})
+  target_link_libraries(lfc_io PRIVATE mvec)  # glibc's, a system library like m
 endif()
 # Report writers: SVG charts (text, no VTK or X), HTML pages and CSV tables.
 target_sources(lfc_io PRIVATE svg_chart.cpp html_page.cpp csv.cpp)
