@@ -21,6 +21,11 @@ function(lfc_add_test name)
   cmake_parse_arguments(T "XVFB;SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   lfc_target_defaults(${name})
+  # Test code itself (assertions, fixtures, small references) compiles at -O1 with line
+  # tables only: half the compile time of -O2 -g, a third of the suite's build; the code
+  # under test is in the libraries, built as configured.
+  target_compile_options(${name} PRIVATE
+    $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:RelWithDebInfo,Release>>:-O1 -g1>)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     LFC_SHARED_DATA_DIR="${LFC_SHARED_DATA_DIR}"

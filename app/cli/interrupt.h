@@ -1,8 +1,11 @@
 // Ctrl-C (SIGINT) and SIGTERM as a request to stop: long commands poll g_interrupted and
 // end by lfc::Cancelled, so that destructors remove temporary files and nothing half
-// written is left beside the target. A second signal kills as usual (the handler puts the
-// default back), for work that does not poll.
+// written is left beside the target. A repeated signal more than a second after the first
+// kills as usual, for work that does not poll; closer repeats are the same request
+// (timeout(1) signals the command and then its whole process group).
 #pragma once
+
+#include <time.h>
 
 #include <atomic>
 #include <csignal>
@@ -10,9 +13,18 @@
 namespace lfcvr::vtkcli {
 
 inline std::atomic<bool> g_interrupted{false};
+inline std::atomic<long long> g_interrupted_at_ns{0};
+
 extern "C" inline void lfcvr_on_interrupt(int signal) {
-  g_interrupted = true;
-  std::signal(signal, SIG_DFL);
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  const long long ns = now.tv_sec * 1000000000LL + now.tv_nsec;
+  if (!g_interrupted.exchange(true)) {
+    g_interrupted_at_ns = ns;
+  } else if (ns - g_interrupted_at_ns > 1000000000LL) {
+    std::signal(signal, SIG_DFL);
+    std::raise(signal);
+  }
 }
 
 // Installs the handler for SIGINT and SIGTERM for its lifetime.
