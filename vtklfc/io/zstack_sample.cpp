@@ -117,8 +117,7 @@ SampleStack::Spot make_spot(const glm::dvec3& pos, double sigma, double amplitud
 
 SampleStack::~SampleStack() = default;
 
-SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing)
-    : opt_(options) {
+SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing) : opt_(options) {
   if (opt_.nx <= 0 || opt_.ny <= 0 || opt_.nz <= 0) throw Error("sample: size must be positive");
   for (int a = 0; a < 3; ++a)
     if (!(opt_.spacing[a] > 0.0) || !std::isfinite(opt_.spacing[a]))
@@ -165,6 +164,14 @@ SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing
     by = std::clamp<std::int64_t>(std::int64_t(p.y / bucket_), 0, gy_ - 1);
     bz = std::clamp<std::int64_t>(std::int64_t(p.z / bucket_), 0, gz_ - 1);
   };
+  // The placed cells' centres and radii by bucket, for the gap test: beside each other in
+  // memory, where the cells themselves (scattered, 128 bytes each) made the test wait on
+  // cache misses (most of the placement's time on large stacks).
+  struct Placed {
+    glm::dvec3 center;
+    double radius;
+  };
+  std::vector<std::vector<Placed>> placed(buckets_.size());
   const std::int64_t attempts = target * 60;
   for (std::int64_t a = 0; a < attempts && std::int64_t(cells_.size()) < target; ++a) {
     if (placing && a % 8192 == 0 && !placing(std::int64_t(cells_.size()), target))
@@ -182,8 +189,7 @@ SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing
            ++j)
         for (std::int64_t i = std::max<std::int64_t>(0, bx - 1);
              ok && i <= std::min(gx_ - 1, bx + 1); ++i)
-          for (std::int32_t idx : buckets_[std::size_t((k * gy_ + j) * gx_ + i)]) {
-            const Cell& o = cells_[std::size_t(idx)];
+          for (const Placed& o : placed[std::size_t((k * gy_ + j) * gx_ + i)]) {
             if (glm::length(o.center - c) < 0.78 * (o.radius + radius)) {
               ok = false;
               break;
@@ -219,6 +225,7 @@ SampleStack::SampleStack(const SampleOptions& options, const ProgressFn& placing
     }
     cell.spots.shrink_to_fit();
     buckets_[std::size_t((bz * gy_ + by) * gx_ + bx)].push_back(std::int32_t(cells_.size()));
+    placed[std::size_t((bz * gy_ + by) * gx_ + bx)].push_back({c, radius});
     cells_.push_back(std::move(cell));
   }
 }
@@ -532,9 +539,8 @@ void write_sample_stack(const std::string& path, const SampleOptions& options,
   // The writer first: it refuses a stack the disk cannot hold at once, before the colony
   // (seconds to minutes for a large stack) is placed.
   ZStackWriter writer(path, options.nx, options.ny, options.nz, VoxelType::UInt16, w);
-  SampleStack stack(options, [&](std::int64_t, std::int64_t) {
-    return !progress || progress(0, options.nz);
-  });
+  SampleStack stack(
+      options, [&](std::int64_t, std::int64_t) { return !progress || progress(0, options.nz); });
   // Slice z is written on a second thread while slice z + 1 is computed: two buffers, and
   // the write of a buffer finishes before it is computed into again.
   const std::size_t voxels = std::size_t(options.nx) * std::size_t(options.ny);
