@@ -35,6 +35,10 @@ struct InterruptGuard {
     g_interrupted = false;
     old_int = std::signal(SIGINT, lfcvr_on_interrupt);
     old_term = std::signal(SIGTERM, lfcvr_on_interrupt);
+    // A signal the caller ignores (a shell's background job ignores SIGINT, nohup SIGHUP)
+    // stays ignored.
+    if (old_int == SIG_IGN) std::signal(SIGINT, SIG_IGN);
+    if (old_term == SIG_IGN) std::signal(SIGTERM, SIG_IGN);
   }
   ~InterruptGuard() {
     std::signal(SIGINT, old_int);
