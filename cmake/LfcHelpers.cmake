@@ -22,8 +22,9 @@ function(lfc_add_test name)
   add_executable(${name} ${T_SOURCES})
   lfc_target_defaults(${name})
   # Test code itself (assertions, fixtures, small references) compiles at -O1 with line
-  # tables only: half the compile time of -O2 -g, a third of the suite's build; the code
-  # under test is in the libraries, built as configured.
+  # tables only: the test objects were half the build's core-seconds at -O2 -g and take
+  # about half as long this way (a fresh build: 1223 instead of 1773 core-seconds); the
+  # code under test is in the libraries, built as configured.
   target_compile_options(${name} PRIVATE
     $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CONFIG:RelWithDebInfo,Release>>:-O1 -g1>)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
