@@ -250,7 +250,7 @@ struct SampleStack::Tile {
   //   [+ nucleus_coef * step(nucleus_x)] + sum of spot_peak * exp(spot_arg)
   // where the voxel has a cell, else the spots' sum alone.
   std::vector<double> membrane_coef, membrane_arg, cytoplasm_coef, cytoplasm_x, nucleus_coef,
-      nucleus_x;
+      nucleus_x, cytoplasm_erf, nucleus_erf;
   std::vector<char> has_cell, has_nucleus;
   std::vector<std::size_t> spot_begin;  // voxel i's spots: [spot_begin[i], spot_begin[i + 1])
   std::vector<double> spot_peak, spot_arg;
@@ -259,8 +259,9 @@ struct SampleStack::Tile {
   double pz = 0.0;  // the slice's depth, micron
   explicit Tile(std::uint64_t seed) : texture(seed ^ 0xC0FFEEull, 0.45) {}
   void resize(std::size_t voxels) {
-    for (auto* v : {&membrane_coef, &membrane_arg, &cytoplasm_coef, &cytoplasm_x, &nucleus_coef,
-                    &nucleus_x, &u1, &angle, &log_u1, &cos_angle, &sin_angle, &signal})
+    for (auto* v :
+         {&membrane_coef, &membrane_arg, &cytoplasm_coef, &cytoplasm_x, &nucleus_coef, &nucleus_x,
+          &cytoplasm_erf, &nucleus_erf, &u1, &angle, &log_u1, &cos_angle, &sin_angle, &signal})
       v->resize(voxels);
     has_cell.resize(voxels);
     has_nucleus.resize(voxels);
@@ -400,9 +401,10 @@ void SampleStack::row_spots(std::int64_t y, std::int64_t tx, std::int64_t tx1, T
 void SampleStack::signals(Tile& tile, std::size_t voxels) const {
   tile.spot_begin[voxels] = tile.spot_arg.size();
   batch::exp(tile.membrane_arg.data(), tile.membrane_arg.data(), voxels);
-  batch::erf(tile.cytoplasm_x.data(), tile.signal.data(), voxels);
-  batch::erf(tile.nucleus_x.data(), tile.log_u1.data(), voxels);  // scratch until the noise
+  batch::erf(tile.cytoplasm_x.data(), tile.cytoplasm_erf.data(), voxels);
+  batch::erf(tile.nucleus_x.data(), tile.nucleus_erf.data(), voxels);
   batch::exp(tile.spot_arg.data(), tile.spot_arg.data(), tile.spot_arg.size());
+  // From here membrane_arg and spot_arg hold the exponentials of their arguments.
   for (std::size_t i = 0; i < voxels; ++i) {
     double spots = 0.0;
     for (std::size_t j = tile.spot_begin[i]; j < tile.spot_begin[i + 1]; ++j)
@@ -412,9 +414,9 @@ void SampleStack::signals(Tile& tile, std::size_t voxels) const {
       continue;
     }
     double v = tile.membrane_coef[i] * tile.membrane_arg[i] * 2.2;
-    v += tile.cytoplasm_coef[i] * smooth_step(tile.cytoplasm_x[i], tile.signal[i]);
+    v += tile.cytoplasm_coef[i] * smooth_step(tile.cytoplasm_x[i], tile.cytoplasm_erf[i]);
     if (tile.has_nucleus[i])
-      v += tile.nucleus_coef[i] * smooth_step(tile.nucleus_x[i], tile.log_u1[i]);
+      v += tile.nucleus_coef[i] * smooth_step(tile.nucleus_x[i], tile.nucleus_erf[i]);
     tile.signal[i] = v + spots;
   }
 }
