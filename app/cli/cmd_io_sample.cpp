@@ -77,9 +77,9 @@ void run_sample(const SampleArgs& a) {
                  ", spacing %g x %g x %g micron\n",
                  opt.nx, opt.ny, opt.nz, gib, opt.seed, sp[0], sp[1], sp[2]);
   double last_print = -1.0;
-  vtkcli::InterruptGuard interrupt;  // Ctrl-C: cancelled, no temporary file left
+  InterruptGuard interrupt;  // Ctrl-C: cancelled, no temporary file left
   lfc::io::write_sample_stack(a.out, opt, [&](std::int64_t done, std::int64_t total) {
-    if (vtkcli::g_interrupted) {
+    if (g_interrupted) {
       if (!a.quiet && last_print >= 0.0) std::fprintf(stderr, "\n");  // end the progress line
       return false;
     }

@@ -10,7 +10,7 @@
 #include <atomic>
 #include <csignal>
 
-namespace lfcvr::vtkcli {
+namespace lfcvr {
 
 inline std::atomic<bool> g_interrupted{false};
 inline std::atomic<long long> g_interrupted_at_ns{0};
@@ -19,8 +19,11 @@ extern "C" inline void lfcvr_on_interrupt(int signal) {
   timespec now{};
   clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
   const long long ns = now.tv_sec * 1000000000LL + now.tv_nsec;
-  if (!g_interrupted.exchange(true)) {
+  // The time before the flag: a handler for the other signal, running in between, then
+  // never compares with a stale time.
+  if (!g_interrupted) {
     g_interrupted_at_ns = ns;
+    g_interrupted = true;
   } else if (ns - g_interrupted_at_ns > 1000000000LL) {
     std::signal(signal, SIG_DFL);
     std::raise(signal);
@@ -48,4 +51,4 @@ struct InterruptGuard {
   InterruptGuard& operator=(const InterruptGuard&) = delete;
 };
 
-}  // namespace lfcvr::vtkcli
+}  // namespace lfcvr

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli/interrupt.h"
 #include "app/cli/report_model.h"
 #include "app/cli/vtk_cli_common.h"
 #include "vtklfc/core/error.h"
@@ -118,7 +119,7 @@ struct Progress {
   std::size_t done = 0, total = 0;
   bool quiet = false;
   void begin(const std::string& what) {
-    if (vtkcli::g_interrupted) throw lfc::Cancelled();
+    if (g_interrupted) throw lfc::Cancelled();
     if (!quiet)
       std::fprintf(stderr, "report [%zu/%zu, %.0f s]: %s\n", done + 1, total, vtkcli::since(start),
                    what.c_str());
